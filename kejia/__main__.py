@@ -1,0 +1,3 @@
+from kejia.cli import main
+
+raise SystemExit(main())

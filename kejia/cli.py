@@ -1,0 +1,76 @@
+"""Entry point of the ``kejia`` command: a thin dispatcher over :mod:`kejia.commands`.
+
+Errors of the packages (their root exceptions) are printed as one line, without a
+traceback, and give exit status 1; bad usage gives 2 (argparse's convention).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+
+from annotate.errors import AnnotateError
+from kejia import __version__
+from pipeline.errors import PipelineError
+from recorder.errors import RecorderError
+from replay.errors import ReplayError
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+# Sub-command name -> module. The order is the order of ``kejia --help``.
+COMMANDS: dict[str, str] = {
+    "record": "kejia.commands.record",
+    "info": "kejia.commands.info",
+    "recover": "kejia.commands.recover",
+    "parse": "kejia.commands.parse",
+    "ground": "kejia.commands.ground",
+    "chat": "kejia.commands.chat",
+    "plan": "kejia.commands.plan",
+    "annotate": "kejia.commands.annotate",
+}
+
+_HANDLED = (RecorderError, PipelineError, ReplayError, AnnotateError, OSError)
+
+
+def _load(module_name: str) -> ModuleType | None:
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as err:
+        if err.name == module_name:  # the command is not part of this build
+            return None
+        raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="kejia", description="Record, replay, annotate and debug KeJia sessions.")
+    parser.add_argument("--version", action="version", version=f"kejia {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module_name in COMMANDS.items():
+        module = _load(module_name)
+        if module is None:
+            continue
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    run = getattr(args, "_run", None)
+    if run is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(run(args))
+    except _HANDLED as err:
+        print(f"kejia {args.command}: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"kejia {args.command}: interrupted", file=sys.stderr)
+        return 130
