@@ -1,0 +1,207 @@
+"""The WEG dataset format: round trips JSONL <-> Parquet, validation messages, KB refs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+from annotate.dataset import (
+    DATASET_FORMAT,
+    DatasetError,
+    Example,
+    KBResolver,
+    by_split,
+    externalise_kbs,
+    from_frame,
+    parse_jsonl,
+    read_dataset,
+    read_jsonl,
+    read_parquet,
+    to_frame,
+    write_dataset,
+    write_jsonl,
+    write_parquet,
+)
+from annotate.errors import AnnotateError
+
+
+@pytest.fixture()
+def examples(table1_kb):
+    return [
+        Example.create(id="t1-0", scene_id="table1", sentence="I want food",
+                       lf="lambda x. food(x)", grounding=[8, 3], kb=table1_kb,
+                       annotator="paper", split="train", family="bare",
+                       template="bare|frame.i-want", act="request", tags=("frame=i-want",)),
+        Example.create(id="t1-1", scene_id="table1", sentence="The food is below a box",
+                       lf="lambda x. exists y. food(x) & below_rel(x, y) & box(y)",
+                       grounding={3}, kb=table1_kb, annotator="paper", act="inform"),
+        Example.create(id="t1-2", scene_id="table1", sentence="bring me the ice tea",
+                       lf="lambda x. ice_tea(x)", grounding=[2], kb_ref="kbs/table1.json",
+                       annotator="human:alice", split="test"),
+        Example.create(id="t1-3", scene_id="table1", sentence="the drink left of a can",
+                       lf="lambda x. exists y. drink(x) & left_rel(x, y) & can(y)",
+                       grounding=(1, 2), annotator="human:bob"),
+        Example.create(id="t1-4", scene_id="table1", sentence="the can on the water",
+                       lf="lambda x. exists y. can(x) & above_rel(x, y) & water(y)",
+                       grounding=(), kb=table1_kb),
+    ]
+
+
+@pytest.mark.parametrize("suffix", [".jsonl", ".ndjson", ".parquet", ".pq"])
+def test_round_trip_by_suffix(tmp_path: Path, examples, suffix: str) -> None:
+    path = tmp_path / f"data{suffix}"
+    assert write_dataset(path, examples) == len(examples)
+    assert read_dataset(path) == examples
+
+
+def test_jsonl_to_parquet_to_jsonl_is_byte_identical(tmp_path: Path, examples) -> None:
+    write_jsonl(tmp_path / "a.jsonl", examples)
+    write_parquet(tmp_path / "a.parquet", read_jsonl(tmp_path / "a.jsonl"))
+    write_jsonl(tmp_path / "b.jsonl", read_parquet(tmp_path / "a.parquet"))
+    assert (tmp_path / "a.jsonl").read_bytes() == (tmp_path / "b.jsonl").read_bytes()
+
+
+def test_frame_schema_and_round_trip(examples) -> None:
+    frame = to_frame(examples)
+    assert frame.height == len(examples)
+    assert frame.schema["grounding"] == pl.List(pl.Int64)
+    assert frame.filter(pl.col("split") == "train")["id"].to_list() == ["t1-0"]
+    assert from_frame(frame) == examples
+
+
+def test_parquet_carries_the_format(tmp_path: Path, examples) -> None:
+    write_parquet(tmp_path / "a.parquet", examples)
+    assert pl.read_parquet_metadata(tmp_path / "a.parquet")["format"] == DATASET_FORMAT
+
+
+def test_jsonl_lines_are_documented_json(tmp_path: Path, examples) -> None:
+    write_jsonl(tmp_path / "a.jsonl", examples)
+    lines = (tmp_path / "a.jsonl").read_text().splitlines()
+    assert len(lines) == len(examples)
+    first = json.loads(lines[0])
+    assert first["format"] == DATASET_FORMAT
+    assert first["grounding"] == [3, 8]
+    assert first["kb"]["format"] == "kejia.kb/1"
+    third = json.loads(lines[2])
+    assert "kb" not in third and third["kb_ref"] == "kbs/table1.json"
+
+
+def test_blank_lines_are_ignored(examples) -> None:
+    text = "\n".join(json.dumps(e.to_json_dict()) for e in examples[:2])
+    assert parse_jsonl("\n" + text.replace("\n", "\n\n") + "\n\n") == examples[:2]
+
+
+def _line(**change) -> str:
+    data = {"id": "e1", "scene_id": "s", "sentence": "I want food",
+            "lf": "lambda x. food(x)", "grounding": [3]}
+    data.update(change)
+    for k, v in list(data.items()):
+        if v is _DROP:
+            del data[k]
+    return json.dumps(data)
+
+
+_DROP = object()
+
+
+@pytest.mark.parametrize(("line", "needle"), [
+    ("{not json", "not valid JSON"),
+    ("[1, 2]", "expected a JSON object"),
+    (_line(sentence=_DROP), "missing required field 'sentence'"),
+    (_line(grounding=_DROP), "missing required field 'grounding'"),
+    (_line(grounding="3"), "field 'grounding' must be a list of integer"),
+    (_line(grounding=[3, True]), "field 'grounding' must be a list of integer"),
+    (_line(grounding=[3, 3]), "repeats an object id"),
+    (_line(lf="lambda x. food(x"), "field 'lf' is not a logical form"),
+    (_line(sentence="  "), "field 'sentence' must be a non-empty string"),
+    (_line(scene_id=7), "field 'scene_id' must be a string"),
+    (_line(act="command"), "field 'act' must be one of"),
+    (_line(split="my split"), "field 'split' must be a label"),
+    (_line(tags="a"), "field 'tags' must be a list of strings"),
+    (_line(format="kejia.weg/9"), "unsupported dataset format"),
+    (_line(colour="red"), "unknown field(s) ['colour']"),
+    (_line(kb={"objects": "x"}), "field 'kb'"),
+    (_line(kb={"objects": [{"id": 1, "name": "a", "categories": ["food"]}]}),
+     "names object(s) [3] that are not in the example's knowledge base"),
+    (_line(kb={"objects": [{"id": 3, "name": "a"}]}, kb_ref="x.json"), "are exclusive"),
+])
+def test_validation_names_line_and_field(line: str, needle: str) -> None:
+    good = _line(id="e0")
+    with pytest.raises(DatasetError) as info:
+        parse_jsonl(good + "\n\n" + line + "\n", "data.jsonl")
+    message = str(info.value)
+    assert message.startswith("data.jsonl:3: "), message
+    assert needle in message, message
+
+
+def test_errors_derive_from_the_package_root() -> None:
+    assert issubclass(DatasetError, AnnotateError)
+
+
+def test_duplicate_ids_are_rejected() -> None:
+    with pytest.raises(DatasetError, match="'e1' is used twice"):
+        parse_jsonl(_line() + "\n" + _line() + "\n")
+
+
+def test_parquet_row_errors_name_the_row(examples) -> None:
+    frame = to_frame(examples).with_columns(
+        pl.when(pl.col("id") == "t1-1").then(pl.lit("lambda x.")).otherwise(pl.col("lf"))
+        .alias("lf"))
+    with pytest.raises(DatasetError, match=r"^f\.parquet: row 1: field 'lf'"):
+        from_frame(frame, "f.parquet")
+
+
+def test_parquet_unknown_and_missing_columns(examples) -> None:
+    frame = to_frame(examples)
+    with pytest.raises(DatasetError, match="unknown column"):
+        from_frame(frame.with_columns(pl.lit(1).alias("extra")))
+    with pytest.raises(DatasetError, match="missing required column"):
+        from_frame(frame.drop("lf"))
+
+
+def test_not_parquet_and_unknown_suffix(tmp_path: Path) -> None:
+    bad = tmp_path / "x.parquet"
+    bad.write_text("hello")
+    with pytest.raises(DatasetError, match="not a readable Parquet"):
+        read_parquet(bad)
+    with pytest.raises(DatasetError, match="unknown dataset file type"):
+        read_dataset(tmp_path / "x.csv")
+
+
+def test_failed_write_leaves_no_file(tmp_path: Path, examples) -> None:
+    target = tmp_path / "d.jsonl"
+    with pytest.raises(DatasetError):
+        write_jsonl(target, [examples[0], examples[0]])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_kb_resolver_inline_ref_and_table(tmp_path: Path, examples, table1_kb) -> None:
+    (tmp_path / "kbs").mkdir()
+    (tmp_path / "kbs" / "table1.json").write_text(table1_kb.dumps())
+    resolve = KBResolver.for_dataset(tmp_path / "d.jsonl", table={"table1": table1_kb})
+    for ex in examples:
+        assert resolve(ex) == table1_kb
+    with pytest.raises(DatasetError, match="not in the KB table"):
+        KBResolver(tmp_path)(examples[3])
+    with pytest.raises(DatasetError, match="cannot read"):
+        KBResolver(tmp_path / "elsewhere")(examples[2])
+
+
+def test_externalise_kbs_round_trip(tmp_path: Path, examples, table1_kb) -> None:
+    moved = externalise_kbs(examples, tmp_path / "kbs", base_dir=tmp_path)
+    assert all(e.kb is None for e in moved)
+    assert moved[0].kb_ref == "kbs/table1.json"
+    write_jsonl(tmp_path / "d.jsonl", moved)
+    back = read_jsonl(tmp_path / "d.jsonl")
+    resolve = KBResolver.for_dataset(tmp_path / "d.jsonl", table={"table1": table1_kb})
+    assert [resolve(e) for e in back] == [table1_kb] * len(back)
+
+
+def test_by_split_groups_in_order(examples) -> None:
+    groups = by_split(examples)
+    assert [e.id for e in groups["train"]] == ["t1-0"]
+    assert [e.id for e in groups["test"]] == ["t1-2"]
+    assert [e.id for e in groups[None]] == ["t1-1", "t1-3", "t1-4"]
