@@ -1,0 +1,262 @@
+"""A chunked MCAP file writer whose chunks are bounded in size *and* in log time.
+
+The ``mcap`` package's :class:`mcap.writer.Writer` closes a chunk only when it is full,
+so at low data rates a crash can lose minutes. This writer, built on the ``mcap``
+package's record types, also closes a chunk when its messages span ``chunk_duration_ns``
+of log time, writes schemas, channels and metadata to the data section as soon as they
+are registered, and flushes the stream to the OS after every chunk: a killed process
+leaves a file whose every complete chunk can be restored (:mod:`recorder.recover`).
+The file it finishes has the full summary (schemas, channels, statistics, chunk and
+metadata indexes, summary offsets) that indexed readers expect.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Mapping
+from enum import StrEnum
+from typing import IO, Any
+
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+from recorder.errors import RecorderError
+
+__all__ = ["MAGIC", "ChunkedMcapWriter", "Compression"]
+
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class Compression(StrEnum):
+    """Chunk compression of a recording."""
+
+    NONE = "none"
+    LZ4 = "lz4"
+    ZSTD = "zstd"
+
+    @property
+    def mcap_name(self) -> str:
+        """The chunk record's compression string ("" for none)."""
+        return "" if self is Compression.NONE else self.value
+
+
+def _compressor(compression: Compression, zstd_level: int) -> Any:
+    if compression is Compression.ZSTD:
+        import zstandard
+
+        return zstandard.ZstdCompressor(level=zstd_level).compress
+    if compression is Compression.LZ4:
+        import lz4.frame
+
+        return lz4.frame.compress
+    return None
+
+
+class ChunkedMcapWriter:
+    """Writes one MCAP file to ``stream`` (which it does not close).
+
+    Call :meth:`register_schema`, :meth:`register_channel`, :meth:`add_message` and
+    :meth:`add_metadata`, then :meth:`finish`. Messages must be added in non-decreasing
+    log time per channel for the message indexes to be ordered; the recorder does so.
+    """
+
+    def __init__(self, stream: IO[bytes], *, compression: Compression = Compression.ZSTD,
+                 chunk_size: int = 4 * 1024 * 1024, chunk_duration_ns: int = 1_000_000_000,
+                 zstd_level: int = 3, profile: str = "", library: str = "kejia") -> None:
+        if chunk_size <= 0 or chunk_duration_ns <= 0:
+            raise RecorderError("chunk size and chunk duration must be positive")
+        self._stream = stream
+        self._compression = Compression(compression)
+        self._compress = _compressor(self._compression, zstd_level)
+        self._chunk_size = chunk_size
+        self._chunk_duration_ns = chunk_duration_ns
+        self._offset = 0
+        self._schemas: dict[int, Schema] = {}
+        self._channels: dict[int, Channel] = {}
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._channel_counts: dict[int, int] = {}
+        self._message_count = 0
+        self._start_time: int | None = None
+        self._end_time = 0
+        # the open chunk
+        self._chunk = RecordBuilder()
+        self._chunk_indices: dict[int, list[tuple[int, int]]] = {}
+        self._chunk_start: int | None = None
+        self._chunk_end = 0
+        self._finished = False
+        self._write(MAGIC)
+        builder = RecordBuilder()
+        Header(profile=profile, library=library).write(builder)
+        self._write(builder.end())
+        self._stream.flush()
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def bytes_written(self) -> int:
+        """Bytes handed to the stream so far (the open chunk not included)."""
+        return self._offset
+
+    @property
+    def open_chunk_bytes(self) -> int:
+        return self._chunk.count
+
+    @property
+    def chunk_count(self) -> int:
+        return len(self._chunk_indexes)
+
+    @property
+    def message_count(self) -> int:
+        return self._message_count
+
+    # ------------------------------------------------------------------ records
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema_id = len(self._schemas) + 1
+        schema = Schema(id=schema_id, data=data, encoding=encoding, name=name)
+        self._schemas[schema_id] = schema
+        self._write_record(schema)
+        return schema_id
+
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int,
+                         metadata: Mapping[str, str] | None = None) -> int:
+        channel_id = len(self._channels) + 1
+        channel = Channel(id=channel_id, topic=topic, message_encoding=message_encoding,
+                          metadata=dict(metadata or {}), schema_id=schema_id)
+        self._channels[channel_id] = channel
+        self._channel_counts[channel_id] = 0
+        self._write_record(channel)
+        return channel_id
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        builder = RecordBuilder()
+        Metadata(name=name, metadata=dict(data)).write(builder)
+        raw = builder.end()
+        self._metadata_indexes.append(MetadataIndex(offset=self._offset, length=len(raw),
+                                                    name=name))
+        self._write(raw)
+        self._stream.flush()
+
+    def add_message(self, channel_id: int, log_time: int, publish_time: int, sequence: int,
+                    data: bytes) -> None:
+        if channel_id not in self._channels:
+            raise RecorderError(f"message on unregistered channel {channel_id}")
+        if self._chunk_start is not None and (
+                log_time - self._chunk_start >= self._chunk_duration_ns):
+            self.close_chunk()
+        if self._chunk_start is None:
+            self._chunk_start = log_time
+        self._chunk_start = min(self._chunk_start, log_time)
+        self._chunk_end = max(self._chunk_end, log_time)
+        self._chunk_indices.setdefault(channel_id, []).append((log_time, self._chunk.count))
+        Message(channel_id=channel_id, log_time=log_time, data=data,
+                publish_time=publish_time, sequence=sequence).write(self._chunk)
+        self._channel_counts[channel_id] += 1
+        self._message_count += 1
+        self._start_time = log_time if self._start_time is None else min(self._start_time,
+                                                                         log_time)
+        self._end_time = max(self._end_time, log_time)
+        if self._chunk.count >= self._chunk_size:
+            self.close_chunk()
+
+    def close_chunk(self) -> None:
+        """Compress and write the open chunk and its message indexes, then flush."""
+        if self._chunk_start is None:
+            return
+        raw = self._chunk.end()
+        compressed = self._compress(raw) if self._compress is not None else raw
+        chunk = Chunk(compression=self._compression.mcap_name, data=compressed,
+                      message_start_time=self._chunk_start, message_end_time=self._chunk_end,
+                      uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
+        builder = RecordBuilder()
+        chunk.write(builder)
+        chunk_start_offset = self._offset
+        chunk_length = builder.count
+        offsets: dict[int, int] = {}
+        for channel_id in sorted(self._chunk_indices):
+            offsets[channel_id] = chunk_start_offset + builder.count
+            MessageIndex(channel_id=channel_id,
+                         records=self._chunk_indices[channel_id]).write(builder)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=self._chunk_start, message_end_time=self._chunk_end,
+            chunk_start_offset=chunk_start_offset, chunk_length=chunk_length,
+            message_index_offsets=offsets, message_index_length=builder.count - chunk_length,
+            compression=chunk.compression, compressed_size=len(compressed),
+            uncompressed_size=len(raw)))
+        self._write(builder.end())
+        self._stream.flush()
+        self._chunk_indices = {}
+        self._chunk_start = None
+        self._chunk_end = 0
+
+    def finish(self) -> None:
+        """Close the open chunk and write the summary, footer and closing magic."""
+        if self._finished:
+            return
+        self.close_chunk()
+        builder = RecordBuilder()
+        DataEnd(data_section_crc=0).write(builder)
+        self._write(builder.end())
+        summary_start = self._offset
+        summary = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: int, records: list[Any]) -> None:
+            if not records:
+                return
+            start = summary.count
+            for record in records:
+                record.write(summary)
+            offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start,
+                                         group_length=summary.count - start))
+
+        group(Opcode.SCHEMA, list(self._schemas.values()))
+        group(Opcode.CHANNEL, list(self._channels.values()))
+        group(Opcode.STATISTICS, [Statistics(
+            attachment_count=0, channel_count=len(self._channels),
+            channel_message_counts=dict(self._channel_counts),
+            chunk_count=len(self._chunk_indexes), message_count=self._message_count,
+            message_end_time=self._end_time, message_start_time=self._start_time or 0,
+            metadata_count=len(self._metadata_indexes), schema_count=len(self._schemas))])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + summary.count
+        for offset in offsets:
+            offset.write(summary)
+        data = summary.end()
+        crc = zlib.crc32(data)
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start,
+                                     summary_offset_start), crc)
+        self._write(data)
+        footer = RecordBuilder()
+        Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
+               summary_crc=crc).write(footer)
+        self._write(footer.end())
+        self._write(MAGIC)
+        self._stream.flush()
+        self._finished = True
+
+    # ------------------------------------------------------------------ helpers
+    def _write_record(self, record: Any) -> None:
+        builder = RecordBuilder()
+        record.write(builder)
+        self._write(builder.end())
+
+    def _write(self, data: bytes) -> None:
+        self._stream.write(data)
+        self._offset += len(data)
