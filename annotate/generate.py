@@ -1,0 +1,522 @@
+"""WEG-style examples generated from knowledge bases and their ground truth.
+
+For each scene (a :class:`~pipeline.kb.KnowledgeBase`) the generator picks, for every
+object, a few descriptions that denote it (preferring ones that identify it alone),
+writes each as English sentences from varied templates and paraphrases, and records the
+gold logical form and the gold grounding.
+
+A description is a typed value (:class:`Description`: a head noun and spatial
+constraints whose landmarks are descriptions again). Its logical form is built from it
+(:func:`description_lf`), and its grounding is computed twice: by evaluating that logical
+form on the KB with :func:`pipeline.grounding.ground` (the gold grounding), and by an
+independent set computation on the description (:func:`denotation`); the generator
+refuses to emit an example on which the two disagree. The grounding is therefore correct
+by construction.
+
+Sentences come from template *families* (the clause structure: ``bare``, ``reduced``,
+``relative-which``, ``relative-that``, ``relative-verb``, ``inform``, ``query``), with
+request frames ("I want", "bring me", "could you get me", ...), several English forms of
+each relation, determiners, plurals, capitalisation and punctuation chosen at random.
+Every choice is recorded in the example's ``tags`` (``family=...``, ``frame=...``,
+``rel=...``, ``shape=...``, ``head=...``, ``number=...``) so that training can hold out
+whole families or phrasings (:attr:`GeneratorConfig.holdout`). The generator is
+deterministic: the same KBs, configuration and seed give the same examples.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import random
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from annotate.dataset import Example
+from annotate.errors import AnnotateError
+from pipeline.kb import KnowledgeBase, Relation
+from pipeline.language.logic import Exists, Lambda, Pred, Term, Var, conj, format_lf, predicate_name
+
+__all__ = [
+    "DEFAULT_HOLDOUT",
+    "FAMILIES",
+    "FRAMES",
+    "GENERATOR_ID",
+    "RELATION_PHRASES",
+    "Constraint",
+    "Description",
+    "GeneratorConfig",
+    "GeneratorError",
+    "Noun",
+    "denotation",
+    "description_lf",
+    "generate_examples",
+    "generate_scene_examples",
+]
+
+GENERATOR_ID = "kejia.weg-templates/1"
+"""The ``annotator`` of generated examples (``generator:`` + this)."""
+
+
+class GeneratorError(AnnotateError):
+    """The generator was misconfigured or its two grounding computations disagree."""
+
+
+# ---------------------------------------------------------------------- descriptions
+@dataclass(frozen=True, slots=True)
+class Noun:
+    """A head noun: a KB category (``drink``), ``object`` (every object) or an object name."""
+
+    word: str
+    is_name: bool = False
+
+    @property
+    def predicate(self) -> str:
+        return predicate_name(self.word)
+
+
+@dataclass(frozen=True, slots=True)
+class Constraint:
+    """``relation(x, y)`` for some ``y`` that the ``landmark`` description denotes."""
+
+    relation: Relation
+    landmark: Description
+
+
+@dataclass(frozen=True, slots=True)
+class Description:
+    """A head noun and conjoined spatial constraints: "the drink left of a food"."""
+
+    head: Noun
+    constraints: tuple[Constraint, ...] = ()
+
+    @property
+    def shape(self) -> str:
+        """``bare``, ``one`` (one relation), ``conj`` (several) or ``nested``."""
+        if not self.constraints:
+            return "bare"
+        if any(c.landmark.constraints for c in self.constraints):
+            return "nested"
+        return "one" if len(self.constraints) == 1 else "conj"
+
+    def relations(self) -> Iterator[Relation]:
+        for c in self.constraints:
+            yield c.relation
+            yield from c.landmark.relations()
+
+
+_OBJECT_WORDS = ("object", "thing")
+
+
+def _extension(noun: Noun, kb: KnowledgeBase) -> frozenset[int]:
+    if noun.is_name:
+        return frozenset(o.id for o in kb.objects if predicate_name(o.name) == noun.predicate)
+    return kb.with_category(noun.word)
+
+
+def denotation(description: Description, kb: KnowledgeBase) -> frozenset[int]:
+    """The objects ``description`` denotes in ``kb``, by set operations on the KB."""
+    out = set(_extension(description.head, kb))
+    for c in description.constraints:
+        landmarks = denotation(c.landmark, kb)
+        out &= {x for x, y in kb.pairs(c.relation) if y in landmarks}
+    return frozenset(out)
+
+
+def description_lf(description: Description) -> Term:
+    """The logical form: ``lambda x. exists y. drink(x) & left_rel(x, y) & food(y)``."""
+    names = iter(_VAR_NAMES)
+    binders: list[str] = []
+
+    def atoms(d: Description, var: str) -> list[Term]:
+        out: list[Term] = [Pred(d.head.predicate, (Var(var),))]
+        for c in d.constraints:
+            other = next(names)
+            binders.append(other)
+            out.append(Pred(c.relation.predicate, (Var(var), Var(other))))
+            out.extend(atoms(c.landmark, other))
+        return out
+
+    top = next(names)
+    body: Term = conj(atoms(description, top))
+    for var in reversed(binders):
+        body = Exists(var, body)
+    return Lambda(top, body)
+
+
+_VAR_NAMES = ("x", "y", "z", "w", "v", "u", *(f"x{i}" for i in range(6, 64)))
+
+
+# ---------------------------------------------------------------------- phrasings
+RELATION_PHRASES: Mapping[Relation, tuple[tuple[str, str], ...]] = MappingProxyType({
+    Relation.LEFT: (("to-the-left-of", "to the left of"), ("left-of", "left of"),
+                    ("on-the-left-of", "on the left of"),
+                    ("on-the-left-side-of", "on the left side of"),
+                    ("just-left-of", "just left of")),
+    Relation.RIGHT: (("to-the-right-of", "to the right of"), ("right-of", "right of"),
+                     ("on-the-right-of", "on the right of"),
+                     ("on-the-right-side-of", "on the right side of"),
+                     ("just-right-of", "just right of")),
+    Relation.FRONT: (("in-front-of", "in front of"), ("just-in-front-of", "just in front of"),
+                     ("directly-in-front-of", "directly in front of")),
+    Relation.BEHIND: (("behind", "behind"), ("in-back-of", "in back of"),
+                      ("just-behind", "just behind"), ("directly-behind", "directly behind")),
+    Relation.ABOVE: (("above", "above"), ("on-top-of", "on top of"), ("on", "on"),
+                     ("over", "over"), ("stacked-on", "stacked on")),
+    Relation.BELOW: (("below", "below"), ("under", "under"), ("beneath", "beneath"),
+                     ("underneath", "underneath")),
+})
+"""English forms of each relation: (tag id, text)."""
+
+FRAMES: tuple[tuple[str, str], ...] = (
+    ("none", "{np}"),
+    ("i-want", "I want {np}"),
+    ("i-would-like", "I would like {np}"),
+    ("i-need", "I need {np}"),
+    ("give-me", "give me {np}"),
+    ("bring-me", "bring me {np}"),
+    ("fetch", "fetch {np}"),
+    ("get-me", "get me {np}"),
+    ("could-you-get-me", "could you get me {np}"),
+    ("can-you-bring-me", "can you bring me {np}"),
+    ("please-hand-me", "please hand me {np}"),
+    ("pass-me", "pass me {np}"),
+)
+"""Request frames around a noun phrase: (tag id, template)."""
+
+FAMILIES: tuple[str, ...] = ("bare", "reduced", "relative-which", "relative-that",
+                             "relative-verb", "inform", "query")
+"""The template families (clause structures)."""
+
+_NP_FAMILIES = ("reduced", "relative-which", "relative-that", "relative-verb")
+_VERBS = (("stands", "which stands", "which stand"), ("sits", "that sits", "that sit"),
+          ("standing", "standing", "standing"), ("located", "located", "located"),
+          ("placed", "placed", "placed"))
+
+DEFAULT_HOLDOUT: tuple[str, ...] = (
+    "family=relative-verb", "frame=could-you-get-me", "frame=pass-me",
+    "rel=on-the-left-side-of", "rel=on-the-right-side-of", "rel=underneath",
+    "rel=directly-behind",
+)
+"""Tag patterns whose examples go to the ``test`` split by default (held-out phrasings)."""
+
+_MASS = frozenset({"food", "water", "milk", "porridge", "cereal", "soup", "beer", "yogurt"})
+
+
+def _plural(word: str) -> str:
+    if word in _MASS or word.endswith("s"):
+        return word
+    if word.endswith(("x", "z", "ch", "sh")):
+        return word + "es"
+    if len(word) > 1 and word.endswith("y") and word[-2] not in "aeiou":
+        return word[:-1] + "ies"
+    return word + "s"
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
+# ---------------------------------------------------------------------- configuration
+@dataclass(frozen=True, slots=True)
+class GeneratorConfig:
+    """What and how much to generate.
+
+    ``descriptions_per_object``: descriptions picked per object of a scene;
+    ``paraphrases``: sentences written per description (distinct templates);
+    ``shapes``: relative weights of description shapes (``bare``, ``one``, ``conj``,
+    ``nested``; weight 0 turns a shape off); ``unique_bias``: probability of preferring a
+    description that identifies the object alone; ``families``: the template families in
+    use; ``holdout``: ``fnmatch`` patterns over tags whose examples get split ``test``
+    (all others ``train``), ``None`` for no split.
+    """
+
+    descriptions_per_object: int = 3
+    paraphrases: int = 2
+    shapes: Mapping[str, float] = field(default_factory=lambda: MappingProxyType(
+        {"bare": 1.0, "one": 5.0, "conj": 1.0, "nested": 1.0}))
+    unique_bias: float = 0.7
+    families: tuple[str, ...] = FAMILIES
+    holdout: tuple[str, ...] | None = DEFAULT_HOLDOUT
+    annotator: str = f"generator:{GENERATOR_ID}"
+
+    def __post_init__(self) -> None:
+        if self.descriptions_per_object < 1 or self.paraphrases < 1:
+            raise GeneratorError("descriptions_per_object and paraphrases must be at least 1")
+        unknown = sorted(set(self.shapes) - {"bare", "one", "conj", "nested"})
+        if unknown:
+            raise GeneratorError(f"unknown description shape(s) {unknown} (known: bare, "
+                                 f"one, conj, nested)")
+        if any(w < 0 for w in self.shapes.values()) or not any(self.shapes.values()):
+            raise GeneratorError("shape weights must be >= 0 and not all 0")
+        bad = sorted(set(self.families) - set(FAMILIES))
+        if bad or not self.families:
+            raise GeneratorError(f"unknown template families {bad} (known: {list(FAMILIES)})")
+
+
+Grounder = Callable[[Term, KnowledgeBase], frozenset[int]]
+
+
+def _default_grounder() -> Grounder:
+    from pipeline.grounding import ground
+
+    return ground
+
+
+# ---------------------------------------------------------------------- choosing descriptions
+class _Scene:
+    """Pre-computed extensions of a KB, for fast candidate enumeration."""
+
+    def __init__(self, kb: KnowledgeBase) -> None:
+        self.kb = kb
+        cats = sorted(kb.categories)
+        names = sorted({o.name for o in kb.objects})
+        self.nouns: list[Noun] = [Noun(c) for c in cats] + [Noun(n, True) for n in names]
+        self.object_noun = Noun("object")
+        self.ext: dict[Noun, frozenset[int]] = {
+            n: _extension(n, kb) for n in [*self.nouns, self.object_noun]}
+        self.rel_to: dict[tuple[Relation, Noun], frozenset[int]] = {}
+        for rel in Relation:
+            pairs = kb.pairs(rel)
+            for n in self.nouns:
+                members = self.ext[n]
+                self.rel_to[rel, n] = frozenset(x for x, y in pairs if y in members)
+        # one-constraint descriptions by the objects they denote
+        self.one: dict[int, list[tuple[Description, frozenset[int]]]] = {i: [] for i in kb.ids}
+        for head in [*self.nouns, self.object_noun]:
+            for rel in Relation:
+                for lm in self.nouns:
+                    if lm.is_name and lm == head:
+                        continue
+                    den = self.ext[head] & self.rel_to[rel, lm]
+                    if not den:
+                        continue
+                    d = Description(head, (Constraint(rel, Description(lm)),))
+                    for i in den:
+                        self.one[i].append((d, den))
+
+    def heads_of(self, object_id: int) -> list[Noun]:
+        return [n for n in self.nouns if object_id in self.ext[n]]
+
+
+def _pick(rng: random.Random, items: Sequence[tuple[Description, frozenset[int]]],
+          object_id: int, unique_bias: float) -> Description | None:
+    if not items:
+        return None
+    unique = [d for d, den in items if den == {object_id}]
+    if unique and rng.random() < unique_bias:
+        return rng.choice(unique)
+    return rng.choice(items)[0]
+
+
+def _choose(scene: _Scene, object_id: int, shape: str, rng: random.Random,
+            unique_bias: float) -> Description | None:
+    if shape == "bare":
+        heads = scene.heads_of(object_id)
+        return Description(rng.choice(heads)) if heads else None
+    if shape == "one":
+        return _pick(rng, scene.one[object_id], object_id, unique_bias)
+    if shape == "conj":
+        items = [(d, den) for d, den in scene.one[object_id] if d.head != scene.object_noun]
+        if not items:
+            return None
+        first = _pick(rng, items, object_id, 0.0)
+        assert first is not None
+        others = [d for d, _ in items if d.head == first.head and d != first
+                  and d.constraints[0].relation != first.constraints[0].relation]
+        if not others:
+            return None
+        second = rng.choice(others)
+        return Description(first.head, (*first.constraints, *second.constraints))
+    # nested: object_id REL (a landmark described by a one-constraint description)
+    heads = scene.heads_of(object_id)
+    options: list[tuple[Relation, Description]] = []
+    for rel in Relation:
+        landmarks = scene.kb.related(object_id, rel)
+        for y in sorted(landmarks):
+            options.extend((rel, d) for d, _ in scene.one[y] if d.head != scene.object_noun)
+    if not options or not heads:
+        return None
+    rel, landmark = rng.choice(options)
+    return Description(rng.choice(heads), (Constraint(rel, landmark),))
+
+
+# ---------------------------------------------------------------------- realisation
+@dataclass(slots=True)
+class _Words:
+    """The choices of one realisation, collected as tags."""
+
+    rng: random.Random
+    tags: list[str] = field(default_factory=list)
+
+    def choose(self, items: Sequence[tuple[str, str]], key: str) -> str:
+        tag, text = self.rng.choice(list(items))
+        self.tags.append(f"{key}={tag}")
+        return text
+
+
+def _noun_phrase(noun: Noun, plural: bool, w: _Words, landmark: bool) -> str:
+    if noun.is_name:
+        return f"the {noun.word}"
+    word = noun.word
+    if plural:
+        dets: list[tuple[str, str]] = [("the", "the"), ("bare", "")]
+        if not landmark:
+            dets.append(("all-the", "all the"))
+        det = w.choose(dets, "det")
+        return f"{det} {_plural(word)}".strip()
+    det = w.choose([("the", "the"), ("a", _article(word))], "det")
+    return f"{det} {word}"
+
+
+def _modifiers(d: Description, w: _Words) -> str:
+    parts = []
+    for c in d.constraints:
+        rel = w.choose(RELATION_PHRASES[c.relation], "rel")
+        parts.append(f"{rel} {_landmark(c.landmark, w)}")
+    return " and ".join(parts)
+
+
+def _landmark(d: Description, w: _Words) -> str:
+    np = _noun_phrase(d.head, False, w, landmark=True)
+    if not d.constraints:
+        return np
+    rel = w.choose([("which", "which is"), ("that", "that is")], "nested-rel")
+    return f"{np} {rel} {_modifiers(d, w)}"
+
+
+def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str, str]:
+    """Sentence text and dialogue act for ``d`` in ``family``."""
+    be = "are" if plural else "is"
+    if family == "bare":
+        np = _noun_phrase(d.head, plural, w, landmark=False)
+        return w.choose(FRAMES, "frame").format(np=np), "request"
+    if family == "inform":
+        head = _plural(d.head.word) if plural else d.head.word
+        return f"the {head} {be} {_modifiers(d, w)}", "inform"
+    if family == "query":
+        if d.head.word in _OBJECT_WORDS and not plural:
+            return f"what is {_modifiers(d, w)}", "query"
+        head = _plural(d.head.word) if plural else d.head.word
+        form = w.choose([("which", "which {h} {be}"), ("tell-me", "tell me which {h} {be}")],
+                        "query")
+        return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", "query"
+    np = _noun_phrase(d.head, plural, w, landmark=False)
+    if family == "reduced":
+        clause = f"{np} {_modifiers(d, w)}"
+    elif family in ("relative-which", "relative-that"):
+        clause = f"{np} {family.removeprefix('relative-')} {be} {_modifiers(d, w)}"
+    else:  # relative-verb
+        verb = w.rng.choice(_VERBS)
+        w.tags.append(f"verb={verb[0]}")
+        clause = f"{np} {verb[2] if plural else verb[1]} {_modifiers(d, w)}"
+    return w.choose(FRAMES, "frame").format(np=clause), "request"
+
+
+def _surface(text: str, act: str, w: _Words) -> str:
+    if act == "request" and "please" not in text and w.rng.random() < 0.15:
+        text = f"{text}, please"
+    if w.rng.random() < 0.5:
+        text = text[:1].upper() + text[1:]
+    end = {"query": ("?", "?", ""), "inform": (".", "")}.get(act, (".", "", "", "!"))
+    return text + w.rng.choice(end)
+
+
+def _families_for(d: Description, allowed: Sequence[str]) -> list[str]:
+    if d.shape == "bare":
+        fams = ["bare"]
+    else:
+        fams = [*_NP_FAMILIES, "inform"]
+        if not d.head.is_name:  # "which porridge is ..." is not English
+            fams.append("query")
+    return [f for f in fams if f in allowed]
+
+
+def _split(tags: Sequence[str], holdout: tuple[str, ...] | None) -> str | None:
+    if holdout is None:
+        return None
+    held = any(fnmatch.fnmatchcase(t, p) for t in tags for p in holdout)
+    return "test" if held else "train"
+
+
+# ---------------------------------------------------------------------- entry points
+def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
+                            config: GeneratorConfig | None = None,
+                            grounder: Grounder | None = None,
+                            inline_kb: bool = True) -> list[Example]:
+    """Examples for one scene; deterministic in ``(kb, scene_id, seed, config)``.
+
+    ``grounder`` computes the gold grounding of a logical form (default:
+    :func:`pipeline.grounding.ground`); it must agree with :func:`denotation`.
+    With ``inline_kb`` false the examples carry no KB (they refer to the scene by id).
+    """
+    config = config or GeneratorConfig()
+    grounder = grounder or _default_grounder()
+    rng = random.Random(f"{GENERATOR_ID}/{seed}/{scene_id}")
+    scene = _Scene(kb)
+    shapes = [s for s, wgt in config.shapes.items() if wgt > 0]
+    weights = [config.shapes[s] for s in shapes]
+    chosen: list[Description] = []
+    seen: set[Description] = set()
+    for object_id in kb.ids:
+        for _ in range(config.descriptions_per_object):
+            for _attempt in range(4):
+                shape = rng.choices(shapes, weights)[0]
+                d = _choose(scene, object_id, shape, rng, config.unique_bias)
+                if d is not None and d not in seen:
+                    seen.add(d)
+                    chosen.append(d)
+                    break
+
+    examples: list[Example] = []
+    sentences: set[str] = set()
+    for d in chosen:
+        lf_term = description_lf(d)
+        lf_text = format_lf(lf_term)
+        gold = frozenset(grounder(lf_term, kb))
+        check = denotation(d, kb)
+        if gold != check:
+            raise GeneratorError(
+                f"scene {scene_id!r}: grounding of {lf_text!r} is {sorted(gold)} but the "
+                f"description denotes {sorted(check)}; the grounder and the generator disagree")
+        families = _families_for(d, config.families)
+        if not families:
+            continue
+        rng.shuffle(families)
+        plural = len(gold) > 1 and not d.head.is_name
+        for k in range(config.paraphrases):
+            family = families[k % len(families)]
+            text = ""
+            for _attempt in range(4):  # avoid writing the same sentence twice
+                w = _Words(rng)
+                pl = plural and rng.random() < 0.5
+                text, act = _realise(d, family, pl, w)
+                text = _surface(text, act, w)
+                if text.lower() not in sentences:
+                    break
+            if text.lower() in sentences:
+                continue
+            sentences.add(text.lower())
+            tags = [f"family={family}", f"shape={d.shape}",
+                    f"head={'name' if d.head.is_name else 'category'}",
+                    f"number={'plural' if pl else 'singular'}",
+                    *sorted({f"relation={r.value}" for r in d.relations()}),
+                    *w.tags]
+            tags = list(dict.fromkeys(tags))
+            examples.append(Example.create(
+                id=f"{scene_id}-{len(examples):04d}", scene_id=scene_id, sentence=text,
+                lf=lf_text, grounding=gold, kb=kb if inline_kb else None,
+                annotator=config.annotator, split=_split(tags, config.holdout),
+                family=family,
+                template="|".join(t for t in tags if t.split("=")[0] in
+                                  ("family", "frame", "rel", "verb", "query", "det")),
+                act=act, tags=tuple(tags)))
+    return examples
+
+
+def generate_examples(scenes: Iterable[tuple[str, KnowledgeBase]], seed: int = 0,
+                      config: GeneratorConfig | None = None,
+                      grounder: Grounder | None = None,
+                      inline_kb: bool = True) -> Iterator[Example]:
+    """Examples for every ``(scene_id, kb)``, scene after scene."""
+    for scene_id, kb in scenes:
+        yield from generate_scene_examples(kb, scene_id, seed, config, grounder, inline_kb)
