@@ -271,6 +271,7 @@ class Recorder:
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._schema_ids: dict[str, int] = {}
+        self._dropped_at_file_start: dict[str, int] = {}
 
     # ------------------------------------------------------------------ lifecycle
     def __enter__(self) -> Recorder:
@@ -523,8 +524,12 @@ class Recorder:
             raise self._output_error(err) from err
 
     def _stats_record(self) -> dict[str, str]:
+        """The ``recorder_stats`` record of the current file: its own messages and drops."""
         with self._cond:
-            dropped = dict(self._dropped)
+            dropped = {t: n - self._dropped_at_file_start.get(t, 0)
+                       for t, n in self._dropped.items()}
+            dropped = {t: n for t, n in dropped.items() if n}
+            self._dropped_at_file_start = dict(self._dropped)
             blocked = self._blocked_ns
         out = {
             "messages_total": str(sum(self._file_written.values())),
