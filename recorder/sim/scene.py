@@ -494,14 +494,14 @@ class LaserSpec:
 
 def _default_kinect() -> CameraSpec:
     # KeJia's Kinect on its head, looking down at the table (Kinect v1 colour intrinsics).
-    return CameraSpec("kinect_rgb_optical_frame", 640, 480, 525.0, 525.0, 319.5, 239.5,
+    return CameraSpec("kinect_rgb", 640, 480, 525.0, 525.0, 319.5, 239.5,
                       Pose.look_at((0.05, 0.0, 1.35), (0.80, 0.0, 0.75)), 30.0,
                       depth_range=(0.5, 4.5))
 
 
 def _default_camera_1394() -> CameraSpec:
     # The PointGrey 1394 camera beside the Kinect: 1280x960, about 60 degrees wide.
-    return CameraSpec("camera_1394_optical_frame", 1280, 960, 1100.0, 1100.0, 639.5, 479.5,
+    return CameraSpec("camera1394", 1280, 960, 1100.0, 1100.0, 639.5, 479.5,
                       Pose.look_at((0.08, -0.06, 1.30), (0.80, 0.0, 0.78)), 15.0)
 
 
