@@ -294,12 +294,12 @@ def _name(img: np.ndarray, name: str, palette: Sequence[RGB], rng: np.random.Gen
         ink = _contrast(plate, palette)
         # Draw on a plate of its own, then shear it: every object's lettering differs.
         bw, bh = tw + 8, th + base + 6
-        box = np.empty((bh, bw, 3), np.uint8)
-        box[:] = plate
-        cv2.putText(box, line, (4, th + 3), font, s, _bgr(ink), thick, cv2.LINE_AA)
+        canvas = np.empty((bh, bw, 3), np.uint8)
+        canvas[:] = plate
+        cv2.putText(canvas, line, (4, th + 3), font, s, _bgr(ink), thick, cv2.LINE_AA)
         shear = float(rng.uniform(-0.25, 0.25))
         m = np.array([[1.0, shear, -shear * bh / 2], [0.0, 1.0, 0.0]], np.float32)
-        box = cv2.warpAffine(box, m, (bw, bh), flags=cv2.INTER_LINEAR,
+        box = cv2.warpAffine(canvas, m, (bw, bh), flags=cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_REPLICATE)
         top, left = max(0, cy - 3), max(0, x - 4)
         sub = img[top:top + bh, left:left + bw]
