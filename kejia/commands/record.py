@@ -1,0 +1,152 @@
+"""``kejia record``: record a session from a source (the simulated KeJia) into MCAP."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+NAME = "record"
+HELP = "record a session (e.g. the simulated KeJia) into an MCAP file"
+
+_SIZE_UNITS = {"": 1, "k": 1024, "m": 1024**2, "g": 1024**3}
+
+
+def _size(text: str) -> int:
+    t = text.strip().lower().removesuffix("b").removesuffix("i")
+    unit = t[-1] if t and t[-1] in "kmg" else ""
+    try:
+        value = float(t[: len(t) - len(unit)])
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"not a size: {text!r} (e.g. 500M, 2G)") from err
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"size must be positive: {text!r}")
+    return int(value * _SIZE_UNITS[unit])
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from err
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--sim", metavar="SCENE",
+                     help="record the simulated KeJia in SCENE (a scene spec file or a "
+                          "built-in scene name such as table1)")
+    src.add_argument("--source", metavar="NAME",
+                     help="record from the registered source NAME (see recorder.sources)")
+    parser.add_argument("--source-option", metavar="KEY=VALUE", action="append", default=[],
+                        help="an option of --source (repeatable)")
+    parser.add_argument("--duration", type=_positive, required=True, metavar="S",
+                        help="seconds of capture time to record")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE.mcap",
+                        help="output file (with splitting: FILE_000.mcap, FILE_001.mcap, ...)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="random seed of the simulator (default: the scene's)")
+    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd")
+    parser.add_argument("--zstd-level", type=int, default=1, choices=range(1, 20),
+                        metavar="1-19", help="zstd level (default 1: fast)")
+    parser.add_argument("--rgb", choices=("raw", "jpeg"), default="raw",
+                        help="colour image codec (default raw)")
+    parser.add_argument("--jpeg-quality", type=int, default=90, metavar="1-100")
+    parser.add_argument("--depth", choices=("raw", "png"), default="raw",
+                        help="depth image codec; png is lossless (default raw)")
+    parser.add_argument("--split-size", type=_size, metavar="SIZE",
+                        help="start a new file after SIZE bytes (e.g. 2G)")
+    parser.add_argument("--split-duration", type=_positive, metavar="S",
+                        help="start a new file every S seconds of log time")
+    parser.add_argument("--chunk-duration", type=_positive, default=1.0, metavar="S",
+                        help="close a chunk at least every S seconds (bounds crash loss)")
+    parser.add_argument("--topics", metavar="T1,T2,...",
+                        help="record only these topics (default: all)")
+    parser.add_argument("--mirror", action="append", default=None, metavar="TOPIC",
+                        help="mirror topics to write (repeatable; default /dialogue/log; "
+                             "also /sim/instance_mask)")
+    parser.add_argument("--realtime", action="store_true",
+                        help="pace the source to the wall clock")
+    parser.add_argument("--queue", type=int, default=512, metavar="N",
+                        help="writer queue length in messages (default 512)")
+    parser.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _source_options(pairs: list[str]) -> dict[str, Any]:
+    from recorder.errors import SourceError
+
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise SourceError(f"--source-option needs KEY=VALUE, got {pair!r}")
+        out[key] = value
+    return out
+
+
+class _ProgressLine:
+    def __init__(self) -> None:
+        self._tty = sys.stderr.isatty()
+        self._last = -1e9
+
+    def __call__(self, p: Any) -> None:
+        line = (f"recording {p.elapsed_s:7.2f} / {p.duration_s:.2f} s  "
+                f"{p.received:7d} samples  {p.dropped} dropped  "
+                f"{p.bytes_written / 1e6:8.1f} MB")
+        if self._tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+        elif p.elapsed_s - self._last >= 5.0 or p.elapsed_s >= p.duration_s:
+            self._last = p.elapsed_s
+            print(line, file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self._tty:
+            print(file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    from recorder.logformat import CodecOptions
+    from recorder.record import record
+    from recorder.sources import open_source
+    from recorder.topics import DIALOGUE_LOG
+    from recorder.writer import FixedLatency, RecorderOptions, SystemClock
+
+    options: dict[str, Any] = _source_options(args.source_option)
+    if args.sim is not None:
+        name = "sim"
+        options["scene"] = args.sim
+        clock: Any = FixedLatency()
+    else:
+        name = args.source
+        clock = SystemClock()
+    if args.seed is not None:
+        options["seed"] = args.seed
+    source = open_source(name, **options)
+    topics = (frozenset(t.strip() for t in args.topics.split(",") if t.strip())
+              if args.topics else None)
+    rec_options = RecorderOptions(
+        compression=args.compression, zstd_level=args.zstd_level,
+        chunk_duration_s=args.chunk_duration,
+        codecs=CodecOptions(rgb=args.rgb, depth=args.depth, jpeg_quality=args.jpeg_quality),
+        split_size=args.split_size, split_duration_s=args.split_duration, topics=topics,
+        mirrors=frozenset(args.mirror if args.mirror is not None else [DIALOGUE_LOG]),
+        queue_messages=args.queue, clock=clock)
+    progress = None if args.quiet else _ProgressLine()
+    meta = {"source": name, **{f"source.{k}": str(v) for k, v in sorted(options.items())}}
+    try:
+        stats = record(source, args.output, args.duration, rec_options, metadata=meta,
+                       realtime=args.realtime, progress=progress)
+    finally:
+        if progress is not None:
+            progress.done()
+    files = ", ".join(str(f) for f in stats.files)
+    print(f"wrote {stats.total_written} messages, {stats.bytes_written / 1e6:.1f} MB in "
+          f"{stats.chunks} chunks to {files}")
+    if stats.total_dropped:
+        per_topic = ", ".join(f"{t}: {n}" for t, n in sorted(stats.dropped.items()))
+        print(f"dropped {stats.total_dropped} samples (writer too slow): {per_topic}",
+              file=sys.stderr)
+    return 0
