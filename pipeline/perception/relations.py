@@ -1,0 +1,173 @@
+"""The spatial relations module: the paper's Eq. 1-2, gated by overlap, and the KB it builds.
+
+For a target object ``a`` and a landmark ``b`` (centres ``(x, y, z)`` and ``(x', y', z')``
+in ``base_link``), Eq. 2 picks the relation ``w`` maximising ``v_w . diff`` with
+
+    diff = (x' - x, x - x', y - y', y' - y, z' - z, z - z')
+           (front,  behind, left,   right,  below,  above)
+
+i.e. from the robot's point of view "a in front of b" when a is nearer (smaller x), "a
+left of b" when a has the larger y (REP 103: y points left; the paper's y axis points the
+other way, hence the swapped sign) and "a above b" when a is higher. The winning relation
+is the axis of the largest centre offset, with its sign.
+
+Pure Eq. 2 over all pairs relates everything to everything (two objects far apart on a
+diagonal get "left"); the paper's Table 1 keeps only relations between objects that are
+aligned. This module therefore *gates* each axis by overlap of the boxes on the
+perpendicular axis, and takes the argmax among the relations that pass:
+
+- left/right only when the two boxes' x extents overlap (the same row, seen in depth);
+- front/behind only when their y extents overlap (one is behind the other);
+- above/below only when their footprints overlap (x and y extents: a stack).
+
+A pair with no open gate, or whose best offset is not larger than ``min_offset``, has no
+relation. The tolerances are explicit arguments (metres):
+
+- ``overlap_margin``: two extents overlap when they share more than this length. 0 is the
+  geometric definition; a positive margin ignores grazing overlaps of noisy perceived
+  boxes, a negative one also relates boxes separated by a gap smaller than ``-margin``;
+- ``min_offset``: the winning centre offset must exceed it (0: any strict offset);
+- ``gated=False`` gives the paper's plain Eq. 2 over all pairs (for comparison).
+
+The computation is vectorised over blocks of pairs (``block`` rows at a time), so 1,000
+objects take a fraction of a second and memory stays bounded. Relations come in inverse
+pairs by construction: swapping the two objects negates every offset and keeps every
+overlap, so (a, b) gets the inverse of what (b, a) gets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from pipeline.errors import PipelineError
+from pipeline.kb import KBObject, KnowledgeBase, Relation
+
+__all__ = [
+    "Box",
+    "RelationError",
+    "build_kb",
+    "relation_between",
+    "spatial_relations",
+]
+
+Vec3 = tuple[float, float, float]
+
+# Axis order is also the tie-break priority (a stack wins over a row on exact ties), the
+# same in both directions of a pair so that inverse symmetry holds.
+_AXES = ((2, Relation.ABOVE, Relation.BELOW), (0, Relation.BEHIND, Relation.FRONT),
+         (1, Relation.LEFT, Relation.RIGHT))
+
+
+class RelationError(PipelineError):
+    """Objects cannot be related (missing geometry, duplicate ids, bad extents)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """An axis-aligned box in base_link: ``center`` and full extents ``size`` (metres)."""
+
+    id: int
+    center: Vec3
+    size: Vec3
+
+    def __post_init__(self) -> None:
+        if len(self.center) != 3 or len(self.size) != 3:
+            raise RelationError(f"box {self.id}: center and size need three values each")
+        if not all(np.isfinite(self.center)) or not all(np.isfinite(self.size)):
+            raise RelationError(f"box {self.id}: center and size must be finite")
+        if any(s < 0 for s in self.size):
+            raise RelationError(f"box {self.id}: size must be >= 0, got {self.size}")
+
+    @classmethod
+    def of(cls, obj: KBObject) -> Box:
+        """The box of a KB object; it needs ``position`` and ``size``."""
+        if obj.position is None or obj.size is None:
+            raise RelationError(
+                f"object {obj.id} ({obj.name!r}) has no geometry (position and size are "
+                "needed to compute spatial relations)")
+        return cls(obj.id, obj.position, obj.size)
+
+
+def _arrays(boxes: Sequence[Box]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    ids = np.array([b.id for b in boxes], dtype=np.int64)
+    if len(np.unique(ids)) != len(ids):
+        uniq, counts = np.unique(ids, return_counts=True)
+        raise RelationError(f"duplicate object ids: {uniq[counts > 1].tolist()}")
+    c = np.array([b.center for b in boxes], dtype=np.float64).reshape(-1, 3)
+    half = np.array([b.size for b in boxes], dtype=np.float64).reshape(-1, 3) / 2
+    return ids, c, c - half, c + half
+
+
+def spatial_relations(boxes: Iterable[Box], *, overlap_margin: float = 0.0,
+                      min_offset: float = 0.0, gated: bool = True, block: int = 256,
+                      ) -> Mapping[Relation, frozenset[tuple[int, int]]]:
+    """The six relation sets over ``boxes``: ``(a, b) in result[Relation.LEFT]`` reads
+    "a is to the left of b". Every relation appears with its inverse."""
+    if not np.isfinite(overlap_margin) or not np.isfinite(min_offset) or min_offset < 0:
+        raise RelationError("overlap_margin must be finite and min_offset finite and >= 0")
+    if block < 1:
+        raise RelationError("block must be >= 1")
+    items = list(boxes)
+    out: dict[Relation, set[tuple[int, int]]] = {r: set() for r in Relation}
+    n = len(items)
+    if n < 2:
+        return MappingProxyType({r: frozenset() for r in Relation})
+    ids, c, lo, hi = _arrays(items)
+    for start in range(0, n, block):
+        rows = slice(start, min(n, start + block))
+        # overlap[k][i, j]: extents of i and j along axis k share more than the margin
+        overlap = (np.minimum(hi[rows, None, :], hi[None, :, :])
+                   - np.maximum(lo[rows, None, :], lo[None, :, :])) > overlap_margin
+        offset = c[rows, None, :] - c[None, :, :]  # target minus landmark
+        gates = {
+            2: overlap[..., 0] & overlap[..., 1],  # stacks: the footprints overlap
+            0: overlap[..., 1],  # front/behind: lateral overlap
+            1: overlap[..., 0],  # left/right: overlap in depth
+        }
+        scores = np.stack([
+            np.where(gates[axis] if gated else True, np.abs(offset[..., axis]), -np.inf)
+            for axis, _, _ in _AXES])
+        best = np.argmax(scores, axis=0)  # first maximum: the tie-break priority
+        best_score = np.take_along_axis(scores, best[None], axis=0)[0]
+        valid = best_score > min_offset
+        local = np.arange(rows.stop - rows.start)
+        valid[local, local + start] = False  # never an object with itself
+        for k, (axis, positive, negative) in enumerate(_AXES):
+            sel = valid & (best == k)
+            ii, jj = np.nonzero(sel)
+            if ii.size == 0:
+                continue
+            sign = offset[ii, jj, axis] > 0
+            a_ids, b_ids = ids[ii + start], ids[jj]
+            out[positive].update(zip(a_ids[sign].tolist(), b_ids[sign].tolist(), strict=True))
+            out[negative].update(zip(a_ids[~sign].tolist(), b_ids[~sign].tolist(),
+                                     strict=True))
+    return MappingProxyType({r: frozenset(v) for r, v in out.items()})
+
+
+def relation_between(target: Box, landmark: Box, *, overlap_margin: float = 0.0,
+                     min_offset: float = 0.0, gated: bool = True) -> Relation | None:
+    """The relation "target REL landmark" by the gated Eq. 2, or ``None``."""
+    if target.id == landmark.id:
+        raise RelationError(f"object {target.id} cannot be related to itself")
+    rel = spatial_relations([target, landmark], overlap_margin=overlap_margin,
+                            min_offset=min_offset, gated=gated)
+    for r, pairs in rel.items():
+        if (target.id, landmark.id) in pairs:
+            return r
+    return None
+
+
+def build_kb(objects: Iterable[KBObject], *, overlap_margin: float = 0.0,
+             min_offset: float = 0.0, gated: bool = True) -> KnowledgeBase:
+    """The knowledge base of ``objects`` (each with ``position`` and ``size``): the objects
+    as given and their spatial relations by :func:`spatial_relations`."""
+    objs = list(objects)
+    boxes = [Box.of(o) for o in objs]
+    rel = spatial_relations(boxes, overlap_margin=overlap_margin, min_offset=min_offset,
+                            gated=gated)
+    return KnowledgeBase.create(objs, rel)
