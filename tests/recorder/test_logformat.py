@@ -1,0 +1,167 @@
+"""Every sample type and message type round-trips: encode, write, read, decode, equal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from google.protobuf.message import Message
+
+from recorder import topics as T
+from recorder.logformat import (
+    DECODERS,
+    ENCODERS,
+    MESSAGE_CLASSES,
+    CodecOptions,
+    LogFormatError,
+    decode,
+    encode,
+    parse_message,
+)
+from recorder.mcapfile import Compression
+from recorder.proto.kejia import grounding_pb2, parse_pb2, plan_pb2
+from recorder.samples import DialogueTurn
+from recorder.topics import ImageCodec
+from recorder.writer import FixedLatency, Recorder, RecorderOptions
+
+from . import synthetic as S
+from .conftest import decode_all, read_messages
+from .samples_eq import assert_same
+
+NS = S.START_NS
+
+
+def _samples() -> dict[str, tuple[str, object]]:
+    rng = np.random.default_rng(7)
+    return {
+        "color": (T.KINECT_RGB, S.color(NS, rng)),
+        "color1394": (T.CAMERA1394_IMAGE, S.color(NS, rng, 960, 1280, T.CAMERA1394_FRAME)),
+        "depth": (T.KINECT_DEPTH, S.depth(NS, rng)),
+        "calibration": (T.KINECT_CALIBRATION, S.calibration(NS)),
+        "laser": (T.LASER_SCAN, S.laser(NS, rng)),
+        "tf": (T.TF, S.transforms(NS)),
+        "dialogue": (T.DIALOGUE, S.dialogue(NS, 0)),
+        "ground_truth": (T.SIM_GROUND_TRUTH, S.ground_truth(NS, rng)),
+    }
+
+
+SAMPLES = _samples()
+CODECS = [CodecOptions(), CodecOptions(rgb=ImageCodec.JPEG, depth=ImageCodec.PNG)]
+APPROX = frozenset({"angle_increment"})
+
+
+def _tolerance(kind: str, codecs: CodecOptions) -> float:
+    return 3.0 if kind.startswith("color") and codecs.rgb is ImageCodec.JPEG else 0.0
+
+
+def test_every_sample_type_has_an_encoder_and_its_schema_a_decoder() -> None:
+    for spec in T.TOPICS.values():
+        if spec.sample_type is None:
+            continue
+        assert spec.sample_type in ENCODERS, spec.name
+        for codec in spec.codecs or (None,):
+            assert spec.schema_for(codec) in DECODERS
+    assert set(DECODERS) <= set(MESSAGE_CLASSES)
+
+
+@pytest.mark.parametrize("codecs", CODECS, ids=["raw", "compressed"])
+@pytest.mark.parametrize("kind", sorted(SAMPLES))
+def test_encode_decode_in_memory(kind: str, codecs: CodecOptions) -> None:
+    topic, sample = SAMPLES[kind]
+    msg = encode(sample, codecs)
+    spec = T.TOPICS[topic]
+    assert msg.DESCRIPTOR.full_name == spec.schema_for(
+        codecs.rgb if kind.startswith("color") else codecs.depth if kind == "depth" else None)
+    again = parse_message(msg.DESCRIPTOR.full_name, msg.SerializeToString())
+    meta = {"range_min": repr(0.02), "range_max": repr(30.0)}
+    assert_same(sample, decode(again, meta), approx=APPROX,
+                image_tolerance=_tolerance(kind, codecs))
+
+
+@pytest.mark.parametrize("compression", list(Compression))
+@pytest.mark.parametrize("codecs", CODECS, ids=["raw", "compressed"])
+def test_every_sample_type_round_trips_through_a_file(tmp_path: Path, compression: Compression,
+                                                      codecs: CodecOptions) -> None:
+    path = tmp_path / f"{compression.value}.mcap"
+    opts = RecorderOptions(compression=compression, codecs=codecs, clock=FixedLatency(5))
+    with Recorder(path, options=opts) as rec:
+        for kind in sorted(SAMPLES):
+            topic, sample = SAMPLES[kind]
+            rec.write(topic, sample)
+    got = decode_all(path)
+    by_topic = dict(got)
+    for kind, (topic, sample) in SAMPLES.items():
+        assert_same(sample, by_topic[topic], approx=APPROX,
+                    image_tolerance=_tolerance(kind, codecs))
+    # the dialogue mirror is written by default
+    assert [m for t, _s, m in read_messages(path) if t == T.DIALOGUE_LOG][0].message == (
+        "user: I want the drink to the left of a food")
+
+
+def _project_messages() -> list[tuple[str, Message]]:
+    from recorder.logformat import to_timestamp
+
+    plan = plan_pb2.Plan(timestamp=to_timestamp(NS), target=3)
+    for i, (action, obj) in enumerate([("grasp", 6), ("putdown", 6), ("grasp", 3)]):
+        plan.steps.add(action=action, object=obj, step=i)
+    plan.statistics.satisfiable = True
+    plan.statistics.horizon = 3
+    plan.statistics.models = 1
+    return [
+        (T.PARSE, parse_pb2.Parse(timestamp=to_timestamp(NS), utterance="I want food",
+                                  logical_form="(lambda $0 (food $0))", derivation="NP",
+                                  score=-1.5, ok=True)),
+        (T.GROUNDING, grounding_pb2.Grounding(timestamp=to_timestamp(NS),
+                                              logical_form="(lambda $0 (food $0))",
+                                              object_ids=[3, 8], status="ambiguous")),
+        (T.PLAN, plan),
+    ]
+
+
+@pytest.mark.parametrize("compression", list(Compression))
+def test_project_messages_round_trip_through_a_file(tmp_path: Path,
+                                                    compression: Compression) -> None:
+    path = tmp_path / "msgs.mcap"
+    messages = _project_messages()
+    with Recorder(path, options=RecorderOptions(compression=compression,
+                                                clock=FixedLatency())) as rec:
+        for topic, msg in messages:
+            rec.write(topic, msg, capture_ns=NS)
+    got = [(t, m) for t, _s, m in read_messages(path)]
+    assert got == messages
+
+
+def test_no_encoder_for_unknown_types() -> None:
+    with pytest.raises(LogFormatError, match="no encoder"):
+        encode(object())
+
+
+def test_codec_options_reject_lossy_depth() -> None:
+    with pytest.raises(LogFormatError, match="lossless"):
+        CodecOptions(depth=ImageCodec.JPEG)
+    with pytest.raises(LogFormatError):
+        CodecOptions(rgb=ImageCodec.PNG)
+
+
+def test_corrupt_message_is_reported() -> None:
+    with pytest.raises(LogFormatError, match="corrupt"):
+        parse_message("kejia.DialogueTurn", b"\xff\xff\xff")
+    with pytest.raises(LogFormatError, match="not part"):
+        parse_message("acme.Thing", b"")
+
+
+def test_laser_range_limits_travel_in_the_channel_metadata(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    scan = replace(SAMPLES["laser"][1], range_min=0.1, range_max=25.0)
+    path = tmp_path / "laser.mcap"
+    with Recorder(path, options=RecorderOptions(clock=FixedLatency())) as rec:
+        rec.write(T.LASER_SCAN, scan)
+    (_, got), = decode_all(path)
+    assert (got.range_min, got.range_max) == (0.1, 25.0)
+
+
+def test_dialogue_confidence_and_speaker_survive(tmp_path: Path) -> None:
+    turn = DialogueTurn(NS, "robot", "Which food? The porridge or the mushroom sauce?", 1.0)
+    assert_same(turn, decode(encode(turn)))
