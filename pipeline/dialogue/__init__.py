@@ -1,0 +1,28 @@
+"""The dialogue manager: candidate sets across turns, clarifying questions, fetch goals.
+
+See :mod:`pipeline.dialogue.manager` (state, transitions, :class:`DialogueManager`) and
+:mod:`pipeline.dialogue.replies` (reply templates, numbers, plurals, LF descriptions).
+"""
+
+from pipeline.dialogue.manager import (
+    DialogueManager,
+    DialogueState,
+    FetchGoal,
+    Reply,
+    RobotAct,
+    combine_queries,
+    step,
+)
+from pipeline.dialogue.replies import ReplyTemplates, describe
+
+__all__ = [
+    "DialogueManager",
+    "DialogueState",
+    "FetchGoal",
+    "Reply",
+    "ReplyTemplates",
+    "RobotAct",
+    "combine_queries",
+    "describe",
+    "step",
+]

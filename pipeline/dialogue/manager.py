@@ -1,0 +1,269 @@
+"""The dialogue manager of the paper's Table 3: it keeps the candidate objects across turns.
+
+A turn is a sentence; the parser gives its logical form and dialogue act, grounding gives
+the objects it denotes, and :func:`step` (a pure function of the state, the parse and the
+KB) gives the new state and the robot's reply:
+
+- a *request* ("I want food") grounds to the candidates; several make the robot say how
+  many there are and ask which one; exactly one confirms it and emits a
+  :class:`FetchGoal` for the planner; none says so and keeps the previous state;
+- a further constraint, an *inform* ("The food is below a box") or a request whose
+  grounding overlaps the open candidates, intersects with them (narrowing); an inform
+  that leaves nothing says so and keeps the state;
+- a *query* ("Tell me what objects are on the table?") counts and asks, and its answer
+  becomes the candidate set;
+- a new request (one that does not overlap the candidates, or any request after a goal
+  was confirmed) starts afresh;
+- words the parser skipped are named in the reply; a sentence with no parse at all is
+  not understood and changes nothing.
+
+:class:`DialogueManager` wraps :func:`step` for a parser and a KB: ``.turn(text)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from typing import Any
+
+from pipeline.dialogue.replies import Phrase, ReplyTemplates, describe, quote_words
+from pipeline.errors import PipelineError
+from pipeline.kb import KnowledgeBase
+from pipeline.language.lexicon import tokenize
+from pipeline.language.logic import App, Lambda, Term, Var, beta_reduce, conj
+from pipeline.language.parser import Parse, SemanticParser
+
+__all__ = [
+    "DialogueManager",
+    "DialogueState",
+    "FetchGoal",
+    "Reply",
+    "RobotAct",
+    "combine_queries",
+    "step",
+]
+
+Grounder = Callable[[Term], frozenset[int]]
+
+
+@dataclass(frozen=True, slots=True)
+class FetchGoal:
+    """The planner's task: fetch object ``object_id`` (the grounding ``G`` of Sect. 4)."""
+
+    object_id: int
+
+
+class RobotAct(StrEnum):
+    """What the robot's reply does."""
+
+    ASK = "ask"  # several candidates: says how many, asks which one
+    CONFIRM = "confirm"  # one candidate: confirms it and emits the fetch goal
+    ANSWER = "answer"  # a query with exactly one answer: names it
+    NO_MATCH = "no_match"  # nothing matches: says so, keeps the state
+    NOT_UNDERSTOOD = "not_understood"  # no parse: keeps the state
+
+
+@dataclass(frozen=True, slots=True)
+class DialogueState:
+    """What the dialogue is about after ``turns`` turns.
+
+    ``candidates`` is ``None`` when nothing is under discussion; ``query`` is the logical
+    form that selects them (the request and its further constraints, conjoined); ``goal``
+    is set once one object was confirmed (the next request then starts afresh).
+    """
+
+    candidates: frozenset[int] | None = None
+    query: Term | None = None
+    turns: int = 0
+    goal: FetchGoal | None = None
+
+    @property
+    def is_open(self) -> bool:
+        """Candidates are under discussion and none was confirmed yet."""
+        return self.candidates is not None and self.goal is None
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """The robot's answer to one turn."""
+
+    text: str
+    act: RobotAct
+    user_act: str | None
+    candidates: frozenset[int]
+    goal: FetchGoal | None = None
+    not_understood: tuple[str, ...] = ()
+    lf_text: str | None = None
+    turn: int = 0
+    user_text: str = ""
+
+    def to_json(self, kb: KnowledgeBase | None = None) -> dict[str, Any]:
+        """The JSON form of ``kejia chat --json`` (``docs/dialogue.md``)."""
+        ids = sorted(self.candidates)
+        out: dict[str, Any] = {
+            "turn": self.turn, "user": self.user_text, "reply": self.text,
+            "act": self.act.value, "user_act": self.user_act, "lf": self.lf_text,
+            "candidates": ids,
+        }
+        if kb is not None:
+            out["candidate_names"] = [_name(kb, i) for i in ids]
+        goal: dict[str, Any] | None = None
+        if self.goal is not None:
+            goal = {"object_id": self.goal.object_id}
+            if kb is not None:
+                goal["name"] = _name(kb, self.goal.object_id)
+        out["goal"] = goal
+        out["not_understood"] = list(self.not_understood)
+        return out
+
+
+def _name(kb: KnowledgeBase, object_id: int) -> str:
+    try:
+        return kb.object(object_id).name
+    except PipelineError:
+        return str(object_id)
+
+
+def combine_queries(first: Term | None, second: Term) -> Term:
+    """``lambda x. first(x) & second(x)``, beta-reduced (``first`` may be ``None``)."""
+    if first is None:
+        return second
+    x = "x"
+    return beta_reduce(Lambda(x, conj([App(first, Var(x)), App(second, Var(x))])))
+
+
+# ---------------------------------------------------------------------- transition
+def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: Grounder,
+         templates: ReplyTemplates | None = None, user_text: str = "",
+         unknown_words: Sequence[str] = ()) -> tuple[DialogueState, Reply]:
+    """The new state and the reply for one turn whose best parse is ``parse``.
+
+    Pure: the result depends only on the arguments. ``ground`` maps an LF to the ids it
+    denotes in ``kb`` (e.g. ``Grounder(kb).ground``). ``unknown_words`` are named in the
+    reply when there is no parse (with a parse, its ``skipped`` words are).
+    """
+    t = templates or ReplyTemplates()
+    turn = state.turns + 1
+    kept = replace(state, turns=turn)
+    skipped = tuple(parse.skipped) if parse is not None else tuple(unknown_words)
+    prefix = t.render("unknown_words", words=quote_words(skipped)) + " " if skipped else ""
+
+    def reply(new_state: DialogueState, act: RobotAct, text: str) -> tuple[DialogueState, Reply]:
+        return new_state, Reply(prefix + text, act, parse.act if parse else None,
+                                new_state.candidates or frozenset(),
+                                new_state.goal if act is RobotAct.CONFIRM else None,
+                                skipped, parse.lf_text if parse else None, turn, user_text)
+
+    if parse is None:
+        if skipped:
+            prefix = ""
+            return reply(kept, RobotAct.NOT_UNDERSTOOD,
+                         t.render("not_understood_words", words=quote_words(skipped)))
+        return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("not_understood"))
+    try:
+        grounding = frozenset(ground(parse.lf))
+    except PipelineError:
+        return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("not_understood"))
+    lf = parse.lf
+
+    def no_match(description_lf: Term) -> tuple[DialogueState, Reply]:
+        phrase = describe(description_lf, kb) or Phrase("object")
+        which = "no_match_open" if state.is_open else "no_match"
+        return reply(kept, RobotAct.NO_MATCH,
+                     t.render(which, description=phrase.singular(), bare=phrase.bare()))
+
+    if parse.act == "query":
+        if not grounding:
+            return no_match(lf)
+        new = DialogueState(grounding, lf, turn, None)
+        if len(grounding) == 1:
+            (only,) = grounding
+            text = _count_text(t, "only_one", lf, grounding, kb, name=_name(kb, only))
+            return reply(new, RobotAct.ANSWER, text)
+        return reply(new, RobotAct.ASK, _count_text(t, "count", lf, grounding, kb))
+
+    narrowing = state.is_open and state.candidates is not None and (
+        parse.act == "inform" or bool(grounding & state.candidates))
+    if narrowing:
+        assert state.candidates is not None
+        candidates = grounding & state.candidates
+        query = combine_queries(state.query, lf)
+        if not candidates:
+            return no_match(query)
+    else:
+        if not grounding:
+            return no_match(lf)
+        candidates, query = grounding, lf
+    if len(candidates) == 1:
+        (target,) = candidates
+        goal = FetchGoal(target)
+        new = DialogueState(candidates, query, turn, goal)
+        return reply(new, RobotAct.CONFIRM, t.render("confirm", name=_name(kb, target)))
+    new = DialogueState(candidates, query, turn, None)
+    return reply(new, RobotAct.ASK, _count_text(t, "ask", query, candidates, kb))
+
+
+def _count_text(t: ReplyTemplates, which: str, lf: Term, ids: frozenset[int],
+                kb: KnowledgeBase, name: str = "") -> str:
+    phrase = describe(lf, kb) or Phrase("object")
+    n = len(ids)
+    return t.render(which, be="is" if n == 1 else "are", count=phrase.counted(n),
+                    description=phrase.singular(), bare=phrase.bare(), name=name)
+
+
+# ---------------------------------------------------------------------- the manager
+@dataclass(slots=True)
+class DialogueManager:
+    """A dialogue over one KB: ``turn(text)`` parses, grounds and steps the state.
+
+    The parser is extended with the KB's object names and categories
+    (:meth:`SemanticParser.with_names`) so that objects the lexicon lacks can be named.
+    The state is replaced, never mutated: :attr:`state` is the value after the last turn
+    and :attr:`history` the replies so far.
+    """
+
+    parser: SemanticParser
+    kb: KnowledgeBase
+    templates: ReplyTemplates = field(default_factory=ReplyTemplates)
+    state: DialogueState = field(default_factory=DialogueState)
+    history: list[Reply] = field(default_factory=list)
+    _ground: Grounder | None = None
+
+    def __post_init__(self) -> None:
+        from pipeline.grounding import Grounder as KBGrounder
+
+        names = [o.name for o in self.kb.objects] + sorted(self.kb.categories)
+        self.parser = self.parser.with_names(names)
+        if self._ground is None:
+            self._ground = KBGrounder(self.kb).ground
+
+    @classmethod
+    def default(cls, kb: KnowledgeBase) -> DialogueManager:
+        """A manager with the seed-lexicon parser."""
+        return cls(SemanticParser.default(), kb)
+
+    def best_parse(self, text: str) -> Parse | None:
+        parses: Sequence[Parse] = self.parser.parse(text, k=1)
+        return parses[0] if parses else None
+
+    def unknown_words(self, text: str) -> tuple[str, ...]:
+        """The words of ``text`` that no lexical entry knows."""
+        limit = self.parser.config.max_chars
+        return tuple(w for w in tokenize(text, limit=limit)
+                     if not self.parser.lexicon.known_word(w))
+
+    def turn(self, text: str) -> Reply:
+        """The robot's reply to one user sentence; advances :attr:`state`."""
+        assert self._ground is not None
+        parse = self.best_parse(text)
+        unknown = self.unknown_words(text) if parse is None else ()
+        self.state, out = step(self.state, parse, self.kb, self._ground, self.templates,
+                               user_text=text, unknown_words=unknown)
+        self.history.append(out)
+        return out
+
+    def reset(self) -> None:
+        """Forget the candidates and the goal (a new dialogue)."""
+        self.state = DialogueState()
+        self.history.clear()
