@@ -1,0 +1,69 @@
+"""``kejia chat``: the dialogue manager on standard input, one user turn a line.
+
+Each non-blank line of standard input is one turn (lines starting with ``#`` are
+comments); each turn prints one reply line: the robot's reply text, or with ``--json``
+one JSON object per line (JSON Lines, documented in ``docs/dialogue.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "chat"
+HELP = "talk to the dialogue manager over a knowledge base, one turn a line on stdin"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--kb", required=True, metavar="KB.json",
+                        help="knowledge base in the kejia.kb/1 JSON form "
+                             "(e.g. recordings/table1_kb.json)")
+    parser.add_argument("--model", metavar="FILE",
+                        help="parser model (kejia.parser/1 JSON) or lexicon (.ccg); "
+                             "default: the seed lexicon")
+    parser.add_argument("--json", action="store_true",
+                        help="one JSON object per turn (JSON Lines) instead of the reply text")
+    parser.add_argument("--verbose", "-v", action="store_true",
+                        help="also print each turn's logical form and candidates to stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from pipeline.dialogue import DialogueManager
+    from pipeline.errors import KBError
+    from pipeline.kb import KnowledgeBase
+    from pipeline.language.parser import SemanticParser
+
+    path = Path(args.kb)
+    try:
+        kb = KnowledgeBase.loads(path.read_text(encoding="utf-8"))
+    except KBError as err:
+        raise KBError(f"{path}: {err}") from err
+    parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+    manager = DialogueManager(parser, kb)
+    interactive = sys.stdin.isatty()
+    out = sys.stdout
+    while True:
+        if interactive:
+            print("you> ", end="", file=sys.stderr, flush=True)
+        line = sys.stdin.readline()
+        if not line:
+            break
+        text = line.rstrip("\r\n")
+        if not text.strip() or text.lstrip().startswith("#"):
+            continue
+        reply = manager.turn(text)
+        if args.json:
+            out.write(json.dumps(reply.to_json(kb), ensure_ascii=False) + "\n")
+        else:
+            out.write(("robot> " if interactive else "") + reply.text + "\n")
+        out.flush()
+        if args.verbose:
+            names = ", ".join(f"{i} {kb.object(i).name}" for i in sorted(reply.candidates))
+            print(f"  [{reply.user_act or '-'} -> {reply.act.value}] lf: {reply.lf_text or '-'}"
+                  f"; candidates: {{{names}}}"
+                  + (f"; goal: {reply.goal.object_id}" if reply.goal else ""),
+                  file=sys.stderr)
+    return 0
