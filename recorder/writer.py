@@ -521,6 +521,7 @@ class Recorder:
             }
             self._mcap.add_metadata(RECORDING_METADATA, meta)
         except OSError as err:
+            self._abandon_file()
             raise self._output_error(err) from err
 
     def _stats_record(self) -> dict[str, str]:

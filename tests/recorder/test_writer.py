@@ -1,0 +1,313 @@
+"""The Recorder: bad input, full disks, overflow accounting, chunking, splitting, determinism."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from recorder import topics as T
+from recorder.errors import RecorderError
+from recorder.info import read_info
+from recorder.record import Progress, record
+from recorder.recover import recover
+from recorder.samples import ColorImage, DepthImage, DialogueTurn
+from recorder.topics import UnknownTopicError
+from recorder.writer import (
+    RECORDER_STATS,
+    RECORDING_METADATA,
+    BadSampleError,
+    ClockError,
+    DiskFullError,
+    FixedLatency,
+    OutputError,
+    Recorder,
+    RecorderClosedError,
+    RecorderOptions,
+    split_path,
+)
+
+from . import synthetic as S
+from .conftest import iter_raw, read_messages
+
+NS = S.START_NS
+SIM = RecorderOptions(clock=FixedLatency())
+
+
+def _turn(i: int) -> DialogueTurn:
+    return DialogueTurn(NS + i * 10_000_000, "user", f"utterance {i}", 0.9)
+
+
+def _metadata(path: Path) -> dict[str, dict[str, str]]:
+    with open(path, "rb") as f:
+        return {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+
+
+# ---------------------------------------------------------------------- bad input
+def test_unknown_topic_is_named(tmp_mcap: Path) -> None:
+    with Recorder(tmp_mcap, options=SIM) as rec:
+        rec.write(T.DIALOGUE, _turn(0))
+        with pytest.raises(UnknownTopicError, match="/kinect/rbg"):
+            rec.write("/kinect/rbg", _turn(1))
+        rec.write(T.DIALOGUE, _turn(2))
+    assert [m.text for t, _s, m in read_messages(tmp_mcap) if t == T.DIALOGUE] == [
+        "utterance 0", "utterance 2"]
+
+
+@pytest.mark.parametrize(("topic", "data", "match"), [
+    (T.KINECT_RGB, np.zeros((480, 640), np.uint8), "shape"),
+    (T.KINECT_RGB, np.zeros((480, 640, 3), np.float32), "uint8"),
+    (T.KINECT_RGB, np.zeros((240, 320, 3), np.uint8), r"\(480, 640, 3\)"),
+    (T.CAMERA1394_IMAGE, np.zeros((480, 640, 3), np.uint8), r"\(960, 1280, 3\)"),
+])
+def test_wrong_image_shape_or_dtype(tmp_mcap: Path, topic: str, data: np.ndarray,
+                                    match: str) -> None:
+    with Recorder(tmp_mcap, options=SIM) as rec:
+        with pytest.raises(BadSampleError, match=match):
+            rec.write(topic, ColorImage(NS, T.KINECT_FRAME, data))
+
+
+def test_wrong_depth_dtype_and_wrong_sample_type(tmp_mcap: Path) -> None:
+    with Recorder(tmp_mcap, options=SIM) as rec:
+        with pytest.raises(BadSampleError, match="uint16"):
+            rec.write(T.KINECT_DEPTH, DepthImage(NS, T.KINECT_FRAME,
+                                                 np.zeros((480, 640), np.float32)))
+        with pytest.raises(BadSampleError, match="takes DepthImage, not ColorImage"):
+            rec.write(T.KINECT_DEPTH, S.color(NS, np.random.default_rng(0)))
+        with pytest.raises(BadSampleError, match="mirror"):
+            rec.write(T.DIALOGUE_LOG, _turn(0))
+        with pytest.raises(BadSampleError, match="kejia.KnowledgeBase"):
+            rec.write(T.KB, _turn(0))
+
+
+def test_non_monotonic_clock_is_refused_and_earlier_data_kept(tmp_mcap: Path) -> None:
+    with Recorder(tmp_mcap, options=SIM) as rec:
+        rec.write(T.DIALOGUE, _turn(5))
+        with pytest.raises(ClockError, match=r"non-monotonic clock on /dialogue"):
+            rec.write(T.DIALOGUE, _turn(4))
+        rec.write(T.LASER_SCAN, S.laser(NS, np.random.default_rng(0)))  # other topics: own clock
+        rec.write(T.DIALOGUE, _turn(5))  # equal capture times are allowed
+    assert [t for t, _s, _m in read_messages(tmp_mcap)].count(T.DIALOGUE) == 2
+
+
+def test_unwritable_paths(tmp_path: Path) -> None:
+    with pytest.raises(OutputError, match="no-such-dir"):
+        Recorder(tmp_path / "no-such-dir" / "x.mcap").open()
+    with pytest.raises(OutputError, match="cannot write"):
+        Recorder(tmp_path).open()  # a directory
+
+
+def test_full_disk_dev_full() -> None:
+    rec = Recorder("/dev/full", options=SIM)
+    with pytest.raises(DiskFullError, match="disk full while writing /dev/full"):
+        rec.open()
+
+
+class _SmallDisk(io.BytesIO):
+    """A stream that fails with ENOSPC once ``capacity`` bytes are written."""
+
+    def __init__(self, capacity: int) -> None:
+        super().__init__()
+        self.capacity = capacity
+
+    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
+        if self.tell() + len(data) > self.capacity:
+            import errno
+
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return super().write(data)
+
+
+def test_full_disk_keeps_what_was_written(tmp_path: Path) -> None:
+    disk = _SmallDisk(60_000)
+    rec = Recorder(disk, options=replace(SIM, chunk_duration_s=0.05, compression="none"))
+    rec.open()
+    with pytest.raises(DiskFullError):
+        for i in range(2000):
+            rec.write(T.DIALOGUE, _turn(i))
+            time.sleep(0.0005)
+        rec.close()
+    # the bytes that reached the disk are a readable (recoverable) recording
+    damaged = tmp_path / "full.mcap"
+    damaged.write_bytes(disk.getvalue())
+    report = recover(damaged)
+    texts = [m.text for t, _s, m in read_messages(report.output) if t == T.DIALOGUE]
+    assert len(texts) > 10
+    assert texts == [f"utterance {i}" for i in range(len(texts))]
+
+
+def test_write_after_close(tmp_mcap: Path) -> None:
+    rec = Recorder(tmp_mcap, options=SIM)
+    with rec:
+        rec.write(T.DIALOGUE, _turn(0))
+    with pytest.raises(RecorderClosedError):
+        rec.write(T.DIALOGUE, _turn(1))
+
+
+def test_bad_options() -> None:
+    with pytest.raises(RecorderError, match="compression"):
+        RecorderOptions(compression="gzip")  # type: ignore[arg-type]
+    with pytest.raises(UnknownTopicError):
+        RecorderOptions(topics=frozenset({"/nope"}))
+    with pytest.raises(RecorderError, match="not a mirror"):
+        RecorderOptions(mirrors=frozenset({T.DIALOGUE}))
+
+
+# ---------------------------------------------------------------------- overflow
+class _SlowStream(io.BytesIO):
+    """A deliberately slow disk: every write takes ``delay`` seconds."""
+
+    def __init__(self, delay: float) -> None:
+        super().__init__()
+        self.delay = delay
+
+    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
+        time.sleep(self.delay)
+        return super().write(data)
+
+
+def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> None:
+    stream = _SlowStream(0.02)
+    opts = replace(SIM, queue_messages=4, chunk_size=1, compression="none")
+    rec = Recorder(stream, options=opts)
+    accepted = {T.DIALOGUE: 0, T.LASER_SCAN: 0}
+    rng = np.random.default_rng(0)
+    with rec:
+        for i in range(60):
+            accepted[T.DIALOGUE] += rec.write(T.DIALOGUE, _turn(i))
+            accepted[T.LASER_SCAN] += rec.write(T.LASER_SCAN, S.laser(NS + i, rng))
+    stats = rec.stats
+    assert stats.total_dropped > 0
+    for topic in accepted:
+        assert stats.received[topic] == 60
+        assert stats.dropped.get(topic, 0) == 60 - accepted[topic]
+    path = tmp_path / "slow.mcap"
+    path.write_bytes(stream.getvalue())
+    written = [t for t, _s, _m in read_messages(path)]
+    assert written.count(T.DIALOGUE) == accepted[T.DIALOGUE]
+    assert written.count(T.LASER_SCAN) == accepted[T.LASER_SCAN]
+    rs = _metadata(path)[RECORDER_STATS]
+    assert int(rs["dropped_total"]) == stats.total_dropped
+    assert int(rs[f"dropped:{T.DIALOGUE}"]) == stats.dropped[T.DIALOGUE]
+    info = read_info(path)
+    assert info.dropped == stats.total_dropped
+    # sequence numbers count every received sample, so gaps show where drops happened
+    seqs = [m.sequence for _s, c, m in iter_raw(path) if c.topic == T.DIALOGUE]
+    assert seqs == sorted(seqs) and seqs[-1] >= len(seqs) - 1
+
+
+def test_block_backpressure_loses_nothing_and_counts_the_wait() -> None:
+    stream = _SlowStream(0.005)
+    opts = replace(SIM, queue_messages=2, chunk_size=1, backpressure="block")
+    with Recorder(stream, options=opts) as rec:
+        for i in range(30):
+            assert rec.write(T.DIALOGUE, _turn(i))
+    assert rec.stats.total_dropped == 0
+    assert rec.stats.written[T.DIALOGUE] == 30
+    assert rec.stats.blocked_s > 0
+
+
+def test_producer_does_not_block_on_a_stalled_writer() -> None:
+    gate = threading.Event()
+
+    class Stalled(io.BytesIO):
+        def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
+            if self.tell() > 2000:
+                gate.wait(30)
+            return super().write(data)
+
+    rec = Recorder(Stalled(), options=replace(SIM, queue_messages=8, chunk_size=1))
+    rec.open()
+    done = [rec.write(T.DIALOGUE, _turn(i)) for i in range(200)]  # returns, never hangs
+    gate.set()
+    rec.close()
+    assert done.count(False) == rec.stats.dropped[T.DIALOGUE] > 0
+
+
+# ---------------------------------------------------------------------- chunks and files
+def test_chunks_span_at_most_the_chunk_duration(tmp_mcap: Path) -> None:
+    stats = record(S.SyntheticSource(camera1394=False, ground_truth=False, kinect_hz=4),
+                   tmp_mcap, 3.5,
+                   replace(SIM, chunk_size=1 << 30))
+    with open(tmp_mcap, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) >= 4
+    assert all(c.message_end_time - c.message_start_time < 1_000_000_000 for c in chunks)
+    assert stats.chunks == len(chunks)
+
+
+def test_recording_metadata_and_times(tmp_mcap: Path) -> None:
+    meta = {"robot": "kejia", "session": "s1", "scene": "table1"}
+    with Recorder(tmp_mcap, metadata=meta, options=replace(SIM, clock=FixedLatency(7))) as rec:
+        rec.write(T.DIALOGUE, _turn(3))
+    md = _metadata(tmp_mcap)
+    rec_meta = md[RECORDING_METADATA]
+    assert {k: rec_meta[k] for k in meta} == meta
+    assert rec_meta["software"].startswith("kejia")
+    assert rec_meta["compression"] == "zstd"
+    (_schema, _channel, message), = [r for r in iter_raw(tmp_mcap) if r[1].topic == T.DIALOGUE]
+    assert message.publish_time == _turn(3).capture_ns
+    assert message.log_time == _turn(3).capture_ns + 7
+
+
+def test_topic_filter(tmp_mcap: Path) -> None:
+    opts = replace(SIM, topics=frozenset({T.DIALOGUE}))
+    with Recorder(tmp_mcap, options=opts) as rec:
+        assert rec.write(T.DIALOGUE, _turn(0))
+        assert not rec.write(T.LASER_SCAN, S.laser(NS, np.random.default_rng(0)))
+    assert rec.stats.skipped == {T.LASER_SCAN: 1}
+    assert {t for t, _s, _m in read_messages(tmp_mcap)} == {T.DIALOGUE, T.DIALOGUE_LOG}
+
+
+def test_split_by_duration(tmp_mcap: Path) -> None:
+    opts = replace(SIM, split_duration_s=1.0)
+    with Recorder(tmp_mcap, options=opts) as rec:
+        for i in range(350):  # 3.5 s of turns every 10 ms
+            rec.write(T.DIALOGUE, _turn(i))
+    files = rec.stats.files
+    assert files == tuple(split_path(tmp_mcap, i) for i in range(4))
+    texts = [m.text for f in files for t, _s, m in read_messages(f) if t == T.DIALOGUE]
+    assert texts == [f"utterance {i}" for i in range(350)]
+    for i, f in enumerate(files):
+        md = _metadata(f)
+        assert md[RECORDING_METADATA]["file_index"] == str(i)
+        assert RECORDER_STATS in md
+
+
+def test_split_by_size(tmp_mcap: Path) -> None:
+    rng = np.random.default_rng(0)
+    opts = replace(SIM, split_size=3_000_000, compression="none", chunk_size=1_000_000)
+    with Recorder(tmp_mcap, options=opts) as rec:
+        for i in range(20):
+            rec.write(T.KINECT_DEPTH, S.depth(NS + i * 33_333_333, rng))
+    files = rec.stats.files
+    assert len(files) >= 4
+    sizes = [f.stat().st_size for f in files]
+    assert max(sizes) < 3_000_000 + 2 * 640 * 480 * 2 + 100_000
+    assert sum(len(read_messages(f)) for f in files) == 20
+
+
+def test_same_source_and_seed_give_a_byte_identical_file(tmp_path: Path) -> None:
+    digests = []
+    for name in ("a.mcap", "b.mcap"):
+        record(S.SyntheticSource(seed=3, kinect_hz=5), tmp_path / name, 1.2, SIM)
+        digests.append(hashlib.sha256((tmp_path / name).read_bytes()).hexdigest())
+    assert digests[0] == digests[1]
+
+
+def test_record_reports_progress_and_paces_in_realtime(tmp_mcap: Path) -> None:
+    reports: list[Progress] = []
+    start = time.monotonic()
+    stats = record(S.SyntheticSource(camera1394=False, ground_truth=False, kinect_hz=5), tmp_mcap,
+                   1.0, SIM, realtime=True, progress=reports.append, progress_every_s=0.25)
+    assert time.monotonic() - start >= 0.9  # 1 s of capture time takes about 1 s
+    assert len(reports) >= 4
+    assert reports[-1].received == sum(stats.received.values())
+    assert [r.elapsed_s for r in reports] == sorted(r.elapsed_s for r in reports)
