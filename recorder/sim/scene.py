@@ -54,6 +54,7 @@ __all__ = [
     "TableSpec",
     "builtin_scene_names",
     "dump_scene",
+    "footprints_overlap",
     "load_scene",
     "scene_from_dict",
     "scene_to_dict",
@@ -829,8 +830,9 @@ def _check_support(scene: SceneSpec, resolved: tuple[ResolvedObject, ...],
                     f"over the top of object {sup.id} ({sup.name!r}) it stands on")
 
 
-def _overlap_2d(a: ObjectSpec, b: ObjectSpec) -> bool:
-    """Do the footprints of ``a`` and ``b`` overlap by more than the touching slack?"""
+def footprints_overlap(a: ObjectSpec, b: ObjectSpec) -> bool:
+    """Do the footprints of ``a`` and ``b`` (boxes after yaw, discs for bottles and cans)
+    overlap by more than a micrometre? Objects that merely touch do not."""
     round_a, round_b = a.shape is not Shape.BOX, b.shape is not Shape.BOX
     if round_a and round_b:
         d = math.hypot(a.position[0] - b.position[0], a.position[1] - b.position[1])
@@ -879,7 +881,7 @@ def _check_overlaps(resolved: tuple[ResolvedObject, ...], where: str) -> None:
                      & (np.minimum(z1[cand], z1[i]) - np.maximum(z0[cand], z0[i]) > _TOUCH)]
         for j in sorted(int(v) for v in close):
             a, b = resolved[min(i, j)].spec, resolved[max(i, j)].spec
-            if _overlap_2d(a, b):
+            if footprints_overlap(a, b):
                 raise SceneError(
                     f"{where}: {_label(min(i, j), a)} and {_label(max(i, j), b)} overlap "
                     f"(footprints intersect at the same height); move one of them")
@@ -1227,8 +1229,9 @@ def dump_scene(scene: SceneSpec, fmt: str = "yaml") -> str:
         raise SceneError(f"unknown scene text format {fmt!r} (expected 'yaml' or 'json')")
     import yaml
 
-    return str(yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100,
-                              default_flow_style=None))
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return str(yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True, width=100,
+                         default_flow_style=None))
 
 
 def builtin_scene_names() -> tuple[str, ...]:
@@ -1278,7 +1281,9 @@ def _loader() -> Any:
 
     import yaml
 
-    class _Loader(yaml.SafeLoader):
+    base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when available
+
+    class _Loader(base):  # type: ignore[misc, valid-type]
         pass
 
     _Loader.yaml_implicit_resolvers = {
