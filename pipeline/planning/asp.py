@@ -1,0 +1,229 @@
+"""The clingo driver: incremental (multi-shot) solving of the ASP action theory.
+
+The program is the three files next to this module: ``theory.lp`` (the paper's action
+theory, parts ``base`` and ``step(t)``), ``goal.lp`` (part ``check(t)`` with the
+``#external query(t)``) and ``search.lp`` (a dominance constraint and the deterministic
+tie-break). Solving follows iclingo: ground ``base``, then for ``t = 1, 2, ...`` ground
+``step(t)`` and ``check(t)``, switch ``query(t)`` on and solve; the first satisfiable
+horizon gives a shortest plan.
+
+Two facts computed in Python keep this fast on scenes where many objects block the
+target (:mod:`.blockers`): only the target and its transitive blockers are ``movable``,
+and solving starts at the lower bound ``2 * blockers + 1`` (+1 to give): every horizon
+below it is unsatisfiable for a reason the solver would otherwise rediscover one horizon
+at a time. A blocking cycle is found before solving and reported.
+
+The knowledge base and the goal go into clingo as symbols through the backend
+(:func:`clingo.Function`, :func:`clingo.Number`, :func:`clingo.String`): an object name or
+category is an opaque string term, never program text.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pipeline.kb import KnowledgeBase, Relation
+from pipeline.planning.blockers import BlockingGraph
+from pipeline.planning.errors import (
+    BlockingCycleError,
+    HorizonLimitError,
+    PlanningError,
+    PlanningTimeoutError,
+    UnknownTargetError,
+)
+from pipeline.planning.plan import Action, Goal, Plan, SolverStats
+
+__all__ = ["PROGRAM_FILES", "AspPlanner", "PlannerConfig"]
+
+# The ASP program, in load order. ``search.lp`` is optional (``PlannerConfig.search_control``).
+PROGRAM_FILES = ("theory.lp", "goal.lp", "search.lp")
+
+# Levels of the domain heuristic must stay within clingo's 32-bit integers.
+_MAX_LEVEL = 2**31 - 1
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerConfig:
+    """How the ASP planner searches.
+
+    ``max_horizon`` caps the plan length (default: ``2 * movable``, enough for any
+    solvable scene because no optimal plan grasps an object other than the target twice).
+    ``prune`` restricts the movable objects to the target and its transitive blockers;
+    ``use_lower_bound`` starts solving at the blockers' lower bound instead of horizon 0;
+    ``detect_cycles`` reports a blocking cycle before solving (without it the solver
+    proves every horizon up to the cap unsatisfiable). ``search_control`` loads
+    ``search.lp`` (dominance constraint and tie-break heuristic). ``time_limit_s`` bounds
+    each solver call (``None``: no limit; the horizon cap bounds the work anyway).
+    """
+
+    max_horizon: int | None = None
+    prune: bool = True
+    use_lower_bound: bool = True
+    detect_cycles: bool = True
+    search_control: bool = True
+    time_limit_s: float | None = None
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.max_horizon is not None and self.max_horizon < 0:
+            raise PlanningError(f"max_horizon must be >= 0, not {self.max_horizon}")
+        if self.time_limit_s is not None and self.time_limit_s <= 0:
+            raise PlanningError(f"time_limit_s must be > 0, not {self.time_limit_s}")
+        if self.threads < 1:
+            raise PlanningError(f"threads must be >= 1, not {self.threads}")
+
+
+class AspPlanner:
+    """Shortest grasp plans from clingo (see the module doc)."""
+
+    name = "asp"
+
+    def __init__(self, config: PlannerConfig | None = None) -> None:
+        self.config = config or PlannerConfig()
+
+    def plan(self, kb: KnowledgeBase, target: int, goal: Goal = Goal.HOLD) -> Plan:
+        """A shortest plan that achieves ``goal`` for ``target``.
+
+        Raises :class:`UnknownTargetError`, :class:`BlockingCycleError`,
+        :class:`HorizonLimitError` or :class:`PlanningTimeoutError` when there is none.
+        """
+        import clingo
+
+        began = time.perf_counter()  # diagnostics only (SolverStats.total_time_s)
+        cfg = self.config
+        goal = Goal(goal)
+        if target not in kb.ids:
+            raise UnknownTargetError(target, kb.ids)
+        graph = BlockingGraph.from_kb(kb)
+        if cfg.detect_cycles:
+            cycle = graph.find_cycle(target)
+            if cycle is not None:
+                reasons = tuple(
+                    BlockingGraph.explain(kb, a, b)
+                    for a, b in zip(cycle, (*cycle[1:], cycle[0]), strict=True))
+                raise BlockingCycleError(target, cycle, reasons)
+        relevant = graph.relevant(target)
+        movable = sorted(relevant) if cfg.prune else sorted(kb.ids)
+        bound = graph.lower_bound(target, goal)
+        cap = cfg.max_horizon if cfg.max_horizon is not None else (
+            2 * len(movable) + (1 if goal is Goal.GIVE else 0))
+        if bound > cap:
+            raise HorizonLimitError(target, cap, bound)
+
+        messages: list[str] = []
+        args = ["--heuristic=Domain" if cfg.search_control else "--heuristic=Berkmin",
+                f"--parallel-mode={cfg.threads}", "--stats", "--models=1", "--trans-ext=no"]
+        ctl = clingo.Control(args, logger=lambda _code, msg: messages.append(msg),
+                             message_limit=100)
+        with _program_paths() as paths:
+            for p in paths[:2] + (paths[2:] if cfg.search_control else ()):
+                ctl.load(str(p))
+        self._add_facts(ctl, kb, target, goal, movable, cap)
+        ctl.ground([("base", [])])
+
+        start = bound if cfg.use_lower_bound else 0
+        grounded = 0
+        calls = 0
+        model: list[Any] | None = None
+        horizon = start
+        for horizon in range(start, cap + 1):
+            parts: list[tuple[str, Sequence[Any]]] = [
+                ("step", [clingo.Number(t)]) for t in range(grounded + 1, horizon + 1)]
+            parts.append(("check", [clingo.Number(horizon)]))
+            ctl.ground(parts)
+            grounded = max(grounded, horizon)
+            query = clingo.Function("query", [clingo.Number(horizon)])
+            ctl.assign_external(query, True)
+            calls += 1
+            model = self._solve(ctl, target, horizon)
+            if model is not None:
+                break
+            ctl.release_external(query)
+        if model is None:
+            raise HorizonLimitError(target, cap, bound)
+
+        steps = _decode(model)
+        stats = _stats(ctl.statistics, self.name, horizon, start, len(movable), calls,
+                       time.perf_counter() - began)
+        return Plan.of(steps, target, goal, stats)
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _add_facts(ctl: Any, kb: KnowledgeBase, target: int, goal: Goal,
+                   movable: list[int], cap: int) -> None:
+        from clingo import Function, Number, String
+
+        def fact(name: str, *args: Any) -> None:
+            backend.add_rule([backend.add_atom(Function(name, list(args)))])
+
+        with ctl.backend() as backend:
+            for o in kb.objects:
+                fact("object", Number(o.id))
+                fact("name", Number(o.id), String(o.name))
+                for c in o.categories:
+                    fact("category", Number(o.id), String(c))
+            for r, x in enumerate(movable):
+                fact("movable", Number(x))
+                fact("rank", Number(x), Number(r))
+            fact("target", Number(target))
+            fact("goal", Function(goal.value))
+            for rel in (Relation.BEHIND, Relation.ABOVE):
+                for x, y in sorted(kb.pairs(rel)):
+                    fact("init", Function(rel.value, [Number(x), Number(y)]))
+            n = len(movable)
+            if (cap + 1) * (n + 1) + n < _MAX_LEVEL:
+                fact("levels", Number(n))
+                fact("cap", Number(cap))
+
+    def _solve(self, ctl: Any, target: int, horizon: int) -> list[Any] | None:
+        found: list[Any] = []
+
+        def on_model(m: Any) -> None:
+            found[:] = m.symbols(shown=True)
+
+        limit = self.config.time_limit_s
+        if limit is None:
+            result = ctl.solve(on_model=on_model)
+        else:
+            with ctl.solve(on_model=on_model, async_=True) as handle:
+                if not handle.wait(limit):
+                    handle.cancel()
+                    raise PlanningTimeoutError(target, limit, horizon)
+                result = handle.get()
+        return found if result.satisfiable else None
+
+
+@contextmanager
+def _program_paths() -> Iterator[tuple[Path, ...]]:
+    with ExitStack() as stack:
+        root = resources.files("pipeline.planning")
+        yield tuple(stack.enter_context(resources.as_file(root / f)) for f in PROGRAM_FILES)
+
+
+def _decode(symbols: list[Any]) -> list[tuple[Action, int]]:
+    steps: dict[int, tuple[Action, int]] = {}
+    for sym in symbols:
+        if sym.name != "occurs" or len(sym.arguments) != 2:
+            continue
+        act, t = sym.arguments
+        steps[t.number] = (Action(act.name), act.arguments[0].number)
+    return [steps[t] for t in sorted(steps)]
+
+
+def _stats(stats: Any, planner: str, horizon: int, start: int, movable: int,
+           calls: int, total_s: float) -> SolverStats:
+    accu = stats["accu"]
+    solvers = accu["solving"]["solvers"]
+    lp = stats["problem"]["lp"]
+    return SolverStats(
+        planner=planner, horizon=horizon, lower_bound=start, relevant=movable,
+        solver_calls=calls, models=int(accu["models"]["enumerated"]),
+        atoms=int(lp["atoms"]), rules=int(lp["rules"]),
+        choices=int(solvers["choices"]), conflicts=int(solvers["conflicts"]),
+        solve_time_s=float(accu["times"]["solve"]), total_time_s=total_s)
