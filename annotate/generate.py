@@ -193,9 +193,8 @@ _VERBS = (("stands", "which stands", "which stand"), ("sits", "that sits", "that
           ("placed", "placed", "placed"))
 
 DEFAULT_HOLDOUT: tuple[str, ...] = (
-    "family=relative-verb", "frame=could-you-get-me", "frame=pass-me",
-    "rel=on-the-left-side-of", "rel=on-the-right-side-of", "rel=underneath",
-    "rel=directly-behind",
+    "family=relative-verb", "frame=could-you-get-me", "rel=on-the-left-side-of",
+    "rel=underneath",
 )
 """Tag patterns whose examples go to the ``test`` split by default (held-out phrasings)."""
 

@@ -1,0 +1,56 @@
+"""Knowledge bases of simulated scenes: the ground truth the WEG generator describes.
+
+This is the annotation tools' one use of the simulator (``recorder.sim``): a scene's
+ground-truth boxes go through the perception stage's spatial relations
+(:func:`pipeline.perception.build_kb`), which is exactly the KB the robot would build
+from a perfect perception. Everything else in :mod:`annotate` works on
+:class:`~pipeline.kb.KnowledgeBase` values and does not know where they came from.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from annotate.errors import AnnotateError
+from pipeline.kb import KBObject, KnowledgeBase
+from recorder.errors import RecorderError
+
+__all__ = ["scene_kb", "simulated_kbs"]
+
+
+def scene_kb(scene: Any) -> KnowledgeBase:
+    """The ground-truth KB of a :class:`recorder.sim.SceneSpec` (axis-aligned boxes)."""
+    from pipeline.perception import build_kb
+
+    objects = [KBObject(r.id, r.name, tuple(r.spec.categories), tuple(r.position),
+                        tuple(r.aabb_size())) for r in scene.resolved_objects()]
+    return build_kb(objects)
+
+
+def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
+                  max_objects: int = 12) -> Iterator[tuple[str, KnowledgeBase]]:
+    """``(scene_id, kb)`` of ``n_scenes`` random scenes, deterministic in ``seed``.
+
+    Scene ``i`` has between ``min_objects`` and ``max_objects`` catalogue objects and is
+    ``recorder.sim.generate.random_scene`` with a seed derived from ``(seed, i)``; its id
+    is ``sim-<seed>-<i>``.
+    """
+    from recorder.sim.generate import random_scene
+
+    if n_scenes < 0 or seed < 0 or not 1 <= min_objects <= max_objects:
+        raise AnnotateError(f"bad scene request: {n_scenes} scenes, seed {seed}, "
+                            f"{min_objects}..{max_objects} objects (need n >= 0, seed >= 0, "
+                            f"1 <= min <= max)")
+    for i in range(n_scenes):
+        rng = np.random.default_rng([seed, i])
+        n_objects = int(rng.integers(min_objects, max_objects + 1))
+        scene_seed = int(rng.integers(0, 2**31 - 1))
+        scene_id = f"sim-{seed}-{i:04d}"
+        try:
+            scene = random_scene(scene_seed, n_objects, name=scene_id)
+        except RecorderError as err:
+            raise AnnotateError(f"scene {scene_id}: {err}") from err
+        yield scene_id, scene_kb(scene)

@@ -1,0 +1,57 @@
+"""``kejia annotate generate`` (the module the ``annotate`` group mounts as ``generate``)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pytest
+
+from annotate.dataset import KBResolver, read_dataset
+from annotate.errors import AnnotateError
+from kejia.commands import annotate_generate
+
+
+def _run(*argv: str) -> int:
+    parser = argparse.ArgumentParser()
+    annotate_generate.add_arguments(parser)
+    return annotate_generate.run(parser.parse_args(list(argv)))
+
+
+def test_generate_is_deterministic_and_valid(tmp_path: Path, table1_kb_path: Path) -> None:
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    for out in (a, b):
+        assert _run("-o", str(out), "--scenes", "2", "--seed", "3",
+                    "--kb", str(table1_kb_path)) == 0
+    assert a.read_bytes() == b.read_bytes()
+    examples = read_dataset(a)
+    assert {e.scene_id for e in examples} == {"table1_kb", "sim-3-0000", "sim-3-0001"}
+    assert {e.split for e in examples} == {"train", "test"}
+    _run("-o", str(tmp_path / "c.jsonl"), "--scenes", "2", "--seed", "4")
+    assert (tmp_path / "c.jsonl").read_bytes() != a.read_bytes()
+
+
+def test_generate_parquet_with_kb_files(tmp_path: Path) -> None:
+    out = tmp_path / "d.parquet"
+    assert _run("-o", str(out), "--scenes", "2", "--kb-dir", str(tmp_path / "kbs"),
+                "--no-split", "--per-object", "1", "--paraphrases", "1") == 0
+    examples = read_dataset(out)
+    assert examples and all(e.kb is None and e.kb_ref for e in examples)
+    assert all(e.split is None for e in examples)
+    resolve = KBResolver.for_dataset(out)
+    for e in examples:
+        kb = resolve(e)
+        assert set(e.grounding) <= set(kb.ids)
+
+
+def test_generate_holdout_option(tmp_path: Path) -> None:
+    out = tmp_path / "h.jsonl"
+    _run("-o", str(out), "--scenes", "1", "--holdout", "family=inform")
+    examples = read_dataset(out)
+    assert all((e.split == "test") == (e.family == "inform") for e in examples)
+
+
+def test_generate_rejects_duplicate_scene_ids(tmp_path: Path, table1_kb_path: Path) -> None:
+    with pytest.raises(AnnotateError, match="share an id"):
+        _run("-o", str(tmp_path / "x.jsonl"), "--scenes", "0", "--kb", str(table1_kb_path),
+             "--kb", str(table1_kb_path))
