@@ -87,14 +87,15 @@ def _finite(values: Iterable[Any], n: int, what: str) -> None:
     vals = tuple(values)
     if len(vals) != n or any(isinstance(v, bool) or not isinstance(v, int | float)
                              or not math.isfinite(v) for v in vals):
-        raise SceneError(f"{what} must be {n} finite number(s), got {vals!r}")
+        shown = vals[0] if n == 1 and len(vals) == 1 else vals
+        raise SceneError(f"{what} must be {n} finite number(s), got {shown!r}")
 
 
 def _positive(values: Iterable[Any], n: int, what: str) -> None:
     vals = tuple(values)
     _finite(vals, n, what)
     if any(v <= 0 for v in vals):
-        raise SceneError(f"{what} must be > 0, got {vals!r}")
+        raise SceneError(f"{what} must be > 0, got {vals[0] if n == 1 else vals!r}")
 
 
 def _color(c: Any, what: str) -> None:
@@ -228,7 +229,8 @@ class TableSpec:
     def __post_init__(self) -> None:
         _finite(self.center, 2, "table.center")
         _positive(self.size, 2, "table.size")
-        _positive((self.height, self.thickness, self.leg_size), 3, "table height/thickness/leg")
+        for name in ("height", "thickness", "leg_size"):
+            _positive((getattr(self, name),), 1, f"table.{name}")
         if self.thickness >= self.height:
             raise SceneError("table.thickness must be smaller than table.height")
         if self.leg_inset < 0 or 2 * (self.leg_inset + self.leg_size) > min(self.size):
@@ -265,7 +267,8 @@ class RoomSpec:
     def __post_init__(self) -> None:
         _finite(self.center, 2, "room.center")
         _positive(self.size, 2, "room.size")
-        _positive((self.height, self.wall_thickness), 2, "room.height/wall_thickness")
+        for name in ("height", "wall_thickness"):
+            _positive((getattr(self, name),), 1, f"room.{name}")
         _color(self.wall_color, "room.wall_color")
         _color(self.floor_color, "room.floor_color")
 
@@ -438,8 +441,10 @@ class CameraSpec:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
                 raise SceneError(f"{name} must be a positive integer, got {v!r}")
-        _positive((self.fx, self.fy, self.rate_hz), 3, "fx/fy/rate_hz")
-        _finite((self.cx, self.cy), 2, "cx/cy")
+        for name in ("fx", "fy", "rate_hz"):
+            _positive((getattr(self, name),), 1, name)
+        for name in ("cx", "cy"):
+            _finite((getattr(self, name),), 1, name)
         if len(self.distortion) != 5:
             raise SceneError("distortion must hold the five plumb-bob coefficients")
         _finite(self.distortion, 5, "distortion")
@@ -477,7 +482,8 @@ class LaserSpec:
             raise SceneError(f"laser.fov_deg must be in (0, 360], got {self.fov_deg}")
         if isinstance(self.beams, bool) or not isinstance(self.beams, int) or self.beams < 2:
             raise SceneError(f"laser.beams must be an integer >= 2, got {self.beams!r}")
-        _positive((self.rate_hz, self.range_min, self.range_max), 3, "laser rate/range")
+        for name in ("rate_hz", "range_min", "range_max"):
+            _positive((getattr(self, name),), 1, f"laser.{name}")
         if self.range_min >= self.range_max:
             raise SceneError("laser.range_min must be smaller than laser.range_max")
 
