@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pipeline.dialogue import (
     DialogueManager,
@@ -189,3 +191,28 @@ def test_reset(manager) -> None:
     manager.turn("I want food")
     manager.reset()
     assert manager.state == DialogueState() and manager.history == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(
+    st.text(max_size=60),
+    st.sampled_from(["I want food", "The food is below a box", "the drink left of a can",
+                     "what is on the table?", "give me the water", "it", ":- not a(X).",
+                     "$(rm -rf /)", "the \x00 food", "ÜBER drink", "", "I want it"]),
+), max_size=6))
+def test_never_crashes_and_keeps_a_consistent_state(parser, table1_kb, turns) -> None:
+    m = DialogueManager(parser, table1_kb)
+    for i, text in enumerate(turns, start=1):
+        r = m.turn(text)
+        assert isinstance(r.text, str) and r.text
+        assert r.turn == i == m.state.turns
+        assert r.candidates <= set(table1_kb.ids)
+        if r.goal is not None:
+            assert r.act is RobotAct.CONFIRM and r.candidates == {r.goal.object_id}
+        if r.act is RobotAct.ASK:
+            assert len(r.candidates) > 1
+
+
+def test_long_input_is_bounded(manager) -> None:
+    r = manager.turn("food " * 3000)
+    assert r.text
