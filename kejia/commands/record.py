@@ -68,6 +68,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mirror", action="append", default=None, metavar="TOPIC",
                         help="mirror topics to write (repeatable; default /dialogue/log; "
                              "also /sim/instance_mask)")
+    parser.add_argument("--log-clock", choices=("capture", "wall"), default=None,
+                        help="log_time source: capture (capture time + 1 ms, deterministic; "
+                             "the default for --sim) or wall (reception time; the default for "
+                             "--source)")
     parser.add_argument("--realtime", action="store_true",
                         help="pace the source to the wall clock")
     parser.add_argument("--queue", type=int, default=512, metavar="N",
@@ -118,10 +122,10 @@ def run(args: argparse.Namespace) -> int:
     if args.sim is not None:
         name = "sim"
         options["scene"] = args.sim
-        clock: Any = FixedLatency()
     else:
         name = args.source
-        clock = SystemClock()
+    log_clock = args.log_clock or ("capture" if args.sim is not None else "wall")
+    clock: Any = FixedLatency() if log_clock == "capture" else SystemClock()
     if args.seed is not None:
         options["seed"] = args.seed
     source = open_source(name, **options)

@@ -7,6 +7,7 @@ what the tests check), independent of the simulator.
 
 from __future__ import annotations
 
+import functools
 import heapq
 from collections.abc import Iterator, Mapping
 
@@ -29,17 +30,22 @@ from recorder.samples import (
 START_NS = 1_700_000_000_000_000_000
 
 
+@functools.cache
+def _gradient(h: int, w: int) -> np.ndarray:
+    y, x = np.mgrid[0:h, 0:w]
+    return np.stack([(x * 247 // w), (y * 247 // h), ((x + y) * 247 // (w + h))],
+                    axis=-1).astype(np.uint8)
+
+
 def color(ns: int, rng: np.random.Generator, h: int = 480, w: int = 640,
           frame: str = T.KINECT_FRAME) -> ColorImage:
     # smooth gradients plus noise: compresses like a camera image, not like white noise
-    y, x = np.mgrid[0:h, 0:w]
-    base = np.stack([(x * 255 // w), (y * 255 // h), ((x + y) * 255 // (w + h))], axis=-1)
-    noise = rng.integers(0, 8, size=(h, w, 3))
-    return ColorImage(ns, frame, (base + noise).clip(0, 255).astype(np.uint8))
+    noise = rng.integers(0, 8, size=(h, w, 3), dtype=np.uint8)
+    return ColorImage(ns, frame, _gradient(h, w) + noise)
 
 
 def depth(ns: int, rng: np.random.Generator) -> DepthImage:
-    d = rng.integers(500, 4000, size=(480, 640)).astype(np.uint16)
+    d = rng.integers(500, 4000, size=(480, 640), dtype=np.uint16)
     d[:10] = 0
     return DepthImage(ns, T.KINECT_FRAME, d)
 

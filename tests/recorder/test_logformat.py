@@ -95,7 +95,7 @@ def test_every_sample_type_round_trips_through_a_file(tmp_path: Path, compressio
         assert_same(sample, by_topic[topic], approx=APPROX,
                     image_tolerance=_tolerance(kind, codecs))
     # the dialogue mirror is written by default
-    assert [m for t, _s, m in read_messages(path) if t == T.DIALOGUE_LOG][0].message == (
+    assert next(m for t, _s, m in read_messages(path) if t == T.DIALOGUE_LOG).message == (
         "user: I want the drink to the left of a food")
 
 

@@ -69,9 +69,8 @@ def test_unknown_topic_is_named(tmp_mcap: Path) -> None:
 ])
 def test_wrong_image_shape_or_dtype(tmp_mcap: Path, topic: str, data: np.ndarray,
                                     match: str) -> None:
-    with Recorder(tmp_mcap, options=SIM) as rec:
-        with pytest.raises(BadSampleError, match=match):
-            rec.write(topic, ColorImage(NS, T.KINECT_FRAME, data))
+    with Recorder(tmp_mcap, options=SIM) as rec, pytest.raises(BadSampleError, match=match):
+        rec.write(topic, ColorImage(NS, T.KINECT_FRAME, data))
 
 
 def test_wrong_depth_dtype_and_wrong_sample_type(tmp_mcap: Path) -> None:
@@ -83,7 +82,7 @@ def test_wrong_depth_dtype_and_wrong_sample_type(tmp_mcap: Path) -> None:
             rec.write(T.KINECT_DEPTH, S.color(NS, np.random.default_rng(0)))
         with pytest.raises(BadSampleError, match="mirror"):
             rec.write(T.DIALOGUE_LOG, _turn(0))
-        with pytest.raises(BadSampleError, match="kejia.KnowledgeBase"):
+        with pytest.raises(BadSampleError, match=r"kejia\.KnowledgeBase"):
             rec.write(T.KB, _turn(0))
 
 

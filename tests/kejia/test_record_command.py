@@ -1,0 +1,95 @@
+"""``kejia record`` (with a registered test source and, once it exists, the simulator),
+``kejia info`` and ``kejia recover`` through the dispatcher."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from kejia.cli import main
+from recorder import topics as T
+from recorder.sources import SOURCES, register_source
+from tests.recorder.synthetic import SyntheticSource
+
+
+@pytest.fixture
+def synthetic_source():  # type: ignore[no-untyped-def]
+    register_source("synthetic-test", lambda seed="0", **_: SyntheticSource(int(seed),
+                                                                             kinect_hz=5))
+    yield "synthetic-test"
+    SOURCES.pop("synthetic-test", None)
+
+
+def test_record_with_options(tmp_path: Path, synthetic_source: str,
+                             capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "s.mcap"
+    code = main(["record", "--source", synthetic_source, "--duration", "2.2", "-o", str(out),
+                 "--rgb", "jpeg", "--depth", "png", "--compression", "lz4",
+                 "--topics", f"{T.KINECT_RGB},{T.KINECT_DEPTH},{T.DIALOGUE}",
+                 "--split-duration", "1", "--log-clock", "capture"])
+    assert code == 0
+    captured = capsys.readouterr()
+    assert "recording" in captured.err and "wrote" in captured.out
+    files = sorted(tmp_path.glob("s_*.mcap"))
+    assert [f.name for f in files] == ["s_000.mcap", "s_001.mcap", "s_002.mcap"]
+    topics, schemas = set(), set()
+    for f in files:
+        with open(f, "rb") as fh:
+            reader = make_reader(fh)
+            summary = reader.get_summary()
+            assert {c.compression for c in summary.chunk_indexes} == {"lz4"}
+            for schema, channel, _m in reader.iter_messages():
+                topics.add(channel.topic)
+                schemas.add((channel.topic, schema.name))
+    assert topics == {T.KINECT_RGB, T.KINECT_DEPTH, T.DIALOGUE, T.DIALOGUE_LOG}
+    assert (T.KINECT_RGB, "foxglove.CompressedImage") in schemas
+
+
+def test_record_errors_are_one_line(tmp_path: Path, synthetic_source: str,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["record", "--source", synthetic_source, "--duration", "1",
+                 "-o", str(tmp_path / "missing" / "x.mcap"), "--quiet"])
+    assert code == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing" in err[0] and "Traceback" not in err[0]
+    assert main(["record", "--source", "no-such-source", "--duration", "1",
+                 "-o", str(tmp_path / "x.mcap")]) == 1
+    assert "unknown source" in capsys.readouterr().err
+    assert main(["record", "--source", synthetic_source, "--duration", "1", "--quiet",
+                 "-o", str(tmp_path / "x.mcap"), "--topics", "/nope"]) == 1
+
+
+def test_recover_command(tmp_path: Path, synthetic_source: str,
+                         capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "r.mcap"
+    assert main(["record", "--source", synthetic_source, "--duration", "2.5", "-o", str(out),
+                 "--quiet"]) == 0
+    data = out.read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[: len(data) // 2])
+    capsys.readouterr()
+    assert main(["recover", str(tmp_path / "cut.mcap")]) == 0
+    text = capsys.readouterr().out
+    assert "recovered" in text and "lost:" in text
+    assert (tmp_path / "cut.recovered.mcap").exists()
+
+
+def _sim_available() -> bool:
+    try:
+        import recorder.sim  # noqa: F401
+    except ImportError:
+        return False
+    return "sim" in SOURCES
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _sim_available(), reason="the simulated KeJia is not registered yet")
+def test_record_sim_is_byte_identical(tmp_path: Path) -> None:
+    digests = []
+    for name in ("a.mcap", "b.mcap"):
+        assert main(["record", "--sim", "table1", "--duration", "0.5", "--seed", "1",
+                     "--quiet", "-o", str(tmp_path / name)]) == 0
+        digests.append(hashlib.sha256((tmp_path / name).read_bytes()).hexdigest())
+    assert digests[0] == digests[1]
