@@ -327,7 +327,9 @@ def parse_jsonl(text: str, source: str = "<input>") -> list[Example]:
     """Parse JSON Lines ``text``; errors name ``source`` and the 1-based line number."""
     cache: dict[str, KnowledgeBase] = {}
     out: list[Example] = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    # Only "\n" ends a line: JSON text may hold U+2028, U+0085 etc. unescaped.
+    for number, line in enumerate(text.split("\n"), start=1):
+        line = line.removesuffix("\r")
         if not line.strip():
             continue
         where = f"{source}:{number}"

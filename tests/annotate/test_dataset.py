@@ -7,6 +7,8 @@ from pathlib import Path
 
 import polars as pl
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from annotate.dataset import (
     DATASET_FORMAT,
@@ -205,3 +207,49 @@ def test_by_split_groups_in_order(examples) -> None:
     assert [e.id for e in groups["train"]] == ["t1-0"]
     assert [e.id for e in groups["test"]] == ["t1-2"]
     assert [e.id for e in groups[None]] == ["t1-1", "t1-3", "t1-4"]
+
+
+_labels = st.from_regex(r"[A-Za-z0-9][A-Za-z0-9_.:=/+|-]{0,12}", fullmatch=True)
+_texts = st.text(min_size=1, max_size=40).filter(lambda s: s.strip() != "")
+
+
+@st.composite
+def _examples(draw, kb):
+    n = draw(st.integers(0, 5))
+    out = []
+    for i in range(n):
+        ids = draw(st.sets(st.sampled_from(kb.ids), max_size=4))
+        inline = draw(st.booleans())
+        out.append(Example.create(
+            id=f"{draw(_labels)}-{i}", scene_id=draw(_texts), sentence=draw(_texts),
+            lf=draw(st.sampled_from(["lambda x. food(x)", "lambda x. ice_tea(x)",
+                                     "lambda x. exists y. drink(x) & left_rel(x, y) & "
+                                     "food(y)"])),
+            grounding=ids, kb=kb if inline else None,
+            kb_ref=None if inline else draw(st.sampled_from([None, "kbs/a.json"])),
+            annotator=draw(_texts), split=draw(st.none() | _labels),
+            family=draw(st.none() | _labels), template=draw(st.none() | _labels),
+            act=draw(st.sampled_from([None, "request", "inform", "query"])),
+            tags=tuple(draw(st.lists(_labels, max_size=3)))))
+    return out
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_property_round_trip_jsonl_and_parquet(tmp_path_factory, table1_kb, data) -> None:
+    examples = data.draw(_examples(table1_kb))
+    d = tmp_path_factory.mktemp("rt")
+    write_jsonl(d / "a.jsonl", examples)
+    write_parquet(d / "a.parquet", examples)
+    assert read_jsonl(d / "a.jsonl") == examples
+    assert read_parquet(d / "a.parquet") == examples
+
+
+@pytest.mark.parametrize("text", ["a\u2028b", "x\x85y", "\x1cz", "line\r\nbreak", 'say "hi"',
+                                  "ünïcødé ✓"])
+def test_unusual_characters_round_trip(tmp_path: Path, text: str) -> None:
+    ex = Example.create(id="u", scene_id=text, sentence=text, lf="lambda x. food(x)",
+                        grounding=[], annotator=text)
+    write_jsonl(tmp_path / "u.jsonl", [ex])
+    assert len((tmp_path / "u.jsonl").read_bytes().split(b"\n")) == 2
+    assert read_jsonl(tmp_path / "u.jsonl") == [ex]
