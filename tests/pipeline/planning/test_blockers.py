@@ -1,0 +1,49 @@
+from __future__ import annotations
+
+from pipeline.kb import KnowledgeBase
+from pipeline.planning import BlockingGraph, Goal
+from pipeline.planning.synthetic import kb_from_blocks, wide_scene
+
+
+def test_table1_blockers_of_3(table1_kb: KnowledgeBase) -> None:
+    graph = BlockingGraph.from_kb(table1_kb)
+    assert graph.direct(3) == {2, 6, 7}          # 2 on it, 6 and 7 in front
+    assert graph.direct(2) == {6, 7}
+    assert graph.relevant(3) == {2, 3, 6, 7}
+    assert graph.lower_bound(3) == 7
+    assert graph.lower_bound(3, Goal.GIVE) == 8
+    assert graph.find_cycle(3) is None
+    assert BlockingGraph.explain(table1_kb, 3, 2) == "2 is on 3"
+    assert BlockingGraph.explain(table1_kb, 3, 6) == "6 is in front of 3"
+
+
+def test_irrelevant_objects_are_not_in_the_closure(table1_kb: KnowledgeBase) -> None:
+    graph = BlockingGraph.from_kb(table1_kb)
+    assert graph.relevant(1) == {1, 5, 6}
+    assert graph.relevant(8) == {8}
+    assert graph.lower_bound(8) == 1
+
+
+def test_wide_scene_bound_counts_every_blocker() -> None:
+    scene = wide_scene(12)
+    graph = BlockingGraph.from_kb(scene.kb)
+    assert graph.direct(1) == set(range(2, 13))
+    assert graph.lower_bound(1) == 2 * 11 + 1
+
+
+def test_cycle_is_found_and_ordered() -> None:
+    # 1 waits for 2 (2 in front), 2 waits for 3 (3 on 2), 3 waits for 1 (1 in front of 3)
+    kb = kb_from_blocks([1, 2, 3, 4], in_front=[(2, 1), (1, 3)], on_top=[(3, 2)])
+    graph = BlockingGraph.from_kb(kb)
+    cycle = graph.find_cycle(1)
+    assert cycle is not None and set(cycle) == {1, 2, 3}
+    for a, b in zip(cycle, (*cycle[1:], cycle[0]), strict=True):
+        assert b in graph.direct(a)
+    assert graph.find_cycle(4) is None
+
+
+def test_cycle_behind_the_target_is_found() -> None:
+    # 4 stands in front of 3 while 3 stands on 4: each waits for the other
+    kb = kb_from_blocks([1, 2, 3, 4], in_front=[(2, 1), (3, 2), (4, 3)], on_top=[(3, 4)])
+    cycle = BlockingGraph.from_kb(kb).find_cycle(1)
+    assert cycle is not None and set(cycle) == {3, 4}
