@@ -84,12 +84,12 @@ def _auto_table(models: Sequence[ObjectModel], p: GeneratorParams) -> TableSpec:
     need = sum(max(m.size[:2]) + 2 * p.min_gap for m in models) * 1.25  # row length, metres
 
     def capacity(depth: float, width: float) -> float:
-        rows = max(1, int((depth - 2 * p.edge_margin) // max(p.min_row_spacing, 1e-6)))
-        return rows * (width - 2 * p.edge_margin)
+        fit = max(1, int((depth - 2 * p.edge_margin) // max(p.min_row_spacing, 1e-6)))
+        return (p.rows or fit) * (width - 2 * p.edge_margin)
 
     depth, width = base.size
     while capacity(depth, width) < need:
-        if depth < 2.0 and depth <= width / 2:
+        if p.rows is None and depth < 2.0 and depth <= width / 2:
             depth += 0.2
         else:
             width += 0.2
