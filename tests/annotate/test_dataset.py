@@ -253,3 +253,17 @@ def test_unusual_characters_round_trip(tmp_path: Path, text: str) -> None:
     write_jsonl(tmp_path / "u.jsonl", [ex])
     assert len((tmp_path / "u.jsonl").read_bytes().split(b"\n")) == 2
     assert read_jsonl(tmp_path / "u.jsonl") == [ex]
+
+
+def test_written_files_have_ordinary_permissions(tmp_path: Path, examples) -> None:
+    import os
+    import stat
+
+    mask = os.umask(0o022)
+    try:
+        write_dataset(tmp_path / "p.jsonl", examples)
+        write_dataset(tmp_path / "p.parquet", examples)
+    finally:
+        os.umask(mask)
+    for name in ("p.jsonl", "p.parquet"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644
