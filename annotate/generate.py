@@ -73,6 +73,11 @@ class Noun:
     def predicate(self) -> str:
         return predicate_name(self.word)
 
+    @property
+    def text(self) -> str:
+        """The noun as written in a sentence (``soft_drink`` -> ``soft drink``)."""
+        return " ".join(self.word.replace("_", " ").split())
+
 
 @dataclass(frozen=True, slots=True)
 class Constraint:
@@ -355,8 +360,8 @@ class _Words:
 
 def _noun_phrase(noun: Noun, plural: bool, w: _Words, landmark: bool) -> str:
     if noun.is_name:
-        return f"the {noun.word}"
-    word = noun.word
+        return f"the {noun.text}"
+    word = noun.text
     if plural:
         dets: list[tuple[str, str]] = [("the", "the"), ("bare", "")]
         if not landmark:
@@ -390,12 +395,12 @@ def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str,
         np = _noun_phrase(d.head, plural, w, landmark=False)
         return w.choose(FRAMES, "frame").format(np=np), "request"
     if family == "inform":
-        head = _plural(d.head.word) if plural else d.head.word
+        head = _plural(d.head.text) if plural else d.head.text
         return f"the {head} {be} {_modifiers(d, w)}", "inform"
     if family == "query":
         if d.head.word in _OBJECT_WORDS and not plural:
             return f"what is {_modifiers(d, w)}", "query"
-        head = _plural(d.head.word) if plural else d.head.word
+        head = _plural(d.head.text) if plural else d.head.text
         form = w.choose([("which", "which {h} {be}"), ("tell-me", "tell me which {h} {be}")],
                         "query")
         return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", "query"

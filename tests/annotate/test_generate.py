@@ -204,3 +204,19 @@ def test_config_controls_amount_and_shapes(table1_kb) -> None:
 def test_bad_config_is_rejected(kwargs) -> None:
     with pytest.raises(GeneratorError):
         GeneratorConfig(**kwargs)
+
+
+def test_unusual_kb_vocabulary_is_written_as_english() -> None:
+    from pipeline.kb import KBObject
+
+    kb = KnowledgeBase.create(
+        [KBObject(1, "Coke Zero", ("soft_drink", "can")), KBObject(2, "sponge", ("tool",)),
+         KBObject(3, "water", ("soft_drink", "bottle"))],
+        {Relation.LEFT: [(1, 2), (2, 3), (1, 3)]})
+    examples = generate_scene_examples(kb, "odd", seed=1, grounder=brute_force)
+    assert examples
+    for ex in examples:
+        assert "soft_drink" not in ex.sentence
+        assert set(ex.grounding) == brute_force(parse_lf(ex.lf), kb)
+    assert any("soft drink" in ex.sentence.lower() for ex in examples)
+    assert any("Coke Zero" in ex.sentence for ex in examples)
