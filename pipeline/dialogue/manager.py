@@ -136,12 +136,15 @@ def combine_queries(first: Term | None, second: Term) -> Term:
 # ---------------------------------------------------------------------- transition
 def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: Grounder,
          templates: ReplyTemplates | None = None, user_text: str = "",
-         unknown_words: Sequence[str] = ()) -> tuple[DialogueState, Reply]:
+         unknown_words: Sequence[str] = (), heard: bool = True,
+         ) -> tuple[DialogueState, Reply]:
     """The new state and the reply for one turn whose best parse is ``parse``.
 
     Pure: the result depends only on the arguments. ``ground`` maps an LF to the ids it
     denotes in ``kb`` (e.g. ``Grounder(kb).ground``). ``unknown_words`` are named in the
-    reply when there is no parse (with a parse, its ``skipped`` words are).
+    reply when there is no parse (with a parse, its ``skipped`` words are). With ``heard``
+    false (speech recognition was not confident) the robot asks to repeat and nothing
+    changes.
     """
     t = templates or ReplyTemplates()
     turn = state.turns + 1
@@ -155,6 +158,9 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
                                 new_state.goal if act is RobotAct.CONFIRM else None,
                                 skipped, parse.lf_text if parse else None, turn, user_text)
 
+    if not heard:
+        prefix = ""
+        return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("repeat"))
     if parse is None:
         if skipped:
             prefix = ""
@@ -217,6 +223,9 @@ def _count_text(t: ReplyTemplates, which: str, lf: Term, ids: frozenset[int],
 class DialogueManager:
     """A dialogue over one KB: ``turn(text)`` parses, grounds and steps the state.
 
+    ``turn(text, confidence)`` with a speech-recognition confidence below
+    ``min_confidence`` asks the user to repeat instead (the default 0 accepts all).
+
     The parser is extended with the KB's object names and categories
     (:meth:`SemanticParser.with_names`) so that objects the lexicon lacks can be named.
     The state is replaced, never mutated: :attr:`state` is the value after the last turn
@@ -228,6 +237,7 @@ class DialogueManager:
     templates: ReplyTemplates = field(default_factory=ReplyTemplates)
     state: DialogueState = field(default_factory=DialogueState)
     history: list[Reply] = field(default_factory=list)
+    min_confidence: float = 0.0
     _ground: Grounder | None = None
 
     def __post_init__(self) -> None:
@@ -253,13 +263,14 @@ class DialogueManager:
         return tuple(w for w in tokenize(text, limit=limit)
                      if not self.parser.lexicon.known_word(w))
 
-    def turn(self, text: str) -> Reply:
+    def turn(self, text: str, confidence: float | None = None) -> Reply:
         """The robot's reply to one user sentence; advances :attr:`state`."""
         assert self._ground is not None
-        parse = self.best_parse(text)
-        unknown = self.unknown_words(text) if parse is None else ()
+        heard = confidence is None or confidence >= self.min_confidence
+        parse = self.best_parse(text) if heard else None
+        unknown = self.unknown_words(text) if heard and parse is None else ()
         self.state, out = step(self.state, parse, self.kb, self._ground, self.templates,
-                               user_text=text, unknown_words=unknown)
+                               user_text=text, unknown_words=unknown, heard=heard)
         self.history.append(out)
         return out
 

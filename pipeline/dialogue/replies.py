@@ -241,6 +241,7 @@ class ReplyTemplates:
     not_understood_words: str = ("Sorry, I did not understand {words}. Ask me for an object "
                                  "on the table.")
     unknown_words: str = "I did not understand {words}."
+    repeat: str = "Sorry, I did not catch that. Could you say it again?"
 
     def render(self, which: str, **values: str) -> str:
         text: str = getattr(self, which).format(**values)

@@ -216,3 +216,13 @@ def test_never_crashes_and_keeps_a_consistent_state(parser, table1_kb, turns) ->
 def test_long_input_is_bounded(manager) -> None:
     r = manager.turn("food " * 3000)
     assert r.text
+
+
+def test_low_asr_confidence_asks_to_repeat(parser, table1_kb) -> None:
+    m = DialogueManager(parser, table1_kb, min_confidence=0.5)
+    m.turn("I want food", confidence=0.9)
+    r = m.turn("The food is below a box", confidence=0.3)
+    assert r.act is RobotAct.NOT_UNDERSTOOD and r.goal is None
+    assert r.text == "Sorry, I did not catch that. Could you say it again?"
+    assert m.state.candidates == {3, 8}
+    assert m.turn("The food is below a box", confidence=0.89).goal == FetchGoal(3)
