@@ -21,6 +21,7 @@ from pipeline.planning.errors import (
     PlanningError,
     PlanningTimeoutError,
     SearchLimitError,
+    TargetResolutionError,
     UnknownTargetError,
 )
 from pipeline.planning.model import State
@@ -49,6 +50,7 @@ __all__ = [
     "SearchLimitError",
     "SolverStats",
     "State",
+    "TargetResolutionError",
     "UnknownTargetError",
     "Violation",
     "check_plan",

@@ -16,6 +16,7 @@ __all__ = [
     "PlanningError",
     "PlanningTimeoutError",
     "SearchLimitError",
+    "TargetResolutionError",
     "UnknownTargetError",
 ]
 
@@ -87,6 +88,14 @@ class GoalUnreachableError(PlanningError):
 
 class SearchLimitError(PlanningError):
     """The reference breadth-first search exceeded its state budget (scene too large)."""
+
+
+class TargetResolutionError(PlanningError):
+    """A target description (a sentence) does not denote exactly one object."""
+
+    def __init__(self, message: str, candidates: tuple[int, ...] = ()) -> None:
+        self.candidates = candidates
+        super().__init__(message)
 
 
 class InvalidPlanError(PlanningError):
