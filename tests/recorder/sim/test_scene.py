@@ -313,3 +313,16 @@ def test_scene_to_dict_is_plain_data(table1: SceneSpec) -> None:
     import json
 
     json.dumps(scene_to_dict(table1))  # raises on numpy scalars or tuples of objects
+
+
+def test_the_documented_example_loads() -> None:
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "scene-spec.md").read_text()
+    start = doc.index("## A full example")
+    block = doc[doc.index("```yaml\n", start) + len("```yaml\n"):]
+    block = block[:block.index("```")]
+    scene = load_scene(block)
+    assert scene.name == "kitchen-demo" and len(scene.objects) == 5
+    assert scene.object(3).on == 2 and scene.object(4).name == "stout"
+    assert scene.object(4).dark and math.isclose(scene.object(3).yaw, math.radians(10))
+    assert scene.sensors.camera_1394.pose != load_scene(MINIMAL).sensors.camera_1394.pose
+    assert load_scene(dump_scene(scene)) == scene
