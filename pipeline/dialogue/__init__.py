@@ -12,6 +12,7 @@ from pipeline.dialogue.manager import (
     RobotAct,
     combine_queries,
     step,
+    yes_no,
 )
 from pipeline.dialogue.replies import ReplyTemplates, describe
 
@@ -25,4 +26,5 @@ __all__ = [
     "combine_queries",
     "describe",
     "step",
+    "yes_no",
 ]

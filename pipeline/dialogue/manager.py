@@ -14,8 +14,11 @@ KB) gives the new state and the robot's reply:
   becomes the candidate set;
 - a new request (one that does not overlap the candidates, or any request after a goal
   was confirmed) starts afresh;
-- words the parser skipped are named in the reply; a sentence with no parse at all is
-  not understood and changes nothing.
+- words the parser skipped are named in the reply; when such a partly understood
+  sentence leaves one candidate, the robot asks "Do you want the ...?" instead of
+  fetching at once; a sentence with no parse at all is not understood and changes
+  nothing;
+- "yes" confirms a single open candidate (after "Do you want it?"); "no" drops it.
 
 :class:`DialogueManager` wraps :func:`step` for a parser and a KB: ``.turn(text)``.
 """
@@ -42,6 +45,7 @@ __all__ = [
     "RobotAct",
     "combine_queries",
     "step",
+    "yes_no",
 ]
 
 Grounder = Callable[[Term], frozenset[int]]
@@ -59,7 +63,8 @@ class RobotAct(StrEnum):
 
     ASK = "ask"  # several candidates: says how many, asks which one
     CONFIRM = "confirm"  # one candidate: confirms it and emits the fetch goal
-    ANSWER = "answer"  # a query with exactly one answer: names it
+    ANSWER = "answer"  # a query with exactly one answer: names it, asks "Do you want it?"
+    CHECK = "check"  # one candidate from a partly understood sentence: asks to confirm
     NO_MATCH = "no_match"  # nothing matches: says so, keeps the state
     NOT_UNDERSTOOD = "not_understood"  # no parse: keeps the state
 
@@ -137,14 +142,15 @@ def combine_queries(first: Term | None, second: Term) -> Term:
 def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: Grounder,
          templates: ReplyTemplates | None = None, user_text: str = "",
          unknown_words: Sequence[str] = (), heard: bool = True,
-         ) -> tuple[DialogueState, Reply]:
+         answer: str | None = None) -> tuple[DialogueState, Reply]:
     """The new state and the reply for one turn whose best parse is ``parse``.
 
     Pure: the result depends only on the arguments. ``ground`` maps an LF to the ids it
     denotes in ``kb`` (e.g. ``Grounder(kb).ground``). ``unknown_words`` are named in the
     reply when there is no parse (with a parse, its ``skipped`` words are). With ``heard``
     false (speech recognition was not confident) the robot asks to repeat and nothing
-    changes.
+    changes. ``answer`` is ``"yes"`` or ``"no"`` when the sentence is only that (see
+    :func:`yes_no`); it is used before ``parse``.
     """
     t = templates or ReplyTemplates()
     turn = state.turns + 1
@@ -161,6 +167,18 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
     if not heard:
         prefix = ""
         return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("repeat"))
+    if answer is not None and state.is_open and state.candidates:
+        prefix = ""
+        if answer == "yes" and len(state.candidates) == 1:
+            (target,) = state.candidates
+            goal = FetchGoal(target)
+            return reply(DialogueState(state.candidates, state.query, turn, goal),
+                         RobotAct.CONFIRM, t.render("confirm", name=_name(kb, target)))
+        if answer == "no" and len(state.candidates) == 1:
+            return reply(DialogueState(turns=turn), RobotAct.ASK, t.render("declined"))
+        return reply(kept, RobotAct.ASK, _count_text(t, "ask", state.query, state.candidates,
+                                                       kb) if state.query is not None
+                     else t.render("which"))
     if parse is None:
         if skipped:
             prefix = ""
@@ -201,6 +219,10 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         if not grounding:
             return no_match(lf)
         candidates, query = grounding, lf
+    if len(candidates) == 1 and skipped:
+        (target,) = candidates
+        new = DialogueState(candidates, query, turn, None)
+        return reply(new, RobotAct.CHECK, t.render("check", name=_name(kb, target)))
     if len(candidates) == 1:
         (target,) = candidates
         goal = FetchGoal(target)
@@ -216,6 +238,29 @@ def _count_text(t: ReplyTemplates, which: str, lf: Term, ids: frozenset[int],
     n = len(ids)
     return t.render(which, be="is" if n == 1 else "are", count=phrase.counted(n),
                     description=phrase.singular(), bare=phrase.bare(), name=name)
+
+
+_YES = frozenset({"yes", "yeah", "yep", "yup", "ok", "okay", "sure", "right", "correct",
+                  "exactly", "please", "it", "that", "one", "do", "i", "fine", "good", "thanks",
+                  "thank", "you", "is"})
+_YES_HEADS = frozenset({"yes", "yeah", "yep", "yup", "ok", "okay", "sure", "right", "correct",
+                        "exactly", "fine"})
+_NO = frozenset({"no", "nope", "not", "that", "one", "it", "is", "wrong", "thanks", "thank",
+                 "you", "please", "do", "don't", "dont", "n't", "i", "other", "the"})
+_NO_HEADS = frozenset({"no", "nope", "wrong"})
+
+
+def yes_no(text: str) -> str | None:
+    """``"yes"`` for "yes", "ok please", "yes, that one"; ``"no"`` for "no", "nope, not
+    that one"; ``None`` for anything else (a sentence with content)."""
+    words = tokenize(text, limit=200)
+    if not words or len(words) > 6:
+        return None
+    if words[0] in _YES_HEADS and all(w in _YES for w in words):
+        return "yes"
+    if words[0] in _NO_HEADS and all(w in _NO for w in words):
+        return "no"
+    return None
 
 
 # ---------------------------------------------------------------------- the manager
@@ -267,10 +312,12 @@ class DialogueManager:
         """The robot's reply to one user sentence; advances :attr:`state`."""
         assert self._ground is not None
         heard = confidence is None or confidence >= self.min_confidence
-        parse = self.best_parse(text) if heard else None
-        unknown = self.unknown_words(text) if heard and parse is None else ()
+        answer = yes_no(text) if heard else None
+        parse = self.best_parse(text) if heard and answer is None else None
+        unknown = self.unknown_words(text) if heard and answer is None and parse is None else ()
         self.state, out = step(self.state, parse, self.kb, self._ground, self.templates,
-                               user_text=text, unknown_words=unknown, heard=heard)
+                               user_text=text, unknown_words=unknown, heard=heard,
+                               answer=answer)
         self.history.append(out)
         return out
 

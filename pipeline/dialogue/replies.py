@@ -242,6 +242,9 @@ class ReplyTemplates:
                                  "on the table.")
     unknown_words: str = "I did not understand {words}."
     repeat: str = "Sorry, I did not catch that. Could you say it again?"
+    check: str = "Do you want the {name}?"
+    declined: str = "Ok. Which object do you want?"
+    which: str = "Which one do you want?"
 
     def render(self, which: str, **values: str) -> str:
         text: str = getattr(self, which).format(**values)

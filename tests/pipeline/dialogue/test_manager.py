@@ -13,6 +13,7 @@ from pipeline.dialogue import (
     RobotAct,
     combine_queries,
     step,
+    yes_no,
 )
 from pipeline.grounding import Grounder
 from pipeline.kb import KBObject, KnowledgeBase, Relation
@@ -226,3 +227,42 @@ def test_low_asr_confidence_asks_to_repeat(parser, table1_kb) -> None:
     assert r.text == "Sorry, I did not catch that. Could you say it again?"
     assert m.state.candidates == {3, 8}
     assert m.turn("The food is below a box", confidence=0.89).goal == FetchGoal(3)
+
+
+def test_partly_understood_single_candidate_is_checked_first(manager) -> None:
+    r = manager.turn("give me the drink that is not a box behind the qwerty snack")
+    assert r.not_understood and r.goal is None
+    if len(r.candidates) == 1:
+        assert r.act is RobotAct.CHECK and r.text.endswith(
+            f"Do you want the {manager.kb.object(min(r.candidates)).name}?")
+    r = manager.turn("I want the zorg drink to the right of a food")
+    assert r.act is RobotAct.CHECK and r.candidates == {4} and r.goal is None
+    assert r.text == 'I did not understand the word "zorg". Do you want the acid milk?'
+    r = manager.turn("yes please")
+    assert r.act is RobotAct.CONFIRM and r.goal == FetchGoal(4)
+
+
+def test_yes_after_a_single_answer_confirms_and_no_drops_it(manager) -> None:
+    manager.turn("which drink is on the right of a food?")
+    assert manager.turn("yes").goal == FetchGoal(4)
+    manager.turn("which drink is on the right of a food?")
+    r = manager.turn("no, not that one")
+    assert r.goal is None and r.text == "Ok. Which object do you want?"
+    assert manager.state.candidates is None
+
+
+def test_yes_with_several_candidates_asks_again(manager) -> None:
+    manager.turn("I want food")
+    r = manager.turn("ok")
+    assert r.act is RobotAct.ASK and r.candidates == {3, 8} and r.goal is None
+    assert r.text.startswith("Ok, there are two kinds of food")
+
+
+@pytest.mark.parametrize(("text", "answer"), [
+    ("yes", "yes"), ("Yes, please.", "yes"), ("ok", "yes"), ("yes I do", "yes"),
+    ("no", "no"), ("nope", "no"), ("No, not that one", "no"), ("no thanks", "no"),
+    ("I want food", None), ("yes the food below a box", None), ("", None), ("it", None),
+    ("not the porridge", None),
+])
+def test_yes_no(text: str, answer) -> None:
+    assert yes_no(text) == answer
