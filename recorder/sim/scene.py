@@ -312,7 +312,14 @@ class ObjectSpec:
             raise SceneError("name must be a non-empty string")
         if not all(isinstance(c, str) and c for c in self.categories):
             raise SceneError(f"categories must be non-empty strings, got {self.categories!r}")
+        # Lists from code or files become tuples, so that equal specs compare equal.
         object.__setattr__(self, "categories", tuple(self.categories))
+        for name, n in (("size", 3), ("position", 2)):
+            _finite(getattr(self, name), n, name)
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        object.__setattr__(self, "yaw", float(self.yaw))
+        object.__setattr__(self, "colors", tuple(
+            tuple(c) if isinstance(c, list | tuple) else c for c in self.colors))
         try:
             object.__setattr__(self, "shape", Shape(self.shape))
         except ValueError as err:
@@ -684,6 +691,20 @@ class SceneSpec:
     def with_objects(self, objects: Iterable[ObjectSpec]) -> SceneSpec:
         """The same scene with other objects (validated), e.g. after a robot moved one."""
         return replace(self, objects=tuple(objects))
+
+    def with_object(self, obj: ObjectSpec) -> SceneSpec:
+        """The scene with ``obj`` replacing the object of the same id (or added last)."""
+        if obj.id not in self.ids:
+            return self.with_objects((*self.objects, obj))
+        return self.with_objects(obj if o.id == obj.id else o for o in self.objects)
+
+    def without_objects(self, ids: Iterable[int]) -> SceneSpec:
+        """The scene without the objects ``ids`` (e.g. one in the robot's gripper)."""
+        drop = set(ids)
+        missing = drop - set(self.ids)
+        if missing:
+            raise SceneError(f"scene {self.name!r} has no object with id {min(missing)}")
+        return self.with_objects(o for o in self.objects if o.id not in drop)
 
     def resolved_objects(self) -> tuple[ResolvedObject, ...]:
         """Every object's full pose, in the order of :attr:`objects`.
@@ -1268,10 +1289,19 @@ def load_scene(source: str | Path,
             raise SceneError(f"no scene file {source!r} and no built-in scene of that name "
                              f"(built-in: {', '.join(builtin_scene_names()) or 'none'})")
         text, origin = _read(path), str(path)
-    try:
-        data = yaml.load(text, Loader=_loader())  # a SafeLoader subclass
-    except yaml.YAMLError as err:
-        raise SceneError(f"{origin}: not valid YAML/JSON: {err}") from err
+    data: Any = None
+    if text.lstrip().startswith("{"):  # JSON (YAML 1.1 readers reject some JSON strings)
+        import json
+
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError:
+            data = None  # a YAML flow mapping, perhaps
+    if data is None:
+        try:
+            data = yaml.load(text, Loader=_loader())  # a SafeLoader subclass
+        except yaml.YAMLError as err:
+            raise SceneError(f"{origin}: not valid YAML/JSON: {err}") from err
     if not isinstance(data, Mapping):
         raise SceneError(f"{origin}: a scene must be a mapping with at least 'objects'")
     try:

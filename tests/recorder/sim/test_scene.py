@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recorder.errors import RecorderError
 from recorder.sim.objects import CATALOGUE, PAPER_OBJECTS, Shape
@@ -326,3 +328,39 @@ def test_the_documented_example_loads() -> None:
     assert scene.object(4).dark and math.isclose(scene.object(3).yaw, math.radians(10))
     assert scene.sensors.camera_1394.pose != load_scene(MINIMAL).sensors.camera_1394.pose
     assert load_scene(dump_scene(scene)) == scene
+
+
+def test_editing_helpers(table1: SceneSpec) -> None:
+    water = table1.object(6)
+    moved = table1.with_object(replace(water, position=(0.62, 0.35)))
+    assert moved.object(6).position == (0.62, 0.35) and moved.ids == table1.ids
+    held = table1.without_objects([2])  # ice tea lifted off the porridge
+    assert 2 not in held.ids and len(held.objects) == 7
+    with pytest.raises(SceneError, match=r"\.on: there is no object with id 3"):
+        table1.without_objects([3])  # the ice tea would float
+    with pytest.raises(SceneError, match="no object with id 42"):
+        table1.without_objects([42])
+    extra = table1.with_object(ObjectSpec.from_model("coke", 9, (0.75, -0.4)))
+    assert extra.ids[-1] == 9
+
+
+def test_lists_in_code_compare_equal_to_tuples() -> None:
+    a = ObjectSpec(1, "x", ["a"], "box", [0.1, 0.1, 0.1], [0.7, 0.0],  # type: ignore[arg-type]
+                   colors=[[1, 2, 3]])  # type: ignore[list-item]
+    b = ObjectSpec(1, "x", ("a",), Shape.BOX, (0.1, 0.1, 0.1), (0.7, 0.0), colors=((1, 2, 3),))
+    assert a == b and hash(a) == hash(b)
+
+
+_text = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=30).filter(
+    lambda t: t.strip() != "")
+
+
+@settings(max_examples=40, deadline=None)
+@given(name=_text, obj_name=_text, line=_text, seed=st.integers(0, 2**63 - 1),
+       conf=st.floats(0, 1), t=st.floats(0, 1e4), x=st.floats(0.55, 1.05), y=st.floats(-0.45, 0.45))
+def test_round_trip_property(name: str, obj_name: str, line: str, seed: int, conf: float,
+                             t: float, x: float, y: float) -> None:
+    scene = SceneSpec(name, (ObjectSpec.from_model("coke", 1, (x, y), name=obj_name),),
+                      seed=seed, dialogue=(DialogueLine(t, Speaker.USER, line, conf),))
+    for fmt in ("yaml", "json"):
+        assert load_scene(dump_scene(scene, fmt)) == scene
