@@ -137,8 +137,13 @@ def _cv2() -> Any:
     return cv2
 
 
-def _encode_png(array: np.ndarray, level: int) -> bytes:
-    ok, buf = _cv2().imencode(".png", array, [_cv2().IMWRITE_PNG_COMPRESSION, level])
+def _encode_png(array: np.ndarray, level: int, *, label_image: bool = False) -> bytes:
+    cv2 = _cv2()
+    params = [cv2.IMWRITE_PNG_COMPRESSION, level]
+    if label_image:  # large constant regions: run-length coding, no prediction filter (3x faster)
+        params += [cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
+                   cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE]
+    ok, buf = cv2.imencode(".png", array, params)
     if not ok:
         raise LogFormatError(f"PNG encoding failed for an array of shape {array.shape}")
     return bytes(buf)
@@ -289,7 +294,7 @@ class _GroundTruthEncoder:
         mask = np.ascontiguousarray(sample.instance_mask, dtype=np.uint16)
         msg: Any = ground_truth_pb2.SimGroundTruth(
             timestamp=to_timestamp(sample.capture_ns), frame_id=sample.frame_id,
-            instance_mask_png=_encode_png(mask, options.png_level),
+            instance_mask_png=_encode_png(mask, options.png_level, label_image=True),
             mask_width=mask.shape[1], mask_height=mask.shape[0])
         for o in sample.objects:
             obj = msg.objects.add(id=o.id, name=o.name, categories=list(o.categories),

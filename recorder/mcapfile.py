@@ -6,13 +6,18 @@ package's record types, also closes a chunk when its messages span ``chunk_durat
 of log time, writes schemas, channels and metadata to the data section as soon as they
 are registered, and flushes the stream to the OS after every chunk: a killed process
 leaves a file whose every complete chunk can be restored (:mod:`recorder.recover`).
-The file it finishes has the full summary (schemas, channels, statistics, chunk and
-metadata indexes, summary offsets) that indexed readers expect.
+With ``background=True`` compression, checksums and writing run on a second thread
+(zstd, lz4, zlib and file writes release the GIL), so encoding the next chunk overlaps
+compressing the last one. The file it finishes has the full summary (schemas, channels,
+statistics, chunk and metadata indexes, summary offsets) that indexed readers expect.
 """
 
 from __future__ import annotations
 
+import contextlib
+import queue
 import struct
+import threading
 import zlib
 from collections.abc import Mapping
 from enum import StrEnum
@@ -78,10 +83,14 @@ class ChunkedMcapWriter:
 
     def __init__(self, stream: IO[bytes], *, compression: Compression = Compression.ZSTD,
                  chunk_size: int = 4 * 1024 * 1024, chunk_duration_ns: int = 1_000_000_000,
-                 zstd_level: int = 3, profile: str = "", library: str = "kejia") -> None:
+                 zstd_level: int = 3, profile: str = "", library: str = "kejia",
+                 background: bool = False, pending_chunks: int = 2) -> None:
         if chunk_size <= 0 or chunk_duration_ns <= 0:
             raise RecorderError("chunk size and chunk duration must be positive")
         self._stream = stream
+        self._error: BaseException | None = None
+        self._ops: queue.Queue[tuple[Any, ...]] | None = None
+        self._worker: threading.Thread | None = None
         self._compression = Compression(compression)
         self._compress = _compressor(self._compression, zstd_level)
         self._chunk_size = chunk_size
@@ -101,16 +110,20 @@ class ChunkedMcapWriter:
         self._chunk_start: int | None = None
         self._chunk_end = 0
         self._finished = False
-        self._write(MAGIC)
         builder = RecordBuilder()
         Header(profile=profile, library=library).write(builder)
-        self._write(builder.end())
-        self._stream.flush()
+        self._apply(("bytes", MAGIC + builder.end(), True))  # fails here on a full disk
+        if background:
+            self._ops = queue.Queue(maxsize=max(1, pending_chunks))
+            self._worker = threading.Thread(target=self._io_loop, name="kejia-mcap-io",
+                                            daemon=True)
+            self._worker.start()
 
     # ------------------------------------------------------------------ properties
     @property
     def bytes_written(self) -> int:
-        """Bytes handed to the stream so far (the open chunk not included)."""
+        """Bytes handed to the stream so far (the open chunk and the chunks still being
+        compressed in the background not included)."""
         return self._offset
 
     @property
@@ -146,11 +159,7 @@ class ChunkedMcapWriter:
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         builder = RecordBuilder()
         Metadata(name=name, metadata=dict(data)).write(builder)
-        raw = builder.end()
-        self._metadata_indexes.append(MetadataIndex(offset=self._offset, length=len(raw),
-                                                    name=name))
-        self._write(raw)
-        self._stream.flush()
+        self._submit(("metadata", name, builder.end()))
 
     def add_message(self, channel_id: int, log_time: int, publish_time: int, sequence: int,
                     data: bytes) -> None:
@@ -175,40 +184,110 @@ class ChunkedMcapWriter:
             self.close_chunk()
 
     def close_chunk(self) -> None:
-        """Compress and write the open chunk and its message indexes, then flush."""
+        """Hand the open chunk to compression and writing (then flushed to the OS)."""
         if self._chunk_start is None:
             return
-        raw = self._chunk.end()
+        self._submit(("chunk", self._chunk.end(), self._chunk_start, self._chunk_end,
+                      self._chunk_indices))
+        self._chunk_indices = {}
+        self._chunk_start = None
+        self._chunk_end = 0
+
+    def _write_chunk(self, raw: bytes, start: int, end: int,
+                     indices: dict[int, list[tuple[int, int]]]) -> None:
         compressed = self._compress(raw) if self._compress is not None else raw
         chunk = Chunk(compression=self._compression.mcap_name, data=compressed,
-                      message_start_time=self._chunk_start, message_end_time=self._chunk_end,
+                      message_start_time=start, message_end_time=end,
                       uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
         builder = RecordBuilder()
         chunk.write(builder)
         chunk_start_offset = self._offset
         chunk_length = builder.count
         offsets: dict[int, int] = {}
-        for channel_id in sorted(self._chunk_indices):
+        for channel_id in sorted(indices):
             offsets[channel_id] = chunk_start_offset + builder.count
-            MessageIndex(channel_id=channel_id,
-                         records=self._chunk_indices[channel_id]).write(builder)
+            MessageIndex(channel_id=channel_id, records=indices[channel_id]).write(builder)
         self._chunk_indexes.append(ChunkIndex(
-            message_start_time=self._chunk_start, message_end_time=self._chunk_end,
+            message_start_time=start, message_end_time=end,
             chunk_start_offset=chunk_start_offset, chunk_length=chunk_length,
             message_index_offsets=offsets, message_index_length=builder.count - chunk_length,
             compression=chunk.compression, compressed_size=len(compressed),
             uncompressed_size=len(raw)))
         self._write(builder.end())
         self._stream.flush()
-        self._chunk_indices = {}
-        self._chunk_start = None
-        self._chunk_end = 0
+
+    # ------------------------------------------------------------------ I/O operations
+    def _apply(self, op: tuple[Any, ...]) -> None:
+        kind = op[0]
+        if kind == "bytes":
+            self._write(op[1])
+            if op[2]:
+                self._stream.flush()
+        elif kind == "metadata":
+            _kind, name, raw = op
+            self._metadata_indexes.append(MetadataIndex(offset=self._offset, length=len(raw),
+                                                        name=name))
+            self._write(raw)
+            self._stream.flush()
+        elif kind == "chunk":
+            self._write_chunk(*op[1:])
+
+    def _submit(self, op: tuple[Any, ...]) -> None:
+        if self._error is not None:
+            raise self._error
+        if self._ops is None:
+            self._apply(op)
+            return
+        while True:
+            try:
+                self._ops.put(op, timeout=0.1)
+                return
+            except queue.Full:
+                if self._error is not None:
+                    raise self._error from None
+
+    def _io_loop(self) -> None:
+        assert self._ops is not None
+        while True:
+            op = self._ops.get()
+            if op[0] == "stop":
+                return
+            if self._error is not None:
+                continue  # drain after a failure
+            try:
+                self._apply(op)
+            except BaseException as err:  # re-raised on the writer's thread
+                self._error = err
+
+    def _drain(self) -> None:
+        """Wait for the background operations; re-raise their error."""
+        if self._worker is not None and self._ops is not None:
+            self._ops.put(("stop",))
+            self._worker.join()
+            self._worker = None
+        if self._error is not None:
+            raise self._error
+
+    def abort(self) -> None:
+        """Stop the background thread without finishing the file (after an error)."""
+        if self._worker is not None and self._ops is not None:
+            self._error = self._error or RecorderError("aborted")
+            while True:
+                try:
+                    self._ops.put(("stop",), timeout=0.1)
+                    break
+                except queue.Full:
+                    with contextlib.suppress(queue.Empty):
+                        self._ops.get_nowait()
+            self._worker.join()
+            self._worker = None
 
     def finish(self) -> None:
         """Close the open chunk and write the summary, footer and closing magic."""
         if self._finished:
             return
         self.close_chunk()
+        self._drain()
         builder = RecordBuilder()
         DataEnd(data_section_crc=0).write(builder)
         self._write(builder.end())
@@ -255,7 +334,7 @@ class ChunkedMcapWriter:
     def _write_record(self, record: Any) -> None:
         builder = RecordBuilder()
         record.write(builder)
-        self._write(builder.end())
+        self._submit(("bytes", builder.end(), False))
 
     def _write(self, data: bytes) -> None:
         self._stream.write(data)

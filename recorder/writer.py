@@ -124,7 +124,8 @@ class RecorderOptions:
     ``split_duration_s`` start a new file ``NAME_000.mcap``, ``NAME_001.mcap``, ...
     ``topics`` restricts the recording to those topics (others are skipped and counted
     in ``skipped``); ``mirrors`` lists the mirror topics to write (e.g. ``/dialogue/log``).
-    ``queue_messages`` and ``queue_bytes`` bound the queue between producer and writer.
+    ``queue_messages`` and ``queue_bytes`` bound the queue between producer and writer;
+    ``background_io`` compresses and writes chunks on a second thread.
     """
 
     compression: Compression = Compression.ZSTD
@@ -138,6 +139,7 @@ class RecorderOptions:
     mirrors: frozenset[str] = frozenset({DIALOGUE_LOG})
     queue_messages: int = 512
     queue_bytes: int = 512 * 1024 * 1024
+    background_io: bool = True
     backpressure: Literal["drop", "block"] = "drop"
     clock: LogClock = field(default_factory=SystemClock)
     topic_table: Mapping[str, TopicSpec] = field(default_factory=lambda: TOPICS)
@@ -506,7 +508,7 @@ class Recorder:
             self._mcap = ChunkedMcapWriter(
                 stream, compression=opts.compression, chunk_size=opts.chunk_size,
                 chunk_duration_ns=int(opts.chunk_duration_s * 1e9), zstd_level=opts.zstd_level,
-                library=_software_version())
+                library=_software_version(), background=opts.background_io)
             self._channels = {}
             self._schema_ids = {}
             self._file_written = {}
@@ -567,6 +569,7 @@ class Recorder:
         """After a write error: keep what reached the disk; close without a footer."""
         mcap, stream = self._mcap, self._file
         if mcap is not None:
+            mcap.abort()
             self._bytes_done += mcap.bytes_written
             self._chunks_done += mcap.chunk_count
         for topic, n in self._file_written.items():

@@ -1,0 +1,211 @@
+"""Recorder benchmark: the full KeJia sensor set at real-time pace, and raw throughput.
+
+    .venv/bin/python benchmarks/record.py                 # 60 s, simulated KeJia (table1)
+    .venv/bin/python benchmarks/record.py --duration 20 --json out.json
+
+1. Pre-render ``--distinct`` seconds of the full sensor set from the simulated KeJia
+   (Kinect RGB + registered depth + ground truth at 30 Hz, the 1394 camera at 15 Hz, the
+   laser at 40 Hz, calibrations, tf, dialogue) and cycle those frames, re-stamped, to
+   fill ``--duration`` seconds (memory stays bounded; the encoder sees real frames).
+2. Record them at real-time pace with zstd through :func:`recorder.record.record` (the
+   same path as ``kejia record``): report drops (goal: zero) and how far the writer lags.
+3. Throughput: the bare ``mcap`` Writer (``mcap.writer.Writer``, zstd) encoding and
+   writing the same messages in this process, against the :class:`Recorder` writing them
+   as fast as it can (``backpressure="block"``, so nothing is dropped): the ratio of the
+   two throughputs (goal: at least 0.9).
+
+Falls back to the synthetic test source (``--source synthetic``) when the simulator is
+not available. Output files go to a temporary directory and are deleted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from recorder import logformat  # noqa: E402
+from recorder.record import record  # noqa: E402
+from recorder.samples import Sample  # noqa: E402
+from recorder.writer import FixedLatency, Recorder, RecorderOptions  # noqa: E402
+
+
+class CycledSource:
+    """``block`` (pre-rendered samples over ``period_ns``) repeated, re-stamped."""
+
+    def __init__(self, block: list[tuple[str, Sample]], period_ns: int,
+                 metadata: Mapping[str, str]) -> None:
+        self.block = block
+        self.period_ns = period_ns
+        self.metadata = dict(metadata)
+        self.start = min(s.capture_ns for _t, s in block)
+
+    def samples(self, duration_s: float) -> Iterator[tuple[str, Sample]]:
+        end = self.start + int(duration_s * 1e9)
+        k = 0
+        while True:
+            shift = k * self.period_ns
+            for topic, sample in self.block:
+                ns = sample.capture_ns + shift
+                if ns >= end:
+                    return
+                yield topic, replace(sample, capture_ns=ns)  # type: ignore[type-var]
+            k += 1
+
+
+def prerender(source_name: str, scene: str, seed: int, distinct_s: float
+              ) -> tuple[list[tuple[str, Sample]], Mapping[str, str], float]:
+    t0 = time.perf_counter()
+    if source_name == "sim":
+        from recorder.sources import open_source
+
+        source: Any = open_source("sim", scene=scene, seed=seed)
+    else:
+        from tests.recorder.synthetic import SyntheticSource
+
+        source = SyntheticSource(seed=seed)
+    block = list(source.samples(distinct_s))
+    return block, source.metadata, time.perf_counter() - t0
+
+
+def bare_mcap(samples: list[tuple[str, Sample]], path: Path, options: RecorderOptions
+              ) -> float:
+    """Seconds the bare mcap Writer takes to encode and write ``samples`` (zstd)."""
+    from mcap.well_known import MessageEncoding
+    from mcap.writer import CompressionType, Writer
+    from mcap_protobuf.schema import build_file_descriptor_set
+
+    start = time.perf_counter()
+    with open(path, "wb") as f:
+        writer = Writer(f, chunk_size=options.chunk_size, compression=CompressionType.ZSTD)
+        writer.start(profile="", library="bare")
+        channels: dict[str, int] = {}
+        schemas: dict[str, int] = {}
+        seq: dict[str, int] = {}
+        for topic, sample in samples:
+            msgs = [(topic, logformat.encode(sample, options.codecs))]
+            msgs += logformat.mirrors(sample, options.mirrors, options.codecs)
+            for t, msg in msgs:
+                cid = channels.get(t)
+                if cid is None:
+                    name = msg.DESCRIPTOR.full_name
+                    if name not in schemas:
+                        schemas[name] = writer.register_schema(
+                            name, "protobuf",
+                            build_file_descriptor_set(type(msg)).SerializeToString())
+                    cid = channels[t] = writer.register_channel(t, MessageEncoding.Protobuf,
+                                                                schemas[name])
+                n = seq.get(t, 0)
+                seq[t] = n + 1
+                ns = sample.capture_ns
+                writer.add_message(cid, ns + 1_000_000, msg.SerializeToString(), ns, n)
+        writer.finish()
+    return time.perf_counter() - start
+
+
+def kejia_recorder(samples: list[tuple[str, Sample]], path: Path, options: RecorderOptions
+                   ) -> tuple[float, Any]:
+    start = time.perf_counter()
+    with Recorder(path, options=replace(options, backpressure="block")) as rec:
+        for topic, sample in samples:
+            rec.write(topic, sample)
+    return time.perf_counter() - start, rec.stats
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--distinct", type=float, default=1.0,
+                        help="seconds of distinct pre-rendered frames to cycle")
+    parser.add_argument("--source", choices=("sim", "synthetic"), default="sim")
+    parser.add_argument("--scene", default="table1")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--zstd-level", type=int, default=1)
+    parser.add_argument("--throughput-s", type=float, default=20.0,
+                        help="seconds of data for the throughput comparison")
+    parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument("--json", type=Path, help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+
+    source = args.source
+    if source == "sim":
+        try:
+            from recorder.sources import open_source
+
+            open_source("sim", scene=args.scene, seed=args.seed)
+        except Exception as err:  # not there yet: say so, use the synthetic frames
+            print(f"simulator unavailable ({err}); using the synthetic source", file=sys.stderr)
+            source = "synthetic"
+    block, metadata, render_s = prerender(source, args.scene, args.seed, args.distinct)
+    first = min(s.capture_ns for _t, s in block)
+    period_ns = int(round(args.distinct * 1e9))
+    counts: dict[str, int] = {}
+    for topic, _s in block:
+        counts[topic] = counts.get(topic, 0) + 1
+    print(f"source {source}: pre-rendered {len(block)} samples ({args.distinct:g} s) in "
+          f"{render_s:.1f} s: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
+    options = RecorderOptions(zstd_level=args.zstd_level, clock=FixedLatency())
+    figures: dict[str, Any] = {"source": source, "scene": args.scene,
+                               "duration_s": args.duration, "distinct_s": args.distinct,
+                               "zstd_level": args.zstd_level,
+                               "samples_per_block": len(block)}
+    with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
+        tmpdir = Path(tmp)
+        cycled = CycledSource(block, period_ns, metadata)
+        if not args.skip_realtime:
+            t0 = time.perf_counter()
+            last_progress: list[Any] = []
+            stats = record(cycled, tmpdir / "realtime.mcap", args.duration, options,
+                           realtime=True, progress=last_progress.append)
+            wall = time.perf_counter() - t0
+            raw = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in block)
+            figures.update({
+                "realtime_wall_s": wall, "realtime_overrun_s": wall - args.duration,
+                "dropped": stats.total_dropped, "dropped_per_topic": dict(stats.dropped),
+                "messages": stats.total_written, "file_bytes": stats.bytes_written,
+                "raw_MB_per_s": raw / args.distinct / 1e6,
+                "compression_ratio": raw * args.duration / args.distinct / stats.bytes_written,
+            })
+            print(f"real time: {args.duration:g} s recorded in {wall:.2f} s wall, "
+                  f"{stats.total_written} messages, {stats.total_dropped} dropped, "
+                  f"{stats.bytes_written / 1e6:.0f} MB (raw {figures['raw_MB_per_s']:.1f} MB/s,"
+                  f" x{figures['compression_ratio']:.2f} compression)")
+        samples = list(cycled.samples(args.throughput_s))
+        payload = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in block)
+        payload_total = payload * args.throughput_s / args.distinct
+        bare_s = bare_mcap(samples, tmpdir / "bare.mcap", options)
+        ours_s, ours_stats = kejia_recorder(samples, tmpdir / "ours.mcap", options)
+        bare3_s = bare_s
+        ours3_s, _ = kejia_recorder(samples, tmpdir / "ours3.mcap",
+                                    replace(options, zstd_level=3))
+        figures.update({
+            "throughput_data_s": args.throughput_s,
+            "bare_mcap_s": bare_s, "recorder_s": ours_s, "recorder_level3_s": ours3_s,
+            "bare_MB_per_s": payload_total / bare_s / 1e6,
+            "recorder_MB_per_s": payload_total / ours_s / 1e6,
+            "throughput_ratio": bare_s / ours_s,
+            "throughput_ratio_same_level": bare3_s / ours3_s,
+            "bare_file_bytes": (tmpdir / "bare.mcap").stat().st_size,
+            "recorder_file_bytes": ours_stats.bytes_written,
+        })
+        print(f"throughput ({args.throughput_s:g} s of data, {payload_total / 1e6:.0f} MB): "
+              f"bare mcap Writer (zstd 3) {figures['bare_MB_per_s']:.0f} MB/s, "
+              f"Recorder (zstd {args.zstd_level}) {figures['recorder_MB_per_s']:.0f} MB/s: "
+              f"ratio {figures['throughput_ratio']:.2f}; at the same zstd level 3: "
+              f"{figures['throughput_ratio_same_level']:.2f}")
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
