@@ -49,3 +49,4 @@ __all__ = [
     "find_model",
     "load_scene",
 ]
+from recorder.sim import source as _source  # noqa: F401  (registers the "sim" source)

@@ -40,6 +40,7 @@ __all__ = [
     "Renderer",
     "lighting_from_spec",
     "linear_to_srgb",
+    "mean_reflectance",
     "object_primitives",
     "room_primitives",
     "scene_primitives",
@@ -545,6 +546,8 @@ class Renderer:
                      distance=dist, view=-unit)
 
     def _subset(self, h: _Hits, idx: np.ndarray) -> _Hits:
+        if len(idx) == len(h.t):  # every ray hit (a closed room): nothing to select
+            return h
         return _Hits(h.t[idx], h.hit[idx], h.tri[idx], h.bary[idx], h.points[idx],
                      h.normals[idx], h.cos[idx], h.distance[idx], h.view[idx])
 
@@ -570,7 +573,10 @@ class Renderer:
         frac = lod - l0
         base = np.take(a.level_base, mat)
         col = self._bilinear(uv, mat, base + l0.astype(np.int64))
-        blend = np.flatnonzero(frac > 1e-3)
+        # blend two levels only where the level of detail is well between them (a cheap
+        # trilinear filter: within 0.2 of a level, that level alone is sampled)
+        frac = np.clip((frac - 0.2) / 0.6, 0, 1)
+        blend = np.flatnonzero(frac > 0)
         if len(blend):
             fb = frac[blend, None]
             upper = self._bilinear(uv[blend], mat[blend], base[blend]
@@ -604,16 +610,19 @@ class Renderer:
         bot = np.take(t, i10, axis=0) * (1 - fx) + np.take(t, i10 + 1, axis=0) * fx
         return top * (1 - fy) + bot * fy
 
-    def _shade(self, h: _Hits, pixel_angle: float) -> np.ndarray:
-        """Linear RGB of every ray (the background colour where nothing is hit)."""
+    def _shade(self, h: _Hits, pixel_angle: float) -> tuple[np.ndarray, np.ndarray]:
+        """Linear RGB of every ray (the background colour where nothing is hit) and the
+        albedo (linear RGB, 0 where nothing is hit)."""
         lt = self.lighting
         bg = srgb_to_linear(np.asarray(lt.background, np.float32) / 255.0)
         out = np.broadcast_to(bg, (len(h.t), 3)).copy()
+        albedo_all = np.zeros((len(h.t), 3), np.float32)
         idx = np.flatnonzero(h.hit)
         if len(idx) == 0:
-            return out
+            return out, albedo_all
         sub = self._subset(h, idx)
         albedo, mat = self._albedo(sub, pixel_angle)
+        albedo_all[idx] = albedo
         n = sub.normals
         p = sub.points
         view = sub.view
@@ -657,10 +666,12 @@ class Renderer:
                 spec = ks[shiny] * ndh ** self._atlas.shininess[mat[shiny]] * power[shiny]
                 highlight[shiny] += np.where(lit[shiny], spec, 0)[:, None] * tint
         out[idx] = (albedo * irradiance + highlight) * np.float32(lt.exposure)
-        return out
+        return out, albedo_all
 
-    def _surface(self, h: _Hits, pixel_angle: float) -> tuple[np.ndarray, np.ndarray]:
-        """Per ray: near-infrared reflectance and specular reflectance (0 where no hit)."""
+    def _surface(self, h: _Hits, pixel_angle: float, albedo: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Per ray: near-infrared reflectance and specular reflectance (0 where no hit);
+        ``albedo`` (per ray, from :meth:`_shade`) saves sampling the textures again."""
         ir = np.zeros(len(h.t), np.float32)
         spec = np.zeros(len(h.t), np.float32)
         idx = np.flatnonzero(h.hit)
@@ -670,9 +681,11 @@ class Renderer:
             fixed = self._atlas.ir[mat]
             ir[idx] = fixed
             free = np.flatnonzero(np.isnan(fixed))
-            if len(free):
-                albedo, _ = self._albedo(self._subset(sub, free), pixel_angle)
-                ir[idx[free]] = _luma(albedo)
+            if len(free) and albedo is not None:
+                ir[idx[free]] = _luma(albedo[idx[free]])
+            elif len(free):
+                sampled, _ = self._albedo(self._subset(sub, free), pixel_angle)
+                ir[idx[free]] = _luma(sampled)
             spec[idx] = self._atlas.specular[mat]
         return ir, spec
 
@@ -688,13 +701,14 @@ class Renderer:
         hh, ww = camera.height, camera.width
         angle = 1.0 / math.sqrt(camera.fx * camera.fy)
         h = self._cast(origin, camera.ray_directions().reshape(-1, 3) @ rot.T)
-        ir, spec = self._surface(h, angle)
         if supersample == 1:
-            lin = self._shade(h, angle)
+            lin, albedo = self._shade(h, angle)
+            ir, spec = self._surface(h, angle, albedo)
         else:
+            ir, spec = self._surface(h, angle)
             cam_s = camera.scaled(supersample)
             hs = self._cast(origin, cam_s.ray_directions().reshape(-1, 3) @ rot.T)
-            lin = self._shade(hs, angle / supersample)
+            lin, _ = self._shade(hs, angle / supersample)
             lin = lin.reshape(hh, supersample, ww, supersample, 3).mean(axis=(1, 3))
         color = linear_to_srgb(lin.reshape(hh, ww, 3)) * np.float32(255.0)
         inst = np.where(h.hit, np.take(self._tri_inst, h.tri), 0).astype(np.uint16)
@@ -751,6 +765,12 @@ MATTE_REFLECTANCE = 0.04  # the slight gloss of printed cardboard and plastic
 DARK_IR_REFLECTANCE = 0.03  # near-infrared reflectance of "dark" objects (black plastic)
 
 
+def mean_reflectance(texture: np.ndarray) -> float:
+    """The mean relative luminance (linear) of an sRGB texture: a surface's reflectance."""
+    lin = srgb_to_linear(np.asarray(texture, np.float32) / 255.0)
+    return float(_luma(lin.reshape(-1, 3)).mean())
+
+
 def lighting_from_spec(spec: LightingSpec) -> Lighting:
     """The scene's directional light and ambient term."""
     return Lighting(ambient=spec.ambient,
@@ -771,15 +791,18 @@ def object_primitives(scene: SceneSpec) -> list[Primitive]:
         o: ObjectSpec = r.spec
         ks = SPECULAR_REFLECTANCE if o.specular else MATTE_REFLECTANCE
         shin = 60.0 if o.specular else 12.0
-        ir = DARK_IR_REFLECTANCE if o.dark else None
-        label = Material(object_texture(o), specular=ks, shininess=shin, ir_reflectance=ir)
+        texture = object_texture(o)
+        # near-infrared reflectance: printing inks are mostly transparent in the near
+        # infrared, so a label reflects about its average; "dark" objects absorb it
+        ir = DARK_IR_REFLECTANCE if o.dark else mean_reflectance(texture)
+        label = Material(texture, specular=ks, shininess=shin, ir_reflectance=ir)
         pose = Pose(tuple(r.position), tuple(r.rotation))  # type: ignore[arg-type]
         main = o.colors[0]
         if o.shape == "box":
             prim = Primitive("box", o.size, pose, (label,), o.id, o.name)
         elif o.shape == "can":  # printed side, bare metal top and bottom
             metal = Material.uniform((176, 176, 180), specular=0.6, shininess=50.0,
-                                     ir_reflectance=ir)
+                                     ir_reflectance=DARK_IR_REFLECTANCE if o.dark else 0.5)
             prim = Primitive("cylinder", o.size, pose, (label, metal), o.id, o.name)
         else:  # bottle: label on the body, tinted plastic shoulder and neck, a cap
             plastic = Material.uniform(_tint(o.colors[-1], 235, 0.5), specular=max(ks, 0.2),
@@ -794,11 +817,14 @@ def object_primitives(scene: SceneSpec) -> list[Primitive]:
 def room_primitives(scene: SceneSpec) -> list[Primitive]:
     """The table (top and four legs), the floor, the four walls and the ceiling."""
     t, room = scene.table, scene.room
-    wood = Material(_wood_texture(t.color), tile=0.5, specular=0.08, shininess=20.0)
-    leg_wood = Material(_wood_texture(_tint(t.color, 0, 0.25), seed=2), tile=0.5)
-    floor = Material(_tile_texture(room.floor_color), tile=1.0)
-    wall = Material(_paint_texture(room.wall_color), tile=1.0)
-    ceiling = Material(_paint_texture(_tint(room.wall_color, 255, 0.4), seed=5), tile=1.0)
+    def mat(texture: np.ndarray, **kw: float) -> Material:
+        return Material(texture, ir_reflectance=mean_reflectance(texture), **kw)
+
+    wood = mat(_wood_texture(t.color), tile=0.5, specular=0.08, shininess=20.0)
+    leg_wood = mat(_wood_texture(_tint(t.color, 0, 0.25), seed=2), tile=0.5)
+    floor = mat(_tile_texture(room.floor_color), tile=1.0)
+    wall = mat(_paint_texture(room.wall_color), tile=1.0)
+    ceiling = mat(_paint_texture(_tint(room.wall_color, 255, 0.4), seed=5), tile=1.0)
     cx, cy = t.center
     top_z = t.height - t.thickness / 2
     prims = [Primitive("box", (t.size[0], t.size[1], t.thickness), Pose((cx, cy, top_z)),
