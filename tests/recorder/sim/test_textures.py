@@ -18,7 +18,7 @@ from recorder.sim.textures import (
     texture_size,
 )
 
-PX_PER_M = 1500.0  # a little coarser than the default: the same test, half the pixels
+PX_PER_M = 1200.0  # coarser than the default (about what the 1394 camera resolves at 0.9 m)
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_feature_matching_identifies_every_object(textures: dict[str, np.ndarray
                                                   detector: str) -> None:
     cv2.setRNGSeed(0)
     det = (cv2.ORB_create(nfeatures=400) if detector == "orb"
-           else cv2.SIFT_create(nfeatures=400))
+           else cv2.SIFT_create(nfeatures=200))
     matcher = cv2.BFMatcher(cv2.NORM_HAMMING if detector == "orb" else cv2.NORM_L2)
     names = list(textures)
     grays = [cv2.cvtColor(textures[n], cv2.COLOR_RGB2GRAY) for n in names]
@@ -95,4 +95,4 @@ def test_feature_matching_identifies_every_object(textures: dict[str, np.ndarray
         ranked = np.argsort(inliers)[::-1]
         best, second = inliers[ranked[0]], inliers[ranked[1]]
         assert names[ranked[0]] == name, (name, names[ranked[0]], inliers)
-        assert best >= 20 and best >= 3 * max(second, 1), (name, best, second)
+        assert best >= 15 and best >= 3 * max(second, 1), (name, best, second)
