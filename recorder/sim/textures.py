@@ -85,7 +85,7 @@ def object_texture(obj: ObjectSpec | TextureSpec,
     if spec.shape is Shape.BOX:
         panel = (0, 0, w, h)
     else:
-        pw = min(w, max(int(0.45 * w), int(1.2 * h)))
+        pw = int(0.38 * w)  # about +-70 degrees around the front: what a camera reads
         panel = ((w - pw) // 2, 0, pw, h)
     _photo(img, palette, rng)
     _shapes(img, palette, rng, (0, 0, w, h), count=_shape_count(w, h, rng))
