@@ -139,8 +139,30 @@ def random_scene(seed: int, n_objects: int, *, name: str | None = None,
     rng = np.random.default_rng([seed, n_objects])
     models = _choose_models(cat, n_objects, p.unique, rng)
     tab = table or _auto_table(models, p)
-    room = _room_for(tab)
+    failure = ""
+    for attempt in range(_LAYOUT_ATTEMPTS):
+        layout = _layout(models, tab, p, rng)
+        if isinstance(layout, tuple):
+            placed, n_rows = layout
+            return SceneSpec(
+                name=name or f"random-{seed}-{n_objects}",
+                objects=tuple(pl.spec for pl in placed), seed=seed, start_ns=start_ns,
+                table=tab, room=_room_for(tab), dialogue=tuple(dialogue),
+                description=f"random_scene(seed={seed}, n_objects={n_objects}), "
+                            f"{n_rows} row(s)")
+        failure = layout
+        if table is None and attempt % 3 == 2:  # our table is too small: widen it
+            tab = replace(tab, size=(tab.size[0], round(tab.size[1] * 1.15, 6)))
+    raise SceneError(f"random_scene(seed={seed}): {failure}; use a larger table or fewer "
+                     "objects")
 
+
+_LAYOUT_ATTEMPTS = 12  # new draws three times per table size, then a wider table
+
+
+def _layout(models: Sequence[ObjectModel], tab: TableSpec, p: GeneratorParams,
+            rng: np.random.Generator) -> tuple[list[_Placed], int] | str:
+    """Place ``models`` on ``tab``: the placed objects and the row count, or why not."""
     (x0, x1), (y0, y1) = tab.x_range, tab.y_range
     depth = x1 - x0 - 2 * p.edge_margin
     max_rows = max(1, int(depth // max(p.min_row_spacing, 1e-6)))
@@ -162,16 +184,10 @@ def random_scene(seed: int, n_objects: int, *, name: str | None = None,
         if spec is None:
             spec = _try_table(model, oid, placed, row_x, spacing, p, rng, tab)
         if spec is None:
-            raise SceneError(
-                f"random_scene(seed={seed}): cannot fit object {oid} ({model.name}) on the "
-                f"{tab.size[0]:.2f} x {tab.size[1]:.2f} m table with {len(placed)} objects "
-                "already placed; use a larger table or fewer objects")
+            return (f"cannot fit object {oid} ({model.name}) on the {tab.size[0]:.2f} x "
+                    f"{tab.size[1]:.2f} m table with {len(placed)} objects already placed")
         placed.append(spec)
-    return SceneSpec(name=name or f"random-{seed}-{n_objects}",
-                     objects=tuple(pl.spec for pl in placed), seed=seed, start_ns=start_ns,
-                     table=tab, room=room, dialogue=tuple(dialogue),
-                     description=f"random_scene(seed={seed}, n_objects={n_objects}), "
-                                 f"{n_rows} row(s)")
+    return placed, n_rows
 
 
 def _choose_models(cat: list[ObjectModel], n: int, unique: bool,
@@ -262,7 +278,10 @@ def _try_table(model: ObjectModel, oid: int, placed: list[_Placed], row_x: list[
         if y is None:
             lengths = np.array([b - a for a, b in free]) + 1e-9
             a, b = free[int(rng.choice(len(free), p=lengths / lengths.sum()))]
-            y = float(rng.uniform(a, b))
+            # Often next to a neighbour (or the edge): rows fill up without leaving gaps
+            # too small for anything.
+            pick = rng.random()
+            y = a if pick < 0.25 else b if pick < 0.5 else float(rng.uniform(a, b))
         spec = replace(probe, position=(x, y))
         if not _fits_table(spec, tab, p.edge_margin / 2):
             continue

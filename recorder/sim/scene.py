@@ -1244,10 +1244,65 @@ def scene_to_dict(scene: SceneSpec) -> dict[str, Any]:
     }
 
 
-def dump_scene(scene: SceneSpec, fmt: str = "yaml") -> str:
+def _compact(scene: SceneSpec, full: dict[str, Any],
+             catalogue: Mapping[str, ObjectModel]) -> dict[str, Any]:
+    """``full`` without what the loader fills in: default values and catalogue fields."""
+    default = scene_to_dict(SceneSpec("default", ()))
+    out: dict[str, Any] = {"format": full["format"], "name": full["name"]}
+    if full["description"]:
+        out["description"] = full["description"]
+    out["seed"], out["start_ns"] = full["seed"], full["start_ns"]
+
+    def diff(have: dict[str, Any], base: dict[str, Any], pose: bool = False) -> dict[str, Any]:
+        d = {k: v for k, v in have.items() if base.get(k) != v}
+        if pose and ({"position", "rotation"} & d.keys()):  # a pose is written whole
+            d["position"], d["rotation"] = have["position"], have["rotation"]
+        return d
+
+    for key in ("table", "room", "lighting", "noise"):
+        d = diff(full[key], default[key])
+        if d:
+            out[key] = d
+    sensors = {}
+    for key in ("kinect", "camera_1394", "laser"):
+        d = diff(full["sensors"][key], default["sensors"][key], pose=True)
+        if d:
+            sensors[key] = d
+    if full["sensors"]["tf_rate_hz"] != default["sensors"]["tf_rate_hz"]:
+        sensors["tf_rate_hz"] = full["sensors"]["tf_rate_hz"]
+    if sensors:
+        out["sensors"] = sensors
+    objects = []
+    for o, entry in zip(scene.objects, full["objects"], strict=True):
+        model = catalogue.get(o.name)
+        if model is None:
+            objects.append(entry)
+            continue
+        ref = {"name": model.name, "categories": list(model.categories),
+               "shape": model.shape.value, "size": list(model.size), "yaw": 0.0, "on": None,
+               "colors": [list(c) for c in model.colors], "texture_seed": 0,
+               "dark": model.dark, "specular": model.specular}
+        short = {"id": o.id, "object": model.name, "position": entry["position"]}
+        short.update({k: v for k, v in entry.items()
+                      if k not in ("id", "name", "position") and ref.get(k) != v})
+        objects.append(short)
+    out["objects"] = objects
+    out["dialogue"] = [{k: v for k, v in d.items() if k != "confidence" or v != 1.0}
+                       for d in full["dialogue"]]
+    return out
+
+
+def dump_scene(scene: SceneSpec, fmt: str = "yaml", *, compact: bool = False,
+               catalogue: Mapping[str, ObjectModel] | None = None) -> str:
     """The scene's file form as YAML (default) or JSON text; :func:`load_scene` reads both
-    back to an equal :class:`SceneSpec`."""
+    back to an equal :class:`SceneSpec`.
+
+    ``compact`` leaves out default values and refers to catalogue objects by name
+    (``object: porridge``), the form to write by hand; otherwise every field is explicit.
+    """
     data = scene_to_dict(scene)
+    if compact:
+        data = _compact(scene, data, CATALOGUE if catalogue is None else catalogue)
     if fmt == "json":
         import json
 

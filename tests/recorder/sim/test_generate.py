@@ -31,6 +31,15 @@ def test_valid_and_deterministic(n: int) -> None:
             assert len({o.name for o in scene.objects}) == n  # no duplicates needed
 
 
+def test_many_seeds_fit_the_default_table() -> None:
+    for seed in range(60):
+        for n in (12, 20):
+            scene = random_scene(seed, n)
+            assert len(scene.objects) == n
+            if n <= 12:
+                assert scene.table == TableSpec()
+
+
 def test_seeds_give_different_scenes() -> None:
     scenes = {dump_scene(random_scene(seed, 8)) for seed in SEEDS}
     assert len(scenes) == len(SEEDS)

@@ -364,3 +364,21 @@ def test_round_trip_property(name: str, obj_name: str, line: str, seed: int, con
                       seed=seed, dialogue=(DialogueLine(t, Speaker.USER, line, conf),))
     for fmt in ("yaml", "json"):
         assert load_scene(dump_scene(scene, fmt)) == scene
+
+
+@pytest.mark.parametrize("fmt", ["yaml", "json"])
+def test_compact_dump_round_trips(table1: SceneSpec, fmt: str) -> None:
+    from recorder.sim.generate import random_scene
+
+    text = dump_scene(table1, fmt, compact=True)
+    assert load_scene(text) == table1
+    assert "object: porridge" in text or '"object": "porridge"' in text
+    assert "noise" not in text and "sensors" not in text  # all defaults
+    assert len(text) < len(dump_scene(table1, fmt)) / 3
+    edited = table1.with_object(replace(table1.object(6), name="still water", yaw=0.1))
+    edited = replace(edited, noise=replace(edited.noise, rgb_sigma=5.0),
+                     sensors=replace(edited.sensors, tf_rate_hz=2.0))
+    assert load_scene(dump_scene(edited, fmt, compact=True)) == edited
+    for seed in range(5):
+        scene = random_scene(seed, 12)
+        assert load_scene(dump_scene(scene, fmt, compact=True)) == scene
