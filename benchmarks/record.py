@@ -3,10 +3,11 @@
     .venv/bin/python benchmarks/record.py                 # 60 s, simulated KeJia (table1)
     .venv/bin/python benchmarks/record.py --duration 20 --json out.json
 
-1. Pre-render ``--distinct`` seconds of the full sensor set from the simulated KeJia
-   (Kinect RGB + registered depth + ground truth at 30 Hz, the 1394 camera at 15 Hz, the
-   laser at 40 Hz, calibrations, tf, dialogue) and cycle those frames, re-stamped, to
-   fill ``--duration`` seconds (memory stays bounded; the encoder sees real frames).
+1. Pre-render ``--frames`` distinct frames per sensor of the simulated KeJia (Kinect RGB
+   + registered depth + ground truth at 30 Hz, the 1394 camera at 15 Hz, the laser at
+   40 Hz; calibrations, tf and the scripted dialogue as they come) with
+   ``SimSource.prerender`` and cycle them, re-stamped, over ``--duration`` seconds
+   (memory stays bounded; the encoder sees real frames).
 2. Record them at real-time pace with zstd through :func:`recorder.record.record` (the
    same path as ``kejia record``): report drops (goal: zero) and how far the writer lags.
 3. Throughput: the bare ``mcap`` Writer (``mcap.writer.Writer``, zstd) encoding and
@@ -62,19 +63,22 @@ class CycledSource:
             k += 1
 
 
-def prerender(source_name: str, scene: str, seed: int, distinct_s: float
-              ) -> tuple[list[tuple[str, Sample]], Mapping[str, str], float]:
+def prepare(source_name: str, scene: str, seed: int, frames: int) -> tuple[Any, float]:
+    """A source replaying ``frames`` pre-rendered frames per sensor, and the render time."""
     t0 = time.perf_counter()
     if source_name == "sim":
         from recorder.sources import open_source
 
-        source: Any = open_source("sim", scene=scene, seed=seed)
+        sim: Any = open_source("sim", scene=scene, seed=seed)
+        source = sim.prerender(frames)
     else:
         from tests.recorder.synthetic import SyntheticSource
 
-        source = SyntheticSource(seed=seed)
-    block = list(source.samples(distinct_s))
-    return block, source.metadata, time.perf_counter() - t0
+        synthetic = SyntheticSource(seed=seed)
+        period_s = frames / synthetic.kinect_hz
+        block = list(synthetic.samples(period_s))
+        source = CycledSource(block, round(period_s * 1e9), synthetic.metadata)
+    return source, time.perf_counter() - t0
 
 
 def bare_mcap(samples: list[tuple[str, Sample]], path: Path, options: RecorderOptions
@@ -124,8 +128,8 @@ def kejia_recorder(samples: list[tuple[str, Sample]], path: Path, options: Recor
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0)
-    parser.add_argument("--distinct", type=float, default=1.0,
-                        help="seconds of distinct pre-rendered frames to cycle")
+    parser.add_argument("--frames", type=int, default=8,
+                        help="distinct pre-rendered frames per sensor, cycled")
     parser.add_argument("--source", choices=("sim", "synthetic"), default="sim")
     parser.add_argument("--scene", default="table1")
     parser.add_argument("--seed", type=int, default=0)
@@ -145,43 +149,40 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as err:  # not there yet: say so, use the synthetic frames
             print(f"simulator unavailable ({err}); using the synthetic source", file=sys.stderr)
             source = "synthetic"
-    block, metadata, render_s = prerender(source, args.scene, args.seed, args.distinct)
-    first = min(s.capture_ns for _t, s in block)
-    period_ns = int(round(args.distinct * 1e9))
+    cycled, render_s = prepare(source, args.scene, args.seed, args.frames)
+    one_second = list(cycled.samples(1.0))
     counts: dict[str, int] = {}
-    for topic, _s in block:
+    for topic, _s in one_second:
         counts[topic] = counts.get(topic, 0) + 1
-    print(f"source {source}: pre-rendered {len(block)} samples ({args.distinct:g} s) in "
-          f"{render_s:.1f} s: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
+    print(f"source {source}: pre-rendered {args.frames} frames per sensor in {render_s:.1f} s;"
+          " per second: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
     options = RecorderOptions(zstd_level=args.zstd_level, clock=FixedLatency())
     figures: dict[str, Any] = {"source": source, "scene": args.scene,
-                               "duration_s": args.duration, "distinct_s": args.distinct,
+                               "duration_s": args.duration, "frames": args.frames,
                                "zstd_level": args.zstd_level,
-                               "samples_per_block": len(block)}
+                               "samples_per_second": len(one_second)}
     with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
         tmpdir = Path(tmp)
-        cycled = CycledSource(block, period_ns, metadata)
         if not args.skip_realtime:
             t0 = time.perf_counter()
             last_progress: list[Any] = []
             stats = record(cycled, tmpdir / "realtime.mcap", args.duration, options,
                            realtime=True, progress=last_progress.append)
             wall = time.perf_counter() - t0
-            raw = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in block)
+            raw = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in one_second)
             figures.update({
                 "realtime_wall_s": wall, "realtime_overrun_s": wall - args.duration,
                 "dropped": stats.total_dropped, "dropped_per_topic": dict(stats.dropped),
                 "messages": stats.total_written, "file_bytes": stats.bytes_written,
-                "raw_MB_per_s": raw / args.distinct / 1e6,
-                "compression_ratio": raw * args.duration / args.distinct / stats.bytes_written,
+                "raw_MB_per_s": raw / 1e6,
+                "compression_ratio": raw * args.duration / stats.bytes_written,
             })
             print(f"real time: {args.duration:g} s recorded in {wall:.2f} s wall, "
                   f"{stats.total_written} messages, {stats.total_dropped} dropped, "
                   f"{stats.bytes_written / 1e6:.0f} MB (raw {figures['raw_MB_per_s']:.1f} MB/s,"
                   f" x{figures['compression_ratio']:.2f} compression)")
         samples = list(cycled.samples(args.throughput_s))
-        payload = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in block)
-        payload_total = payload * args.throughput_s / args.distinct
+        payload_total = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in samples)
         bare_s = bare_mcap(samples, tmpdir / "bare.mcap", options)
         ours_s, ours_stats = kejia_recorder(samples, tmpdir / "ours.mcap", options)
         bare3_s = bare_s

@@ -6,14 +6,17 @@ package's record types, also closes a chunk when its messages span ``chunk_durat
 of log time, writes schemas, channels and metadata to the data section as soon as they
 are registered, and flushes the stream to the OS after every chunk: a killed process
 leaves a file whose every complete chunk can be restored (:mod:`recorder.recover`).
-With ``background=True`` compression, checksums and writing run on a second thread
-(zstd, lz4, zlib and file writes release the GIL), so encoding the next chunk overlaps
-compressing the last one. The file it finishes has the full summary (schemas, channels,
-statistics, chunk and metadata indexes, summary offsets) that indexed readers expect.
+With ``background=True`` chunks are compressed and checksummed on a small thread pool
+and written in order by an I/O thread (zstd, lz4, zlib and file writes release the
+GIL), so encoding the next chunk overlaps compressing and writing the last ones; the
+bytes are the same as in the foreground. The file it finishes has the full summary
+(schemas, channels, statistics, chunk and metadata indexes, summary offsets) that
+indexed readers expect.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import queue
 import struct
@@ -27,7 +30,6 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Footer,
@@ -61,16 +63,30 @@ class Compression(StrEnum):
         return "" if self is Compression.NONE else self.value
 
 
-def _compressor(compression: Compression, zstd_level: int) -> Any:
-    if compression is Compression.ZSTD:
-        import zstandard
+class _Packer:
+    """Compresses chunk data and computes its CRC; safe to call from several threads
+    (one zstd context per thread). Each chunk is compressed on its own, so the output
+    does not depend on which thread compressed it."""
 
-        return zstandard.ZstdCompressor(level=zstd_level).compress
-    if compression is Compression.LZ4:
-        import lz4.frame
+    def __init__(self, compression: Compression, zstd_level: int) -> None:
+        self._compression = compression
+        self._level = zstd_level
+        self._local = threading.local()
 
-        return lz4.frame.compress
-    return None
+    def __call__(self, raw: bytes) -> tuple[bytes, int]:
+        crc = zlib.crc32(raw)
+        if self._compression is Compression.ZSTD:
+            ctx = getattr(self._local, "zstd", None)
+            if ctx is None:
+                import zstandard
+
+                ctx = self._local.zstd = zstandard.ZstdCompressor(level=self._level)
+            return ctx.compress(raw), crc
+        if self._compression is Compression.LZ4:
+            import lz4.frame
+
+            return lz4.frame.compress(raw), crc
+        return raw, crc
 
 
 class ChunkedMcapWriter:
@@ -84,7 +100,8 @@ class ChunkedMcapWriter:
     def __init__(self, stream: IO[bytes], *, compression: Compression = Compression.ZSTD,
                  chunk_size: int = 4 * 1024 * 1024, chunk_duration_ns: int = 1_000_000_000,
                  zstd_level: int = 3, profile: str = "", library: str = "kejia",
-                 background: bool = False, pending_chunks: int = 2) -> None:
+                 background: bool = False, compress_threads: int = 2,
+                 pending_chunks: int = 3) -> None:
         if chunk_size <= 0 or chunk_duration_ns <= 0:
             raise RecorderError("chunk size and chunk duration must be positive")
         self._stream = stream
@@ -92,7 +109,8 @@ class ChunkedMcapWriter:
         self._ops: queue.Queue[tuple[Any, ...]] | None = None
         self._worker: threading.Thread | None = None
         self._compression = Compression(compression)
-        self._compress = _compressor(self._compression, zstd_level)
+        self._pack = _Packer(self._compression, zstd_level)
+        self._pool: concurrent.futures.ThreadPoolExecutor | None = None
         self._chunk_size = chunk_size
         self._chunk_duration_ns = chunk_duration_ns
         self._offset = 0
@@ -114,6 +132,9 @@ class ChunkedMcapWriter:
         Header(profile=profile, library=library).write(builder)
         self._apply(("bytes", MAGIC + builder.end(), True))  # fails here on a full disk
         if background:
+            if self._compression is not Compression.NONE and compress_threads > 0:
+                self._pool = concurrent.futures.ThreadPoolExecutor(
+                    max_workers=compress_threads, thread_name_prefix="kejia-mcap-compress")
             self._ops = queue.Queue(maxsize=max(1, pending_chunks))
             self._worker = threading.Thread(target=self._io_loop, name="kejia-mcap-io",
                                             daemon=True)
@@ -187,32 +208,37 @@ class ChunkedMcapWriter:
         """Hand the open chunk to compression and writing (then flushed to the OS)."""
         if self._chunk_start is None:
             return
-        self._submit(("chunk", self._chunk.end(), self._chunk_start, self._chunk_end,
+        raw = self._chunk.end()
+        packed: Any = self._pool.submit(self._pack, raw) if self._pool is not None else None
+        self._submit(("chunk", raw, packed, self._chunk_start, self._chunk_end,
                       self._chunk_indices))
         self._chunk_indices = {}
         self._chunk_start = None
         self._chunk_end = 0
 
-    def _write_chunk(self, raw: bytes, start: int, end: int,
+    def _write_chunk(self, raw: bytes, packed: Any, start: int, end: int,
                      indices: dict[int, list[tuple[int, int]]]) -> None:
-        compressed = self._compress(raw) if self._compress is not None else raw
-        chunk = Chunk(compression=self._compression.mcap_name, data=compressed,
-                      message_start_time=start, message_end_time=end,
-                      uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
-        builder = RecordBuilder()
-        chunk.write(builder)
+        compressed, crc = packed.result() if packed is not None else self._pack(raw)
+        name = self._compression.mcap_name.encode()
+        # the Chunk record, written field by field so the compressed data is not copied
+        length = 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(compressed)
+        head = struct.pack("<BQQQQII", Opcode.CHUNK, length, start, end, len(raw), crc,
+                           len(name)) + name + struct.pack("<Q", len(compressed))
         chunk_start_offset = self._offset
-        chunk_length = builder.count
+        chunk_length = 9 + length
+        builder = RecordBuilder()
         offsets: dict[int, int] = {}
         for channel_id in sorted(indices):
-            offsets[channel_id] = chunk_start_offset + builder.count
+            offsets[channel_id] = chunk_start_offset + chunk_length + builder.count
             MessageIndex(channel_id=channel_id, records=indices[channel_id]).write(builder)
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=start, message_end_time=end,
             chunk_start_offset=chunk_start_offset, chunk_length=chunk_length,
-            message_index_offsets=offsets, message_index_length=builder.count - chunk_length,
-            compression=chunk.compression, compressed_size=len(compressed),
+            message_index_offsets=offsets, message_index_length=builder.count,
+            compression=self._compression.mcap_name, compressed_size=len(compressed),
             uncompressed_size=len(raw)))
+        self._write(head)
+        self._write(compressed)
         self._write(builder.end())
         self._stream.flush()
 
@@ -265,6 +291,9 @@ class ChunkedMcapWriter:
             self._ops.put(("stop",))
             self._worker.join()
             self._worker = None
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
         if self._error is not None:
             raise self._error
 
@@ -281,6 +310,9 @@ class ChunkedMcapWriter:
                         self._ops.get_nowait()
             self._worker.join()
             self._worker = None
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
     def finish(self) -> None:
         """Close the open chunk and write the summary, footer and closing magic."""

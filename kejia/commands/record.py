@@ -92,23 +92,29 @@ def _source_options(pairs: list[str]) -> dict[str, Any]:
 
 
 class _ProgressLine:
+    """One updating line on a terminal; a line every 5 s (and the last) otherwise."""
+
     def __init__(self) -> None:
         self._tty = sys.stderr.isatty()
-        self._last = -1e9
+        self._printed = -1e9
+        self._line = ""
 
     def __call__(self, p: Any) -> None:
-        line = (f"recording {p.elapsed_s:7.2f} / {p.duration_s:.2f} s  "
-                f"{p.received:7d} samples  {p.dropped} dropped  "
-                f"{p.bytes_written / 1e6:8.1f} MB")
+        self._line = (f"recording {p.elapsed_s:7.2f} / {p.duration_s:.2f} s  "
+                      f"{p.received:7d} samples  {p.dropped} dropped  "
+                      f"{p.bytes_written / 1e6:8.1f} MB")
         if self._tty:
-            print("\r" + line, end="", file=sys.stderr, flush=True)
-        elif p.elapsed_s - self._last >= 5.0 or p.elapsed_s >= p.duration_s:
-            self._last = p.elapsed_s
-            print(line, file=sys.stderr, flush=True)
+            print("\r" + self._line, end="", file=sys.stderr, flush=True)
+        elif p.elapsed_s - self._printed >= 5.0:
+            self._printed = p.elapsed_s
+            print(self._line, file=sys.stderr, flush=True)
+            self._line = ""
 
     def done(self) -> None:
         if self._tty:
             print(file=sys.stderr)
+        elif self._line:
+            print(self._line, file=sys.stderr, flush=True)
 
 
 def run(args: argparse.Namespace) -> int:
