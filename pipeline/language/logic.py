@@ -236,10 +236,12 @@ def _subst(term: Term, name: str, value: Term, fv: frozenset[str]) -> Term:
     if isinstance(term, App):
         return App(_subst(term.fn, name, value, fv), _subst(term.arg, name, value, fv))
     # binders
-    if term.var == name or name not in free_vars(term.body):
+    if term.var == name:
         return term
     var, body = term.var, term.body
     if var in fv:
+        if name not in free_vars(body):
+            return term
         avoid: set[str] = set(fv)
         _all_names(body, avoid)
         avoid.add(name)

@@ -58,6 +58,7 @@ from pipeline.language.logic import (
     canonical,
     format_lf,
     predicate_name,
+    predicates,
 )
 
 __all__ = [
@@ -92,12 +93,16 @@ DEFAULT_WEIGHTS: Mapping[str, float] = MappingProxyType({
 
 @dataclass(frozen=True, slots=True)
 class ParserConfig:
-    """Bounds of the chart. ``max_chars`` of input are tokenised, ``max_tokens`` parsed."""
+    """Bounds of the chart. ``max_chars`` of input are tokenised, ``max_tokens`` parsed.
+
+    ``composition`` enables the composition combinators (``>B``, ``<B``); the seed
+    grammar needs only application and its unary rules, so it is off by default.
+    """
 
     max_chars: int = 2000
     max_tokens: int = 24
     beam: int = 12
-    composition: bool = True
+    composition: bool = False
     skipping: bool = True
 
     def __post_init__(self) -> None:
@@ -309,11 +314,22 @@ class SemanticParser:
         """The ``k`` best parses of ``text``, best first; empty if nothing parses."""
         return list(self.parse_chart(text, k).parses)
 
-    def parse_chart(self, text: str, k: int = 5) -> ParseResult:
-        """Like :meth:`parse`, with the tokens and the work counters."""
+    def parse_chart(self, text: str, k: int = 5, *,
+                    allowed_predicates: frozenset[str] | None = None,
+                    beam: int | None = None) -> ParseResult:
+        """Like :meth:`parse`, with the tokens and the work counters.
+
+        ``allowed_predicates`` keeps only constituents whose LF uses no other predicate
+        (constrained parsing for training: LFs only grow, so a constituent with a foreign
+        predicate cannot be part of a derivation of the gold LF). ``beam`` overrides the
+        configured beam.
+        """
         if not isinstance(text, str):
             raise LanguageError(f"the parser reads text, not {type(text).__name__}")
         cfg = self.config
+        if beam is not None:
+            cfg = ParserConfig(cfg.max_chars, cfg.max_tokens, beam, cfg.composition,
+                               cfg.skipping)
         all_tokens = tokenize(text, limit=cfg.max_chars)
         base_skipped: list[str] = []
         base_feats: list[str] = []
@@ -335,11 +351,11 @@ class SemanticParser:
         if n == 0:
             stats = ChartStats(len(all_tokens), 0, 0, 0, 0, truncated)
             return ParseResult((), tuple(all_tokens), stats)
-        chart = self._fill_chart(chart_tokens, counters, skipping=False)
+        chart = self._fill_chart(chart_tokens, counters, False, cfg, allowed_predicates)
         roots = [it for it in chart[0][n] if _is_root(it.cat)]
         if not roots and cfg.skipping and n > 1:
             # second pass: a constituent may absorb a known word it cannot use
-            chart = self._fill_chart(chart_tokens, counters, skipping=True)
+            chart = self._fill_chart(chart_tokens, counters, True, cfg, allowed_predicates)
             roots = [it for it in chart[0][n] if _is_root(it.cat)]
         best: dict[Term, Parse] = {}
         base_score = self._score(base_feats)
@@ -363,9 +379,9 @@ class SemanticParser:
                            counters["items"], truncated)
         return ParseResult(tuple(ranked[: max(k, 0)]), tuple(all_tokens), stats)
 
-    def _fill_chart(self, tokens: list[str], counters: dict[str, int], skipping: bool
+    def _fill_chart(self, tokens: list[str], counters: dict[str, int], skipping: bool,
+                    cfg: ParserConfig, allowed: frozenset[str] | None,
                     ) -> list[list[list[_Item]]]:
-        cfg = self.config
         n = len(tokens)
         lex = self.lexicon
         maxlen = lex.max_phrase_length
@@ -378,6 +394,8 @@ class SemanticParser:
 
         def add(cell: dict[tuple[Category, Term], _Item], item: _Item) -> None:
             counters["items"] += 1
+            if allowed is not None and any(p.name not in allowed for p in predicates(item.sem)):
+                return
             old = cell.get(item.key)
             if old is None or item.score > old.score:
                 cell[item.key] = item
