@@ -29,10 +29,11 @@ relation. The tolerances are explicit arguments (metres):
 - ``min_offset``: the winning centre offset must exceed it (0: any strict offset);
 - ``gated=False`` gives the paper's plain Eq. 2 over all pairs (for comparison).
 
-The computation is vectorised over blocks of pairs (``block`` rows at a time), so 1,000
-objects take a fraction of a second and memory stays bounded. Relations come in inverse
-pairs by construction: swapping the two objects negates every offset and keeps every
-overlap, so (a, b) gets the inverse of what (b, a) gets.
+Candidate pairs (those overlapping in depth or laterally) are found by sorting and
+sweeping, then evaluated vectorised in blocks, so 1,000 objects take a fraction of a
+second and memory stays bounded. Relations come in inverse pairs by construction:
+swapping the two objects negates every offset and keeps every overlap, so (b, a) gets
+the inverse of what (a, b) gets.
 """
 
 from __future__ import annotations
@@ -102,11 +103,37 @@ def _arrays(boxes: Sequence[Box]) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
     return ids, c, c - half, c + half
 
 
+def _overlapping_pairs(lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
+    """Codes ``i * n + j`` (i < j) of the intervals ``[lo, hi]`` that share more than
+    ``margin``: a sort and a sweep, O(n log n + pairs)."""
+    n = len(lo)
+    order = np.argsort(lo, kind="stable")
+    slo, shi = lo[order], hi[order]
+    # Sorted by start, interval b after a overlaps a by min(hi_a, hi_b) - lo_b, so only the
+    # b starting before hi_a - margin can qualify.
+    end = np.searchsorted(slo, shi - margin, side="left")
+    first = np.arange(1, n + 1)
+    counts = np.maximum(end - first, 0)
+    if counts.sum() == 0:
+        return np.empty(0, dtype=np.int64)
+    a = np.repeat(np.arange(n), counts)
+    b = first[a] + (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts))
+    keep = np.minimum(shi[a], shi[b]) - np.maximum(slo[a], slo[b]) > margin
+    i, j = order[a[keep]], order[b[keep]]
+    return np.minimum(i, j).astype(np.int64) * n + np.maximum(i, j)
+
+
 def spatial_relations(boxes: Iterable[Box], *, overlap_margin: float = 0.0,
-                      min_offset: float = 0.0, gated: bool = True, block: int = 256,
+                      min_offset: float = 0.0, gated: bool = True, block: int = 1 << 16,
                       ) -> Mapping[Relation, frozenset[tuple[int, int]]]:
     """The six relation sets over ``boxes``: ``(a, b) in result[Relation.LEFT]`` reads
-    "a is to the left of b". Every relation appears with its inverse."""
+    "a is to the left of b". Every relation appears with its inverse.
+
+    With gating only pairs that overlap in depth or laterally can be related; they are
+    found by sorting and sweeping (O(n log n) plus the number of such pairs), so sparse
+    scenes of thousands of objects are cheap. ``block`` bounds how many pairs are
+    evaluated at once (memory).
+    """
     if not np.isfinite(overlap_margin) or not np.isfinite(min_offset) or min_offset < 0:
         raise RelationError("overlap_margin must be finite and min_offset finite and >= 0")
     if block < 1:
@@ -117,35 +144,44 @@ def spatial_relations(boxes: Iterable[Box], *, overlap_margin: float = 0.0,
     if n < 2:
         return MappingProxyType({r: frozenset() for r in Relation})
     ids, c, lo, hi = _arrays(items)
-    for start in range(0, n, block):
-        rows = slice(start, min(n, start + block))
-        # overlap[k][i, j]: extents of i and j along axis k share more than the margin
-        overlap = (np.minimum(hi[rows, None, :], hi[None, :, :])
-                   - np.maximum(lo[rows, None, :], lo[None, :, :])) > overlap_margin
-        offset = c[rows, None, :] - c[None, :, :]  # target minus landmark
+    if gated:  # candidates: pairs overlapping in depth or laterally (stacks are both)
+        in_x = _overlapping_pairs(lo[:, 0], hi[:, 0], overlap_margin)
+        in_y = _overlapping_pairs(lo[:, 1], hi[:, 1], overlap_margin)
+        yi, yj = in_y // n, in_y % n
+        also_x = (np.minimum(hi[yi, 0], hi[yj, 0]) - np.maximum(lo[yi, 0], lo[yj, 0])
+                  > overlap_margin)
+        codes = np.concatenate([in_x, in_y[~also_x]])  # each pair once
+    else:
+        iu, ju = np.triu_indices(n, 1)
+        codes = iu.astype(np.int64) * n + ju
+    for start in range(0, len(codes), block):
+        chunk = codes[start:start + block]
+        ii, jj = chunk // n, chunk % n
+        # overlap[p, k]: the extents of pair p along axis k share more than the margin
+        overlap = (np.minimum(hi[ii], hi[jj]) - np.maximum(lo[ii], lo[jj])) > overlap_margin
+        offset = c[ii] - c[jj]  # target (i) minus landmark (j)
         gates = {
-            2: overlap[..., 0] & overlap[..., 1],  # stacks: the footprints overlap
-            0: overlap[..., 1],  # front/behind: lateral overlap
-            1: overlap[..., 0],  # left/right: overlap in depth
+            2: overlap[:, 0] & overlap[:, 1],  # stacks: the footprints overlap
+            0: overlap[:, 1],  # front/behind: lateral overlap
+            1: overlap[:, 0],  # left/right: overlap in depth
         }
         scores = np.stack([
-            np.where(gates[axis] if gated else True, np.abs(offset[..., axis]), -np.inf)
+            np.where(gates[axis] if gated else True, np.abs(offset[:, axis]), -np.inf)
             for axis, _, _ in _AXES])
         best = np.argmax(scores, axis=0)  # first maximum: the tie-break priority
         best_score = np.take_along_axis(scores, best[None], axis=0)[0]
         valid = best_score > min_offset
-        local = np.arange(rows.stop - rows.start)
-        valid[local, local + start] = False  # never an object with itself
         for k, (axis, positive, negative) in enumerate(_AXES):
             sel = valid & (best == k)
-            ii, jj = np.nonzero(sel)
-            if ii.size == 0:
+            if not sel.any():
                 continue
-            sign = offset[ii, jj, axis] > 0
-            a_ids, b_ids = ids[ii + start], ids[jj]
-            out[positive].update(zip(a_ids[sign].tolist(), b_ids[sign].tolist(), strict=True))
-            out[negative].update(zip(a_ids[~sign].tolist(), b_ids[~sign].tolist(),
-                                     strict=True))
+            a_ids, b_ids = ids[ii[sel]], ids[jj[sel]]
+            up = offset[sel, axis] > 0
+            # (a, b) and its inverse (b, a): swapping negates every offset
+            for rel, mask in ((positive, up), (negative, ~up)):
+                a_l, b_l = a_ids[mask].tolist(), b_ids[mask].tolist()
+                out[rel].update(zip(a_l, b_l, strict=True))
+                out[rel.inverse].update(zip(b_l, a_l, strict=True))
     return MappingProxyType({r: frozenset(v) for r, v in out.items()})
 
 
