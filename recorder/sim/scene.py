@@ -310,13 +310,15 @@ class ObjectSpec:
             raise SceneError(f"id must be a positive integer, got {self.id!r}")
         if not isinstance(self.name, str) or not self.name.strip():
             raise SceneError("name must be a non-empty string")
-        if not all(isinstance(c, str) and c for c in self.categories):
+        if isinstance(self.categories, str) or not all(
+                isinstance(c, str) and c for c in self.categories):
             raise SceneError(f"categories must be non-empty strings, got {self.categories!r}")
         # Lists from code or files become tuples, so that equal specs compare equal.
         object.__setattr__(self, "categories", tuple(self.categories))
         for name, n in (("size", 3), ("position", 2)):
             _finite(getattr(self, name), n, name)
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        _finite((self.yaw,), 1, "yaw")
         object.__setattr__(self, "yaw", float(self.yaw))
         object.__setattr__(self, "colors", tuple(
             tuple(c) if isinstance(c, list | tuple) else c for c in self.colors))
@@ -329,8 +331,6 @@ class ObjectSpec:
         _positive(self.size, 3, "size")
         if self.shape is not Shape.BOX and abs(self.size[0] - self.size[1]) > 1e-9:
             raise SceneError(f"size: a {self.shape} needs size (diameter, diameter, height)")
-        _finite(self.position, 2, "position")
-        _finite((self.yaw,), 1, "yaw")
         if self.on is not None and (isinstance(self.on, bool) or not isinstance(self.on, int)):
             raise SceneError(f"on must be an object id or null, got {self.on!r}")
         if self.on == self.id:

@@ -382,3 +382,19 @@ def test_compact_dump_round_trips(table1: SceneSpec, fmt: str) -> None:
     for seed in range(5):
         scene = random_scene(seed, 12)
         assert load_scene(dump_scene(scene, fmt, compact=True)) == scene
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"categories": "drink"}, "categories must be non-empty strings"),
+    ({"yaw": "north"}, "yaw must be 1 finite number"),
+    ({"yaw": math.inf}, "yaw must be 1 finite number"),
+    ({"position": (0.7, math.nan)}, "position must be 2 finite number"),
+    ({"texture_seed": 1.5}, "texture_seed must be an integer"),
+    ({"on": True}, "on must be an object id"),
+])
+def test_object_spec_checks_its_fields(kwargs: dict, message: str) -> None:
+    fields = dict(id=1, name="x", categories=("a",), shape=Shape.BOX, size=(0.1, 0.1, 0.1),
+                  position=(0.7, 0.0))
+    fields.update(kwargs)
+    with pytest.raises(SceneError, match=message):
+        ObjectSpec(**fields)  # type: ignore[arg-type]
