@@ -676,6 +676,8 @@ class SceneSpec:
     description: str = ""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "objects", tuple(self.objects))
+        object.__setattr__(self, "dialogue", tuple(self.dialogue))
         _validate_scene(self)
 
     @property
@@ -772,6 +774,9 @@ def _validate_scene(scene: SceneSpec) -> None:
     for i, o in enumerate(objs):
         if o.on is not None and o.on not in index:
             raise SceneError(f"{where}: {_label(i, o)}.on: there is no object with id {o.on}")
+        if o.on is not None and objs[index[o.on]].shape is Shape.BOTTLE:
+            raise SceneError(f"{where}: {_label(i, o)}.on: object {o.on} is a bottle; nothing "
+                             "can stand on its neck")
     # Stacking cycles: follow 'on' links from every object.
     for i, o in enumerate(objs):
         seen = [o.id]
