@@ -155,3 +155,16 @@ def test_errors() -> None:
         spatial_relations([], min_offset=-1)
     assert issubclass(RelationError, PipelineError)
     assert all(not v for v in spatial_relations([Box(1, (0, 0, 0), (1, 1, 1))]).values())
+
+
+def test_clutter_scene_relations() -> None:
+    from recorder.sim.scene import load_scene
+
+    scene = load_scene("clutter")
+    kb = build_kb(KBObject(r.id, r.name, r.spec.categories, r.position, r.aabb_size())
+                  for r in scene.resolved_objects())
+    drinks = kb.with_category("drink")
+    assert drinks == {1, 4, 5, 9}
+    # "the drink behind the beer": only the sprite
+    assert {x for x in drinks if (x, 4) in kb.pairs(Relation.BEHIND)} == {9}
+    assert kb.related(3, Relation.ABOVE) == {2} and kb.related(8, Relation.ABOVE) == {7}

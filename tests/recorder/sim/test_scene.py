@@ -79,7 +79,12 @@ def test_edited_scene_round_trips(table1: SceneSpec) -> None:
 
 
 def test_builtin_scene_by_name() -> None:
-    assert "table1" in builtin_scene_names()
+    assert {"table1", "clutter"} <= set(builtin_scene_names())
+    for name in builtin_scene_names():
+        scene = load_scene(name)
+        assert scene.name == name and scene.objects and scene.dialogue
+        assert scene.dialogue[-1].time_s <= 5.0
+        assert load_scene(dump_scene(scene, compact=True)) == scene
     scene = load_scene("table1")
     assert scene.name == "table1"
     assert [o.name for o in sorted(scene.objects, key=lambda o: o.id)] == list(PAPER_OBJECTS)
