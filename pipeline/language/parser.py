@@ -21,8 +21,9 @@ How it works
 
 The score of a parse is ``w . phi``: ``phi`` counts the lexical entries used
 (``lex:<entry>``), the rules (``rule:>``, ``rule:bare_noun``, ...), skipped words, plural
-matches (``morph:plural``) and the root (``root:NP``). Weights not in the model take
-:data:`DEFAULT_WEIGHTS` (by feature, then by prefix up to ``:``), else 0.
+matches (``morph:plural``), the attachment of stacked modifiers (``attach:high``: a
+modifier applied to an already modified noun) and the root (``root:NP``). Weights not
+in the model take :data:`DEFAULT_WEIGHTS` (by feature, then by prefix up to ``:``), else 0.
 
 Bounds: the chart work is at most ``O(max_tokens^3 * beam^2)`` combinations whatever the
 input; :class:`ChartStats` reports the counters of one run.
@@ -86,6 +87,7 @@ DEFAULT_WEIGHTS: Mapping[str, float] = MappingProxyType({
     "rule:<B": -0.1,
     "rule": -0.02,  # unary rules
     "root:PP": -0.5,
+    "attach:high": -0.05,  # prefer low attachment of a second modifier (late closure)
     "root:N": -0.01,
     "lex": 0.0,
 })
@@ -196,7 +198,8 @@ _ROOTS = frozenset({"N", "NP", "PP", "S"})
 
 
 class _Item:
-    __slots__ = ("cat", "children", "feats", "key", "rule", "score", "sem", "skipped", "words")
+    __slots__ = ("cat", "children", "feats", "key", "modified", "rule", "score", "sem",
+                 "skipped", "words")
 
     def __init__(self, cat: Category, sem: Term, score: float, feats: tuple[str, ...],
                  rule: str, children: tuple[_Item, ...] = (), words: tuple[str, ...] = (),
@@ -210,6 +213,7 @@ class _Item:
         self.children = children
         self.words = words
         self.skipped = skipped
+        self.modified = False  # carries a post-modifier (for the attachment feature)
 
     def derivation(self) -> Derivation:
         return Derivation(self.rule, format_category(self.cat), format_lf(self.sem),
@@ -428,18 +432,26 @@ class SemanticParser:
                                 if res is None:
                                     continue
                                 cat, sem = res
-                                feat = f"rule:{comb.name}"
-                                add(cell, _Item(cat, alpha_normal(sem),
-                                                left.score + right.score + self.weight(feat),
-                                                (*left.feats, *right.feats, feat), comb.name,
-                                                (left, right),
-                                                skipped=left.skipped + right.skipped))
+                                feats: tuple[str, ...] = (f"rule:{comb.name}",)
+                                modifying = comb.name == "<" and _is_modifier(right.cat)
+                                if modifying and left.modified:
+                                    # a modifier of an already modified noun: high attachment
+                                    feats = (*feats, "attach:high")
+                                made = _Item(cat, alpha_normal(sem),
+                                             left.score + right.score + self._score(feats),
+                                             (*left.feats, *right.feats, *feats), comb.name,
+                                             (left, right), skipped=left.skipped + right.skipped)
+                                made.modified = modifying or (
+                                    comb.name == ">" and right.modified)
+                                add(cell, made)
                 if skipping and length > 1:
                     for src, word in ((out[i + 1][j], tokens[i]), (out[i][j - 1], tokens[j - 1])):
                         for it in src:
-                            add(cell, _Item(it.cat, it.sem, it.score + skip_w,
-                                            (*it.feats, "skip:known"), "skip", (it,), (word,),
-                                            (*it.skipped, word)))
+                            made = _Item(it.cat, it.sem, it.score + skip_w,
+                                         (*it.feats, "skip:known"), "skip", (it,), (word,),
+                                         (*it.skipped, word))
+                            made.modified = it.modified
+                            add(cell, made)
                 # unary rules, at most two rounds (N => NP, PP => N\N => ...)
                 frontier = list(cell.values())
                 for _ in range(2):
@@ -453,6 +465,7 @@ class SemanticParser:
                             cand = _Item(res[0], alpha_normal(res[1]),
                                          it.score + self.weight(feat), (*it.feats, feat),
                                          rule.name, (it,), skipped=it.skipped)
+                            cand.modified = it.modified
                             before = cell.get(cand.key)
                             add(cell, cand)
                             if before is None:
@@ -468,6 +481,12 @@ class SemanticParser:
 def _item_order(it: _Item) -> tuple[float, int]:
     # ties keep insertion order (sorted is stable; the chart is filled deterministically)
     return (-it.score, len(it.skipped))
+
+
+def _is_modifier(cat: Category) -> bool:
+    """``X\\X`` for a primitive ``X`` (post-nominal modifiers ``N\\N``, ``NP\\NP``)."""
+    return (isinstance(cat, Functor) and cat.slash == "\\" and isinstance(cat.arg, Primitive)
+            and cat.arg == cat.result)
 
 
 def _is_root(cat: Category) -> bool:

@@ -1,0 +1,69 @@
+"""``kejia ground --kb KB.json TEXT``: the objects a sentence (or a logical form) refers to."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "ground"
+HELP = "ground a sentence or logical form in a knowledge base: the ids of its referents"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("text", nargs="+", metavar="TEXT",
+                        help="the sentence (several arguments are joined by spaces)")
+    parser.add_argument("--kb", required=True, metavar="KB.json",
+                        help="knowledge base (kejia.kb/1 JSON)")
+    parser.add_argument("--model", metavar="FILE",
+                        help="parser model (.json) or lexicon (.ccg); default: the seed lexicon")
+    parser.add_argument("--lf", action="store_true",
+                        help="TEXT is a logical form (e.g. 'lambda x. drink(x)'), not English")
+    parser.add_argument("--json", action="store_true",
+                        help="machine-readable output (see docs/language.md)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from pipeline.errors import KBError
+    from pipeline.grounding import Grounder
+    from pipeline.kb import KnowledgeBase
+    from pipeline.language.logic import canonical, format_lf, parse_lf
+    from pipeline.language.parser import SemanticParser
+
+    path = Path(args.kb)
+    try:
+        kb = KnowledgeBase.loads(path.read_text(encoding="utf-8"))
+    except KBError as err:
+        raise KBError(f"{path}: {err}") from err
+    text = " ".join(args.text)
+    info: dict[str, object] = {"text": text}
+    if args.lf:
+        lf = canonical(parse_lf(text))
+        info.update(lf=format_lf(lf), category=None, act=None, skipped=[])
+    else:
+        parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+        names = [o.name for o in kb.objects] + sorted(kb.categories)
+        parses = parser.with_names(names).parse(text, k=1)
+        if not parses:
+            if args.json:
+                print(json.dumps({**info, "lf": None, "grounding": [], "ids": []}, indent=2))
+            print(f"no parse for {text!r}: no word of it is in the lexicon", file=sys.stderr)
+            return 1
+        best = parses[0]
+        lf = best.lf
+        info.update(lf=best.lf_text, category=best.category, act=best.act,
+                    skipped=list(best.skipped))
+    ids = sorted(Grounder(kb).ground(lf))
+    objects = [{"id": i, "name": kb.object(i).name} for i in ids]
+    if args.json:
+        print(json.dumps({**info, "ids": ids, "grounding": objects}, indent=2,
+                         ensure_ascii=False))
+        return 0
+    print(f"logical form: {info['lf']}")
+    if info.get("skipped"):
+        print(f"skipped: {' '.join(info['skipped'])}")  # type: ignore[arg-type]
+    listing = ", ".join(f"{o['id']} {o['name']}" for o in objects)
+    print(f"grounding: {{{listing}}}" if objects else "grounding: {} (no object fits)")
+    return 0

@@ -1,0 +1,53 @@
+"""``kejia parse TEXT``: ranked parses of a sentence with derivations and logical forms."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "parse"
+HELP = "parse a sentence into ranked logical forms (CCG semantic parser)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("text", nargs="+", metavar="TEXT",
+                        help="the sentence (several arguments are joined by spaces)")
+    parser.add_argument("-k", "--k", type=int, default=5, metavar="N",
+                        help="how many parses to show (default 5)")
+    parser.add_argument("--model", metavar="FILE",
+                        help="parser model (.json from 'kejia annotate train') or lexicon "
+                             "(.ccg); default: the seed lexicon")
+    parser.add_argument("--no-derivation", action="store_true",
+                        help="leave the derivation trees out of the text output")
+    parser.add_argument("--json", action="store_true",
+                        help="machine-readable output (see docs/language.md)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from pipeline.language.errors import LanguageError
+    from pipeline.language.parser import SemanticParser
+
+    if args.k < 1:
+        raise LanguageError("--k must be at least 1")
+    parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+    text = " ".join(args.text)
+    result = parser.parse_chart(text, k=args.k)
+    if args.json:
+        print(json.dumps({"text": text, "tokens": list(result.tokens),
+                          "parses": [p.to_json() for p in result.parses]},
+                         indent=2, ensure_ascii=False))
+        return 0 if result.parses else 1
+    if not result.parses:
+        print(f"no parse for {text!r}", file=sys.stderr)
+        return 1
+    for rank, p in enumerate(result.parses, 1):
+        print(f"{rank}. {p.lf_text}")
+        print(f"   category {p.category}, act {p.act}, score {p.score:.3f}")
+        if p.skipped:
+            print(f"   skipped: {' '.join(p.skipped)}")
+        if not args.no_derivation:
+            for line in p.derivation.lines("     "):
+                print(line)
+    return 0
