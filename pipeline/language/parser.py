@@ -432,14 +432,14 @@ class SemanticParser:
                                 if res is None:
                                     continue
                                 cat, sem = res
-                                feats: tuple[str, ...] = (f"rule:{comb.name}",)
+                                rfeats: tuple[str, ...] = (f"rule:{comb.name}",)
                                 modifying = comb.name == "<" and _is_modifier(right.cat)
                                 if modifying and left.modified:
                                     # a modifier of an already modified noun: high attachment
-                                    feats = (*feats, "attach:high")
+                                    rfeats = (*rfeats, "attach:high")
                                 made = _Item(cat, alpha_normal(sem),
-                                             left.score + right.score + self._score(feats),
-                                             (*left.feats, *right.feats, *feats), comb.name,
+                                             left.score + right.score + self._score(rfeats),
+                                             (*left.feats, *right.feats, *rfeats), comb.name,
                                              (left, right), skipped=left.skipped + right.skipped)
                                 made.modified = modifying or (
                                     comb.name == ">" and right.modified)
