@@ -71,6 +71,7 @@ __all__ = [
     "mirrors",
     "parse_message",
     "schema_name",
+    "serialize",
     "to_timestamp",
 ]
 
@@ -122,6 +123,45 @@ class Encoder(Protocol):
         ...
 
     def encode(self, sample: Any, options: CodecOptions) -> Message: ...
+
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte = n & 0x7F
+        n >>= 7
+        if n:
+            out.append(byte | 0x80)
+        else:
+            out.append(byte)
+            return bytes(out)
+
+
+_RAW_DATA_FIELD = RawImage.DESCRIPTOR.fields_by_name["data"].number
+_RAW_DATA_TAG = _varint((_RAW_DATA_FIELD << 3) | 2)  # length-delimited
+_RAW_AFTER_DATA = frozenset(f.name for f in RawImage.DESCRIPTOR.fields
+                            if f.number > _RAW_DATA_FIELD)
+
+
+def _raw_image_parts(ns: int, frame_id: str, array: np.ndarray, encoding: str,
+                     channels: int) -> tuple[type[Message], list[bytes | memoryview]]:
+    """The serialized ``foxglove.RawImage`` of ``array`` as parts, without copying pixels.
+
+    Protobuf writes fields in field-number order, so the fields numbered below ``data``,
+    then ``data``, then those numbered above it (``frame_id``) give byte for byte what
+    ``SerializeToString`` gives.
+    """
+    h, w = array.shape[:2]
+    fields: dict[str, Any] = {"timestamp": to_timestamp(ns), "frame_id": frame_id,
+                              "width": w, "height": h, "encoding": encoding,
+                              "step": w * channels * array.dtype.itemsize}
+    head = RawImage(**{k: v for k, v in fields.items() if k not in _RAW_AFTER_DATA})
+    tail = RawImage(**{k: v for k, v in fields.items() if k in _RAW_AFTER_DATA})
+    payload = np.ascontiguousarray(array).data.cast("B")
+    if payload.nbytes == 0:  # proto3 leaves empty fields out
+        return RawImage, [head.SerializeToString(), tail.SerializeToString()]
+    return RawImage, [head.SerializeToString(), _RAW_DATA_TAG + _varint(payload.nbytes),
+                      payload, tail.SerializeToString()]
 
 
 class Decoder(Protocol):
@@ -213,6 +253,14 @@ class _ColorEncoder:
         return RawImage(timestamp=ts, frame_id=sample.frame_id, width=w, height=h,
                         encoding="rgb8", step=w * 3, data=image.tobytes())
 
+    def serialize(self, sample: ColorImage, options: CodecOptions
+                  ) -> tuple[type[Message], list[bytes | memoryview]]:
+        if options.rgb is not ImageCodec.RAW:
+            msg = self.encode(sample, options)
+            return type(msg), [msg.SerializeToString()]
+        image = np.ascontiguousarray(sample.data, dtype=np.uint8)
+        return _raw_image_parts(sample.capture_ns, sample.frame_id, image, "rgb8", 3)
+
 
 class _DepthEncoder:
     def schema(self, options: CodecOptions) -> str:
@@ -228,6 +276,14 @@ class _DepthEncoder:
         h, w = depth.shape
         return RawImage(timestamp=ts, frame_id=sample.frame_id, width=w, height=h,
                         encoding="16UC1", step=w * 2, data=depth.astype("<u2").tobytes())
+
+    def serialize(self, sample: DepthImage, options: CodecOptions
+                  ) -> tuple[type[Message], list[bytes | memoryview]]:
+        if options.depth is not ImageCodec.RAW:
+            msg = self.encode(sample, options)
+            return type(msg), [msg.SerializeToString()]
+        depth = np.ascontiguousarray(sample.data, dtype="<u2")
+        return _raw_image_parts(sample.capture_ns, sample.frame_id, depth, "16UC1", 1)
 
 
 class _CameraInfoEncoder:
@@ -339,6 +395,22 @@ def schema_name(sample_type: type, options: CodecOptions) -> str:
 def encode(sample: object, options: CodecOptions | None = None) -> Message:
     """The protobuf message of ``sample``."""
     return _encoder(sample).encode(sample, options or CodecOptions())
+
+
+def serialize(sample: object, options: CodecOptions | None = None
+              ) -> tuple[type[Message], list[bytes | memoryview]]:
+    """The message class of ``sample`` and its serialized bytes, as parts to concatenate.
+
+    Equal to ``encode(sample).SerializeToString()``; encoders with a ``serialize`` method
+    (raw images) avoid copying the pixels.
+    """
+    encoder = _encoder(sample)
+    opts = options or CodecOptions()
+    fast = getattr(encoder, "serialize", None)
+    if fast is not None:
+        return fast(sample, opts)  # type: ignore[no-any-return]
+    msg = encoder.encode(sample, opts)
+    return type(msg), [msg.SerializeToString()]
 
 
 # ---------------------------------------------------------------------- mirrors

@@ -22,7 +22,7 @@ import queue
 import struct
 import threading
 import zlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from enum import StrEnum
 from typing import IO, Any
 
@@ -34,7 +34,6 @@ from mcap.records import (
     DataEnd,
     Footer,
     Header,
-    Message,
     MessageIndex,
     Metadata,
     MetadataIndex,
@@ -183,7 +182,8 @@ class ChunkedMcapWriter:
         self._submit(("metadata", name, builder.end()))
 
     def add_message(self, channel_id: int, log_time: int, publish_time: int, sequence: int,
-                    data: bytes) -> None:
+                    data: bytes | Sequence[bytes | memoryview]) -> None:
+        """Add a message; ``data`` is its bytes or a sequence of parts to concatenate."""
         if channel_id not in self._channels:
             raise RecorderError(f"message on unregistered channel {channel_id}")
         if self._chunk_start is not None and (
@@ -194,8 +194,12 @@ class ChunkedMcapWriter:
         self._chunk_start = min(self._chunk_start, log_time)
         self._chunk_end = max(self._chunk_end, log_time)
         self._chunk_indices.setdefault(channel_id, []).append((log_time, self._chunk.count))
-        Message(channel_id=channel_id, log_time=log_time, data=data,
-                publish_time=publish_time, sequence=sequence).write(self._chunk)
+        parts = (data,) if isinstance(data, bytes | bytearray | memoryview) else data
+        size = sum(memoryview(p).nbytes for p in parts)
+        self._chunk.write(struct.pack("<BQHIQQ", Opcode.MESSAGE, 22 + size, channel_id,
+                                      sequence & 0xFFFFFFFF, log_time, publish_time))
+        for part in parts:
+            self._chunk.write(part)
         self._channel_counts[channel_id] += 1
         self._message_count += 1
         self._start_time = log_time if self._start_time is None else min(self._start_time,

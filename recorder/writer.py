@@ -440,33 +440,35 @@ class Recorder:
     def _write_item(self, item: _Item) -> None:
         self._maybe_split(item.log_ns)
         opts = self.options
+        parts: list[tuple[str, type[Message], Any]]
         if isinstance(item.payload, Message):
-            messages = [(item.topic, item.payload)]
+            parts = [(item.topic, type(item.payload), item.payload.SerializeToString())]
             meta: dict[str, str] = {}
         else:
-            messages = [(item.topic, logformat.encode(item.payload, opts.codecs))]
-            messages += logformat.mirrors(item.payload, opts.mirrors, opts.codecs)
+            cls, data = logformat.serialize(item.payload, opts.codecs)
+            parts = [(item.topic, cls, data)]
+            parts += [(t, type(m), m.SerializeToString())
+                      for t, m in logformat.mirrors(item.payload, opts.mirrors, opts.codecs)]
             meta = logformat.channel_metadata(item.payload)
         mcap = self._mcap
         assert mcap is not None
-        for topic, message in messages:
+        for topic, cls, data in parts:
             channel_id = self._channels.get(topic)
             if channel_id is None:
-                channel_id = self._register(topic, message, meta if topic == item.topic else {})
-            mcap.add_message(channel_id, item.log_ns, item.capture_ns, item.sequence,
-                             message.SerializeToString())
+                channel_id = self._register(topic, cls, meta if topic == item.topic else {})
+            mcap.add_message(channel_id, item.log_ns, item.capture_ns, item.sequence, data)
             self._file_written[topic] = self._file_written.get(topic, 0) + 1
         if self._start_ns is None:
             self._start_ns = item.log_ns
         self._end_ns = item.log_ns if self._end_ns is None else max(self._end_ns, item.log_ns)
 
-    def _register(self, topic: str, message: Message, meta: Mapping[str, str]) -> int:
+    def _register(self, topic: str, cls: type[Message], meta: Mapping[str, str]) -> int:
         mcap = self._mcap
         assert mcap is not None
-        name = message.DESCRIPTOR.full_name
+        name = cls.DESCRIPTOR.full_name
         schema_id = self._schema_ids.get(name)
         if schema_id is None:
-            data = build_file_descriptor_set(type(message)).SerializeToString()
+            data = build_file_descriptor_set(cls).SerializeToString()
             schema_id = mcap.register_schema(name, "protobuf", data)
             self._schema_ids[name] = schema_id
         channel_id = mcap.register_channel(topic, "protobuf", schema_id, meta)

@@ -48,6 +48,7 @@ __all__ = [
     "prepare_color",
     "prepare_kinect_depth",
     "quantize_disparity",
+    "shot_noise_sigma",
     "standard_normal",
     "uniform16",
 ]
@@ -295,39 +296,58 @@ def gaussian_blur(image: np.ndarray, sigma_px: float) -> np.ndarray:
     return out
 
 
+_SUBLEVELS = 4  # the noise-free image is kept to a quarter of an 8-bit level
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class ColorNoiseBase:
-    """A blurred noise-free colour image and its per-pixel noise standard deviation."""
+    """A blurred noise-free colour image, ready for per-frame noise.
 
-    image: np.ndarray  # (H, W, 3) float32 in [0, 255]
-    sigma: np.ndarray  # (H, W, 3) float32, 8-bit levels
+    ``image`` is the blurred image (float32, [0, 255]); ``index`` its value in quarter
+    levels times 256 (uint32); ``table`` maps ``index + code`` (``code`` = 8 random bits)
+    to the noisy 8-bit value, i.e. ``round(I + sigma(I) * z_code)`` with ``z_code`` the
+    normal quantile at ``(code + 0.5) / 256``: one table lookup per pixel and frame.
+    """
+
+    image: np.ndarray
+    index: np.ndarray
+    table: np.ndarray
+    sigma: float
     enabled: bool
+
+
+def shot_noise_sigma(level: np.ndarray, sigma: float) -> np.ndarray:
+    """Standard deviation (8-bit levels) of the noise at intensity ``level``: read noise plus
+    shot noise, ``var(I) = sigma**2 * (r + (1 - r) * I / 128)`` with ``r = 0.3`` (so that
+    ``sigma`` is the value at mid-grey)."""
+    r = READ_NOISE_FRACTION
+    lv = np.clip(np.asarray(level, dtype=np.float64), 0, 255)
+    return np.asarray(sigma * np.sqrt(r + (1 - r) * lv / 128.0))
 
 
 def prepare_color(image: np.ndarray, sigma: float, blur_px: float, enabled: bool = True
                   ) -> ColorNoiseBase:
-    """Blur (optics) and the signal-dependent noise level of a rendered colour image.
+    """Blur (optics) a rendered colour image and tabulate its noise (:func:`shot_noise_sigma`).
 
-    The variance is read noise plus shot noise, linear in the signal:
-    ``var(I) = sigma**2 * (r + (1 - r) * I / 128)`` with ``r = 0.3``, so that ``sigma`` is the
-    standard deviation at mid-grey (``NoiseSpec.rgb_sigma``, ``camera_1394_sigma``).
+    ``sigma`` is ``NoiseSpec.rgb_sigma`` or ``camera_1394_sigma``.
     """
     img = np.asarray(image, dtype=np.float32)
-    if not enabled:
-        return ColorNoiseBase(img, np.zeros_like(img), False)
-    blurred = gaussian_blur(img, blur_px)
-    r = READ_NOISE_FRACTION
-    var = np.float32(sigma * sigma) * (np.float32(r) + np.float32(1 - r)
-                                       * np.clip(blurred, 0, 255) / np.float32(128.0))
-    return ColorNoiseBase(blurred, np.sqrt(var).astype(np.float32), True)
+    blurred = gaussian_blur(img, blur_px) if enabled else img
+    q = np.rint(np.clip(blurred, 0, 255) * _SUBLEVELS).astype(np.uint32)
+    levels = np.arange(255 * _SUBLEVELS + 1) / _SUBLEVELS
+    z = np.array([NormalDist().inv_cdf((c + 0.5) / 256) for c in range(256)])
+    amp = shot_noise_sigma(levels, sigma) if enabled else np.zeros_like(levels)
+    table = np.clip(np.rint(levels[:, None] + amp[:, None] * z[None, :]), 0, 255)
+    return ColorNoiseBase(blurred, q * np.uint32(256), table.astype(np.uint8).ravel(), sigma,
+                          enabled)
 
 
 def color_noise(base: ColorNoiseBase, rng: np.random.Generator) -> np.ndarray:
-    """One noisy frame: ``(H, W, 3)`` uint8 RGB."""
+    """One noisy frame: ``(H, W, 3)`` uint8 RGB (8 random bits per pixel and channel)."""
     if not base.enabled:
         return np.clip(np.rint(base.image), 0, 255).astype(np.uint8)
-    noisy = base.image + base.sigma * standard_normal(rng, base.image.shape)
-    return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+    codes = np.frombuffer(rng.bytes(base.index.size), dtype=np.uint8).reshape(base.index.shape)
+    return np.take(base.table, base.index + codes)
 
 
 # ----------------------------------------------------------------------------- laser

@@ -165,3 +165,15 @@ def test_laser_range_limits_travel_in_the_channel_metadata(tmp_path: Path) -> No
 def test_dialogue_confidence_and_speaker_survive(tmp_path: Path) -> None:
     turn = DialogueTurn(NS, "robot", "Which food? The porridge or the mushroom sauce?", 1.0)
     assert_same(turn, decode(encode(turn)))
+
+
+@pytest.mark.parametrize("codecs", CODECS, ids=["raw", "compressed"])
+@pytest.mark.parametrize("kind", sorted(SAMPLES))
+def test_serialize_gives_the_bytes_of_the_message(kind: str, codecs: CodecOptions) -> None:
+    from recorder.logformat import serialize
+
+    _topic, sample = SAMPLES[kind]
+    cls, parts = serialize(sample, codecs)
+    msg = encode(sample, codecs)
+    assert cls is type(msg)
+    assert b"".join(bytes(p) for p in parts) == msg.SerializeToString()
