@@ -157,9 +157,9 @@ def _raw_image_parts(ns: int, frame_id: str, array: np.ndarray, encoding: str,
                               "step": w * channels * array.dtype.itemsize}
     head = RawImage(**{k: v for k, v in fields.items() if k not in _RAW_AFTER_DATA})
     tail = RawImage(**{k: v for k, v in fields.items() if k in _RAW_AFTER_DATA})
-    payload = np.ascontiguousarray(array).data.cast("B")
-    if payload.nbytes == 0:  # proto3 leaves empty fields out
+    if array.size == 0:  # proto3 leaves empty fields out
         return RawImage, [head.SerializeToString(), tail.SerializeToString()]
+    payload = np.ascontiguousarray(array).data.cast("B")
     return RawImage, [head.SerializeToString(), _RAW_DATA_TAG + _varint(payload.nbytes),
                       payload, tail.SerializeToString()]
 
