@@ -4,8 +4,16 @@ from pipeline.perception.relations import (
     Box,
     RelationError,
     build_kb,
+    points_in_relation,
     relation_between,
     spatial_relations,
 )
 
-__all__ = ["Box", "RelationError", "build_kb", "relation_between", "spatial_relations"]
+__all__ = [
+    "Box",
+    "RelationError",
+    "build_kb",
+    "points_in_relation",
+    "relation_between",
+    "spatial_relations",
+]

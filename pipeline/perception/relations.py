@@ -51,6 +51,7 @@ __all__ = [
     "Box",
     "RelationError",
     "build_kb",
+    "points_in_relation",
     "relation_between",
     "spatial_relations",
 ]
@@ -196,6 +197,36 @@ def relation_between(target: Box, landmark: Box, *, overlap_margin: float = 0.0,
         if (target.id, landmark.id) in pairs:
             return r
     return None
+
+
+def points_in_relation(points: np.ndarray, landmark: Box, relation: Relation, *,
+                       overlap_margin: float = 0.0, min_offset: float = 0.0,
+                       gated: bool = True) -> np.ndarray:
+    """Which 3D points (``(N, 3)`` in base_link) are ``relation`` of ``landmark``: the
+    paper's use of the module for Kinect points ("the space to the left of the coke"),
+    each point aligned with the landmark on an axis when it lies within the landmark's
+    extent (shrunk by ``overlap_margin`` on both sides; the boundary counts). Returns an
+    ``(N,)`` bool mask."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not np.isfinite(overlap_margin) or not np.isfinite(min_offset) or min_offset < 0:
+        raise RelationError("overlap_margin must be finite and min_offset finite and >= 0")
+    rel = Relation(relation)
+    c = np.asarray(landmark.center, dtype=np.float64)
+    half = np.asarray(landmark.size, dtype=np.float64) / 2
+    # a point is aligned on an axis when it is at least the margin inside the extent
+    overlap = np.minimum(pts - (c - half), (c + half) - pts) >= overlap_margin
+    offset = pts - c
+    gates = {2: overlap[:, 0] & overlap[:, 1], 0: overlap[:, 1], 1: overlap[:, 0]}
+    scores = np.stack([
+        np.where(gates[axis] if gated else True, np.abs(offset[:, axis]), -np.inf)
+        for axis, _, _ in _AXES])
+    best = np.argmax(scores, axis=0)
+    best_score = np.take_along_axis(scores, best[None], axis=0)[0]
+    for k, (axis, positive, negative) in enumerate(_AXES):
+        if rel in (positive, negative):
+            up = offset[:, axis] > 0
+            return (best == k) & (best_score > min_offset) & (up if rel is positive else ~up)
+    raise RelationError(f"unknown relation {relation!r}")  # pragma: no cover
 
 
 def build_kb(objects: Iterable[KBObject], *, overlap_margin: float = 0.0,

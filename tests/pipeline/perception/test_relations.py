@@ -168,3 +168,35 @@ def test_clutter_scene_relations() -> None:
     # "the drink behind the beer": only the sprite
     assert {x for x in drinks if (x, 4) in kb.pairs(Relation.BEHIND)} == {9}
     assert kb.related(3, Relation.ABOVE) == {2} and kb.related(8, Relation.ABOVE) == {7}
+
+
+def test_points_in_relation() -> None:
+    from pipeline.perception.relations import points_in_relation
+
+    coke = Box(1, (0.7, 0.0, 0.81), (0.066, 0.066, 0.122))
+    pts = np.array([
+        [0.7, 0.2, 0.80],  # left of it, same depth
+        [0.7, -0.2, 0.80],  # right
+        [0.5, 0.0, 0.80],  # in front
+        [0.9, 0.01, 0.80],  # behind
+        [0.7, 0.0, 1.00],  # above
+        [0.5, 0.3, 0.80],  # diagonal: nothing
+    ])
+    expect = {Relation.LEFT: 0, Relation.RIGHT: 1, Relation.FRONT: 2, Relation.BEHIND: 3,
+              Relation.ABOVE: 4}
+    for rel, k in expect.items():
+        assert points_in_relation(pts, coke, rel).tolist() == [i == k for i in range(6)]
+    assert not points_in_relation(pts, coke, Relation.BELOW).any()
+    assert points_in_relation(pts, coke, Relation.LEFT, gated=False)[5]
+    # a point is related as a tiny box around it would be
+    rng = np.random.default_rng(3)
+    cloud = rng.uniform([0.4, -0.4, 0.7], [1.0, 0.4, 1.1], (300, 3))
+    boxes = [coke, *(Box(i + 2, tuple(p), (1e-9, 1e-9, 1e-9)) for i, p in enumerate(cloud))]
+    rel = spatial_relations(boxes)
+    masks = {r: points_in_relation(cloud, coke, r) for r in Relation}
+    for r in Relation:
+        assert {i + 2 for i in np.nonzero(masks[r])[0]} == {a for a, b in rel[r] if b == 1}
+    assert (np.sum(list(masks.values()), axis=0) <= 1).all()  # one relation per point
+    # a margin beyond half the landmark's depth leaves no point aligned with it in depth
+    assert masks[Relation.LEFT].any()
+    assert not points_in_relation(cloud, coke, Relation.LEFT, overlap_margin=0.034).any()
