@@ -48,6 +48,7 @@ __all__ = [
 ]
 
 SHAPES = ("box", "cylinder", "bottle", "plane")
+_BAND_RAYS = 1 << 16  # rays per band of a camera image (the arrays of a band fit in cache)
 _SEGMENTS = 48  # facets around a cylinder; smooth normals hide them in the shading
 
 
@@ -693,30 +694,51 @@ class Renderer:
 
     def render_camera(self, camera: PinholeCamera, pose: Pose, supersample: int = 2
                       ) -> CameraRender:
-        """Render ``camera`` at ``pose`` (its optical frame in ``base_link``)."""
+        """Render ``camera`` at ``pose`` (its optical frame in ``base_link``).
+
+        The image is rendered in bands of rows (the arrays of a band stay in the CPU's
+        caches); every ray is independent, so the result does not depend on the banding.
+        """
         if supersample < 1:
             raise ValueError(f"supersample must be >= 1, got {supersample}")
         rot = rotation_matrix(pose).astype(np.float32)
         origin = np.asarray(pose.position, dtype=np.float32)
         hh, ww = camera.height, camera.width
         angle = 1.0 / math.sqrt(camera.fx * camera.fy)
-        h = self._cast(origin, camera.ray_directions().reshape(-1, 3) @ rot.T)
-        if supersample == 1:
-            lin, albedo = self._shade(h, angle)
-            ir, spec = self._surface(h, angle, albedo)
-        else:
-            ir, spec = self._surface(h, angle)
-            cam_s = camera.scaled(supersample)
-            hs = self._cast(origin, cam_s.ray_directions().reshape(-1, 3) @ rot.T)
-            lin, _ = self._shade(hs, angle / supersample)
-            lin = lin.reshape(hh, supersample, ww, supersample, 3).mean(axis=(1, 3))
-        color = linear_to_srgb(lin.reshape(hh, ww, 3)) * np.float32(255.0)
-        inst = np.where(h.hit, np.take(self._tri_inst, h.tri), 0).astype(np.uint16)
-        return CameraRender(
-            camera=camera, pose=pose, color=color.astype(np.float32),
-            depth=h.t.reshape(hh, ww), instance=inst.reshape(hh, ww),
-            cos_incidence=h.cos.reshape(hh, ww), ir_reflectance=ir.reshape(hh, ww),
-            specular=spec.reshape(hh, ww), points=h.points.reshape(hh, ww, 3))
+        dirs = (camera.ray_directions() @ rot.T).astype(np.float32)
+        dirs_s = None
+        if supersample > 1:
+            dirs_s = (camera.scaled(supersample).ray_directions() @ rot.T).astype(np.float32)
+        color = np.empty((hh, ww, 3), np.float32)
+        depth = np.empty((hh, ww), np.float32)
+        inst = np.empty((hh, ww), np.uint16)
+        cos = np.empty((hh, ww), np.float32)
+        ir = np.empty((hh, ww), np.float32)
+        spec = np.empty((hh, ww), np.float32)
+        points = np.empty((hh, ww, 3), np.float32)
+        band = max(1, _BAND_RAYS // (ww * supersample * supersample))
+        for y0 in range(0, hh, band):
+            y1 = min(hh, y0 + band)
+            h = self._cast(origin, dirs[y0:y1].reshape(-1, 3))
+            if dirs_s is None:
+                lin, albedo = self._shade(h, angle)
+                ir_b, spec_b = self._surface(h, angle, albedo)
+            else:
+                ir_b, spec_b = self._surface(h, angle)
+                ss = supersample
+                hs = self._cast(origin, dirs_s[y0 * ss:y1 * ss].reshape(-1, 3))
+                lin, _ = self._shade(hs, angle / ss)
+                lin = lin.reshape(y1 - y0, ss, ww, ss, 3).mean(axis=(1, 3))
+            rows = y1 - y0
+            color[y0:y1] = linear_to_srgb(lin.reshape(rows, ww, 3)) * np.float32(255.0)
+            depth[y0:y1] = h.t.reshape(rows, ww)
+            inst[y0:y1] = np.where(h.hit, np.take(self._tri_inst, h.tri), 0).reshape(rows, ww)
+            cos[y0:y1] = h.cos.reshape(rows, ww)
+            ir[y0:y1] = ir_b.reshape(rows, ww)
+            spec[y0:y1] = spec_b.reshape(rows, ww)
+            points[y0:y1] = h.points.reshape(rows, ww, 3)
+        return CameraRender(camera=camera, pose=pose, color=color, depth=depth, instance=inst,
+                            cos_incidence=cos, ir_reflectance=ir, specular=spec, points=points)
 
     def visible_from(self, points: np.ndarray, origin: Vec3, tolerance: float = 2e-3
                      ) -> np.ndarray:
