@@ -247,3 +247,15 @@ def test_bad_inputs_are_rejected() -> None:
         Renderer([])
     with pytest.raises(ValueError, match="supersample"):
         Renderer([_wall(2.0)]).render_camera(CAM, FORWARD, supersample=0)
+
+
+def test_banding_does_not_change_the_image(monkeypatch: pytest.MonkeyPatch) -> None:
+    import recorder.sim.render as render
+
+    box = Primitive("box", (0.2, 0.3, 0.2), Pose((1.5, 0.1, -0.05)), (GREY,), 7, "box")
+    world = Renderer([_wall(3.0), box])
+    whole = world.render_camera(CAM, FORWARD, supersample=2)
+    monkeypatch.setattr(render, "_BAND_RAYS", 1000)  # bands of a few rows
+    banded = world.render_camera(CAM, FORWARD, supersample=2)
+    for name in ("color", "depth", "instance", "points"):
+        np.testing.assert_array_equal(getattr(whole, name), getattr(banded, name))
