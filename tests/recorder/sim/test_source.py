@@ -15,7 +15,7 @@ from recorder.errors import SourceError
 from recorder.samples import CameraInfo, ColorImage, DepthImage, GroundTruth, LaserScan, Transforms
 from recorder.sim import noise as nz
 from recorder.sim.scene import CameraSpec, SceneSpec, load_scene
-from recorder.sim.sensors import PinholeCamera, transform_points
+from recorder.sim.sensors import PinholeCamera
 from recorder.sim.source import TOPIC_ORDER, SimSource, open_sim_source
 from recorder.sources import Source, open_source
 from recorder.topics import (
@@ -300,7 +300,6 @@ def test_laser_sees_the_four_table_legs(session: SimSource, table1: SceneSpec) -
     angles = scan.angle_min + np.arange(len(scan.ranges)) * scan.angle_increment
     half = table1.table.leg_size / 2
     for lx, ly in table1.table.leg_centers():
-        p = transform_points(replace(pose), np.zeros(3))  # the laser's origin in base_link
         local = to_laser[:3, :3] @ np.array([lx, ly, pose.position[2]]) + to_laser[:3, 3]
         bearing = math.atan2(local[1], local[0])
         dist = math.hypot(local[0], local[1])
@@ -308,7 +307,7 @@ def test_laser_sees_the_four_table_legs(session: SimSource, table1: SceneSpec) -
         assert np.isfinite(scan.ranges[near]).any()
         best = float(np.nanmin(np.where(np.isfinite(scan.ranges[near]), scan.ranges[near],
                                         np.nan)))
-        assert dist - half * math.sqrt(2) - 0.04 < best < dist + 0.04, (lx, ly, p)
+        assert dist - half * math.sqrt(2) - 0.04 < best < dist + 0.04, (lx, ly)
     # straight ahead, under the table top, the beam reaches the front wall
     ahead = scan.ranges[np.argmin(np.abs(angles))]
     wall = table1.room.x_range[1] - pose.position[0]
