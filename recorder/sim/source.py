@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
@@ -135,11 +135,13 @@ class SimSource:
     colour renders (1 by default: mip-mapped textures do not alias, and the optical blur
     of the noise model softens the silhouettes; 2 gives anti-aliased edges at four times the
     rendering cost). Rendering happens lazily, once per
-    sensor, on the first frame asked for.
+    sensor, on the first frame asked for. ``topics`` restricts :meth:`samples` to some of
+    :data:`TOPIC_ORDER` (the others are not produced at all).
     """
 
     def __init__(self, scene: SceneSpec, seed: int | None = None, *,
                  kinect_supersample: int = 1, camera1394_supersample: int = 1,
+                 topics: Iterable[str] | None = None,
                  kinect_geometry: KinectGeometry = KINECT_V1) -> None:
         if not isinstance(scene, SceneSpec):
             raise SourceError(f"SimSource needs a SceneSpec, got {type(scene).__name__}")
@@ -152,6 +154,14 @@ class SimSource:
                 raise SourceError(f"{name} must be an integer from 1 to 4, got {ss!r}")
         self.scene = scene
         self.seed = scene.seed if seed is None else seed
+        if topics is None:
+            self.topics: frozenset[str] = frozenset(TOPIC_ORDER)
+        else:
+            self.topics = frozenset(topics)
+            unknown = sorted(self.topics - set(TOPIC_ORDER))
+            if unknown:
+                raise SourceError(f"the simulator has no topic {', '.join(unknown)} "
+                                  f"(it produces {', '.join(TOPIC_ORDER)})")
         self._ss_kinect = kinect_supersample
         self._ss_1394 = camera1394_supersample
         self._geometry = kinect_geometry
@@ -238,7 +248,8 @@ class SimSource:
             dialogue(),
         ]
         for t, _, i, topic in heapq.merge(*streams):
-            yield t, topic, i
+            if topic in self.topics:
+                yield t, topic, i
 
     def sample(self, topic: str, index: int) -> Sample:
         """The sample number ``index`` of ``topic`` (see :meth:`schedule`)."""
@@ -407,16 +418,33 @@ class PrerenderedFrames:
 def open_sim_source(scene: SceneSpec | str | Path = "table1", seed: int | None = None,
                     **options: Any) -> SimSource:
     """The ``sim`` source factory: ``scene`` is a :class:`SceneSpec`, a scene file path or
-    a built-in scene name (``"table1"``); ``seed`` overrides the scene's seed."""
+    a built-in scene name (``"table1"``); ``seed`` overrides the scene's seed; the other
+    options are :class:`SimSource`'s (text values, as from the command line, are parsed:
+    ``seed=3``, ``kinect_supersample=2``, ``topics=/kinect/rgb,/kinect/depth``)."""
     if not isinstance(scene, SceneSpec):
         try:
             scene = load_scene(scene)
         except SceneError as err:
             raise SourceError(f"sim source: {err}") from err
+    # options given as text (``kejia record --source-option KEY=VALUE``)
+    if isinstance(seed, str):
+        seed = _int_option("seed", seed)
+    for key in ("kinect_supersample", "camera1394_supersample"):
+        if isinstance(options.get(key), str):
+            options[key] = _int_option(key, options[key])
+    if isinstance(options.get("topics"), str):
+        options["topics"] = [t.strip() for t in options["topics"].split(",") if t.strip()]
     try:
         return SimSource(scene, seed, **options)
     except TypeError as err:
         raise SourceError(f"sim source: {err}") from err
+
+
+def _int_option(key: str, text: str) -> int:
+    try:
+        return int(text)
+    except ValueError as err:
+        raise SourceError(f"sim source: {key} must be an integer, got {text!r}") from err
 
 
 register_source("sim", open_sim_source)

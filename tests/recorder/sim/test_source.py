@@ -336,3 +336,14 @@ def test_camera1394_image_shows_the_objects(session: SimSource, table1: SceneSpe
         bg = img.data[around].astype(float).mean(axis=0)
         far = float((np.abs(px - bg).max(axis=1) > 40).mean())
         assert far > 0.4, f"object {k} hardly stands out from its background"
+
+
+def test_text_options_and_topic_selection(table1: SceneSpec) -> None:
+    src = open_sim_source("table1", seed="4", kinect_supersample="1",  # type: ignore[arg-type]
+                          topics="/kinect/depth, /dialogue")
+    assert src.seed == 4
+    assert {topic for _, topic, _ in src.schedule(2.0)} == {KINECT_DEPTH, DIALOGUE}
+    with pytest.raises(SourceError, match="seed must be an integer"):
+        open_sim_source("table1", seed="four")  # type: ignore[arg-type]
+    with pytest.raises(SourceError, match="/no/such"):
+        SimSource(table1, topics=["/no/such"])
