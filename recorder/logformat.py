@@ -343,14 +343,28 @@ class _DialogueEncoder:
 
 
 class _GroundTruthEncoder:
+    """Ground truth; the mask's PNG is reused while the mask does not change (a static
+    scene gives the same mask every frame), which is exact: equal masks, equal bytes."""
+
+    def __init__(self) -> None:
+        self._last: tuple[np.ndarray, int, bytes] | None = None
+
     def schema(self, options: CodecOptions) -> str:
         return "kejia.SimGroundTruth"
+
+    def _png(self, mask: np.ndarray, level: int) -> bytes:
+        last = self._last  # one atomic read: safe with several writer threads
+        if last is not None and last[1] == level and np.array_equal(last[0], mask):
+            return last[2]
+        png = _encode_png(mask, level, label_image=True)
+        self._last = (mask.copy(), level, png)
+        return png
 
     def encode(self, sample: GroundTruth, options: CodecOptions) -> Message:
         mask = np.ascontiguousarray(sample.instance_mask, dtype=np.uint16)
         msg: Any = ground_truth_pb2.SimGroundTruth(
             timestamp=to_timestamp(sample.capture_ns), frame_id=sample.frame_id,
-            instance_mask_png=_encode_png(mask, options.png_level, label_image=True),
+            instance_mask_png=self._png(mask, options.png_level),
             mask_width=mask.shape[1], mask_height=mask.shape[0])
         for o in sample.objects:
             obj = msg.objects.add(id=o.id, name=o.name, categories=list(o.categories),

@@ -155,7 +155,7 @@ _TABLE = (
     TopicSpec(LASER_SCAN, "foxglove.LaserScan", "planar laser scan (e.g. 270 deg, 1081 beams)",
               LaserScan, 40.0, LASER_FRAME, "m, rad"),
     TopicSpec(TF, "foxglove.FrameTransforms", "transforms base_link -> each sensor frame",
-              Transforms, 1.0, BASE_LINK, "m, unit quaternion"),
+              Transforms, 10.0, BASE_LINK, "m, unit quaternion"),
     TopicSpec(DIALOGUE, "kejia.DialogueTurn",
               "user and robot dialogue turns (text, speaker, ASR confidence)", DialogueTurn,
               None, None, ""),

@@ -21,7 +21,7 @@ from recorder.logformat import (
 )
 from recorder.mcapfile import Compression
 from recorder.proto.kejia import grounding_pb2, parse_pb2, plan_pb2
-from recorder.samples import DialogueTurn
+from recorder.samples import DialogueTurn, GroundTruth
 from recorder.topics import ImageCodec
 from recorder.writer import FixedLatency, Recorder, RecorderOptions
 
@@ -177,3 +177,13 @@ def test_serialize_gives_the_bytes_of_the_message(kind: str, codecs: CodecOption
     msg = encode(sample, codecs)
     assert cls is type(msg)
     assert b"".join(bytes(p) for p in parts) == msg.SerializeToString()
+
+
+def test_ground_truth_masks_change_between_frames() -> None:
+    rng = np.random.default_rng(1)
+    a = S.ground_truth(NS, rng)
+    mask = a.instance_mask.copy()
+    mask[0:5, 0:5] = 7
+    b = GroundTruth(NS + 1, a.frame_id, a.objects, mask)
+    for sample in (a, a, b, a):  # repeated and changed masks, in turn
+        assert_same(sample, decode(encode(sample)))
