@@ -826,9 +826,11 @@ def object_primitives(scene: SceneSpec) -> list[Primitive]:
             metal = Material.uniform((176, 176, 180), specular=0.6, shininess=50.0,
                                      ir_reflectance=DARK_IR_REFLECTANCE if o.dark else 0.5)
             prim = Primitive("cylinder", o.size, pose, (label, metal), o.id, o.name)
-        else:  # bottle: label on the body, tinted plastic shoulder and neck, a cap
-            plastic = Material.uniform(_tint(o.colors[-1], 235, 0.5), specular=max(ks, 0.2),
-                                       shininess=40.0, ir_reflectance=ir)
+        else:  # bottle: label on the body, plastic or glass shoulder and neck, a cap
+            # glass (specular) takes the label's dominant colour, plastic a light tint
+            neck_rgb = _tint(main, 0, 0.2) if o.specular else _tint(o.colors[-1], 235, 0.5)
+            plastic = Material.uniform(neck_rgb, specular=max(ks, 0.2), shininess=40.0,
+                                       ir_reflectance=ir)
             cap = Material.uniform(_tint(main, 0, 0.15), specular=0.1, shininess=20.0,
                                    ir_reflectance=ir)
             prim = Primitive("bottle", o.size, pose, (label, plastic, cap), o.id, o.name)

@@ -76,6 +76,7 @@ __all__ = [
     "SENSOR_KINECT",
     "SENSOR_LASER",
     "TOPIC_ORDER",
+    "KinectBase",
     "PrerenderedFrames",
     "SimSource",
     "open_sim_source",
@@ -120,7 +121,10 @@ class _Clock:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class _KinectBase:
+class KinectBase:
+    """The Kinect's noise-free render, the static parts of its depth and colour noise
+    models, and the (read-only) instance mask every ground-truth sample shares."""
+
     render: CameraRender
     depth: nz.KinectDepthBase
     color: nz.ColorNoiseBase
@@ -179,7 +183,7 @@ class SimSource:
         self._objects: tuple[GroundTruthObject, ...] = tuple(
             r.to_ground_truth() for r in scene.resolved_objects())
         self._renderer: Renderer | None = None
-        self._kinect: _KinectBase | None = None
+        self._kinect: KinectBase | None = None
         self._c1394: nz.ColorNoiseBase | None = None
         self._laser: LaserRender | None = None
         self._last_kinect: tuple[int, tuple[ColorImage, DepthImage, GroundTruth]] | None = None
@@ -285,7 +289,7 @@ class SimSource:
                                       lighting_from_spec(self.scene.lighting))
         return self._renderer
 
-    def kinect_base(self) -> _KinectBase:
+    def kinect_base(self) -> KinectBase:
         """The noise-free Kinect render and the static part of its noise models."""
         if self._kinect is None:
             spec, noise = self.scene.sensors.kinect, self.scene.noise
@@ -300,7 +304,7 @@ class SimSource:
             color = nz.prepare_color(r.color, noise.rgb_sigma, nz.KINECT_BLUR_PX, noise.enabled)
             inst = r.instance.copy()
             inst.flags.writeable = False
-            self._kinect = _KinectBase(r, depth, color, inst)
+            self._kinect = KinectBase(r, depth, color, inst)
         return self._kinect
 
     def camera1394_base(self) -> nz.ColorNoiseBase:
