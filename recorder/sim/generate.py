@@ -96,7 +96,8 @@ def _auto_table(models: Sequence[ObjectModel], p: GeneratorParams) -> TableSpec:
     if (depth, width) == tuple(base.size):
         return base
     near = base.center[0] - base.size[0] / 2  # the robot does not move: keep the near edge
-    return replace(base, center=(near + depth / 2, 0.0), size=(depth, width))
+    depth, width = round(depth, 3), round(width, 3)
+    return replace(base, center=(round(near + depth / 2, 4), 0.0), size=(depth, width))
 
 
 def _room_for(table: TableSpec) -> RoomSpec:
