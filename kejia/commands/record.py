@@ -117,7 +117,26 @@ class _ProgressLine:
             print(self._line, file=sys.stderr, flush=True)
 
 
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+    import signal
+
+    # SIGTERM ends a recording like Ctrl-C: the file is closed with its summary.
+    previous: Any = None
+    with contextlib.suppress(ValueError):  # ValueError: not the main thread
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        return _record(args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _record(args: argparse.Namespace) -> int:
     from recorder.logformat import CodecOptions
     from recorder.record import record
     from recorder.sources import open_source

@@ -93,3 +93,40 @@ def test_record_sim_is_byte_identical(tmp_path: Path) -> None:
                      "--quiet", "-o", str(tmp_path / name)]) == 0
         digests.append(hashlib.sha256((tmp_path / name).read_bytes()).hexdigest())
     assert digests[0] == digests[1]
+
+
+_TERM_CHILD = r"""
+import sys
+from kejia.cli import main
+from recorder.sources import register_source
+from tests.recorder.synthetic import SyntheticSource
+register_source("synthetic", lambda **_: SyntheticSource(0, kinect_hz=10, camera1394=False))
+sys.exit(main(["record", "--source", "synthetic", "--duration", "60", "--realtime",
+               "-o", sys.argv[1]]))
+"""
+
+
+def test_sigterm_closes_the_recording_cleanly(tmp_path: Path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from recorder.info import read_info
+
+    repo = Path(__file__).resolve().parents[2]
+    out = tmp_path / "term.mcap"
+    child = subprocess.Popen([sys.executable, "-c", _TERM_CHILD, str(out)], cwd=repo,
+                             env={**os.environ, "PYTHONPATH": str(repo)},
+                             stderr=subprocess.PIPE, text=True)
+    assert child.stderr is not None
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and "recording" not in child.stderr.readline():
+        pass
+    time.sleep(1.0)
+    child.send_signal(signal.SIGTERM)
+    assert child.wait(60) == 130
+    info = read_info(out)
+    assert info.has_summary and info.messages > 0  # finished, not truncated
+    assert "recorder_stats" in dict(info.metadata)
