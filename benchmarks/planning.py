@@ -1,0 +1,218 @@
+"""Benchmark: the ASP planner against pyperplan's optimal search, by scene size.
+
+    .venv/bin/python benchmarks/planning.py [--sizes 10 20 40 80 160] [--cap 20]
+                                            [--heuristic lmcut] [--repeat 3] [--json]
+
+Two scene families (``pipeline.planning.synthetic``, seeded): ``random`` (a random
+blocking DAG; the target is the object with the most transitive blockers) and ``wide``
+(the target directly behind the ``n - 1`` other objects). Each scene is solved
+
+- by :class:`~pipeline.planning.AspPlanner` (KB to validated plan: facts, incremental
+  grounding, solving; best of ``--repeat`` runs), and
+- by pyperplan (A* with an admissible heuristic, ``lmcut`` by default, so its plans are
+  optimal too) on an equivalent STRIPS encoding of the same scene: one ``grasp-X`` /
+  ``putdown-X`` (and ``give-T``) operator per object, ``grasp-X`` needing an empty hand,
+  ``X`` on the table and ``moved-Y`` for every ``Y`` that blocks ``X`` in the KB (a
+  relation ``behind(X, Y)`` or ``above(Y, X)`` holds exactly until ``Y`` is first
+  grasped). Timed from the PDDL files: parsing, grounding (with pyperplan's own relevance
+  analysis), heuristic set-up and search; in-process, stopped after ``--cap`` seconds.
+
+Both plan lengths are compared (they must be equal when pyperplan finishes) and every
+ASP plan is checked by the validator. Times are wall-clock milliseconds on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from pipeline.kb import KnowledgeBase  # noqa: E402
+from pipeline.planning import AspPlanner, BlockingGraph, Goal, check_plan  # noqa: E402
+from pipeline.planning.synthetic import Scene, random_scene, wide_scene  # noqa: E402
+
+SIZES = (10, 20, 40, 80, 160)
+
+
+class _Timeout(Exception):
+    pass
+
+
+@contextmanager
+def _time_cap(seconds: float) -> Iterator[None]:
+    """Raise :class:`_Timeout` in this (main) thread after ``seconds``."""
+
+    def on_alarm(_sig: int, _frame: Any) -> None:
+        raise _Timeout
+
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def strips(kb: KnowledgeBase, target: int, goal: Goal) -> tuple[str, str]:
+    """The PDDL domain and problem of planning ``goal`` for ``target`` in ``kb``."""
+    graph = BlockingGraph.from_kb(kb)
+    ids = kb.ids
+    preds = ["(handempty)"] + [f"({p}-{i})" for i in ids for p in ("moved", "holding", "ontable")]
+    if goal is Goal.GIVE:
+        preds.append(f"(given-{target})")
+    ops = []
+    for x in ids:
+        need = " ".join(f"(moved-{y})" for y in sorted(graph.direct(x)))
+        ops.append(f"  (:action grasp-{x} :parameters ()\n"
+                   f"    :precondition (and (handempty) (ontable-{x}) {need})\n"
+                   f"    :effect (and (holding-{x}) (moved-{x}) (not (handempty)) "
+                   f"(not (ontable-{x}))))")
+        ops.append(f"  (:action putdown-{x} :parameters ()\n"
+                   f"    :precondition (and (holding-{x}))\n"
+                   f"    :effect (and (handempty) (ontable-{x}) (not (holding-{x}))))")
+    if goal is Goal.GIVE:
+        ops.append(f"  (:action give-{target} :parameters ()\n"
+                   f"    :precondition (and (holding-{target}))\n"
+                   f"    :effect (and (given-{target}) (handempty) (not (holding-{target}))))")
+    domain = ("(define (domain kejia-grasping)\n  (:requirements :strips)\n"
+              f"  (:predicates {' '.join(preds)})\n" + "\n".join(ops) + "\n)\n")
+    init = " ".join(["(handempty)", *(f"(ontable-{i})" for i in ids)])
+    want = f"(holding-{target})" if goal is Goal.HOLD else f"(given-{target})"
+    problem = (f"(define (problem fetch-{target}) (:domain kejia-grasping)\n  (:objects)\n"
+               f"  (:init {init})\n  (:goal (and {want})))\n")
+    return domain, problem
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    family: str
+    objects: int
+    blockers: int
+    optimum: int
+    asp_ms: float
+    atoms: int
+    pyperplan_ms: float | None  # None: stopped at the cap
+    pyperplan_length: int | None
+
+    @property
+    def speedup(self) -> float | None:
+        return None if self.pyperplan_ms is None else self.pyperplan_ms / self.asp_ms
+
+
+def run_asp(scene: Scene, goal: Goal, repeat: int) -> tuple[float, int, int]:
+    best = float("inf")
+    length = atoms = 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        plan = AspPlanner().plan(scene.kb, scene.target, goal)
+        best = min(best, time.perf_counter() - t0)
+        check_plan(scene.kb, plan)
+        length = len(plan)
+        atoms = plan.stats.atoms if plan.stats else 0
+    return best * 1e3, length, atoms
+
+
+def run_pyperplan(scene: Scene, goal: Goal, heuristic: str, cap_s: float,
+                  workdir: Path) -> tuple[float | None, int | None]:
+    from pyperplan.planner import HEURISTICS, search_plan
+    from pyperplan.search import astar_search, breadth_first_search
+
+    domain, problem = strips(scene.kb, scene.target, goal)
+    d, p = workdir / "domain.pddl", workdir / "problem.pddl"
+    d.write_text(domain)
+    p.write_text(problem)
+    search = breadth_first_search if heuristic == "bfs" else astar_search
+    heur = None if heuristic == "bfs" else HEURISTICS[heuristic]
+    t0 = time.perf_counter()
+    try:
+        with _time_cap(cap_s):
+            solution = search_plan(str(d), str(p), search, heur)
+    except _Timeout:
+        return None, None
+    elapsed = (time.perf_counter() - t0) * 1e3
+    return elapsed, (len(solution) if solution is not None else None)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--families", nargs="+", default=["random", "wide"],
+                        choices=["random", "wide"])
+    parser.add_argument("--goal", choices=("hold", "give"), default="hold")
+    parser.add_argument("--cap", type=float, default=10.0,
+                        help="seconds before a pyperplan run is stopped (default 10)")
+    parser.add_argument("--no-skip", action="store_true",
+                        help="run pyperplan on larger scenes of a family even after it hit "
+                             "the cap on a smaller one (by default those count as over the cap)")
+    parser.add_argument("--heuristic", default="lmcut",
+                        choices=["lmcut", "hmax", "blind", "bfs"],
+                        help="pyperplan's optimal search: A* with this admissible heuristic, "
+                             "or breadth-first search (bfs)")
+    parser.add_argument("--repeat", type=int, default=3, help="ASP runs per scene (best)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random scenes")
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    args = parser.parse_args(argv)
+    goal = Goal(args.goal)
+
+    AspPlanner().plan(wide_scene(3).kb, 1)  # warm-up: import clingo, load the program
+    rows: list[Row] = []
+    capped: set[str] = set()
+    if not args.json:
+        print(_header(args.heuristic), flush=True)
+    with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
+        for n in sorted(args.sizes):
+            for family in args.families:
+                scene = wide_scene(n) if family == "wide" else random_scene(n, args.seed + n)
+                blockers = len(BlockingGraph.from_kb(scene.kb).relevant(scene.target)) - 1
+                asp_ms, length, atoms = run_asp(scene, goal, args.repeat)
+                pp_ms: float | None = None
+                pp_len: int | None = None
+                skipped = family in capped and not args.no_skip
+                if not skipped:
+                    pp_ms, pp_len = run_pyperplan(scene, goal, args.heuristic, args.cap,
+                                                  Path(tmp))
+                    if pp_ms is None:
+                        capped.add(family)
+                if pp_len is not None and pp_len != length:
+                    print(f"MISMATCH {family} n={n}: asp {length} steps, pyperplan {pp_len}",
+                          file=sys.stderr)
+                    return 1
+                row = Row(family, n, blockers, length, asp_ms, atoms, pp_ms, pp_len)
+                rows.append(row)
+                if not args.json:
+                    note = "  (not run: over the cap on a smaller scene)" if skipped else ""
+                    print(_format(row, args.cap) + note, flush=True)
+    if args.json:
+        print(json.dumps([{**{k: getattr(r, k) for k in Row.__slots__}, "speedup": r.speedup}
+                          for r in rows], indent=2))
+    return 0
+
+
+def _header(heuristic: str) -> str:
+    search = "BFS" if heuristic == "bfs" else f"A*+{heuristic}"
+    return (f"{'family':<7} {'objects':>7} {'blockers':>8} {'steps':>5} {'asp ms':>9} "
+            f"{'atoms':>7} {'pyperplan ms':>13} {'speedup':>8}   (pyperplan: {search})")
+
+
+def _format(r: Row, cap: float) -> str:
+    pp = f">{cap * 1e3:.0f}" if r.pyperplan_ms is None else f"{r.pyperplan_ms:.1f}"
+    sp = f">{cap * 1e3 / r.asp_ms:.0f}x" if r.speedup is None else f"{r.speedup:.1f}x"
+    return (f"{r.family:<7} {r.objects:>7} {r.blockers:>8} {r.optimum:>5} {r.asp_ms:>9.1f} "
+            f"{r.atoms:>7} {pp:>13} {sp:>8}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
