@@ -75,6 +75,8 @@ def format_category(cat: Category) -> str:
         return str(cat)
     left = format_category(cat.result)
     right = format_category(cat.arg)
+    if isinstance(cat.result, Functor):
+        left = f"({left})"
     if isinstance(cat.arg, Functor):
         right = f"({right})"
     return f"{left}{cat.slash}{right}"

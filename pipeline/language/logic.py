@@ -253,7 +253,7 @@ def _subst(term: Term, name: str, value: Term, fv: frozenset[str]) -> Term:
 
 
 # ---------------------------------------------------------------------------- reduction
-_MAX_REDUCTION_STEPS = 10_000
+_MAX_REDUCTION_STEPS = 2_000
 
 
 def beta_reduce(term: Term) -> Term:
@@ -263,7 +263,10 @@ def beta_reduce(term: Term) -> Term:
     (self-application such as ``(lambda x. x(x))(lambda x. x(x))``).
     """
     budget = [_MAX_REDUCTION_STEPS]
-    return _beta(term, budget)
+    try:
+        return _beta(term, budget)
+    except RecursionError as err:
+        raise LanguageError("beta reduction does not terminate (too deep)") from err
 
 
 def _beta(term: Term, budget: list[int]) -> Term:
@@ -368,7 +371,12 @@ def _prenex(term: Term, avoid: set[str]) -> Term:
         else:
             atoms.append(c)
     seen: set[Term] = set()
-    unique = [a for a in atoms if not (a in seen or seen.add(a))]  # type: ignore[func-returns-value]
+    unique: list[Term] = []
+    for a in atoms:
+        key = _rename_bound(a)  # alpha-equivalent duplicates count as duplicates
+        if key not in seen:
+            seen.add(key)
+            unique.append(a)
     out: Term = conj(unique)
     for var in reversed(binders):
         out = Exists(var, out)
@@ -433,7 +441,7 @@ def _order_conjuncts(term: Term, order: dict[str, int]) -> Term:
             body = Exists(var, body)
         return body
     parts = [_order_conjuncts(c, order) for c in term.conjuncts]
-    parts.sort(key=lambda c: (_var_key(c, order), _skeleton(c, order), format_lf(c)))
+    parts.sort(key=lambda c: (_var_key(c, order), _skeleton(c, order)))
     return And(tuple(parts))
 
 
@@ -469,6 +477,9 @@ def _first_occurrence(term: Term) -> dict[str, int]:
         if isinstance(t, Exists | Lambda):
             order.setdefault(t.var, len(order))
             rest(t.body)
+        elif isinstance(t, Pred):
+            for a in t.args:
+                rest(a)
         elif isinstance(t, And):
             for c in t.conjuncts:
                 rest(c)
@@ -548,8 +559,11 @@ def canonical(term: Term) -> Term:
     order or the names the input used.
     """
     t = _unique_binders(beta_reduce(term))
-    t = _prenex(t, set())
-    t = _unique_binders(t)
+    for _ in range(8):  # dropping duplicates can expose a redex in ill-typed terms
+        t2 = _unique_binders(beta_reduce(_prenex(t, set())))
+        if t2 == t:
+            break
+        t = t2
     order: dict[str, int] = {}
     head: Term = t
     while isinstance(head, Lambda):

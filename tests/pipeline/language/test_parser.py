@@ -1,0 +1,210 @@
+"""The chart parser: the paper's sentences, many phrasings, ranking, robustness, models."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pipeline.language.errors import ModelError
+from pipeline.language.logic import canonical, parse_lf
+from pipeline.language.parser import ParserConfig, SemanticParser
+
+
+@pytest.fixture(scope="module")
+def parser() -> SemanticParser:
+    return SemanticParser.default()
+
+
+DRINK_LEFT_FOOD = "lambda x. exists y. drink(x) & left_rel(x, y) & food(y)"
+
+# (sentence, gold LF, root category, act)
+CASES = [
+    ("the drink to the right of a food",
+     "lambda x. exists y. drink(x) & right_rel(x, y) & food(y)", "NP", "request"),
+    ("the food to the left of a drink",
+     "lambda x. exists y. food(x) & left_rel(x, y) & drink(y)", "NP", "request"),
+    ("I want the drink which is to the left of a food", DRINK_LEFT_FOOD, "S[req]", "request"),
+    ("I want food", "lambda x. food(x)", "S[req]", "request"),
+    ("The food is below a box", "lambda x. exists y. food(x) & below_rel(x, y) & box(y)",
+     "S[dcl]", "inform"),
+    ("Tell me what objects are on the table?", "lambda x. object(x)", "S[q]", "query"),
+    ("what is on the table", "lambda x. object(x)", "S[q]", "query"),
+    ("give me the drink that is left of a food", DRINK_LEFT_FOOD, "S[req]", "request"),
+    ("bring me a drink on the left of the food, please", DRINK_LEFT_FOOD, "S[req]",
+     "request"),
+    ("Could you fetch me the drink to the left of a food?", DRINK_LEFT_FOOD, "S[req]",
+     "request"),
+    ("I would like a drink which stands to the left of some food", DRINK_LEFT_FOOD,
+     "S[req]", "request"),
+    ("I'd like the drinks left of the foods", DRINK_LEFT_FOOD, "S[req]", "request"),
+    ("get me the ice tea on top of the porridge",
+     "lambda x. exists y. ice_tea(x) & above_rel(x, y) & porridge(y)", "S[req]", "request"),
+    ("the box above the can", "lambda x. exists y. box(x) & above_rel(x, y) & can(y)",
+     "NP", "request"),
+    ("fetch the can under the box", "lambda x. exists y. can(x) & below_rel(x, y) & box(y)",
+     "S[req]", "request"),
+    ("the snack in front of the amsa",
+     "lambda x. exists y. snack(x) & front_rel(x, y) & amsa(y)", "NP", "request"),
+    ("the bottle behind the barbecue chip",
+     "lambda x. exists y. bottle(x) & behind_rel(x, y) & barbecue_chip(y)", "NP", "request"),
+    ("the mushroom sauce beneath a drink",
+     "lambda x. exists y. mushroom_sauce(x) & below_rel(x, y) & drink(y)", "NP", "request"),
+    ("which drink is to the right of the porridge",
+     "lambda x. exists y. drink(x) & right_rel(x, y) & porridge(y)", "S[q]", "query"),
+    ("how many drinks are there", "lambda x. drink(x)", "S[q]", "query"),
+    ("the can behind the water and to the right of the amsa",
+     "lambda x. exists y. exists z. can(x) & behind_rel(x, y) & water(y) & right_rel(x, z)"
+     " & amsa(z)", "NP", "request"),
+    ("the drink left of the can which is behind the water",
+     "lambda x. exists y. exists z. drink(x) & left_rel(x, y) & can(y) & behind_rel(y, z)"
+     " & water(z)", "NP", "request"),
+    ("it is the one below a box", "lambda x. exists y. object(x) & below_rel(x, y) & box(y)",
+     "S[dcl]", "inform"),
+    ("I mean the acid milk", "lambda x. acid_milk(x)", "S[dcl]", "inform"),
+]
+
+
+@pytest.mark.parametrize("sentence, lf, category, act", CASES)
+def test_best_parse(parser: SemanticParser, sentence: str, lf: str, category: str,
+                    act: str) -> None:
+    [best, *_] = parser.parse(sentence)
+    assert best.lf == canonical(parse_lf(lf)), best.derivation
+    assert best.lf_text == str(best.lf)
+    assert (best.category, best.act) == (category, act)
+    assert best.skipped == ()
+
+
+def test_equal_logical_forms_are_merged(parser: SemanticParser) -> None:
+    parses = parser.parse("I want the drink which is to the left of a food", k=50)
+    assert len({p.lf for p in parses}) == len(parses)
+    scores = [p.score for p in parses]
+    assert scores == sorted(scores, reverse=True)
+
+
+def test_attachment_ambiguity_gives_both_readings(parser: SemanticParser) -> None:
+    parses = parser.parse("the drink behind the can which is right of a box", k=10)
+    low = canonical(parse_lf("lambda x. exists y. exists z. drink(x) & behind_rel(x, y) & "
+                             "can(y) & right_rel(y, z) & box(z)"))
+    high = canonical(parse_lf("lambda x. exists y. exists z. drink(x) & behind_rel(x, y) & "
+                              "can(y) & right_rel(x, z) & box(z)"))
+    assert parses[0].lf == low  # late closure
+    assert high in {p.lf for p in parses[1:]}
+
+
+def test_unknown_words_are_skipped_with_a_penalty(parser: SemanticParser) -> None:
+    clean = parser.parse("the drink to the left of a food")[0]
+    noisy = parser.parse("the shiny drink to the left of a food")[0]
+    assert noisy.lf == clean.lf
+    assert noisy.skipped == ("shiny",)
+    assert noisy.score < clean.score
+
+
+def test_known_word_that_does_not_fit_is_skipped(parser: SemanticParser) -> None:
+    best = parser.parse("the drink the")[0]
+    assert best.lf == canonical(parse_lf("lambda x. drink(x)"))
+    assert best.skipped == ("the",)
+
+
+def test_nothing_known_gives_no_parse(parser: SemanticParser) -> None:
+    assert parser.parse("") == []
+    assert parser.parse("xyzzy plugh") == []
+    assert parser.parse("?!") == []
+
+
+def test_derivation_is_printable(parser: SemanticParser) -> None:
+    best = parser.parse("the drink to the right of a food")[0]
+    text = str(best.derivation)
+    assert "'to the right of'" in text and "pp_postmod" in text
+    assert best.derivation.to_json()["category"] == "NP"
+
+
+def test_with_names_adds_unknown_objects(parser: SemanticParser) -> None:
+    assert parser.parse("the red mug")[0:1] == []  # "red", "mug" unknown: only "the" left
+    p2 = parser.with_names(["red mug", "porridge"])
+    best = p2.parse("the red mug behind the porridge")[0]
+    assert best.lf == canonical(parse_lf(
+        "lambda x. exists y. red_mug(x) & behind_rel(x, y) & porridge(y)"))
+    assert p2.with_names(["porridge"]).lexicon == p2.lexicon
+
+
+def test_model_file_round_trip(tmp_path: Path, parser: SemanticParser) -> None:
+    trained = parser.with_weights({"attach:high": 0.5, "skip:unknown": -3.0})
+    path = tmp_path / "model.json"
+    trained.save(path)
+    again = SemanticParser.load(path)
+    assert again.weights == trained.weights and again.config == trained.config
+    sentence = "the drink behind the can which is right of a box"
+    assert [p.lf for p in again.parse(sentence)] == [p.lf for p in trained.parse(sentence)]
+    # the changed weight changes the ranking: high attachment now wins
+    assert again.parse(sentence)[0].lf != parser.parse(sentence)[0].lf
+
+
+def test_bad_model_files(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ModelError, match="not valid JSON"):
+        SemanticParser.load(bad)
+    bad.write_text('{"format": "other"}')
+    with pytest.raises(ModelError, match=r"kejia\.parser/1"):
+        SemanticParser.load(bad)
+    with pytest.raises(ModelError, match="cannot read"):
+        SemanticParser.load(tmp_path / "missing.json")
+
+
+def test_lexicon_file_loads_as_parser(tmp_path: Path) -> None:
+    path = tmp_path / "tiny.ccg"
+    path.write_text("rule bare_noun: N => NP : lambda f. f\n"
+                    "cup := N : lambda x. cup(x)\nthe := NP/N : lambda f. f\n")
+    p = SemanticParser.load(path)
+    assert p.parse("the cup")[0].lf == canonical(parse_lf("lambda x. cup(x)"))
+
+
+# ------------------------------------------------------------------ bounded work
+def test_long_input_is_bounded(parser: SemanticParser) -> None:
+    cfg = parser.config
+    text = "the drink to the left of a food which is behind the box " * 1000
+    result = parser.parse_chart(text)
+    n = result.stats.chart_tokens
+    assert n <= cfg.max_tokens and result.stats.truncated
+    # one pass or two (skipping), each at most n^3/6 splits x beam^2 x combinators
+    assert result.stats.combinations <= 2 * (n ** 3 // 6 + n * n) * cfg.beam ** 2 * 2
+    assert len(result.tokens) <= cfg.max_chars
+
+
+def test_beam_bounds_the_items(parser: SemanticParser) -> None:
+    small = SemanticParser(parser.lexicon, {}, ParserConfig(beam=2))
+    text = "the drink left of the can left of the box left of the food left of the water"
+    assert small.parse_chart(text).stats.combinations < parser.parse_chart(text).stats.combinations
+
+
+_ALPHABET = st.sampled_from(
+    list("abcdefghijklmnopqrstuvwxyz   ,.?!'\"()-:;$&|<>`\\{}[]#%^*~\t\n\x00\x1b\u00e9\u4e2d"
+         "\U0001f600\u202e"))
+_WORDS = st.sampled_from(["the", "drink", "to", "left", "of", "a", "food", "which", "is",
+                          "i", "want", "please", "and", "on", "top", "what", ":-", "not",
+                          "rm", "-rf", "porridge", "above", "that", "box"])
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(st.text(_ALPHABET, max_size=300), st.text(max_size=200),
+                 st.lists(_WORDS, max_size=40).map(" ".join)))
+def test_never_crashes_and_stays_bounded(text: str) -> None:
+    parser = SemanticParser.default()
+    result = parser.parse_chart(text, k=3)
+    cfg = parser.config
+    n = result.stats.chart_tokens
+    assert n <= cfg.max_tokens
+    assert result.stats.combinations <= 2 * (n ** 3) * cfg.beam ** 2
+    for p in result.parses:
+        assert p.act in ("request", "inform", "query")
+        assert parse_lf(p.lf_text) == p.lf
+
+
+def test_ten_thousand_characters(parser: SemanticParser) -> None:
+    for text in ("x" * 10_000, "the " * 2_500, "\x00" * 10_000, ":- a(X), not b(X). " * 500,
+                 "$(rm -rf /); `echo`" * 500, "中文" * 5_000):
+        result = parser.parse_chart(text)
+        assert result.stats.chart_tokens <= parser.config.max_tokens
