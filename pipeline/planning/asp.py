@@ -44,8 +44,9 @@ __all__ = ["PROGRAM_FILES", "AspPlanner", "PlannerConfig"]
 # The ASP program, in load order. ``search.lp`` is optional (``PlannerConfig.search_control``).
 PROGRAM_FILES = ("theory.lp", "goal.lp", "search.lp")
 
-# Levels of the domain heuristic must stay within clingo's 32-bit integers.
-_MAX_LEVEL = 2**31 - 1
+# clingo's integers are 32-bit: object ids and the heuristic's levels must fit.
+_INT32 = 2**31
+_MAX_LEVEL = _INT32 - 1
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,6 +101,11 @@ class AspPlanner:
         goal = Goal(goal)
         if target not in kb.ids:
             raise UnknownTargetError(target, kb.ids)
+        wide = [i for i in kb.ids if not -_INT32 <= i < _INT32]
+        if wide:
+            raise PlanningError(
+                f"object ids {wide[:5]} do not fit clingo's 32-bit integers; renumber the "
+                f"objects (ids between {-_INT32} and {_INT32 - 1})")
         graph = BlockingGraph.from_kb(kb)
         if cfg.detect_cycles:
             cycle = graph.find_cycle(target)

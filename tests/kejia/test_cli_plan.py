@@ -82,3 +82,14 @@ def test_no_plan_reasons_are_one_line_errors(capsys: pytest.CaptureFixture[str],
     assert code == 1 and "cycle" in err
     code, _, err = _run(capsys, "--kb", str(tmp_path / "missing.json"), "--target", "1")
     assert code == 1 and "missing.json" in err
+
+
+def test_without_pruning_and_bound_the_solver_proves_each_horizon(
+        capsys: pytest.CaptureFixture[str], table1_kb_path: Path) -> None:
+    code, out, _ = _run(capsys, "--kb", str(table1_kb_path), "--target", "3", "--no-prune",
+                        "--no-bound", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["plan"] == PAPER
+    stats = data["stats"]
+    assert (stats["lower_bound"], stats["solver_calls"], stats["relevant"]) == (0, 8, 8)

@@ -145,6 +145,13 @@ def test_random_scenes_solve_at_the_bound_with_one_call() -> None:
         assert len(result) == result.stats.lower_bound
 
 
+def test_ids_beyond_32_bits_are_a_clear_error() -> None:
+    kb = kb_from_blocks([1, 2**40], in_front=[(2**40, 1)])
+    with pytest.raises(PlanningError, match="32-bit"):
+        plan(kb, 1)
+    assert len(make_planner("bfs").plan(kb, 1)) == 3
+
+
 def test_bad_configuration_is_rejected() -> None:
     with pytest.raises(PlanningError):
         PlannerConfig(max_horizon=-1)
