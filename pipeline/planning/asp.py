@@ -122,11 +122,11 @@ class AspPlanner:
         if bound > cap:
             raise HorizonLimitError(target, cap, bound)
 
-        messages: list[str] = []
         args = ["--heuristic=Domain" if cfg.search_control else "--heuristic=Berkmin",
                 f"--parallel-mode={cfg.threads}", "--stats", "--models=1", "--trans-ext=no"]
-        ctl = clingo.Control(args, logger=lambda _code, msg: messages.append(msg),
-                             message_limit=100)
+        # The program declares its inputs (#defined), so clingo's remaining messages are
+        # informational (e.g. no give/1 atoms for the goal hold); they are not printed.
+        ctl = clingo.Control(args, logger=lambda _code, _msg: None, message_limit=100)
         with _program_paths() as paths:
             for p in paths[:2] + (paths[2:] if cfg.search_control else ()):
                 ctl.load(str(p))
