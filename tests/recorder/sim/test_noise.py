@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recorder.sim import noise as nz
 from recorder.sim.scene import NoiseSpec
@@ -192,3 +194,27 @@ def test_laser_noise_dropouts_and_grazing() -> None:
     far = nz.laser_noise(np.full(10, 40.0, np.float32), np.ones(10, np.float32), spec,
                          np.random.default_rng(0), 0.1, 30.0)
     assert np.all(np.isinf(far))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.3, 8.0), min_size=1, max_size=50),
+       st.floats(1e-3, 5e-3))
+def test_disparity_lattice_properties(zs: list[float], coeff: float) -> None:
+    z = np.asarray(zs, np.float32)
+    q = nz.quantize_disparity(z, coeff)
+    # on the lattice: snapping again does not move a depth (beyond float rounding)
+    np.testing.assert_allclose(nz.quantize_disparity(q, coeff), q, rtol=1e-6)
+    # never further than half a step, and monotone
+    assert np.all(np.abs(q - z) <= 0.5 * coeff * z * z * 1.01 + 1e-6)
+    order = np.argsort(z, kind="stable")
+    assert np.all(np.diff(q[order]) >= 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 10.0, allow_nan=False), min_size=1, max_size=50))
+def test_millimetres_properties(zs: list[float]) -> None:
+    z = np.asarray(zs, np.float32)
+    mm = nz.depth_to_millimetres(z, (0.5, 4.5))
+    inside = (z >= 0.5) & (z <= 4.5)
+    assert np.all(mm[~inside] == 0)
+    assert np.all(np.abs(mm[inside].astype(float) - z[inside] * 1000.0) <= 0.5 + 1e-3)
