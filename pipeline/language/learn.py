@@ -2,16 +2,19 @@
 
 Two parts, after Zettlemoyer & Collins (2005, 2007):
 
-**GENLEX** (lexical induction). When the parser cannot derive an example's gold LF, new
-entries are proposed for the n-grams of the sentence that the parser could not use (words
-no entry knows, or words the best parse skipped; n-grams of up to
-``TrainConfig.max_ngram`` words containing one): each n-gram is paired with every
+**GENLEX** (lexical induction). When the parser cannot derive an example's gold LF, or
+can only by skipping words, new entries are proposed for the n-grams of the sentence
+that the parser could not use (words no entry knows, or words a parse skipped; n-grams
+of up to ``TrainConfig.max_ngram`` words containing one): each n-gram is paired with every
 *template* of :data:`TEMPLATES`, the templates mentioning a predicate filled with the
-predicates of the gold LF (``beverage := N : lambda x. drink(x)``,
-``to the left hand side of := PP/NP : lambda g. lambda x. exists y. left_rel(x, y) & g(y)``).
-The sentence is parsed again with these candidates, constrained to the gold LF's
-predicates; the candidates used by the best parse that yields the gold LF join the
-lexicon.
+predicates of the gold LF (``beverage := N : lambda x. drink(x)``); a known phrase with
+one or two inserted words gets the known phrase's entries (``to the left hand side of``
+as ``to the left of``). Candidates are tried in tiers: n-grams of unknown words and
+insertions first, then n-grams with up to two known words, then any. The sentence is
+parsed again with a tier's candidates (each costs a little score, more for every known
+word it covers), constrained to the gold LF's predicates; the candidates used by the
+best parse that yields the gold LF join the lexicon. Examples with few unknown words are
+processed first, in up to ``genlex_rounds`` rounds.
 
 **Ranking** (averaged structured perceptron). For every example the best parse is
 compared with the best parse yielding the gold LF; if they differ the weights move by
@@ -137,7 +140,9 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
     """Candidate entries for ``sentence`` from :data:`TEMPLATES` and ``lf``'s predicates.
 
     Only n-grams containing a word of ``focus`` are proposed (default: the words no entry
-    of ``parser`` knows), with at most ``max_known`` other words (default: any).
+    of ``parser`` knows), with at most ``max_known`` words the lexicon knows (default:
+    any). Known phrases with one or two inserted words ("to the left hand side of") get
+    the known phrase's entries whatever ``max_known``.
     """
     tokens = tokenize(sentence, limit=parser.config.max_chars)[: parser.config.max_tokens * 2]
     focus_set = set(focus) if focus is not None else {
@@ -172,7 +177,8 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
                         if cand.key not in seen:
                             seen.add(cand.key)
                             out.append(cand)
-            if max_known is not None and len(words) - hits > max_known:
+            if max_known is not None and sum(
+                    parser.lexicon.known_word(w) for w in words) > max_known:
                 continue
             for tcat, tsem in parsed:
                 e = LexEntry(words, tcat, tsem, "genlex")
@@ -225,7 +231,8 @@ def _best_gold(parser: SemanticParser, sentence: str, gold: Term, k: int, beam: 
 
 
 def _induce(ex: Example, gold: Term, parser: SemanticParser, weights: dict[str, float],
-            focus: set[str], cfg: TrainConfig) -> list[LexEntry]:
+            focus: set[str], cfg: TrainConfig, max_skipped: int | None = None
+            ) -> list[LexEntry]:
     """The candidates of the best gold parse, trying short n-grams over unknown words first."""
     existing = {e.key for e in parser.lexicon.unique_entries()}
     for max_known in _TIERS:
@@ -238,7 +245,7 @@ def _induce(ex: Example, gold: Term, parser: SemanticParser, weights: dict[str, 
             trial_w.setdefault(f"lex:{c.key}", _candidate_weight(c, parser.lexicon))
         trial = SemanticParser(parser.lexicon.with_entries(cands), trial_w, parser.config)
         best = _best_gold(trial, ex.sentence, gold, cfg.k, cfg.search_beam, ())
-        if best is None:
+        if best is None or (max_skipped is not None and len(best.skipped) >= max_skipped):
             continue
         cand_keys = {c.key: c for c in cands}
         return [cand_keys[k] for k in _lex_keys(best) if k in cand_keys]
@@ -277,14 +284,21 @@ def train(examples: Sequence[Example], parser: SemanticParser | None = None,
             for i in pending:
                 ex, gold = examples[i], gold_lfs[i]
                 parses = current.parse(ex.sentence, k=cfg.k)
-                if any(_is_gold(p, gold) for p in parses):
+                found = next((p for p in parses if _is_gold(p, gold)), None)
+                if found is not None and not found.skipped:
                     continue
-                focus = {t for t in tokenize(ex.sentence) if not lexicon.known_word(t)}
-                if not focus and parses:
-                    focus.update(parses[0].skipped)
-                if not focus:
-                    focus = set(tokenize(ex.sentence))
-                new = _induce(ex, gold, current, weights, focus, cfg)
+                if found is not None:
+                    # derivable only by skipping words: learn what the skipped words are
+                    focus = set(found.skipped)
+                    limit = len(found.skipped)
+                else:
+                    focus = {t for t in tokenize(ex.sentence) if not lexicon.known_word(t)}
+                    if not focus and parses:
+                        focus.update(parses[0].skipped)
+                    if not focus:
+                        focus = set(tokenize(ex.sentence))
+                    limit = None
+                new = _induce(ex, gold, current, weights, focus, cfg, limit)
                 if not new:
                     missed.append(i)
                     continue
