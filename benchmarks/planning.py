@@ -103,6 +103,7 @@ class Row:
     blockers: int
     optimum: int
     asp_ms: float
+    solve_ms: float  # clingo's search; the rest of asp_ms is grounding and preprocessing
     atoms: int
     pyperplan_ms: float | None  # None: stopped at the cap
     pyperplan_length: int | None
@@ -112,17 +113,22 @@ class Row:
         return None if self.pyperplan_ms is None else self.pyperplan_ms / self.asp_ms
 
 
-def run_asp(scene: Scene, goal: Goal, repeat: int) -> tuple[float, int, int]:
+def run_asp(scene: Scene, goal: Goal, repeat: int) -> tuple[float, float, int, int]:
+    """Best wall time (ms) of ``repeat`` runs, its solve time (ms), plan length, atoms."""
     best = float("inf")
+    solve = 0.0
     length = atoms = 0
     for _ in range(repeat):
         t0 = time.perf_counter()
         plan = AspPlanner().plan(scene.kb, scene.target, goal)
-        best = min(best, time.perf_counter() - t0)
+        elapsed = time.perf_counter() - t0
         check_plan(scene.kb, plan)
+        if elapsed < best:
+            best = elapsed
+            solve = plan.stats.solve_time_s if plan.stats else 0.0
         length = len(plan)
         atoms = plan.stats.atoms if plan.stats else 0
-    return best * 1e3, length, atoms
+    return best * 1e3, solve * 1e3, length, atoms
 
 
 def run_pyperplan(scene: Scene, goal: Goal, heuristic: str, cap_s: float,
@@ -177,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
             for family in args.families:
                 scene = wide_scene(n) if family == "wide" else random_scene(n, args.seed + n)
                 blockers = len(BlockingGraph.from_kb(scene.kb).relevant(scene.target)) - 1
-                asp_ms, length, atoms = run_asp(scene, goal, args.repeat)
+                asp_ms, solve_ms, length, atoms = run_asp(scene, goal, args.repeat)
                 pp_ms: float | None = None
                 pp_len: int | None = None
                 skipped = family in capped and not args.no_skip
@@ -190,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"MISMATCH {family} n={n}: asp {length} steps, pyperplan {pp_len}",
                           file=sys.stderr)
                     return 1
-                row = Row(family, n, blockers, length, asp_ms, atoms, pp_ms, pp_len)
+                row = Row(family, n, blockers, length, asp_ms, solve_ms, atoms, pp_ms, pp_len)
                 rows.append(row)
                 if not args.json:
                     note = "  (not run: over the cap on a smaller scene)" if skipped else ""
@@ -204,14 +210,15 @@ def main(argv: list[str] | None = None) -> int:
 def _header(heuristic: str) -> str:
     search = "BFS" if heuristic == "bfs" else f"A*+{heuristic}"
     return (f"{'family':<7} {'objects':>7} {'blockers':>8} {'steps':>5} {'asp ms':>9} "
-            f"{'atoms':>7} {'pyperplan ms':>13} {'speedup':>8}   (pyperplan: {search})")
+            f"{'(solve)':>8} {'atoms':>7} {'pyperplan ms':>13} {'speedup':>8}   "
+            f"(pyperplan: {search})")
 
 
 def _format(r: Row, cap: float) -> str:
     pp = f">{cap * 1e3:.0f}" if r.pyperplan_ms is None else f"{r.pyperplan_ms:.1f}"
     sp = f">{cap * 1e3 / r.asp_ms:.0f}x" if r.speedup is None else f"{r.speedup:.1f}x"
     return (f"{r.family:<7} {r.objects:>7} {r.blockers:>8} {r.optimum:>5} {r.asp_ms:>9.1f} "
-            f"{r.atoms:>7} {pp:>13} {sp:>8}")
+            f"{r.solve_ms:>8.1f} {r.atoms:>7} {pp:>13} {sp:>8}")
 
 
 if __name__ == "__main__":
