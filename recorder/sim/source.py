@@ -48,7 +48,7 @@ from recorder.sim.render import (
     lighting_from_spec,
     scene_primitives,
 )
-from recorder.sim.scene import SceneError, SceneSpec, load_scene
+from recorder.sim.scene import SceneError, SceneSpec, load_scene, scene_to_dict
 from recorder.sim.sensors import (
     KINECT_V1,
     KinectGeometry,
@@ -105,6 +105,15 @@ def _software_version() -> str:
         return f"kejia {version('kejia')}"
     except PackageNotFoundError:
         return "kejia (not installed)"
+
+
+def _scene_digest(scene: SceneSpec) -> str:
+    """SHA-256 of the scene's canonical JSON form: which exact world was recorded."""
+    import hashlib
+    import json
+
+    text = json.dumps(scene_to_dict(scene), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 class _Clock:
@@ -202,6 +211,7 @@ class SimSource:
             "source": "sim",
             "start_ns": str(s.start_ns),
             "noise": "on" if s.noise.enabled else "off",
+            "scene_sha256": _scene_digest(s),
             "description": s.description,
         }
 

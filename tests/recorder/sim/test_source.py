@@ -82,6 +82,9 @@ def test_registered_and_implements_the_protocol(table1: SceneSpec, tmp_path: Pat
     md = by_name.metadata
     assert md["robot"] == "KeJia (simulated)" and md["scene"] == "table1"
     assert md["seed"] == "3" and md["session"] and md["software"].startswith("kejia")
+    assert md["scene_sha256"] == open_source("sim").metadata["scene_sha256"]
+    other = open_sim_source(replace(table1, name="other")).metadata["scene_sha256"]
+    assert other != md["scene_sha256"] and len(other) == 64
 
 
 def test_bad_options_are_source_errors(table1: SceneSpec) -> None:
