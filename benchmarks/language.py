@@ -1,0 +1,183 @@
+"""Benchmark: parse + grounding per query, grounding on large KBs, and nltk.ccg.
+
+    .venv/bin/python benchmarks/language.py [--repeat 50] [--objects 1000] [--json]
+
+1. The paper's sentences (Sect. 3-4, Table 3) and a few longer ones: median time of
+   ``SemanticParser.parse`` + :func:`pipeline.grounding.Grounder.ground` per query on
+   the Table 1 KB (goal: under 5 ms for the paper's sentences), with the chart's work
+   counters.
+2. nltk.ccg (application rules) on the same lexicon (the unary rules compiled into
+   entries, ``tests/pipeline/language/nltk_bridge.py``), median time per sentence to all
+   parses, against our parser asked for all parses too (wide beam, no skipping); the LF
+   sets are checked to be equal.
+3. Grounding alone on random KBs of ``--objects`` objects (seeded; rows of objects with
+   the relations a table-top perception gives: left/right within a row, front/behind
+   between rows, a few stacks), for one-, two- and three-variable queries, with the KB
+   index built once (``Grounder``) and the one-off ``ground`` (index included).
+
+Times are wall-clock (``time.perf_counter``) on this machine; the median of
+``--repeat`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from pipeline.grounding import Grounder, ground  # noqa: E402
+from pipeline.kb import KBObject, KnowledgeBase, Relation  # noqa: E402
+from pipeline.language.logic import parse_lf  # noqa: E402
+from pipeline.language.parser import ParserConfig, SemanticParser  # noqa: E402
+
+PAPER = [
+    "the drink to the right of a food",
+    "the food to the left of a drink",
+    "I want the drink which is to the left of a food",
+    "Tell me what objects are on the table?",
+    "I want food",
+    "The food is below a box",
+]
+LONGER = [
+    "could you please bring me the drink that is behind the snack which is to the left of "
+    "the water",
+    "give me the can behind the water and to the right of the amsa, please",
+    "the box above the can which is in front of the bottle that is left of a food",
+]
+COMPARE = [
+    "the drink to the right of a food",
+    "I want the drink which is to the left of a food",
+    "the food is below a box",
+    "tell me what objects are on the table",
+    "bring me the snack in front of the bottle that is left of the water",
+    "the box above the can which is in front of the bottle that is left of a food",
+]
+QUERIES = {
+    "one variable": "lambda x. drink(x)",
+    "two variables": "lambda x. exists y. drink(x) & left_rel(x, y) & food(y)",
+    "three variables": "lambda x. exists y. exists z. drink(x) & behind_rel(x, y) & "
+                       "snack(y) & left_rel(y, z) & box(z)",
+}
+
+
+def _median_ms(fn: Callable[[], object], repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return statistics.median(times)
+
+
+def random_kb(n: int, seed: int = 0) -> KnowledgeBase:
+    """``n`` objects in rows of 10: left/right within a row, front/behind across adjacent
+    rows for overlapping slots, every 25th object stacked on its left neighbour."""
+    rng = random.Random(seed)
+    cats = [("drink", "bottle"), ("drink", "box"), ("food", "can"), ("snack", "box"),
+            ("snack", "can"), ("food", "box")]
+    objs = [KBObject(i, f"object {i}", rng.choice(cats)) for i in range(1, n + 1)]
+    width = 10
+    rels: dict[Relation, list[tuple[int, int]]] = {r: [] for r in Relation}
+    for i in range(1, n + 1):
+        row, col = divmod(i - 1, width)
+        for j in range(i + 1, min(n, row * width + width) + 1):
+            rels[Relation.LEFT].append((i, j))
+        below = i + width
+        if below <= n:
+            rels[Relation.BEHIND].append((i, below))
+            if col + 1 < width and below + 1 <= n:
+                rels[Relation.BEHIND].append((i, below + 1))
+        if i % 25 == 0 and col > 0:
+            rels[Relation.ABOVE].append((i, i - 1))
+    # stacked pairs are not also left/right of each other
+    stacked = {frozenset(p) for p in rels[Relation.ABOVE]}
+    rels[Relation.LEFT] = [p for p in rels[Relation.LEFT] if frozenset(p) not in stacked]
+    return KnowledgeBase.create(objs, rels)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=50)
+    ap.add_argument("--objects", type=int, default=1000)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+
+    kb = KnowledgeBase.loads((REPO / "recordings" / "table1_kb.json").read_text())
+    parser = SemanticParser.default()
+    grounder = Grounder(kb)
+    parser.parse("warm up")
+    out: dict[str, Any] = {"parse_and_ground": [], "nltk": [], "grounding": []}
+
+    print("1. parse + ground on the Table 1 KB (median ms per query)")
+    for sentence in PAPER + LONGER:
+        def query(s: str = sentence) -> frozenset[int]:
+            return grounder.ground(parser.parse(s, k=1)[0].lf)
+
+        ms = _median_ms(query, args.repeat)
+        stats = parser.parse_chart(sentence).stats
+        ids = sorted(query())
+        out["parse_and_ground"].append({"sentence": sentence, "paper": sentence in PAPER,
+                                        "ms": round(ms, 3), "grounding": ids,
+                                        "combinations": stats.combinations,
+                                        "items": stats.items})
+        print(f"   {ms:7.2f} ms  {len(ids):2d} ids  {stats.combinations:5d} comb.  {sentence}")
+    paper_ms = [r["ms"] for r in out["parse_and_ground"] if r["paper"]]
+    out["paper_median_ms"] = statistics.median(paper_ms)
+    out["paper_max_ms"] = max(paper_ms)
+    print(f"   paper sentences: median {out['paper_median_ms']:.2f} ms, "
+          f"max {out['paper_max_ms']:.2f} ms (goal < 5 ms)")
+
+    print("2. all parses: ours vs nltk.ccg on the same lexicon (median ms per sentence)")
+    try:
+        from tests.pipeline.language.nltk_bridge import NltkParser
+        ref = NltkParser(parser.lexicon)
+    except ImportError as err:
+        print(f"   skipped: {err}")
+        ref = None
+    if ref is not None:
+        ours_all = SemanticParser(parser.lexicon, {}, ParserConfig(beam=1000, skipping=False))
+        reps = max(3, args.repeat // 10)
+        for sentence in COMPARE:
+            mine = {p.lf for p in ours_all.parse(sentence, k=1000) if p.category != "PP"}
+            theirs = ref.lf_set(sentence)
+            t_ours = _median_ms(lambda s=sentence: ours_all.parse(s, k=1000), reps)
+            t_nltk = _median_ms(lambda s=sentence: ref.lf_set(s), reps)
+            out["nltk"].append({"sentence": sentence, "ours_ms": round(t_ours, 3),
+                                "nltk_ms": round(t_nltk, 3), "same_lfs": mine == theirs,
+                                "lfs": len(mine)})
+            print(f"   ours {t_ours:7.2f} ms  nltk {t_nltk:8.2f} ms  "
+                  f"same LFs: {mine == theirs} ({len(mine)})  {sentence}")
+
+    print(f"3. grounding on a random KB of {args.objects} objects (median ms)")
+    big = random_kb(args.objects)
+    pairs = sum(len(big.pairs(r)) for r in Relation)
+    t_index = _median_ms(lambda: Grounder(big), max(3, args.repeat // 10))
+    big_grounder = Grounder(big)
+    out["kb"] = {"objects": args.objects, "relation_pairs": pairs, "index_ms": round(t_index, 3)}
+    print(f"   {pairs} relation pairs; building the index: {t_index:.1f} ms")
+    for label, text in QUERIES.items():
+        lf = parse_lf(text)
+        t_indexed = _median_ms(lambda lf=lf: big_grounder.ground(lf), args.repeat)
+        t_once = _median_ms(lambda lf=lf: ground(lf, big), max(3, args.repeat // 10))
+        n = len(big_grounder.ground(lf))
+        out["grounding"].append({"query": text, "ms_indexed": round(t_indexed, 3),
+                                 "ms_with_index_build": round(t_once, 3), "ids": n})
+        print(f"   {label:16s} indexed {t_indexed:7.2f} ms, one-off {t_once:7.1f} ms, "
+              f"{n} ids")
+    if args.json:
+        print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
