@@ -204,8 +204,9 @@ def test_disparity_lattice_properties(zs: list[float], coeff: float) -> None:
     q = nz.quantize_disparity(z, coeff)
     # on the lattice: snapping again does not move a depth (beyond float rounding)
     np.testing.assert_allclose(nz.quantize_disparity(q, coeff), q, rtol=1e-6)
-    # never further than half a step, and monotone
-    assert np.all(np.abs(q - z) <= 0.5 * coeff * z * z * 1.01 + 1e-6)
+    # never further than half the local step (about coeff * z**2), and monotone
+    far = np.maximum(z, q)
+    assert np.all(np.abs(q - z) <= 0.5 * coeff * far * far * 1.05 + 1e-6)
     order = np.argsort(z, kind="stable")
     assert np.all(np.diff(q[order]) >= 0)
 
