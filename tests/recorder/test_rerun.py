@@ -7,13 +7,14 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
+from recorder import topics as T
 from recorder.logformat import CodecOptions
-from recorder.record import record
 from recorder.topics import DIALOGUE_LOG, SIM_INSTANCE_MASK, TOPICS, ImageCodec
-from recorder.writer import FixedLatency, RecorderOptions
+from recorder.writer import FixedLatency, Recorder, RecorderOptions
 
 from . import synthetic as S
 
@@ -21,15 +22,31 @@ RERUN = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.w
 
 
 @pytest.fixture(scope="module")
-def recordings(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+def recordings(tmp_path_factory: pytest.TempPathFactory, table1_kb: Any) -> list[Path]:
     out = []
     for codecs in (CodecOptions(), CodecOptions(rgb=ImageCodec.JPEG, depth=ImageCodec.PNG)):
         path = tmp_path_factory.mktemp("rerun") / f"{codecs.rgb}-{codecs.depth}.mcap"
         opts = RecorderOptions(clock=FixedLatency(), codecs=codecs,
                                mirrors=frozenset({DIALOGUE_LOG, SIM_INSTANCE_MASK}))
-        record(S.SyntheticSource(kinect_hz=5), path, 2.1, opts)
+        with Recorder(path, options=opts) as rec:
+            for topic, sample in S.SyntheticSource(kinect_hz=5).samples(2.1):
+                rec.write(topic, sample)
+            for topic, message in _replay_messages(table1_kb):
+                rec.write(topic, message, capture_ns=S.START_NS + 2_000_000_000)
         out.append(path)
     return out
+
+
+def _replay_messages(kb: Any) -> list[tuple[str, Any]]:
+    from recorder.proto.kejia import grounding_pb2, parse_pb2, plan_pb2
+    from replay.kbmsg import kb_to_message
+
+    plan = plan_pb2.Plan(target=3)
+    plan.steps.add(action="grasp", object=6, step=0)
+    return [(T.KB, kb_to_message(kb, S.START_NS)),
+            (T.PARSE, parse_pb2.Parse(utterance="I want food", logical_form="(food $0)")),
+            (T.GROUNDING, grounding_pb2.Grounding(object_ids=[3, 8], status="ambiguous")),
+            (T.PLAN, plan)]
 
 
 def _rerun(*args: str) -> subprocess.CompletedProcess[str]:
@@ -47,9 +64,7 @@ def test_rerun_mcap_check_accepts_every_topic(recordings: list[Path]) -> None:
         rows = [line.split() for line in result.stdout.splitlines()
                 if line.split()[:1] == ["ok"] or line.split()[:1] == ["error"]]
         seen = {row[3] for row in rows}
-        # everything the synthetic source writes (the replay topics come later)
-        expected = {t for t, s in TOPICS.items() if s.sample_type is not None or s.mirror_of}
-        assert seen == expected, result.stdout
+        assert seen == set(TOPICS), result.stdout
         assert all(row[0] == "ok" for row in rows), result.stdout
 
 
