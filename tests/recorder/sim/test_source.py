@@ -350,3 +350,28 @@ def test_text_options_and_topic_selection(table1: SceneSpec) -> None:
         open_sim_source("table1", seed="four")  # type: ignore[arg-type]
     with pytest.raises(SourceError, match="/no/such"):
         SimSource(table1, topics=["/no/such"])
+
+
+_DIGEST_SCRIPT = """
+import hashlib, os, sys
+from dataclasses import replace
+sys.path.insert(0, {tests!r})
+if hasattr(os, "sched_setaffinity"):
+    os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # one CPU: one render thread
+from test_source import _digest, _small
+from recorder.sim.scene import load_scene
+from recorder.sim.source import SimSource
+print(_digest(SimSource(_small(load_scene("table1"))), 0.3))
+"""
+
+
+def test_same_bytes_in_another_process_on_one_cpu(table1: SceneSpec) -> None:
+    import subprocess
+    import sys
+
+    here = _digest(SimSource(_small(table1)), 0.3)
+    script = _DIGEST_SCRIPT.format(tests=str(Path(__file__).resolve().parent))
+    repo = Path(__file__).resolve().parents[3]
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True, timeout=300, cwd=repo)
+    assert out.stdout.strip() == here
