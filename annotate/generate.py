@@ -41,6 +41,7 @@ __all__ = [
     "FAMILIES",
     "FRAMES",
     "GENERATOR_ID",
+    "NOUN_SYNONYMS",
     "RELATION_PHRASES",
     "Constraint",
     "Description",
@@ -156,19 +157,25 @@ RELATION_PHRASES: Mapping[Relation, tuple[tuple[str, str], ...]] = MappingProxyT
     Relation.LEFT: (("to-the-left-of", "to the left of"), ("left-of", "left of"),
                     ("on-the-left-of", "on the left of"),
                     ("on-the-left-side-of", "on the left side of"),
-                    ("just-left-of", "just left of")),
+                    ("just-left-of", "just left of"),
+                    ("to-the-left-hand-side-of", "to the left hand side of")),
     Relation.RIGHT: (("to-the-right-of", "to the right of"), ("right-of", "right of"),
                      ("on-the-right-of", "on the right of"),
                      ("on-the-right-side-of", "on the right side of"),
-                     ("just-right-of", "just right of")),
+                     ("just-right-of", "just right of"),
+                     ("to-the-right-hand-side-of", "to the right hand side of")),
     Relation.FRONT: (("in-front-of", "in front of"), ("just-in-front-of", "just in front of"),
-                     ("directly-in-front-of", "directly in front of")),
+                     ("directly-in-front-of", "directly in front of"),
+                     ("closer-to-me-than", "closer to me than")),
     Relation.BEHIND: (("behind", "behind"), ("in-back-of", "in back of"),
-                      ("just-behind", "just behind"), ("directly-behind", "directly behind")),
+                      ("just-behind", "just behind"), ("directly-behind", "directly behind"),
+                      ("at-the-back-of", "at the back of"),
+                      ("farther-away-than", "farther away than")),
     Relation.ABOVE: (("above", "above"), ("on-top-of", "on top of"), ("on", "on"),
-                     ("over", "over"), ("stacked-on", "stacked on")),
+                     ("over", "over"), ("stacked-on", "stacked on"), ("atop", "atop"),
+                     ("resting-on", "resting on")),
     Relation.BELOW: (("below", "below"), ("under", "under"), ("beneath", "beneath"),
-                     ("underneath", "underneath")),
+                     ("underneath", "underneath"), ("lying-under", "lying under")),
 })
 """English forms of each relation: (tag id, text)."""
 
@@ -185,8 +192,23 @@ FRAMES: tuple[tuple[str, str], ...] = (
     ("can-you-bring-me", "can you bring me {np}"),
     ("please-hand-me", "please hand me {np}"),
     ("pass-me", "pass me {np}"),
+    ("hand-me", "hand me {np}"),
+    ("would-you-bring-me", "would you bring me {np}"),
+    ("may-i-have", "may I have {np}"),
+    ("i-am-looking-for", "I am looking for {np}"),
+    ("id-like", "I'd like {np}"),
 )
 """Request frames around a noun phrase: (tag id, template)."""
+
+NOUN_SYNONYMS: Mapping[str, tuple[tuple[str, str], ...]] = MappingProxyType({
+    "drink": (("beverage", "beverages"),),
+    "food": (("food item", "food items"),),
+    "snack": (("treat", "treats"),),
+    "box": (("carton", "cartons"), ("package", "packages")),
+    "can": (("tin", "tins"),),
+    "object": (("item", "items"), ("thing", "things")),
+})
+"""Other words for some KB categories: (singular, plural); used at ``synonym_rate``."""
 
 FAMILIES: tuple[str, ...] = ("bare", "reduced", "relative-which", "relative-that",
                              "relative-verb", "inform", "query")
@@ -229,7 +251,8 @@ class GeneratorConfig:
     ``paraphrases``: sentences written per description (distinct templates);
     ``shapes``: relative weights of description shapes (``bare``, ``one``, ``conj``,
     ``nested``; weight 0 turns a shape off); ``unique_bias``: probability of preferring a
-    description that identifies the object alone; ``families``: the template families in
+    description that identifies the object alone; ``synonym_rate``: probability of
+    writing a category with one of its :data:`NOUN_SYNONYMS`; ``families``: the template families in
     use; ``holdout``: ``fnmatch`` patterns over tags whose examples get split ``test``
     (all others ``train``), ``None`` for no split.
     """
@@ -239,6 +262,7 @@ class GeneratorConfig:
     shapes: Mapping[str, float] = field(default_factory=lambda: MappingProxyType(
         {"bare": 1.0, "one": 5.0, "conj": 1.0, "nested": 1.0}))
     unique_bias: float = 0.7
+    synonym_rate: float = 0.2
     families: tuple[str, ...] = FAMILIES
     holdout: tuple[str, ...] | None = DEFAULT_HOLDOUT
     annotator: str = f"generator:{GENERATOR_ID}"
@@ -246,6 +270,8 @@ class GeneratorConfig:
     def __post_init__(self) -> None:
         if self.descriptions_per_object < 1 or self.paraphrases < 1:
             raise GeneratorError("descriptions_per_object and paraphrases must be at least 1")
+        if not 0.0 <= self.synonym_rate <= 1.0 or not 0.0 <= self.unique_bias <= 1.0:
+            raise GeneratorError("synonym_rate and unique_bias must be in [0, 1]")
         unknown = sorted(set(self.shapes) - {"bare", "one", "conj", "nested"})
         if unknown:
             raise GeneratorError(f"unknown description shape(s) {unknown} (known: bare, "
@@ -350,7 +376,18 @@ class _Words:
     """The choices of one realisation, collected as tags."""
 
     rng: random.Random
+    synonym_rate: float = 0.0
     tags: list[str] = field(default_factory=list)
+
+    def noun(self, noun: Noun, plural: bool) -> str:
+        """The noun as written, sometimes a synonym (tagged ``noun=<synonym>``)."""
+        if not noun.is_name:
+            options = NOUN_SYNONYMS.get(noun.word, ())
+            if options and self.rng.random() < self.synonym_rate:
+                one, many = self.rng.choice(options)
+                self.tags.append(f"noun={one.replace(' ', '-')}")
+                return many if plural else one
+        return _plural(noun.text) if plural else noun.text
 
     def choose(self, items: Sequence[tuple[str, str]], key: str) -> str:
         tag, text = self.rng.choice(list(items))
@@ -361,13 +398,13 @@ class _Words:
 def _noun_phrase(noun: Noun, plural: bool, w: _Words, landmark: bool) -> str:
     if noun.is_name:
         return f"the {noun.text}"
-    word = noun.text
+    word = w.noun(noun, plural)
     if plural:
         dets: list[tuple[str, str]] = [("the", "the"), ("bare", "")]
         if not landmark:
             dets.append(("all-the", "all the"))
         det = w.choose(dets, "det")
-        return f"{det} {_plural(word)}".strip()
+        return f"{det} {word}".strip()
     det = w.choose([("the", "the"), ("a", _article(word))], "det")
     return f"{det} {word}"
 
@@ -395,12 +432,11 @@ def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str,
         np = _noun_phrase(d.head, plural, w, landmark=False)
         return w.choose(FRAMES, "frame").format(np=np), "request"
     if family == "inform":
-        head = _plural(d.head.text) if plural else d.head.text
-        return f"the {head} {be} {_modifiers(d, w)}", "inform"
+        return f"the {w.noun(d.head, plural)} {be} {_modifiers(d, w)}", "inform"
     if family == "query":
         if d.head.word in _OBJECT_WORDS and not plural:
             return f"what is {_modifiers(d, w)}", "query"
-        head = _plural(d.head.text) if plural else d.head.text
+        head = w.noun(d.head, plural)
         form = w.choose([("which", "which {h} {be}"), ("tell-me", "tell me which {h} {be}")],
                         "query")
         return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", "query"
@@ -491,7 +527,7 @@ def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
             family = families[k % len(families)]
             text = ""
             for _attempt in range(4):  # avoid writing the same sentence twice
-                w = _Words(rng)
+                w = _Words(rng, config.synonym_rate)
                 pl = plural and rng.random() < 0.5
                 text, act = _realise(d, family, pl, w)
                 text = _surface(text, act, w)
@@ -512,7 +548,7 @@ def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
                 annotator=config.annotator, split=_split(tags, config.holdout),
                 family=family,
                 template="|".join(t for t in tags if t.split("=")[0] in
-                                  ("family", "frame", "rel", "verb", "query", "det")),
+                                  ("family", "frame", "rel", "verb", "query", "det", "noun")),
                 act=act, tags=tuple(tags)))
     return examples
 

@@ -14,6 +14,7 @@ from annotate.generate import (
     DEFAULT_HOLDOUT,
     FAMILIES,
     FRAMES,
+    NOUN_SYNONYMS,
     RELATION_PHRASES,
     Constraint,
     Description,
@@ -132,6 +133,9 @@ def test_every_family_frame_and_relation_phrase_occurs() -> None:
     for phrases in RELATION_PHRASES.values():
         for tag, _ in phrases:
             assert tags[f"rel={tag}"] > 0, tag
+    for options in NOUN_SYNONYMS.values():
+        for one, _ in options:
+            assert tags[f"noun={one.replace(' ', '-')}"] > 0, one
     for shape in ("bare", "one", "conj", "nested"):
         assert tags[f"shape={shape}"] > 0, shape
     assert tags["number=plural"] > 0 and tags["head=name"] > 0
@@ -151,6 +155,8 @@ def test_sentences_read_as_their_templates() -> None:
                 phrase = next(p for ps in RELATION_PHRASES.values() for t, p in ps
                               if t == value)
                 assert phrase in text, (phrase, ex.sentence)
+            if key == "noun":
+                assert value.replace("-", " ") in text, (value, ex.sentence)
         if ex.family == "inform":
             assert ex.act == "inform" and text.startswith("the ")
         if ex.family == "query":
