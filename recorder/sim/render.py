@@ -4,14 +4,17 @@ The world is a set of :class:`Primitive` s (boxes, cylinders, bottles, thin plan
 triangle mesh with a pose in ``base_link``, a :class:`Material` and an instance id (0 for
 the room and the furniture). Every triangle corner carries a texture coordinate and a
 normal, so that a hit's barycentric coordinates give, with no per-object branching, the
-interpolated normal and the (u, v) of the texture; textures are sampled bilinearly.
+interpolated normal and the (u, v) of the texture. Textures are mip-mapped and sampled
+trilinearly, the level of detail following each hit's footprint (distance, incidence and
+the angle a pixel covers), so that distant patterns do not alias.
 
 Colour is shaded in linear light (sRGB textures are linearised first): ambient plus, for
 each light that the hit point sees (shadow rays), Lambert's cosine term, plus a
 Blinn-Phong highlight on specular materials; the result is gamma-encoded back to sRGB.
-Colour images are supersampled (``supersample`` x ``supersample`` rays per pixel, box
-filtered) so that textures do not alias; depth, the instance mask and the surface
-attributes the noise models need come from one ray through each pixel centre.
+Colour images may be supersampled (``supersample`` x ``supersample`` rays per pixel, box
+filtered: anti-aliased silhouettes); depth, the instance mask and the surface attributes
+the noise models need come from one ray through each pixel centre. ``docs/simulator.md``
+gives the equations.
 
 Everything here is noise-free and deterministic: objects are static during a session, so
 a session renders each sensor once and :mod:`recorder.sim.noise` draws per-frame noise.
