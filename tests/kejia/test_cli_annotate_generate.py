@@ -55,3 +55,14 @@ def test_generate_rejects_duplicate_scene_ids(tmp_path: Path, table1_kb_path: Pa
     with pytest.raises(AnnotateError, match="share an id"):
         _run("-o", str(tmp_path / "x.jsonl"), "--scenes", "0", "--kb", str(table1_kb_path),
              "--kb", str(table1_kb_path))
+
+
+def test_through_the_kejia_command(tmp_path: Path, capsys) -> None:
+    from kejia.cli import main
+
+    out = tmp_path / "d.jsonl"
+    assert main(["annotate", "generate", "--scenes", "1", "--seed", "2", "-o", str(out)]) == 0
+    assert "examples from 1 scenes" in capsys.readouterr().err
+    assert read_dataset(out)
+    assert main(["annotate", "generate", "--scenes", "1", "-o", str(tmp_path / "x.csv")]) == 1
+    assert "unknown dataset file type" in capsys.readouterr().err
