@@ -42,6 +42,7 @@ __all__ = [
     "KBResolver",
     "by_split",
     "check_examples",
+    "dataset_kind",
     "externalise_kbs",
     "from_frame",
     "iter_jsonl_lines",
@@ -443,7 +444,9 @@ _JSONL_SUFFIXES = (".jsonl", ".ndjson")
 _PARQUET_SUFFIXES = (".parquet", ".pq")
 
 
-def _kind(path: Path) -> str:
+def dataset_kind(path: str | Path) -> str:
+    """``"jsonl"`` or ``"parquet"`` by the suffix of ``path``; :class:`DatasetError` otherwise."""
+    path = Path(path)
     suffix = path.suffix.lower()
     if suffix in _JSONL_SUFFIXES:
         return "jsonl"
@@ -456,13 +459,13 @@ def _kind(path: Path) -> str:
 def read_dataset(path: str | Path) -> list[Example]:
     """Read a ``.jsonl``/``.ndjson`` or ``.parquet``/``.pq`` dataset."""
     path = Path(path)
-    return read_jsonl(path) if _kind(path) == "jsonl" else read_parquet(path)
+    return read_jsonl(path) if dataset_kind(path) == "jsonl" else read_parquet(path)
 
 
 def write_dataset(path: str | Path, examples: Iterable[Example]) -> int:
     """Write a dataset in the form its suffix names; returns the number of examples."""
     path = Path(path)
-    kind = _kind(path)
+    kind = dataset_kind(path)
     return write_jsonl(path, examples) if kind == "jsonl" else write_parquet(path, examples)
 
 

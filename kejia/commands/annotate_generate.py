@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from collections import Counter
     from pathlib import Path
 
-    from annotate.dataset import externalise_kbs, write_dataset
+    from annotate.dataset import dataset_kind, externalise_kbs, write_dataset
     from annotate.errors import AnnotateError
     from annotate.generate import DEFAULT_HOLDOUT, GeneratorConfig, generate_examples
     from annotate.scenes import simulated_kbs
@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scenes < 0:
         raise AnnotateError("--scenes must be >= 0")
+    dataset_kind(args.output)  # fail on a bad suffix before the work
     holdout = None if args.no_split else tuple(args.holdout or DEFAULT_HOLDOUT)
     config = GeneratorConfig(descriptions_per_object=args.per_object,
                              paraphrases=args.paraphrases, holdout=holdout)
