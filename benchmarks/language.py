@@ -15,6 +15,20 @@
    between rows, a few stacks), for one-, two- and three-variable queries, with the KB
    index built once (``Grounder``) and the one-off ``ground`` (index included).
 
+4. Learning (``--learn``): WEG-style examples generated from ``--scenes`` simulated
+   scenes (``annotate.generate``), split by the generator's held-out tags (whole
+   template families such as ``relative-verb`` and phrasings such as
+   ``rel=on-the-left-side-of`` are test only). Two settings:
+
+   - *paraphrased*: the sentences rewritten with vocabulary the seed lacks
+     ("beverage", "carton", "to the left hand side of", "at the rear of",
+     "underneath of"), training from the seed lexicon;
+   - *reduced seed*: the seed lexicon without most relation synonyms and request frames,
+     training on the generator's own sentences.
+
+   Exact-match accuracy (canonical LF equality) on the held-out examples before and after
+   training, and the training time.
+
 Times are wall-clock (``time.perf_counter``) on this machine; the median of
 ``--repeat`` runs.
 """
@@ -110,6 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=50)
     ap.add_argument("--objects", type=int, default=1000)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--learn", action="store_true", help="also run the learning experiments")
+    ap.add_argument("--scenes", type=int, default=10)
     args = ap.parse_args(argv)
 
     kb = KnowledgeBase.loads((REPO / "recordings" / "table1_kb.json").read_text())
@@ -174,9 +190,63 @@ def main(argv: list[str] | None = None) -> int:
                                  "ms_with_index_build": round(t_once, 3), "ids": n})
         print(f"   {label:16s} indexed {t_indexed:7.2f} ms, one-off {t_once:7.1f} ms, "
               f"{n} ids")
+    if args.learn:
+        print(f"4. learning on WEG-style examples from {args.scenes} simulated scenes")
+        out["learning"] = learning(args.scenes)
     if args.json:
         print(json.dumps(out, indent=2))
     return 0
+
+
+PARAPHRASES = [(r"\bdrinks\b", "beverages"), (r"\bdrink\b", "beverage"),
+               (r"\bboxes\b", "cartons"), (r"\bbox\b", "carton"),
+               (r"\bto the left of\b", "to the left hand side of"),
+               (r"\bbehind\b", "at the rear of"), (r"\bunderneath\b", "underneath of")]
+
+# phrases removed from the seed in the "reduced seed" setting
+REDUCED_AWAY = ("left of", "on the left of", "on the left side of", "right of",
+                "on the right of", "on the right side of", "in back of", "on top of", "over",
+                "under", "beneath", "underneath", "give me", "bring me", "get me", "fetch",
+                "pass me", "hand me", "could you", "can you", "i need", "i would like")
+
+
+def learning(n_scenes: int) -> list[dict[str, Any]]:
+    import re
+
+    from annotate.generate import generate_examples
+    from annotate.scenes import simulated_kbs
+    from pipeline.language.learn import Example, TrainConfig, evaluate, train
+
+    records = list(generate_examples(simulated_kbs(n_scenes, 0), seed=0))
+
+    def vary(text: str) -> str:
+        for a, b in PARAPHRASES:
+            text = re.sub(a, b, text, flags=re.IGNORECASE)
+        return text
+
+    seed = SemanticParser.default()
+    drop = {e.key for e in seed.lexicon.unique_entries() if " ".join(e.words) in REDUCED_AWAY}
+    reduced = seed.with_lexicon(seed.lexicon.without(drop))
+    settings = [("paraphrased", vary, seed), ("reduced seed", lambda t: t, reduced)]
+    results = []
+    for name, rewrite, base in settings:
+        tr = [Example.of(rewrite(r.sentence), r.lf, r.family) for r in records
+              if r.split != "test"]
+        te = [Example.of(rewrite(r.sentence), r.lf, r.family) for r in records
+              if r.split == "test"]
+        before = evaluate(base, te)
+        t0 = time.perf_counter()
+        report = train(tr, base, TrainConfig(epochs=3))
+        seconds = time.perf_counter() - t0
+        after = evaluate(report.parser, te)
+        results.append({"setting": name, "train": len(tr), "test": len(te),
+                        "before": round(before.accuracy, 4), "after": round(after.accuracy, 4),
+                        "induced": len(report.induced), "train_seconds": round(seconds, 1),
+                        "by_family": after.to_json()["by_family"]})
+        print(f"   {name:13s} train {len(tr)}, held-out {len(te)}: exact match "
+              f"{before.accuracy:.3f} -> {after.accuracy:.3f} ({len(report.induced)} entries "
+              f"induced, {seconds:.1f} s)")
+    return results
 
 
 if __name__ == "__main__":
