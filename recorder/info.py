@@ -111,7 +111,10 @@ def read_info(path: str | os.PathLike[str]) -> RecordingInfo:
             raise InfoError(f"{p} is not an MCAP file (the magic bytes are missing)")
         summary = _summary(stream)
         if summary is not None:
-            return _from_summary(p, stream, summary)
+            try:
+                return _from_summary(p, stream, summary)
+            except Exception:  # indexes that point nowhere: read the file instead
+                pass
         return _from_scan(p, stream)
 
 

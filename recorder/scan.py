@@ -167,10 +167,10 @@ def _parse_chunk_data(data: bytes) -> tuple[list[McapRecord], bool]:
 
 
 def _chunk_records(chunk: Chunk) -> list[McapRecord] | None:
+    """The records of a chunk; ``None`` when it is corrupt (CRC, decompression, layout)
+    or uses a compression this reader does not know."""
     try:
         data = _decompress(chunk.compression, chunk.data, chunk.uncompressed_size)
-    except RecorderError:
-        raise
     except Exception:
         return None
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
@@ -184,7 +184,7 @@ def _chunk_records(chunk: Chunk) -> list[McapRecord] | None:
 
 def _salvage(partial: bytes, state: ScanState) -> Iterator[McapRecord]:
     """Complete messages at the start of a chunk whose end did not reach the disk."""
-    if len(partial) < 28:
+    if len(partial) < 32:  # start, end, size (u64), crc, compression length (u32)
         return
     start, end, _size, _crc, clen = struct.unpack_from("<QQQII", partial, 0)
     state.incomplete_chunk = (start, end)

@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mcap.writer import CompressionType, Writer
 
 from kejia.cli import main
@@ -95,3 +97,22 @@ def test_info_errors(tmp_path: Path) -> None:
     with pytest.raises(InfoError, match="not an MCAP file"):
         read_info(junk)
     assert main(["info", str(junk)]) == 1
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(cut=st.floats(0.05, 1.0), flip=st.one_of(st.none(), st.floats(0.0, 1.0)))
+def test_info_never_crashes_on_damaged_files(tmp_path: Path, cut: float,
+                                             flip: float | None) -> None:
+    path = tmp_path / "foreign.mcap"
+    if not path.exists():
+        _foreign_file(path)
+    data = bytearray(path.read_bytes())
+    if flip is not None:
+        data[8 + int(flip * (len(data) - 9))] ^= 0xA5
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data[: max(8, int(cut * len(data)))]))
+    info = read_info(damaged)
+    assert info.messages <= 18 or flip is not None
+    format_info(info)
+    json.dumps(info.to_json_dict())
