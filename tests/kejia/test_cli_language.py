@@ -95,14 +95,15 @@ def test_annotate_train(capsys, tmp_path: Path, table1_kb: KnowledgeBase) -> Non
 
     records = generate_scene_examples(
         table1_kb, "table1", seed=2,
-        config=GeneratorConfig(descriptions_per_object=1, paraphrases=2))
-    # an unseen word in the training data: "beverage"
+        config=GeneratorConfig(descriptions_per_object=2, paraphrases=2, holdout=None))
+    # an unseen word in the training data: "beverage"; one family held out on the command line
     records = [replace(r, sentence=r.sentence.replace("drink", "beverage")) for r in records]
+    assert any("beverage" in r.sentence and r.family != "relative-verb" for r in records)
     data = tmp_path / "weg.jsonl"
     write_dataset(data, records)
     model = tmp_path / "model.json"
     code, out, err = _run(capsys, "annotate", "train", str(data), "-o", str(model),
-                          "--epochs", "2", "--json")
+                          "--epochs", "2", "--test-family", "relative-verb", "--json")
     assert code == 0, err
     report = json.loads(out)
     assert report["train_examples"] + report["test_examples"] == len(records)
