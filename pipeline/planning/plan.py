@@ -120,13 +120,16 @@ class SolverStats:
             raise PlanningError(f"malformed solver statistics: {err!r}") from err
 
     def summary(self) -> str:
-        """One line for people: ``horizon 7 (bound 7), 1 solver call, ...``."""
-        calls = "call" if self.solver_calls == 1 else "calls"
+        """One line for people: ``asp: horizon 7 (lower bound 7), 4 movable objects, ...``."""
         return (f"{self.planner}: horizon {self.horizon} (lower bound {self.lower_bound}), "
-                f"{self.relevant} movable objects, {self.solver_calls} solver {calls}, "
-                f"{self.atoms} atoms, {self.rules} rules, {self.choices} choices, "
-                f"{self.conflicts} conflicts, solve {self.solve_time_s * 1e3:.1f} ms, "
-                f"total {self.total_time_s * 1e3:.1f} ms")
+                f"{_n(self.relevant, 'movable object')}, {_n(self.solver_calls, 'solver call')}, "
+                f"{_n(self.atoms, 'atom')}, {_n(self.rules, 'rule')}, "
+                f"{_n(self.choices, 'choice')}, {_n(self.conflicts, 'conflict')}, "
+                f"solve {self.solve_time_s * 1e3:.1f} ms, total {self.total_time_s * 1e3:.1f} ms")
+
+
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}" + ("" if count == 1 else "s")
 
 
 @dataclass(frozen=True, slots=True)
