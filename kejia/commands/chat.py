@@ -22,6 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "default: the seed lexicon")
     parser.add_argument("--json", action="store_true",
                         help="one JSON object per turn (JSON Lines) instead of the reply text")
+    parser.add_argument("--list-up-to", type=int, default=0, metavar="N",
+                        help="name the candidates when there are at most N of them "
+                             "(default 0: never, as in the paper)")
+    parser.add_argument("--min-confidence", type=float, default=0.0, metavar="C",
+                        help="ask to repeat a turn whose confidence is below C; a line "
+                             "'TEXT<TAB>CONFIDENCE' gives a turn its ASR confidence")
     parser.add_argument("--verbose", "-v", action="store_true",
                         help="also print each turn's logical form and candidates to stderr")
 
@@ -31,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
-    from pipeline.dialogue import DialogueManager
+    from pipeline.dialogue import DialogueManager, ReplyTemplates
     from pipeline.errors import KBError
     from pipeline.kb import KnowledgeBase
     from pipeline.language.parser import SemanticParser
@@ -42,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     except KBError as err:
         raise KBError(f"{path}: {err}") from err
     parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
-    manager = DialogueManager(parser, kb)
+    manager = DialogueManager(parser, kb, ReplyTemplates(list_up_to=args.list_up_to),
+                              min_confidence=args.min_confidence)
     interactive = sys.stdin.isatty()
     out = sys.stdout
     while True:
@@ -54,7 +61,15 @@ def run(args: argparse.Namespace) -> int:
         text = line.rstrip("\r\n")
         if not text.strip() or text.lstrip().startswith("#"):
             continue
-        reply = manager.turn(text)
+        confidence = None
+        head, tab, tail = text.rpartition("\t")
+        if tab:
+            try:
+                confidence = float(tail)
+                text = head
+            except ValueError:
+                pass
+        reply = manager.turn(text, confidence)
         if args.json:
             out.write(json.dumps(reply.to_json(kb), ensure_ascii=False) + "\n")
         else:

@@ -236,8 +236,13 @@ def _count_text(t: ReplyTemplates, which: str, lf: Term, ids: frozenset[int],
                 kb: KnowledgeBase, name: str = "") -> str:
     phrase = describe(lf, kb) or Phrase("object")
     n = len(ids)
+    names = [f"the {_name(kb, i)}" for i in sorted(ids)]
+    listed = names[0] if n == 1 else ", ".join(names[:-1]) + f" and {names[-1]}"
+    if 1 < n <= t.list_up_to and which in ("ask", "count"):
+        which = f"{which}_listed"
     return t.render(which, be="is" if n == 1 else "are", count=phrase.counted(n),
-                    description=phrase.singular(), bare=phrase.bare(), name=name)
+                    description=phrase.singular(), bare=phrase.bare(), name=name,
+                    names=listed)
 
 
 _YES = frozenset({"yes", "yeah", "yep", "yup", "ok", "okay", "sure", "right", "correct",

@@ -228,11 +228,18 @@ class ReplyTemplates:
     """The reply texts. Fields: ``{count}`` ("two drinks to the left of a food" or "two
     kinds of food"), ``{be}`` ("is"/"are"), ``{description}`` (singular, with an
     article: "a drink to the left of a food"), ``{name}`` (an object's KB name),
-    ``{bare}`` (singular, no article: "drink to the left of a food"), ``{words}``
-    (quoted words not understood)."""
+    ``{bare}`` (singular, no article: "drink to the left of a food"), ``{names}`` ("the
+    porridge and the mushroom sauce"), ``{words}`` (quoted words not understood).
+
+    With ``list_up_to`` > 1, sets of at most that many candidates are named
+    (``ask_listed``, ``count_listed``); the default 0 never lists (the paper's replies).
+    """
 
     ask: str = "Ok, there {be} {count} on the table. Which one do you want?"
     count: str = "There {be} {count} on the table. Which one do you want?"
+    ask_listed: str = "Ok, there {be} {count} on the table: {names}. Which one do you want?"
+    count_listed: str = "There {be} {count} on the table: {names}. Which one do you want?"
+    list_up_to: int = 0
     only_one: str = "There is {count} on the table: the {name}. Do you want it?"
     confirm: str = "Ok, you want the {name}. I will fetch it for you."
     no_match: str = "Sorry, there is no {bare} on the table."

@@ -91,3 +91,16 @@ def test_bad_model_is_one_line_error(monkeypatch, capsys, tmp_path: Path,
     code, _, err = _chat(monkeypatch, capsys, "", "--kb", str(table1_kb_path), "--model",
                          str(model))
     assert code == 1 and err.startswith("kejia chat: error: ")
+
+
+def test_list_and_confidence_options(monkeypatch, capsys, table1_kb_path: Path) -> None:
+    stdin = "I want food\t0.9\nThe food is below a box\t0.2\nThe food is below a box\t0.8\n"
+    code, out, _ = _chat(monkeypatch, capsys, stdin, "--kb", str(table1_kb_path),
+                         "--list-up-to", "2", "--min-confidence", "0.5")
+    assert code == 0
+    assert out.splitlines() == [
+        "Ok, there are two kinds of food on the table: the porridge and the mushroom sauce. "
+        "Which one do you want?",
+        "Sorry, I did not catch that. Could you say it again?",
+        "Ok, you want the porridge. I will fetch it for you.",
+    ]

@@ -266,3 +266,16 @@ def test_yes_with_several_candidates_asks_again(manager) -> None:
 ])
 def test_yes_no(text: str, answer) -> None:
     assert yes_no(text) == answer
+
+
+def test_small_candidate_sets_can_be_listed_by_name(parser, table1_kb) -> None:
+    from pipeline.dialogue import ReplyTemplates
+
+    m = DialogueManager(parser, table1_kb, templates=ReplyTemplates(list_up_to=3))
+    r = m.turn("I want food")
+    assert r.text == ("Ok, there are two kinds of food on the table: the porridge and the "
+                      "mushroom sauce. Which one do you want?")
+    r = m.turn("Tell me what objects are on the table?")
+    assert r.text == "There are eight objects on the table. Which one do you want?"
+    r = m.turn("give me a can")
+    assert "the porridge, the barbecue chip and the mushroom sauce" in r.text
