@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "chat": "kejia.commands.chat",
     "plan": "kejia.commands.plan",
     "annotate": "kejia.commands.annotate",
+    "demo": "kejia.commands.demo",
 }
 
 _HANDLED = (RecorderError, PipelineError, ReplayError, AnnotateError, OSError)

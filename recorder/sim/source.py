@@ -434,12 +434,17 @@ def open_sim_source(scene: SceneSpec | str | Path = "table1", seed: int | None =
     """The ``sim`` source factory: ``scene`` is a :class:`SceneSpec`, a scene file path or
     a built-in scene name (``"table1"``); ``seed`` overrides the scene's seed; the other
     options are :class:`SimSource`'s (text values, as from the command line, are parsed:
-    ``seed=3``, ``kinect_supersample=2``, ``topics=/kinect/rgb,/kinect/depth``)."""
+    ``seed=3``, ``kinect_supersample=2``, ``topics=/kinect/rgb,/kinect/depth``), and
+    ``rates`` overrides the scene's sensor rates (:func:`with_rates`; as text
+    ``kinect=5,camera1394=2,laser=10,tf=1``)."""
     if not isinstance(scene, SceneSpec):
         try:
             scene = load_scene(scene)
         except SceneError as err:
             raise SourceError(f"sim source: {err}") from err
+    rates = options.pop("rates", None)
+    if rates is not None:
+        scene = with_rates(scene, _parse_rates(rates) if isinstance(rates, str) else rates)
     # options given as text (``kejia record --source-option KEY=VALUE``)
     if isinstance(seed, str):
         seed = _int_option("seed", seed)
@@ -452,6 +457,51 @@ def open_sim_source(scene: SceneSpec | str | Path = "table1", seed: int | None =
         return SimSource(scene, seed, **options)
     except TypeError as err:
         raise SourceError(f"sim source: {err}") from err
+
+
+RATE_KEYS = ("kinect", "camera1394", "laser", "tf")
+"""The sensors whose rate :func:`with_rates` sets."""
+
+
+def with_rates(scene: SceneSpec, rates: Mapping[str, float]) -> SceneSpec:
+    """``scene`` with some sensor rates (Hz) replaced, keyed by :data:`RATE_KEYS`.
+
+    A lower rate keeps every other property of the session (poses, noise, dialogue
+    times): it is how small sample recordings are made of a full scene.
+    """
+    unknown = sorted(set(rates) - set(RATE_KEYS))
+    if unknown:
+        raise SourceError(f"sim source: unknown sensor(s) {unknown} in rates "
+                          f"(expected some of {', '.join(RATE_KEYS)})")
+    for key, hz in rates.items():
+        if not float(hz) > 0:
+            raise SourceError(f"sim source: the rate of {key} must be positive, got {hz}")
+    s = scene.sensors
+    try:
+        sensors = replace(
+            s,
+            kinect=replace(s.kinect, rate_hz=float(rates.get("kinect", s.kinect.rate_hz))),
+            camera_1394=replace(s.camera_1394, rate_hz=float(
+                rates.get("camera1394", s.camera_1394.rate_hz))),
+            laser=replace(s.laser, rate_hz=float(rates.get("laser", s.laser.rate_hz))),
+            tf_rate_hz=float(rates.get("tf", s.tf_rate_hz)))
+        return replace(scene, sensors=sensors)
+    except SceneError as err:
+        raise SourceError(f"sim source: {err}") from err
+
+
+def _parse_rates(text: str) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        key, sep, value = part.partition("=")
+        if not sep:
+            raise SourceError(f"sim source: rates takes SENSOR=HZ pairs, got {part!r}")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError as err:
+            raise SourceError(f"sim source: the rate of {key.strip()} must be a number, "
+                              f"got {value!r}") from err
+    return out
 
 
 def _int_option(key: str, text: str) -> int:

@@ -1,0 +1,120 @@
+"""Reading recordings into typed pipeline-side records.
+
+:func:`open_recording` is a context manager over one or several MCAP files (a split
+recording, or recordings to merge) that yields :class:`LogMessage` tuples in the replay's
+order: by ``log_time``, ties broken by the stable key (topic, sequence), files merged with
+:func:`heapq.merge` on that key. Messages of the KeJia log format are decoded into the
+samples of :mod:`recorder.samples`; messages of other schemas are passed over (and
+counted), so recordings written by other tools replay as far as they can.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Collection, Iterator, Mapping
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+
+from recorder.errors import RecorderError
+from recorder.logformat import MESSAGE_CLASSES, decode, parse_message
+from recorder.samples import Sample
+from replay.errors import ReplayError
+
+__all__ = ["LogMessage", "Recording", "RecordingReadError", "open_recording"]
+
+
+class RecordingReadError(ReplayError):
+    """A recording cannot be opened or one of its messages cannot be decoded."""
+
+
+@dataclass(frozen=True, slots=True)
+class LogMessage:
+    """One decoded message: where it came from, its two times and its sample."""
+
+    topic: str
+    log_ns: int
+    publish_ns: int
+    sequence: int
+    schema: str
+    sample: Sample
+
+    @property
+    def sort_key(self) -> tuple[int, str, int]:
+        return (self.log_ns, self.topic, self.sequence)
+
+
+@dataclass(slots=True)
+class Recording:
+    """Open files of one recording; iterate :meth:`messages` as often as needed."""
+
+    paths: tuple[Path, ...]
+    metadata: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    skipped: dict[str, int] = field(default_factory=dict)
+    _streams: tuple[IO[bytes], ...] = ()
+
+    def messages(self, topics: Collection[str] | None = None) -> Iterator[LogMessage]:
+        """Decoded messages of ``topics`` (all when ``None``) in replay order."""
+        per_file = [self._file_messages(p, s, topics) for p, s in
+                    zip(self.paths, self._streams, strict=True)]
+        yield from heapq.merge(*per_file, key=lambda m: m.sort_key)
+
+    def _file_messages(self, path: Path, stream: IO[bytes],
+                       topics: Collection[str] | None) -> Iterator[LogMessage]:
+        stream.seek(0)
+        reader = make_reader(stream)
+        batch: list[LogMessage] = []
+        try:
+            for schema, channel, message in reader.iter_messages(
+                    topics=list(topics) if topics is not None else None, log_time_order=True):
+                name = schema.name if schema is not None else ""
+                if name not in MESSAGE_CLASSES:
+                    self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
+                    continue
+                try:
+                    sample = decode(parse_message(name, message.data), channel.metadata)
+                except RecorderError as err:
+                    raise RecordingReadError(
+                        f"{path}: message {message.sequence} on {channel.topic}: {err}") from err
+                item = LogMessage(channel.topic, message.log_time, message.publish_time,
+                                  message.sequence, name, sample)
+                # Equal log times come out in the stable (topic, sequence) order.
+                if batch and batch[0].log_ns != item.log_ns:
+                    batch.sort(key=lambda m: m.sort_key)
+                    yield from batch
+                    batch.clear()
+                batch.append(item)
+        except McapError as err:
+            raise RecordingReadError(
+                f"{path} is not a readable MCAP file ({err}); if the recording was "
+                f"interrupted, run `kejia recover {path}` first") from err
+        batch.sort(key=lambda m: m.sort_key)
+        yield from batch
+
+
+@contextmanager
+def open_recording(*paths: str | Path) -> Iterator[Recording]:
+    """Open one recording (several files are merged in replay order)."""
+    if not paths:
+        raise RecordingReadError("open_recording needs at least one file")
+    with ExitStack() as stack:
+        streams = []
+        metadata: dict[str, Mapping[str, str]] = {}
+        for p in map(Path, paths):
+            try:
+                stream = stack.enter_context(p.open("rb"))
+            except OSError as err:
+                raise RecordingReadError(f"cannot open recording {p}: {err.strerror}") from err
+            try:
+                for record in make_reader(stream).iter_metadata():
+                    metadata.setdefault(record.name, dict(record.metadata))
+            except McapError as err:
+                raise RecordingReadError(
+                    f"{p} is not a readable MCAP file ({err}); if the recording was "
+                    f"interrupted, run `kejia recover {p}` first") from err
+            streams.append(stream)
+        yield Recording(tuple(Path(p) for p in paths), metadata, {}, tuple(streams))
