@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     for ex in result.exchanges:
         print(f"  U: {ex.user.text}")
         print(f"  R: {ex.reply.text}")
-        if ex.recorded_reply is not None and ex.recorded_reply != ex.reply.text:
+        if ex.recorded_reply is not None and _norm(ex.recorded_reply) != _norm(ex.reply.text):
             print(f"     (rec: {ex.recorded_reply})")
     if result.plan is None:
         print("\nno object was confirmed: nothing to plan")
@@ -69,5 +69,13 @@ def run(args: argparse.Namespace) -> int:
           "validated):")
     print(f"  {result.plan}")
     if stats is not None:
-        print(f"  solver: {stats}")
+        print(f"  solver: {stats.planner}, horizon {stats.horizon} (lower bound "
+              f"{stats.lower_bound}), {stats.relevant} relevant objects, "
+              f"{stats.solver_calls} solver call(s), {stats.atoms} atoms, {stats.rules} rules, "
+              f"{stats.total_time_s * 1000:.1f} ms")
     return 0
+
+
+def _norm(text: str) -> str:
+    """Replies compare equal whatever their case and final punctuation."""
+    return " ".join(text.lower().rstrip(" .!?").split())
