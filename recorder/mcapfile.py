@@ -110,6 +110,8 @@ class ChunkedMcapWriter:
         self._compression = Compression(compression)
         self._pack = _Packer(self._compression, zstd_level)
         self._pool: concurrent.futures.ThreadPoolExecutor | None = None
+        self._pending_lock = threading.Lock()
+        self._pending_raw = 0
         self._chunk_size = chunk_size
         self._chunk_duration_ns = chunk_duration_ns
         self._offset = 0
@@ -148,7 +150,10 @@ class ChunkedMcapWriter:
 
     @property
     def open_chunk_bytes(self) -> int:
-        return self._chunk.count
+        """Uncompressed bytes of the open chunk and of the chunks not written yet: with
+        :attr:`bytes_written`, an upper bound of the file's size after they are written."""
+        with self._pending_lock:
+            return self._chunk.count + self._pending_raw
 
     @property
     def chunk_count(self) -> int:
@@ -213,6 +218,8 @@ class ChunkedMcapWriter:
         if self._chunk_start is None:
             return
         raw = self._chunk.end()
+        with self._pending_lock:
+            self._pending_raw += len(raw)
         packed: Any = self._pool.submit(self._pack, raw) if self._pool is not None else None
         self._submit(("chunk", raw, packed, self._chunk_start, self._chunk_end,
                       self._chunk_indices))
@@ -244,6 +251,8 @@ class ChunkedMcapWriter:
         self._write(head)
         self._write(compressed)
         self._write(builder.end())
+        with self._pending_lock:
+            self._pending_raw -= len(raw)
         self._stream.flush()
 
     # ------------------------------------------------------------------ I/O operations

@@ -25,6 +25,7 @@ that the same source and seed give a byte-identical file.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import errno
 import os
@@ -125,7 +126,8 @@ class RecorderOptions:
     ``topics`` restricts the recording to those topics (others are skipped and counted
     in ``skipped``); ``mirrors`` lists the mirror topics to write (e.g. ``/dialogue/log``).
     ``queue_messages`` and ``queue_bytes`` bound the queue between producer and writer;
-    ``background_io`` compresses and writes chunks on a second thread.
+    ``encode_threads`` encode samples (JPEG, PNG, protobuf) in parallel, written in
+    order; ``background_io`` compresses and writes chunks on other threads.
     """
 
     compression: Compression = Compression.ZSTD
@@ -140,6 +142,7 @@ class RecorderOptions:
     queue_messages: int = 512
     queue_bytes: int = 512 * 1024 * 1024
     background_io: bool = True
+    encode_threads: int = 2
     backpressure: Literal["drop", "block"] = "drop"
     clock: LogClock = field(default_factory=SystemClock)
     topic_table: Mapping[str, TopicSpec] = field(default_factory=lambda: TOPICS)
@@ -153,6 +156,8 @@ class RecorderOptions:
         if self.backpressure not in ("drop", "block"):
             raise RecorderError(f"backpressure must be 'drop' or 'block', not "
                                 f"{self.backpressure!r}")
+        if self.encode_threads < 0:
+            raise RecorderError("encode_threads must be >= 0")
         if self.queue_messages < 1 or self.queue_bytes < 1:
             raise RecorderError("the queue bounds must be positive")
         if self.chunk_duration_s <= 0 or self.chunk_size <= 0:
@@ -411,24 +416,43 @@ class Recorder:
 
     # ------------------------------------------------------------------ writer side
     def _run(self) -> None:
+        pool = (concurrent.futures.ThreadPoolExecutor(
+            max_workers=self.options.encode_threads, thread_name_prefix="kejia-encode")
+            if self.options.encode_threads > 0 else None)
+        # samples being encoded, in queue order; written in that order
+        pending: deque[tuple[_Item, Any]] = deque()
+        depth = 2 * max(1, self.options.encode_threads)
         try:
             while True:
                 with self._cond:
-                    while not self._queue:
+                    while not self._queue and not pending:
                         self._cond.wait()
-                    item = self._queue.popleft()
-                    if item is not _STOP:
+                    item = self._queue.popleft() if self._queue else None
+                    if item is not None and item is not _STOP:
                         self._queued_bytes -= item.nbytes
                     self._cond.notify_all()
+                if item is None:  # nothing new: finish the oldest encoding
+                    self._write_encoded(*pending.popleft())
+                    continue
                 if item is _STOP:
+                    while pending:
+                        self._write_encoded(*pending.popleft())
                     return
-                self._write_item(item)
+                if pool is None:
+                    self._write_encoded(item, self._encode(item))
+                    continue
+                pending.append((item, pool.submit(self._encode, item)))
+                if len(pending) >= depth:
+                    self._write_encoded(*pending.popleft())
         except OSError as err:
             self._fail(self._output_error(err))
         except RecorderError as err:
             self._fail(err)
         except Exception as err:  # a bug or a codec failure: never hang the producer
             self._fail(RecorderError(f"recorder writer thread failed: {err!r}"))
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
 
     def _fail(self, err: BaseException) -> None:
         with self._cond:
@@ -437,19 +461,23 @@ class Recorder:
             self._queued_bytes = 0
             self._cond.notify_all()
 
-    def _write_item(self, item: _Item) -> None:
-        self._maybe_split(item.log_ns)
+    def _encode(self, item: _Item) -> tuple[list[tuple[str, type[Message], Any]],
+                                            dict[str, str]]:
+        """The serialized messages of ``item`` (runs on the encoding pool)."""
         opts = self.options
-        parts: list[tuple[str, type[Message], Any]]
         if isinstance(item.payload, Message):
-            parts = [(item.topic, type(item.payload), item.payload.SerializeToString())]
-            meta: dict[str, str] = {}
-        else:
-            cls, data = logformat.serialize(item.payload, opts.codecs)
-            parts = [(item.topic, cls, data)]
-            parts += [(t, type(m), m.SerializeToString())
-                      for t, m in logformat.mirrors(item.payload, opts.mirrors, opts.codecs)]
-            meta = logformat.channel_metadata(item.payload)
+            return [(item.topic, type(item.payload), item.payload.SerializeToString())], {}
+        cls, data = logformat.serialize(item.payload, opts.codecs)
+        parts: list[tuple[str, type[Message], Any]] = [(item.topic, cls, data)]
+        parts += [(t, type(m), m.SerializeToString())
+                  for t, m in logformat.mirrors(item.payload, opts.mirrors, opts.codecs)]
+        return parts, logformat.channel_metadata(item.payload)
+
+    def _write_encoded(self, item: _Item, encoded: Any) -> None:
+        if isinstance(encoded, concurrent.futures.Future):
+            encoded = encoded.result()
+        parts, meta = encoded
+        self._maybe_split(item.log_ns)
         mcap = self._mcap
         assert mcap is not None
         for topic, cls, data in parts:
