@@ -74,6 +74,7 @@ __all__ = [
     "alpha_equal",
     "alpha_normal",
     "beta_reduce",
+    "binder_types",
     "canonical",
     "conj",
     "format_lf",
@@ -622,6 +623,17 @@ Type: TypeAlias = str | FnType | _TVar  # "e", "t", functions; _TVar only while 
 
 
 def type_of(term: Term) -> Type:
+    """The type of ``term``: ``"e"``, ``"t"`` or a :class:`FnType` (see :func:`_infer`)."""
+    return _infer(term)[0]
+
+
+def binder_types(term: Term) -> dict[str, Type]:
+    """The inferred type of each binder's variable, by name (for terms whose binders have
+    distinct names, e.g. after :func:`alpha_normal`). Raises like :func:`type_of`."""
+    return _infer(term)[1]
+
+
+def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
     """The type of ``term``: ``"e"``, ``"t"`` or a :class:`FnType`.
 
     Predicate arguments are entities and predicates are truth-valued; conjuncts and
@@ -668,6 +680,7 @@ def type_of(term: Term) -> Type:
             f"but is {_show(a, walk)}")
 
     free: dict[str, Type] = {}
+    binders: dict[str, Type] = {}
 
     def infer(t: Term, env: dict[str, Type]) -> Type:
         if isinstance(t, Var):
@@ -685,10 +698,12 @@ def type_of(term: Term) -> Type:
                 unify(infer(c, env), "t", c)
             return "t"
         if isinstance(t, Exists):
+            binders[t.var] = "e"
             unify(infer(t.body, {**env, t.var: "e"}), "t", t.body)
             return "t"
         if isinstance(t, Lambda):
             v = new()
+            binders[t.var] = v
             body = infer(t.body, {**env, t.var: v})
             return FnType(v, body)
         fn = infer(t.fn, env)
@@ -707,7 +722,7 @@ def type_of(term: Term) -> Type:
             return FnType(resolve(t.arg), resolve(t.result))
         return t
 
-    return resolve(result)
+    return resolve(result), {k: resolve(v) for k, v in binders.items()}
 
 
 def _show(t: Type, walk: Callable[[Type], Type]) -> str:

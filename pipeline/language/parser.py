@@ -51,13 +51,19 @@ from pipeline.language.ccg import (
 from pipeline.language.errors import LanguageError, ModelError
 from pipeline.language.lexicon import LexEntry, Lexicon, seed_lexicon, tokenize
 from pipeline.language.logic import (
+    And,
+    App,
+    Exists,
+    FnType,
     Lambda,
     Pred,
     Term,
     Var,
     alpha_normal,
+    binder_types,
     canonical,
     format_lf,
+    free_vars,
     predicate_name,
     predicates,
 )
@@ -72,6 +78,7 @@ __all__ = [
     "ParserConfig",
     "SemanticParser",
     "act_of",
+    "display_lf",
 ]
 
 MODEL_FORMAT = "kejia.parser/1"
@@ -216,7 +223,7 @@ class _Item:
         self.modified = False  # carries a post-modifier (for the attachment feature)
 
     def derivation(self) -> Derivation:
-        return Derivation(self.rule, format_category(self.cat), format_lf(self.sem),
+        return Derivation(self.rule, format_category(self.cat), display_lf(self.sem, self.cat),
                           self.words, tuple(c.derivation() for c in self.children))
 
 
@@ -476,6 +483,70 @@ class SemanticParser:
                 ranked = sorted(cell.values(), key=_item_order)
                 out[i][j] = ranked[: cfg.beam]
         return out
+
+
+def _binder_order(term: Term, types: Mapping[str, object]) -> list[tuple[str, object]]:
+    out: list[tuple[str, object]] = []
+
+    def go(t: Term) -> None:
+        if isinstance(t, Lambda | Exists):
+            out.append((t.var, types.get(t.var, "e")))
+            go(t.body)
+        elif isinstance(t, App):
+            go(t.fn)
+            go(t.arg)
+        elif isinstance(t, And):
+            for c in t.conjuncts:
+                go(c)
+        elif isinstance(t, Pred):
+            for a in t.args:
+                go(a)
+
+    go(term)
+    return out
+
+
+def display_lf(term: Term, category: Category | None = None) -> str:
+    """The text of ``term`` with readable variable names: ``lambda f. lambda x. f(x)``.
+
+    Function-valued variables are named f, g, h, ...; entity variables x, y, z, ...
+    (by order of binding). With the ``category`` of the term, the leading lambdas that
+    take the category's arguments count as functions (every category denotes a set).
+    The term is alpha-equivalent to the input.
+    """
+    ent_names = iter(("x", "y", "z", "w", "v", "u", *(f"x{i}" for i in range(6, 200))))
+    fn_names = iter(("f", "g", "h", "p", "q", "r", *(f"f{i}" for i in range(6, 200))))
+    placeholder = alpha_normal(term)  # distinct binder names
+    try:
+        types = binder_types(placeholder)
+    except LanguageError:
+        return format_lf(term)
+    head: Term = placeholder
+    cat = category
+    while isinstance(cat, Functor) and isinstance(head, Lambda):
+        types[head.var] = FnType("e", "t")
+        head, cat = head.body, cat.result
+    mapping = {v: next(fn_names) if isinstance(ty, FnType) else next(ent_names)
+               for v, ty in _binder_order(placeholder, types)}
+
+    def rename(t: Term) -> Term:
+        if isinstance(t, Var):
+            return Var(mapping.get(t.name, t.name))
+        if isinstance(t, Pred):
+            return Pred(t.name, tuple(rename(a) for a in t.args))
+        if isinstance(t, And):
+            return And(tuple(rename(c) for c in t.conjuncts))
+        if isinstance(t, App):
+            return App(rename(t.fn), rename(t.arg))
+        if isinstance(t, Lambda):
+            return Lambda(mapping[t.var], rename(t.body))
+        if isinstance(t, Exists):
+            return Exists(mapping[t.var], rename(t.body))
+        return t
+
+    if len(set(mapping.values())) != len(mapping) or set(mapping.values()) & free_vars(term):
+        return format_lf(term)
+    return format_lf(rename(placeholder))
 
 
 def _item_order(it: _Item) -> tuple[float, int]:

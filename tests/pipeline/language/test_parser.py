@@ -208,3 +208,17 @@ def test_ten_thousand_characters(parser: SemanticParser) -> None:
                  "$(rm -rf /); `echo`" * 500, "中文" * 5_000):
         result = parser.parse_chart(text)
         assert result.stats.chart_tokens <= parser.config.max_tokens
+
+
+def test_derivation_names_function_variables(parser: SemanticParser) -> None:
+    from pipeline.language.logic import alpha_equal, binder_types
+    from pipeline.language.parser import display_lf
+
+    best = parser.parse("I want the drink which is to the left of a food")[0]
+    lines = str(best.derivation)
+    assert "PP/NP : lambda f. lambda x. exists y. left_rel(x, y) & f(y)" in lines
+    assert "S[req]/NP : lambda f. f" in lines
+    rel = parse_lf("lambda q. lambda a. exists b. left_rel(a, b) & q(b)")
+    assert display_lf(rel) == "lambda f. lambda x. exists y. left_rel(x, y) & f(y)"
+    assert alpha_equal(parse_lf(display_lf(rel)), rel)
+    assert set(binder_types(rel)) == {"q", "a", "b"}
