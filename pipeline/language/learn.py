@@ -235,6 +235,7 @@ def _induce(ex: Example, gold: Term, parser: SemanticParser, weights: dict[str, 
             ) -> list[LexEntry]:
     """The candidates of the best gold parse, trying short n-grams over unknown words first."""
     existing = {e.key for e in parser.lexicon.unique_entries()}
+    chosen: tuple[int, float, list[LexEntry]] | None = None
     for max_known in _TIERS:
         cands = [c for c in genlex(ex.sentence, gold, parser, cfg.max_ngram, focus, max_known)
                  if c.key not in existing]
@@ -248,8 +249,12 @@ def _induce(ex: Example, gold: Term, parser: SemanticParser, weights: dict[str, 
         if best is None or (max_skipped is not None and len(best.skipped) >= max_skipped):
             continue
         cand_keys = {c.key: c for c in cands}
-        return [cand_keys[k] for k in _lex_keys(best) if k in cand_keys]
-    return []
+        new = [cand_keys[k] for k in _lex_keys(best) if k in cand_keys]
+        if chosen is None or (len(best.skipped), -best.score) < (chosen[0], -chosen[1]):
+            chosen = (len(best.skipped), best.score, new)
+        if not best.skipped:
+            break  # a later tier only adds longer candidates
+    return chosen[2] if chosen is not None else []
 
 
 def _lex_keys(p: Parse) -> list[str]:
