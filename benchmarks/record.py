@@ -13,7 +13,8 @@
 3. Throughput: the bare ``mcap`` Writer (``mcap.writer.Writer``, zstd) encoding and
    writing the same messages in this process, against the :class:`Recorder` writing them
    as fast as it can (``backpressure="block"``, so nothing is dropped): the ratio of the
-   two throughputs (goal: at least 0.9).
+   two throughputs (goal: at least 0.9), best of ``--repeat`` interleaved runs each, at
+   the recorder's default zstd level (1) and at the bare Writer's (3).
 
 Falls back to the synthetic test source (``--source synthetic``) when the simulator is
 not available. Output files go to a temporary directory and are deleted.
@@ -134,8 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", default="table1")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--zstd-level", type=int, default=1)
-    parser.add_argument("--throughput-s", type=float, default=20.0,
+    parser.add_argument("--throughput-s", type=float, default=10.0,
                         help="seconds of data for the throughput comparison")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="repetitions of the throughput comparison (best of each)")
     parser.add_argument("--skip-realtime", action="store_true")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = parser.parse_args(argv)
@@ -183,12 +186,20 @@ def main(argv: list[str] | None = None) -> int:
                   f" x{figures['compression_ratio']:.2f} compression)")
         samples = list(cycled.samples(args.throughput_s))
         payload_total = sum(logformat.encode(s, options.codecs).ByteSize() for _t, s in samples)
-        bare_s = bare_mcap(samples, tmpdir / "bare.mcap", options)
-        ours_s, ours_stats = kejia_recorder(samples, tmpdir / "ours.mcap", options)
-        bare3_s = bare_s
-        ours3_s, _ = kejia_recorder(samples, tmpdir / "ours3.mcap",
-                                    replace(options, zstd_level=3))
+        # interleaved repetitions, best of each: the machine is shared, timings are noisy
+        bare_runs, ours_runs, ours3_runs = [], [], []
+        ours_stats: Any = None
+        for _rep in range(args.repeat):
+            bare_runs.append(bare_mcap(samples, tmpdir / "bare.mcap", options))
+            seconds, ours_stats = kejia_recorder(samples, tmpdir / "ours.mcap", options)
+            ours_runs.append(seconds)
+            ours3_runs.append(kejia_recorder(samples, tmpdir / "ours3.mcap",
+                                             replace(options, zstd_level=3))[0])
+        bare_s, ours_s, ours3_s = min(bare_runs), min(ours_runs), min(ours3_runs)
+        bare3_s = bare_s  # the bare Writer compresses at zstd's default level, 3
         figures.update({
+            "repeat": args.repeat, "bare_runs_s": bare_runs, "recorder_runs_s": ours_runs,
+            "recorder_level3_runs_s": ours3_runs,
             "throughput_data_s": args.throughput_s,
             "bare_mcap_s": bare_s, "recorder_s": ours_s, "recorder_level3_s": ours3_s,
             "bare_MB_per_s": payload_total / bare_s / 1e6,

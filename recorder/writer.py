@@ -626,10 +626,11 @@ class Recorder:
         written = dict(self._written)
         for topic, n in self._file_written.items():
             written[topic] = written.get(topic, 0) + n
-        live = self._mcap.bytes_written if self._mcap is not None else 0
+        mcap = self._mcap  # the writer thread replaces it when a file is split
+        live = mcap.bytes_written if mcap is not None else 0
         return RecordingStats(
             files=tuple(self._files), received=MappingProxyType(dict(self._received)),
             written=MappingProxyType(written), dropped=MappingProxyType(dropped),
             skipped=MappingProxyType(dict(self._skipped)), bytes_written=self._bytes_done + live,
-            chunks=self._chunks_done + (self._mcap.chunk_count if self._mcap else 0),
+            chunks=self._chunks_done + (mcap.chunk_count if mcap is not None else 0),
             blocked_s=blocked / 1e9, start_ns=self._start_ns, end_ns=self._end_ns)
