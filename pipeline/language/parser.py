@@ -34,8 +34,9 @@ The model file (``kejia.parser/1``, JSON): ``{"format", "lexicon": [lines], "wei
 
 from __future__ import annotations
 
+import itertools
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -368,7 +369,7 @@ class SemanticParser:
             # second pass: a constituent may absorb a known word it cannot use
             chart = self._fill_chart(chart_tokens, counters, True, cfg, allowed_predicates)
             roots = [it for it in chart[0][n] if _is_root(it.cat)]
-        best: dict[Term, Parse] = {}
+        best: dict[Term, tuple[float, int, str, _Item, str, tuple[str, ...]]] = {}
         base_score = self._score(base_feats)
         for it in roots:
             cat = format_category(it.cat)
@@ -379,16 +380,20 @@ class SemanticParser:
             except LanguageError:
                 continue
             prev = best.get(lf)
-            if prev is not None and prev.score >= score:
+            if prev is not None and prev[0] >= score:
                 continue
-            feats = _count((*it.feats, *base_feats, root_feat))
             skipped = tuple(_order_skipped(all_tokens, it.skipped, base_skipped))
-            best[lf] = Parse(lf, format_lf(lf), score, cat, act_of(cat), it.derivation(),
-                             skipped, feats)
-        ranked = sorted(best.values(), key=lambda p: (-p.score, len(p.skipped), p.lf_text))
+            best[lf] = (score, len(skipped), format_lf(lf), it, root_feat, skipped)
+        ranked = sorted(best.items(), key=lambda kv: (-kv[1][0], kv[1][1], kv[1][2]))
+        parses = []
+        for lf, (score, _, text, it, root_feat, skipped) in ranked[: max(k, 0)]:
+            cat = format_category(it.cat)
+            feats = _count((*it.feats, *base_feats, root_feat))
+            parses.append(Parse(lf, text, score, cat, act_of(cat), it.derivation(), skipped,
+                                feats))
         stats = ChartStats(len(all_tokens), n, counters["lex"], counters["comb"],
                            counters["items"], truncated)
-        return ParseResult(tuple(ranked[: max(k, 0)]), tuple(all_tokens), stats)
+        return ParseResult(tuple(parses), tuple(all_tokens), stats)
 
     def _fill_chart(self, tokens: list[str], counters: dict[str, int], skipping: bool,
                     cfg: ParserConfig, allowed: frozenset[str] | None,
@@ -485,6 +490,11 @@ class SemanticParser:
         return out
 
 
+def _names(first: tuple[str, ...], stem: str) -> Iterator[str]:
+    yield from first
+    yield from (f"{stem}{i}" for i in itertools.count(len(first)))
+
+
 def _binder_order(term: Term, types: Mapping[str, object]) -> list[tuple[str, object]]:
     out: list[tuple[str, object]] = []
 
@@ -514,8 +524,8 @@ def display_lf(term: Term, category: Category | None = None) -> str:
     take the category's arguments count as functions (every category denotes a set).
     The term is alpha-equivalent to the input.
     """
-    ent_names = iter(("x", "y", "z", "w", "v", "u", *(f"x{i}" for i in range(6, 200))))
-    fn_names = iter(("f", "g", "h", "p", "q", "r", *(f"f{i}" for i in range(6, 200))))
+    ent_names = _names(("x", "y", "z", "w", "v", "u"), "x")
+    fn_names = _names(("f", "g", "h", "p", "q", "r"), "f")
     placeholder = alpha_normal(term)  # distinct binder names
     try:
         types = binder_types(placeholder)
