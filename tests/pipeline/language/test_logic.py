@@ -188,3 +188,17 @@ def test_canonical_is_idempotent_and_preserves_alpha_class(term) -> None:
         return  # non-terminating reduction: refused, which is allowed
     assert canonical(c) == c
     assert parse_lf(format_lf(c)) == c
+
+
+_LF_CHARS = st.sampled_from(list("lambda exists xyfg.,()&|\\λ∃∧\"'0123 _-$\n") +
+                            ["lambda ", "exists ", "drink(x)", "left_rel(x, y)"])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.text(max_size=60), st.lists(_LF_CHARS, max_size=30).map("".join)))
+def test_bad_text_only_ever_raises_language_error(text: str) -> None:
+    try:
+        term = parse_lf(text)
+    except LanguageError:
+        return
+    assert parse_lf(format_lf(term)) == term
