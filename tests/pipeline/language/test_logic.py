@@ -190,8 +190,8 @@ def test_canonical_is_idempotent_and_preserves_alpha_class(term) -> None:
     assert parse_lf(format_lf(c)) == c
 
 
-_LF_CHARS = st.sampled_from(list("lambda exists xyfg.,()&|\\λ∃∧\"'0123 _-$\n") +
-                            ["lambda ", "exists ", "drink(x)", "left_rel(x, y)"])
+_LF_CHARS = st.sampled_from([*"lambda exists xyfg.,()&|\\λ∃∧\"'0123 _-$\n",
+                             "lambda ", "exists ", "drink(x)", "left_rel(x, y)"])
 
 
 @settings(max_examples=300, deadline=None)

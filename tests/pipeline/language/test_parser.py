@@ -222,3 +222,14 @@ def test_derivation_names_function_variables(parser: SemanticParser) -> None:
     assert display_lf(rel) == "lambda f. lambda x. exists y. left_rel(x, y) & f(y)"
     assert alpha_equal(parse_lf(display_lf(rel)), rel)
     assert set(binder_types(rel)) == {"q", "a", "b"}
+
+
+def test_composition_adds_derivations_not_readings(parser: SemanticParser) -> None:
+    composing = SemanticParser(parser.lexicon, {}, ParserConfig(composition=True, beam=50))
+    plain = SemanticParser(parser.lexicon, {}, ParserConfig(beam=50))
+    for sentence, *_ in CASES[:8]:
+        with_b = composing.parse_chart(sentence, k=20)
+        without = plain.parse_chart(sentence, k=20)
+        assert with_b.parses[0].lf == without.parses[0].lf
+        assert {p.lf for p in with_b.parses} >= {p.lf for p in without.parses}
+        assert with_b.stats.combinations > without.stats.combinations
