@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pipeline.language.parser import SemanticParser
 
 NAME = "parse"
 HELP = "parse a sentence into ranked logical forms (CCG semantic parser)"
@@ -10,7 +14,8 @@ HELP = "parse a sentence into ranked logical forms (CCG semantic parser)"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("text", nargs="+", metavar="TEXT",
-                        help="the sentence (several arguments are joined by spaces)")
+                        help="the sentence (several arguments are joined by spaces); '-' "
+                             "reads one sentence a line from standard input")
     parser.add_argument("-k", "--k", type=int, default=5, metavar="N",
                         help="how many parses to show (default 5)")
     parser.add_argument("--model", metavar="FILE",
@@ -23,7 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     import sys
 
     from pipeline.language.errors import LanguageError
@@ -32,16 +36,34 @@ def run(args: argparse.Namespace) -> int:
     if args.k < 1:
         raise LanguageError("--k must be at least 1")
     parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
-    text = " ".join(args.text)
+    if args.text == ["-"]:
+        # one sentence a line; JSON Lines with --json; status 1 if any line did not parse
+        status = 0
+        for line in sys.stdin:
+            text = line.rstrip("\n")
+            if not text.strip():
+                continue
+            status = max(status, _show(parser, text, args, json_lines=True))
+        return status
+    return _show(parser, " ".join(args.text), args, json_lines=False)
+
+
+def _show(parser: SemanticParser, text: str, args: argparse.Namespace, json_lines: bool) -> int:
+    import json
+    import sys
+
     result = parser.parse_chart(text, k=args.k)
     if args.json:
-        print(json.dumps({"text": text, "tokens": list(result.tokens),
-                          "parses": [p.to_json() for p in result.parses]},
-                         indent=2, ensure_ascii=False))
+        data = {"text": text, "tokens": list(result.tokens),
+                "parses": [p.to_json() for p in result.parses]}
+        print(json.dumps(data, ensure_ascii=False) if json_lines else
+              json.dumps(data, indent=2, ensure_ascii=False))
         return 0 if result.parses else 1
     if not result.parses:
         print(f"no parse for {text!r}", file=sys.stderr)
         return 1
+    if json_lines:
+        print(f"# {text}")
     for rank, p in enumerate(result.parses, 1):
         print(f"{rank}. {p.lf_text}")
         print(f"   category {p.category}, act {p.act}, score {p.score:.3f}")

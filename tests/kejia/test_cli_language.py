@@ -118,3 +118,14 @@ def test_annotate_train(capsys, tmp_path: Path, table1_kb: KnowledgeBase) -> Non
 def test_annotate_without_action_prints_help(capsys) -> None:
     code, out, _ = _run(capsys, "annotate")
     assert code == 2 and "train" in out
+
+
+def test_parse_stdin_json_lines(capsys, monkeypatch) -> None:
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("the drink\n\nxyzzy\nI want food\n"))
+    code, out, _ = _run(capsys, "parse", "-", "--json", "--k", "1")
+    rows = [json.loads(line) for line in out.splitlines()]
+    assert [r["text"] for r in rows] == ["the drink", "xyzzy", "I want food"]
+    assert [len(r["parses"]) for r in rows] == [1, 0, 1]
+    assert code == 1  # one line did not parse
