@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import os
 import queue
 import struct
 import threading
@@ -100,7 +101,7 @@ class ChunkedMcapWriter:
                  chunk_size: int = 4 * 1024 * 1024, chunk_duration_ns: int = 1_000_000_000,
                  zstd_level: int = 3, profile: str = "", library: str = "kejia",
                  background: bool = False, compress_threads: int = 2,
-                 pending_chunks: int = 3) -> None:
+                 pending_chunks: int = 3, fsync: bool = False) -> None:
         if chunk_size <= 0 or chunk_duration_ns <= 0:
             raise RecorderError("chunk size and chunk duration must be positive")
         self._stream = stream
@@ -110,6 +111,7 @@ class ChunkedMcapWriter:
         self._compression = Compression(compression)
         self._pack = _Packer(self._compression, zstd_level)
         self._pool: concurrent.futures.ThreadPoolExecutor | None = None
+        self._fsync = fsync
         self._pending_lock = threading.Lock()
         self._pending_raw = 0
         self._chunk_size = chunk_size
@@ -254,6 +256,8 @@ class ChunkedMcapWriter:
         with self._pending_lock:
             self._pending_raw -= len(raw)
         self._stream.flush()
+        if self._fsync:  # survive a power loss too, not only a killed process
+            os.fsync(self._stream.fileno())
 
     # ------------------------------------------------------------------ I/O operations
     def _apply(self, op: tuple[Any, ...]) -> None:

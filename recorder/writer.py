@@ -127,7 +127,8 @@ class RecorderOptions:
     in ``skipped``); ``mirrors`` lists the mirror topics to write (e.g. ``/dialogue/log``).
     ``queue_messages`` and ``queue_bytes`` bound the queue between producer and writer;
     ``encode_threads`` encode samples (JPEG, PNG, protobuf) in parallel, written in
-    order; ``background_io`` compresses and writes chunks on other threads.
+    order; ``background_io`` compresses and writes chunks on other threads; ``fsync``
+    forces every chunk to the disk (survives a power loss; slower).
     """
 
     compression: Compression = Compression.ZSTD
@@ -143,6 +144,7 @@ class RecorderOptions:
     queue_bytes: int = 512 * 1024 * 1024
     background_io: bool = True
     encode_threads: int = 2
+    fsync: bool = False
     backpressure: Literal["drop", "block"] = "drop"
     clock: LogClock = field(default_factory=SystemClock)
     topic_table: Mapping[str, TopicSpec] = field(default_factory=lambda: TOPICS)
@@ -538,7 +540,8 @@ class Recorder:
             self._mcap = ChunkedMcapWriter(
                 stream, compression=opts.compression, chunk_size=opts.chunk_size,
                 chunk_duration_ns=int(opts.chunk_duration_s * 1e9), zstd_level=opts.zstd_level,
-                library=_software_version(), background=opts.background_io)
+                library=_software_version(), background=opts.background_io,
+                fsync=opts.fsync and self._path is not None)
             self._channels = {}
             self._schema_ids = {}
             self._file_written = {}

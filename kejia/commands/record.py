@@ -63,6 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start a new file every S seconds of log time")
     parser.add_argument("--chunk-duration", type=_positive, default=1.0, metavar="S",
                         help="close a chunk at least every S seconds (bounds crash loss)")
+    parser.add_argument("--fsync", action="store_true",
+                        help="force every chunk to the disk (survives a power loss)")
     parser.add_argument("--topics", metavar="T1,T2,...",
                         help="record only these topics (default: all)")
     parser.add_argument("--mirror", action="append", default=None, metavar="TOPIC",
@@ -162,7 +164,7 @@ def _record(args: argparse.Namespace) -> int:
         codecs=CodecOptions(rgb=args.rgb, depth=args.depth, jpeg_quality=args.jpeg_quality),
         split_size=args.split_size, split_duration_s=args.split_duration, topics=topics,
         mirrors=frozenset(args.mirror if args.mirror is not None else [DIALOGUE_LOG]),
-        queue_messages=args.queue, clock=clock)
+        queue_messages=args.queue, clock=clock, fsync=args.fsync)
     progress = None if args.quiet else _ProgressLine()
     meta = {"source": name, **{f"source.{k}": str(v) for k, v in sorted(options.items())}}
     try:

@@ -29,7 +29,7 @@ def test_record_with_options(tmp_path: Path, synthetic_source: str,
     code = main(["record", "--source", synthetic_source, "--duration", "2.2", "-o", str(out),
                  "--rgb", "jpeg", "--depth", "png", "--compression", "lz4",
                  "--topics", f"{T.KINECT_RGB},{T.KINECT_DEPTH},{T.DIALOGUE}",
-                 "--split-duration", "1", "--log-clock", "capture"])
+                 "--split-duration", "1", "--log-clock", "capture", "--fsync"])
     assert code == 0
     captured = capsys.readouterr()
     assert "recording" in captured.err and "wrote" in captured.out
