@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from google.protobuf.message import Message
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recorder import topics as T
 from recorder.logformat import (
@@ -187,3 +189,40 @@ def test_ground_truth_masks_change_between_frames() -> None:
     b = GroundTruth(NS + 1, a.frame_id, a.objects, mask)
     for sample in (a, a, b, a):  # repeated and changed masks, in turn
         assert_same(sample, decode(encode(sample)))
+
+
+_text = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=40)
+
+
+@settings(max_examples=40, deadline=None)
+@given(h=st.integers(1, 40), w=st.integers(1, 40), seed=st.integers(0, 2**32 - 1),
+       png=st.booleans())
+def test_any_depth_image_round_trips_losslessly(h: int, w: int, seed: int, png: bool) -> None:
+    from recorder.samples import DepthImage
+
+    data = np.random.default_rng(seed).integers(0, 65536, size=(h, w), dtype=np.uint16)
+    sample = DepthImage(NS, "kinect_rgb", data)
+    codecs = CodecOptions(depth=ImageCodec.PNG if png else ImageCodec.RAW)
+    msg = encode(sample, codecs)
+    assert_same(sample, decode(parse_message(msg.DESCRIPTOR.full_name,
+                                             msg.SerializeToString())))
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(0, 50), seed=st.integers(0, 2**32 - 1), speaker=_text, text=_text,
+       confidence=st.floats(0, 1))
+def test_any_scan_and_turn_round_trip(n: int, seed: int, speaker: str, text: str,
+                                      confidence: float) -> None:
+    from recorder.samples import LaserScan
+
+    rng = np.random.default_rng(seed)
+    ranges = rng.uniform(0, 30, n).astype(np.float32)
+    ranges[rng.random(n) < 0.1] = np.inf
+    scan = LaserScan(NS, "laser", -1.0, 0.01, ranges, rng.uniform(0, 1, n).astype(np.float32))
+    got = decode(encode(scan), {"range_min": "0.02", "range_max": "30.0"})
+    assert np.array_equal(got.ranges, scan.ranges) and np.array_equal(got.intensities,
+                                                                        scan.intensities)
+    if n > 1:
+        assert got.angle_increment == pytest.approx(scan.angle_increment)
+    turn = DialogueTurn(NS, speaker, text, confidence)
+    assert_same(turn, decode(encode(turn)))
