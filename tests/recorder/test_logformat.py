@@ -226,3 +226,24 @@ def test_any_scan_and_turn_round_trip(n: int, seed: int, speaker: str, text: str
         assert got.angle_increment == pytest.approx(scan.angle_increment)
     turn = DialogueTurn(NS, speaker, text, confidence)
     assert_same(turn, decode(encode(turn)))
+
+
+def test_other_tools_decode_every_topic_from_the_embedded_schemas(tmp_path: Path) -> None:
+    """mcap-protobuf-support's decoder builds the classes from the file's schemas alone."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    path = tmp_path / "interop.mcap"
+    with Recorder(path, options=RecorderOptions(clock=FixedLatency())) as rec:
+        for kind in sorted(SAMPLES):
+            rec.write(*SAMPLES[kind])
+        for topic, msg in _project_messages():
+            rec.write(topic, msg, capture_ns=NS)
+    ours = {t: m for t, _s, m in read_messages(path)}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        theirs = {c.topic: p for _s, c, _m, p in reader.iter_decoded_messages()}
+    assert set(theirs) == set(ours)
+    for topic, proto in theirs.items():
+        assert proto.SerializeToString(deterministic=True) == ours[topic].SerializeToString(
+            deterministic=True), topic
