@@ -11,7 +11,10 @@
 :meth:`Recorder.write` validates the sample on the caller's thread (unknown topic, wrong
 sample type, image shape or dtype, non-monotonic capture time per topic, a failed writer:
 each a :class:`RecorderError` subclass naming the problem) and puts it in a bounded
-queue. A writer thread encodes, chunks, compresses and writes. When the queue is full
+queue. A writer thread takes the samples in order, has them encoded on a small pool
+(JPEG, PNG, protobuf), appends them to the open chunk in queue order, and hands closed
+chunks to :class:`~recorder.mcapfile.ChunkedMcapWriter`, which compresses them on another
+pool and writes them in order; the bytes never depend on the threads. When the queue is full
 the sample is dropped and counted per topic (``backpressure="drop"``, the default: the
 producer never blocks) or the producer waits and the time it waited is counted
 (``backpressure="block"``). Counts are returned as :class:`RecordingStats` and written at
