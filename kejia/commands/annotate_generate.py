@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 
+from kejia.commands._inputs import load_kb
+
 NAME = "generate"
 HELP = "generate WEG-style examples (sentence, logical form, grounding) from simulated scenes"
 
@@ -72,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     scenes: list[tuple[str, KnowledgeBase]] = []
     for path in map(Path, args.kb):
         try:
-            scenes.append((path.stem, KnowledgeBase.loads(path.read_text(encoding="utf-8"))))
+            scenes.append((path.stem, load_kb(path)))
         except KBError as err:
             raise KBError(f"{path}: {err}") from err
     lo, hi = args.objects

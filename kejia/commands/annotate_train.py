@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 
+from kejia.commands._inputs import load_parser
+
 NAME = "train"
 HELP = "learn lexical entries and parse weights from a dataset; write one model file"
 
@@ -62,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     def pairs(recs: list[Record]) -> list[Example]:
         return [Example.of(r.sentence, r.lf, r.family) for r in recs]
 
-    base = SemanticParser.load(args.base) if args.base else SemanticParser.default()
+    base = load_parser(args.base)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, genlex=not args.no_genlex)
 
     def progress(epoch: int, mistakes: int, n: int) -> None:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from kejia.commands._inputs import load_kb, load_parser
+
 NAME = "chat"
 HELP = "talk to the dialogue manager over a knowledge base, one turn a line on stdin"
 
@@ -35,19 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
     import sys
-    from pathlib import Path
 
     from pipeline.dialogue import DialogueManager, ReplyTemplates
-    from pipeline.errors import KBError
-    from pipeline.kb import KnowledgeBase
-    from pipeline.language.parser import SemanticParser
 
-    path = Path(args.kb)
-    try:
-        kb = KnowledgeBase.loads(path.read_text(encoding="utf-8"))
-    except KBError as err:
-        raise KBError(f"{path}: {err}") from err
-    parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+    kb = load_kb(args.kb)
+    parser = load_parser(args.model)
     manager = DialogueManager(parser, kb, ReplyTemplates(list_up_to=args.list_up_to),
                               min_confidence=args.min_confidence)
     interactive = sys.stdin.isatty()

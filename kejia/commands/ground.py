@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from kejia.commands._inputs import load_kb, load_parser
+
 NAME = "ground"
 HELP = "ground a sentence or logical form in a knowledge base: the ids of its referents"
 
@@ -24,26 +26,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
     import sys
-    from pathlib import Path
 
-    from pipeline.errors import KBError
     from pipeline.grounding import Grounder
-    from pipeline.kb import KnowledgeBase
     from pipeline.language.logic import canonical, format_lf, parse_lf
-    from pipeline.language.parser import SemanticParser
 
-    path = Path(args.kb)
-    try:
-        kb = KnowledgeBase.loads(path.read_text(encoding="utf-8"))
-    except KBError as err:
-        raise KBError(f"{path}: {err}") from err
+    kb = load_kb(args.kb)
     text = " ".join(args.text)
     info: dict[str, object] = {"text": text}
     if args.lf:
         lf = canonical(parse_lf(text))
         info.update(lf=format_lf(lf), category=None, act=None, skipped=[])
     else:
-        parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+        parser = load_parser(args.model)
         names = [o.name for o in kb.objects] + sorted(kb.categories)
         parses = parser.with_names(names).parse(text, k=1)
         if not parses:

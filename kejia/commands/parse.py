@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from kejia.commands._inputs import load_parser
+
 if TYPE_CHECKING:
     from pipeline.language.parser import SemanticParser
 
@@ -31,11 +33,10 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from pipeline.language.errors import LanguageError
-    from pipeline.language.parser import SemanticParser
 
     if args.k < 1:
         raise LanguageError("--k must be at least 1")
-    parser = SemanticParser.load(args.model) if args.model else SemanticParser.default()
+    parser = load_parser(args.model)
     if args.text == ["-"]:
         # one sentence a line; JSON Lines with --json; status 1 if any line did not parse
         status = 0

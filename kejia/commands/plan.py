@@ -12,6 +12,8 @@ import argparse
 import re
 from typing import Any
 
+from kejia.commands._inputs import load_kb
+
 NAME = "plan"
 HELP = "plan the grasps and put-downs that free an object (ASP on clingo)"
 
@@ -41,12 +43,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
-    from pathlib import Path
 
-    from pipeline.kb import KnowledgeBase
     from pipeline.planning import AspPlanner, BfsPlanner, Goal, PlannerConfig, check_plan
 
-    kb = KnowledgeBase.loads(Path(args.kb).read_text(encoding="utf-8"))
+    kb = load_kb(args.kb)
     target, query = _resolve_target(args.target, kb)
     goal = Goal(args.goal)
     planner: AspPlanner | BfsPlanner
