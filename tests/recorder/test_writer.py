@@ -310,3 +310,18 @@ def test_record_reports_progress_and_paces_in_realtime(tmp_mcap: Path) -> None:
     assert len(reports) >= 4
     assert reports[-1].received == sum(stats.received.values())
     assert [r.elapsed_s for r in reports] == sorted(r.elapsed_s for r in reports)
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4", "zstd"])
+def test_threads_do_not_change_the_bytes(tmp_path: Path, compression: str) -> None:
+    from recorder.logformat import CodecOptions
+
+    digests = set()
+    base = replace(SIM, compression=compression, chunk_size=300_000,  # type: ignore[arg-type]
+                   codecs=CodecOptions(rgb="jpeg", depth="png"))  # type: ignore[arg-type]
+    for threads in ((False, 0), (True, 0), (False, 3), (True, 2)):
+        opts = replace(base, background_io=threads[0], encode_threads=threads[1])
+        path = tmp_path / f"t{threads}.mcap"
+        record(S.SyntheticSource(seed=5, kinect_hz=6, camera1394=False), path, 1.0, opts)
+        digests.add(hashlib.sha256(path.read_bytes()).hexdigest())
+    assert len(digests) == 1
