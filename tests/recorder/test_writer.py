@@ -315,10 +315,12 @@ def test_record_reports_progress_and_paces_in_realtime(tmp_mcap: Path) -> None:
 @pytest.mark.parametrize("compression", ["none", "lz4", "zstd"])
 def test_threads_do_not_change_the_bytes(tmp_path: Path, compression: str) -> None:
     from recorder.logformat import CodecOptions
+    from recorder.mcapfile import Compression
+    from recorder.topics import ImageCodec
 
     digests = set()
-    base = replace(SIM, compression=compression, chunk_size=300_000,  # type: ignore[arg-type]
-                   codecs=CodecOptions(rgb="jpeg", depth="png"))  # type: ignore[arg-type]
+    base = replace(SIM, compression=Compression(compression), chunk_size=300_000,
+                   codecs=CodecOptions(rgb=ImageCodec.JPEG, depth=ImageCodec.PNG))
     for threads in ((False, 0), (True, 0), (False, 3), (True, 2)):
         opts = replace(base, background_io=threads[0], encode_threads=threads[1])
         path = tmp_path / f"t{threads}.mcap"
