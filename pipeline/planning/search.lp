@@ -8,14 +8,25 @@
 #program base.
 #defined rank/2.  #defined levels/1.  #defined cap/1.
 
+% X blocks something initially.
+blocker(X) :- init(behind(_,X)).
+blocker(X) :- init(above(X,_)).
+
 #program step(t).
 % Dominance: an optimal plan never grasps an object other than the target that blocks
 % nothing any more (in particular, never one it moved before). Such a grasp(X) removes no
 % relation and must be followed by putdown(X) (only the target can be given), so the
 % pair changes no fluent and dropping it gives a shorter valid plan.
-:- occurs(grasp(X),t-1), not target(X),
-   not h(behind(Z,X),t-1) : init(behind(Z,X));
-   not h(above(X,Y),t-1) : init(above(X,Y)).
+%
+% Every relation in which X is the blocker (behind(Z,X), above(X,Y)) holds from state 0
+% until X is first grasped and never again (inertia; no action creates a relation), so
+% they are all true or all false together: "X blocks nothing at t-1" is "X blocked
+% nothing initially" or "one of X's initial relations has ended". Written this way the
+% dominance is one plain constraint per initial relation and step, with no auxiliary
+% atom and no conditional literal (the conditional form grounded about 3x slower).
+:- occurs(grasp(X),t-1), not target(X), not blocker(X).
+:- occurs(grasp(X),t-1), not target(X), init(behind(Z,X)), not h(behind(Z,X),t-1).
+:- occurs(grasp(X),t-1), not target(X), init(above(X,Y)), not h(above(X,Y),t-1).
 
 % Tie-break (with --heuristic=Domain): decide earlier steps first and, at each step, try
 % the grasp of the lowest id first. Among independent removals the plan clears lower ids
