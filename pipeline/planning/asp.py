@@ -130,7 +130,11 @@ class AspPlanner:
         with _program_paths() as paths:
             for p in paths[:2] + (paths[2:] if cfg.search_control else ()):
                 ctl.load(str(p))
-        self._add_facts(ctl, kb, target, goal, movable, cap)
+        # 0 everywhere without the bound: the plain theory, every object a candidate at
+        # every step (PlannerConfig(use_lower_bound=False))
+        earliest = (graph.earliest_grasps(movable) if cfg.use_lower_bound
+                    else dict.fromkeys(movable, 0))
+        self._add_facts(ctl, kb, target, goal, movable, earliest, cap)
         ctl.ground([("base", [])])
 
         start = bound if cfg.use_lower_bound else 0
@@ -162,7 +166,7 @@ class AspPlanner:
     # ------------------------------------------------------------------ helpers
     @staticmethod
     def _add_facts(ctl: Any, kb: KnowledgeBase, target: int, goal: Goal,
-                   movable: list[int], cap: int) -> None:
+                   movable: list[int], earliest: dict[int, int], cap: int) -> None:
         from clingo import Function, Number, String
 
         def fact(name: str, *args: Any) -> None:
@@ -177,6 +181,7 @@ class AspPlanner:
             for r, x in enumerate(movable):
                 fact("movable", Number(x))
                 fact("rank", Number(x), Number(r))
+                fact("earliest", Number(x), Number(earliest[x]))
             fact("target", Number(target))
             fact("goal", Function(goal.value))
             for rel in (Relation.BEHIND, Relation.ABOVE):

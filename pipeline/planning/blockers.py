@@ -12,7 +12,9 @@ This gives the planner two things, both computed here in plain Python:
 - **a lower bound** on the plan length (:meth:`BlockingGraph.lower_bound`): every blocker
   is grasped and, since the hand holds one object and only the target can be handed
   over, put down again before the next grasp: ``2 * blockers + 1`` steps to hold the
-  target, one more to give it.
+  target, one more to give it;
+- by the same argument, **the earliest step** at which each object can be grasped
+  (:meth:`BlockingGraph.earliest_grasps`): ``2 *`` its own transitive blockers.
 
 A cycle among the relevant objects (A in front of B, B on A, ...) means no order of
 grasps exists; :meth:`BlockingGraph.find_cycle` finds one before any solving starts.
@@ -71,6 +73,16 @@ class BlockingGraph:
         """A true lower bound on the number of steps of any plan (see the module doc)."""
         blockers = len(self.relevant(target)) - 1
         return 2 * blockers + 1 + (1 if goal is Goal.GIVE else 0)
+
+    def earliest_grasps(self, objects: Iterable[int]) -> dict[int, int]:
+        """For each of ``objects``, the first step (0-based) at which any plan can grasp it.
+
+        Every transitive blocker of ``x`` must be grasped and put down before ``x`` is
+        grasped (:meth:`lower_bound`'s argument applied to ``x``), two steps each, so no
+        plan grasps ``x`` before step ``2 * blockers(x)``. A necessary condition, not a
+        schedule: it says nothing about the order of the blockers.
+        """
+        return {x: 2 * (len(self.relevant(x)) - 1) for x in objects}
 
     def find_cycle(self, target: int) -> tuple[int, ...] | None:
         """A cycle among the target's transitive blockers, or ``None``.

@@ -3,6 +3,8 @@
 % Input facts, added by the driver as symbols through clingo's backend (never as text):
 %   object(X).          every object of the knowledge base (Gamma)
 %   movable(X).         objects the robot may grasp (the target and its blockers)
+%   earliest(X,E).      for each movable X: no plan grasps X before step E (2 * its
+%                       transitive blockers, see blockers.py; 0 disables the pruning)
 %   target(X).          the grounded query (G)
 %   goal(hold). | goal(give).
 %   init(behind(X,Y)).  X is behind Y (Y is in front of X and blocks it)
@@ -14,7 +16,7 @@
 
 #program base.
 #defined object/1.   #defined movable/1.  #defined target/1.  #defined goal/1.
-#defined init/1.     #defined name/2.     #defined category/2.
+#defined init/1.     #defined name/2.     #defined category/2.  #defined earliest/2.
 
 h(F,0) :- init(F).
 
@@ -25,9 +27,16 @@ h(F,0) :- init(F).
 % empty, grasp needs it empty and fills it, putdown and give need it full and empty it,
 % and every step has exactly one action. So grasps are only grounded at even steps and
 % put-downs/hand-overs at odd steps: the same plans, half the ground program.
-1 { occurs(grasp(X),t-1) : movable(X) } 1 :- (t-1) \ 2 = 0.
-1 { occurs(putdown(X),t-1) : movable(X);
-    occurs(give(X),t-1) : target(X), goal(give) } 1 :- (t-1) \ 2 = 1.
+%
+% Earliest grasps: every transitive blocker of X is grasped and put down before X is
+% grasped (two steps each: the blocking relation persists until the blocker is grasped,
+% and a non-target object in the hand can only be put down), so no plan grasps X before
+% step E = earliest(X,E), nor puts it down (or gives it) before step E+1. Candidates
+% outside these windows are never grounded: the same plans, a smaller ground program
+% (the target alone is a candidate at about 2 * blockers steps fewer).
+1 { occurs(grasp(X),t-1) : movable(X), earliest(X,E), E <= t-1 } 1 :- (t-1) \ 2 = 0.
+1 { occurs(putdown(X),t-1) : movable(X), earliest(X,E), E < t-1;
+    occurs(give(X),t-1) : target(X), goal(give), earliest(X,E), E < t-1 } 1 :- (t-1) \ 2 = 1.
 
 % Effects. grasp(X): the robot holds X; X no longer stands on anything (above(X,Y)
 % ends) and no longer hides anything behind it (behind(Z,X) ends: inertia below).

@@ -17,6 +17,15 @@ def test_table1_blockers_of_3(table1_kb: KnowledgeBase) -> None:
     assert BlockingGraph.explain(table1_kb, 3, 6) == "6 is in front of 3"
 
 
+def test_earliest_grasp_is_two_steps_per_transitive_blocker(table1_kb: KnowledgeBase) -> None:
+    graph = BlockingGraph.from_kb(table1_kb)
+    assert graph.earliest_grasps([2, 3, 6, 7]) == {2: 4, 3: 6, 6: 0, 7: 0}
+    # the target's earliest grasp is the last step of the lower bound
+    assert graph.earliest_grasps([3])[3] == graph.lower_bound(3) - 1
+    chain = BlockingGraph.from_kb(kb_from_blocks([1, 2, 3], in_front=[(2, 1), (3, 2)]))
+    assert chain.earliest_grasps([1, 2, 3]) == {1: 4, 2: 2, 3: 0}
+
+
 def test_irrelevant_objects_are_not_in_the_closure(table1_kb: KnowledgeBase) -> None:
     graph = BlockingGraph.from_kb(table1_kb)
     assert graph.relevant(1) == {1, 5, 6}

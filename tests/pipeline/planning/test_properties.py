@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from pipeline.kb import KnowledgeBase
 from pipeline.planning import (
+    Action,
     AspPlanner,
     BfsPlanner,
     BlockingGraph,
@@ -46,7 +47,15 @@ def test_plan_length_equals_the_bfs_optimum(scene: tuple[KnowledgeBase, int],
     kb, target = scene
     result = AspPlanner().plan(kb, target, goal)
     check_plan(kb, result)
-    assert len(result) == len(BfsPlanner().plan(kb, target, goal))
+    reference = BfsPlanner().plan(kb, target, goal)
+    assert len(result) == len(reference)
+    # the earliest-grasp windows the ASP grounds are necessary: the BFS optimum, found
+    # without them, never grasps an object earlier either
+    earliest = BlockingGraph.from_kb(kb).earliest_grasps(kb.ids)
+    for p in (result, reference):
+        for s in p.steps:
+            if s.action is Action.GRASP:
+                assert s.step >= earliest[s.object_id], (p, s)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
