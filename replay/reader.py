@@ -4,8 +4,9 @@
 recording, or recordings to merge) that yields :class:`LogMessage` tuples in the replay's
 order: by ``log_time``, ties broken by the stable key (topic, sequence), files merged with
 :func:`heapq.merge` on that key. Messages of the KeJia log format are decoded into the
-samples of :mod:`recorder.samples`; messages of other schemas are passed over (and
-counted), so recordings written by other tools replay as far as they can.
+samples of :mod:`recorder.samples`; mirror topics (``/dialogue/log``) and messages of other
+schemas are passed over (and counted in :attr:`Recording.skipped`), so recordings written
+by other tools replay as far as they can.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from recorder.errors import RecorderError
-from recorder.logformat import MESSAGE_CLASSES, decode, parse_message
+from recorder.logformat import DECODERS, decode, parse_message
 from recorder.samples import Sample
 from replay.errors import ReplayError
 
@@ -72,7 +73,7 @@ class Recording:
             for schema, channel, message in reader.iter_messages(
                     topics=list(topics) if topics is not None else None, log_time_order=True):
                 name = schema.name if schema is not None else ""
-                if name not in MESSAGE_CLASSES:
+                if name not in DECODERS:  # mirrors (e.g. foxglove.Log) and foreign schemas
                     self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
                     continue
                 try:
