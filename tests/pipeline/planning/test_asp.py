@@ -95,7 +95,7 @@ def test_blocking_cycle_is_reported_before_solving() -> None:
 def test_two_cycle_from_an_untrusted_kb_is_reported() -> None:
     # the plain constructor does not validate: A behind B and B behind A
     objs = (KBObject(1, "a", ()), KBObject(2, "b", ()))
-    rel = {r: frozenset() for r in Relation}
+    rel: dict[Relation, frozenset[tuple[int, int]]] = {r: frozenset() for r in Relation}
     rel[Relation.BEHIND] = frozenset({(1, 2), (2, 1)})
     with pytest.raises(BlockingCycleError, match="cycle"):
         plan(KnowledgeBase(objs, rel), 1)

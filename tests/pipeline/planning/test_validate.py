@@ -48,7 +48,8 @@ def test_first_violation_is_reported(table1_kb: KnowledgeBase, pairs: list[tuple
 
 
 def test_give_goal_needs_the_hand_over(table1_kb: KnowledgeBase) -> None:
-    assert find_violation(table1_kb, _plan(PAPER, goal=Goal.GIVE)).precondition == "goal"
+    unreached = find_violation(table1_kb, _plan(PAPER, goal=Goal.GIVE))
+    assert unreached is not None and unreached.precondition == "goal"
     assert find_violation(table1_kb, _plan([*PAPER, ("give", 3)], goal=Goal.GIVE)) is None
     # a handed-over object cannot be grasped again
     bad = find_violation(table1_kb, _plan([*PAPER, ("give", 3), ("grasp", 3)], goal=Goal.GIVE))
