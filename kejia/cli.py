@@ -7,7 +7,9 @@ traceback, and give exit status 1; bad usage gives 2 (argparse's convention).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
@@ -69,6 +71,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(run(args))
+    except BrokenPipeError:
+        # The reader went away (``kejia info x.mcap | head``): not an error of ours.
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except _HANDLED as err:
         print(f"kejia {args.command}: error: {err}", file=sys.stderr)
         return 1
