@@ -130,10 +130,14 @@ class AspPlanner:
         with _program_paths() as paths:
             for p in paths[:2] + (paths[2:] if cfg.search_control else ()):
                 ctl.load(str(p))
-        # 0 everywhere without the bound: the plain theory, every object a candidate at
-        # every step (PlannerConfig(use_lower_bound=False))
+        # No grasp before an object's own blockers are cleared (0 everywhere without the
+        # bound: the plain theory); with search control, interchangeable objects in
+        # increasing id order (symmetry breaking, see search.lp).
         earliest = (graph.earliest_grasps(movable) if cfg.use_lower_bound
                     else dict.fromkeys(movable, 0))
+        if cfg.search_control:
+            for x, k in graph.interchangeable_ranks(movable, target).items():
+                earliest[x] += 2 * k
         self._add_facts(ctl, kb, target, goal, movable, earliest, cap)
         ctl.ground([("base", [])])
 

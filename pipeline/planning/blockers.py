@@ -14,7 +14,9 @@ This gives the planner two things, both computed here in plain Python:
   over, put down again before the next grasp: ``2 * blockers + 1`` steps to hold the
   target, one more to give it;
 - by the same argument, **the earliest step** at which each object can be grasped
-  (:meth:`BlockingGraph.earliest_grasps`): ``2 *`` its own transitive blockers.
+  (:meth:`BlockingGraph.earliest_grasps`): ``2 *`` its own transitive blockers;
+- **interchangeable objects** (:meth:`BlockingGraph.interchangeable_ranks`): objects with
+  the same blockers that block the same objects, which a plan may take in any order.
 
 A cycle among the relevant objects (A in front of B, B on A, ...) means no order of
 grasps exists; :meth:`BlockingGraph.find_cycle` finds one before any solving starts.
@@ -83,6 +85,36 @@ class BlockingGraph:
         schedule: it says nothing about the order of the blockers.
         """
         return {x: 2 * (len(self.relevant(x)) - 1) for x in objects}
+
+    def interchangeable_ranks(self, objects: Iterable[int], target: int) -> dict[int, int]:
+        """For each of ``objects``: how many lower ids are interchangeable with it.
+
+        Two objects other than the target are interchangeable when they have the same
+        direct blockers and block the same objects among ``objects`` (the movable ones:
+        the others are never grasped; the kind of relation does not matter:
+        ``behind(z, x)`` and ``above(x, y)`` both end exactly when ``x`` is grasped). Such
+        objects never block each other in an acyclic scene, and swapping their names in a
+        plan gives a valid plan of the same length, so some shortest plan grasps each
+        class in increasing id order: the member of rank ``k`` after ``k`` others of its
+        class, each grasped and put down first. Search control (``search.lp``'s
+        symmetry breaking) may therefore delay its first grasp by ``2 * k`` steps.
+        """
+        objs = sorted(set(objects))
+        blocks: dict[int, set[int]] = {x: set() for x in objs}
+        for x in objs:  # objects outside ``objects`` never move: what they do not matter
+            for y in self.direct(x):
+                if y in blocks:
+                    blocks[y].add(x)
+        classes: dict[tuple[frozenset[int], frozenset[int]], int] = {}
+        ranks: dict[int, int] = {}
+        for x in objs:
+            if x == target:
+                ranks[x] = 0
+                continue
+            key = (self.direct(x), frozenset(blocks[x]))
+            ranks[x] = classes.get(key, 0)
+            classes[key] = ranks[x] + 1
+        return ranks
 
     def find_cycle(self, target: int) -> tuple[int, ...] | None:
         """A cycle among the target's transitive blockers, or ``None``.

@@ -66,6 +66,20 @@ def test_independent_removals_go_by_increasing_id() -> None:
     assert len(result) == 2 * 8 + 1
 
 
+def test_symmetry_breaking_keeps_the_optimum() -> None:
+    # 4 and 5 both block 2 and 3, which both block 1 (two classes of two), plus a free 6
+    # on 1 and an interchangeable pair 7, 8 in front of 6
+    kb = kb_from_blocks(range(1, 9), in_front=[(2, 1), (3, 1), (4, 2), (5, 2), (4, 3), (5, 3),
+                                               (7, 6), (8, 6)], on_top=[(6, 1)])
+    for goal in Goal:
+        result = plan(kb, 1, goal)
+        check_plan(kb, result)
+        reference = make_planner("bfs").plan(kb, 1, goal)
+        unbroken = AspPlanner(PlannerConfig(search_control=False)).plan(kb, 1, goal)
+        assert len(result) == len(reference) == len(unbroken) == 15 + (goal is Goal.GIVE)
+        assert result.moved == (4, 5, 2, 3, 7, 8, 6)
+
+
 def test_names_and_categories_cannot_inject_asp(table1_kb: KnowledgeBase) -> None:
     evil = ['x). #false.', 'a. :- target(X).', '"). :- occurs(A,T). %', "#show.", "3) :- .",
             "-h(holding(3),7).", "ice tea\n#program step(t). :- occurs(grasp(X),t-1)."]

@@ -26,6 +26,19 @@ def test_earliest_grasp_is_two_steps_per_transitive_blocker(table1_kb: Knowledge
     assert chain.earliest_grasps([1, 2, 3]) == {1: 4, 2: 2, 3: 0}
 
 
+def test_interchangeable_objects_are_ranked_by_id(table1_kb: KnowledgeBase) -> None:
+    graph = BlockingGraph.from_kb(table1_kb)
+    # 6 and 7 both block exactly 2 and 3 (among 3's relevant objects) and are free
+    assert graph.interchangeable_ranks(graph.relevant(3), 3) == {2: 0, 3: 0, 6: 0, 7: 1}
+    # over all objects they differ: 6 also blocks 1, 7 also blocks 4
+    assert set(graph.interchangeable_ranks(table1_kb.ids, 3).values()) == {0}
+    wide = BlockingGraph.from_kb(wide_scene(6).kb)
+    assert wide.interchangeable_ranks(range(1, 7), 1) == {1: 0, 2: 0, 3: 1, 4: 2, 5: 3, 6: 4}
+    # the target is never in a class, even when it looks like another object
+    free = BlockingGraph.from_kb(kb_from_blocks([1, 2, 3]))
+    assert free.interchangeable_ranks([1, 2, 3], 2) == {1: 0, 2: 0, 3: 1}
+
+
 def test_irrelevant_objects_are_not_in_the_closure(table1_kb: KnowledgeBase) -> None:
     graph = BlockingGraph.from_kb(table1_kb)
     assert graph.relevant(1) == {1, 5, 6}
