@@ -28,6 +28,15 @@ blocker(X) :- init(above(X,_)).
 :- occurs(grasp(X),t-1), not target(X), init(behind(Z,X)), not h(behind(Z,X),t-1).
 :- occurs(grasp(X),t-1), not target(X), init(above(X,Y)), not h(above(X,Y),t-1).
 
+% Symmetry breaking (no rule here: the driver's earliest/2 facts, read by theory.lp's
+% choice rules). Objects other than the target with the same blockers that block the
+% same objects are interchangeable: renaming them in a plan gives a valid plan of the
+% same length, and they never block each other in a solvable scene. So some shortest
+% plan grasps each such class in increasing id order, and under search control the
+% member with k lower-id class mates gets its earliest grasp 2 * k steps later (each
+% mate is grasped and put down first). A wide scene's k blockers then ground about half
+% the grasp candidates. PlannerConfig(search_control=False) drops the delay.
+
 % Tie-break (with --heuristic=Domain): decide earlier steps first and, at each step, try
 % the grasp of the lowest id first. Among independent removals the plan clears lower ids
 % first; the order is fixed, so the same KB always gives the same plan.

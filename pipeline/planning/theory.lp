@@ -3,8 +3,10 @@
 % Input facts, added by the driver as symbols through clingo's backend (never as text):
 %   object(X).          every object of the knowledge base (Gamma)
 %   movable(X).         objects the robot may grasp (the target and its blockers)
-%   earliest(X,E).      for each movable X: no plan grasps X before step E (2 * its
-%                       transitive blockers, see blockers.py; 0 disables the pruning)
+%   earliest(X,E).      for each movable X: X is not grasped before step E (2 * its
+%                       transitive blockers, see blockers.py; plus 2 * the number of
+%                       lower ids interchangeable with X under search control, see
+%                       search.lp; 0 everywhere is the plain theory)
 %   target(X).          the grounded query (G)
 %   goal(hold). | goal(give).
 %   init(behind(X,Y)).  X is behind Y (Y is in front of X and blocks it)
@@ -26,7 +28,9 @@ h(F,0) :- init(F).
 % Hand invariant: the hand is empty in even states and full in odd ones. It starts
 % empty, grasp needs it empty and fills it, putdown and give need it full and empty it,
 % and every step has exactly one action. So grasps are only grounded at even steps and
-% put-downs/hand-overs at odd steps: the same plans, half the ground program.
+% put-downs/hand-overs at odd steps: the same plans, half the ground program. (For the
+% same reason the hand-empty precondition below grounds to nothing: no holding atom
+% exists in an even state.)
 %
 % Earliest grasps: every transitive blocker of X is grasped and put down before X is
 % grasped (two steps each: the blocking relation persists until the blocker is grasped,
