@@ -7,11 +7,15 @@ tie-break). Solving follows iclingo: ground ``base``, then for ``t = 1, 2, ...``
 ``step(t)`` and ``check(t)``, switch ``query(t)`` on and solve; the first satisfiable
 horizon gives a shortest plan.
 
-Two facts computed in Python keep this fast on scenes where many objects block the
-target (:mod:`.blockers`): only the target and its transitive blockers are ``movable``,
-and solving starts at the lower bound ``2 * blockers + 1`` (+1 to give): every horizon
-below it is unsatisfiable for a reason the solver would otherwise rediscover one horizon
-at a time. A blocking cycle is found before solving and reported.
+Facts computed in Python keep this fast on scenes where many objects block the target
+(:mod:`.blockers`): only the target and its transitive blockers are ``movable``; solving
+starts at the lower bound ``2 * blockers + 1`` (+1 to give): every horizon below it is
+unsatisfiable for a reason the solver would otherwise rediscover one horizon at a time,
+so steps ``1..bound`` are grounded in one call; and ``earliest(X,E)`` says from which
+step ``X`` can be grasped at all (its own blockers' bound, delayed for interchangeable
+objects under search control), so fewer candidates are grounded. None of these fixes
+an order of actions: the solver chooses every action. A blocking cycle is found before
+solving and reported.
 
 The knowledge base and the goal go into clingo as symbols through the backend
 (:func:`clingo.Function`, :func:`clingo.Number`, :func:`clingo.String`): an object name or
@@ -56,10 +60,12 @@ class PlannerConfig:
     ``max_horizon`` caps the plan length (default: ``2 * movable``, enough for any
     solvable scene because no optimal plan grasps an object other than the target twice).
     ``prune`` restricts the movable objects to the target and its transitive blockers;
-    ``use_lower_bound`` starts solving at the blockers' lower bound instead of horizon 0;
+    ``use_lower_bound`` starts solving at the blockers' lower bound instead of horizon 0
+    and grounds no grasp of an object before its own blockers' bound;
     ``detect_cycles`` reports a blocking cycle before solving (without it the solver
     proves every horizon up to the cap unsatisfiable). ``search_control`` loads
-    ``search.lp`` (dominance constraint and tie-break heuristic). ``time_limit_s`` bounds
+    ``search.lp`` (dominance constraint and tie-break heuristic) and breaks the symmetry
+    of interchangeable objects (increasing id order). ``time_limit_s`` bounds
     each solver call (``None``: no limit; the horizon cap bounds the work anyway).
     """
 
