@@ -64,8 +64,9 @@ class PlannerConfig:
     and grounds no grasp of an object before its own blockers' bound;
     ``detect_cycles`` reports a blocking cycle before solving (without it the solver
     proves every horizon up to the cap unsatisfiable). ``search_control`` loads
-    ``search.lp`` (dominance constraint and tie-break heuristic) and breaks the symmetry
-    of interchangeable objects (increasing id order). ``time_limit_s`` bounds
+    ``search.lp`` (dominance constraint and tie-break heuristic); with it,
+    ``break_symmetry`` delays the earliest grasp of interchangeable objects so that each
+    class is taken in increasing id order (the tie-break's order anyway). ``time_limit_s`` bounds
     each solver call (``None``: no limit; the horizon cap bounds the work anyway).
     """
 
@@ -74,6 +75,7 @@ class PlannerConfig:
     use_lower_bound: bool = True
     detect_cycles: bool = True
     search_control: bool = True
+    break_symmetry: bool = True
     time_limit_s: float | None = None
     threads: int = 1
 
@@ -141,7 +143,7 @@ class AspPlanner:
         # increasing id order (symmetry breaking, see search.lp).
         earliest = (graph.earliest_grasps(movable) if cfg.use_lower_bound
                     else dict.fromkeys(movable, 0))
-        if cfg.search_control:
+        if cfg.search_control and cfg.break_symmetry:
             for x, k in graph.interchangeable_ranks(movable, target).items():
                 earliest[x] += 2 * k
         self._add_facts(ctl, kb, target, goal, movable, earliest, cap)

@@ -75,9 +75,22 @@ def test_symmetry_breaking_keeps_the_optimum() -> None:
         result = plan(kb, 1, goal)
         check_plan(kb, result)
         reference = make_planner("bfs").plan(kb, 1, goal)
-        unbroken = AspPlanner(PlannerConfig(search_control=False)).plan(kb, 1, goal)
-        assert len(result) == len(reference) == len(unbroken) == 15 + (goal is Goal.GIVE)
+        plain = AspPlanner(PlannerConfig(search_control=False)).plan(kb, 1, goal)
+        assert len(result) == len(reference) == len(plain) == 15 + (goal is Goal.GIVE)
         assert result.moved == (4, 5, 2, 3, 7, 8, 6)
+        # the tie-break alone picks the same order: symmetry breaking only prunes
+        unbroken = AspPlanner(PlannerConfig(break_symmetry=False)).plan(kb, 1, goal)
+        assert unbroken == result
+
+
+def test_symmetry_breaking_shrinks_the_ground_program_not_the_plan() -> None:
+    scene = wide_scene(12)
+    broken = plan(scene.kb, 1)
+    unbroken = AspPlanner(PlannerConfig(break_symmetry=False)).plan(scene.kb, 1)
+    assert broken == unbroken
+    assert broken.moved == tuple(range(2, 13))
+    assert broken.stats is not None and unbroken.stats is not None
+    assert broken.stats.atoms < unbroken.stats.atoms
 
 
 def test_names_and_categories_cannot_inject_asp(table1_kb: KnowledgeBase) -> None:
