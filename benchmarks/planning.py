@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/planning.py [--sizes 10 20 40 80 160] [--cap 20]
                                             [--heuristic lmcut] [--repeat 3] [--json]
+                                            [--no-symmetry]
 
 Two scene families (``pipeline.planning.synthetic``, seeded): ``random`` (a random
 blocking DAG; the target is the object with the most transitive blockers) and ``wide``
@@ -40,7 +41,13 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from pipeline.kb import KnowledgeBase  # noqa: E402
-from pipeline.planning import AspPlanner, BlockingGraph, Goal, check_plan  # noqa: E402
+from pipeline.planning import (  # noqa: E402
+    AspPlanner,
+    BlockingGraph,
+    Goal,
+    PlannerConfig,
+    check_plan,
+)
 from pipeline.planning.synthetic import Scene, random_scene, wide_scene  # noqa: E402
 
 SIZES = (10, 20, 40, 80, 160)
@@ -113,14 +120,15 @@ class Row:
         return None if self.pyperplan_ms is None else self.pyperplan_ms / self.asp_ms
 
 
-def run_asp(scene: Scene, goal: Goal, repeat: int) -> tuple[float, float, int, int]:
+def run_asp(scene: Scene, goal: Goal, repeat: int,
+            config: PlannerConfig | None = None) -> tuple[float, float, int, int]:
     """Best wall time (ms) of ``repeat`` runs, its solve time (ms), plan length, atoms."""
     best = float("inf")
     solve = 0.0
     length = atoms = 0
     for _ in range(repeat):
         t0 = time.perf_counter()
-        plan = AspPlanner().plan(scene.kb, scene.target, goal)
+        plan = AspPlanner(config).plan(scene.kb, scene.target, goal)
         elapsed = time.perf_counter() - t0
         check_plan(scene.kb, plan)
         if elapsed < best:
@@ -170,8 +178,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="ASP runs per scene (best)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random scenes")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    parser.add_argument("--no-symmetry", action="store_true",
+                        help="ASP without symmetry breaking (PlannerConfig(break_symmetry=False))")
     args = parser.parse_args(argv)
     goal = Goal(args.goal)
+    config = PlannerConfig(break_symmetry=not args.no_symmetry)
 
     AspPlanner().plan(wide_scene(3).kb, 1)  # warm-up: import clingo, load the program
     rows: list[Row] = []
@@ -183,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
             for family in args.families:
                 scene = wide_scene(n) if family == "wide" else random_scene(n, args.seed + n)
                 blockers = len(BlockingGraph.from_kb(scene.kb).relevant(scene.target)) - 1
-                asp_ms, solve_ms, length, atoms = run_asp(scene, goal, args.repeat)
+                asp_ms, solve_ms, length, atoms = run_asp(scene, goal, args.repeat, config)
                 pp_ms: float | None = None
                 pp_len: int | None = None
                 skipped = family in capped and not args.no_skip
