@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import os
 import sys
 from collections.abc import Sequence
-from types import ModuleType
 
 from annotate.errors import AnnotateError
 from kejia import __version__
+from kejia.commands import add_subcommands
 from pipeline.errors import PipelineError
 from recorder.errors import RecorderError
 from replay.errors import ReplayError
@@ -38,27 +37,11 @@ COMMANDS: dict[str, str] = {
 _HANDLED = (RecorderError, PipelineError, ReplayError, AnnotateError, OSError)
 
 
-def _load(module_name: str) -> ModuleType | None:
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as err:
-        if err.name == module_name:  # the command is not part of this build
-            return None
-        raise
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="kejia", description="Record, replay, annotate and debug KeJia sessions.")
     parser.add_argument("--version", action="version", version=f"kejia {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module_name in COMMANDS.items():
-        module = _load(module_name)
-        if module is None:
-            continue
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+    add_subcommands(parser, COMMANDS, dest="command", metavar="COMMAND", run_attr="_run")
     return parser
 
 

@@ -8,8 +8,8 @@ Adding an action is one module and one line here.
 from __future__ import annotations
 
 import argparse
-import importlib
-from types import ModuleType
+
+from kejia.commands import add_subcommands
 
 NAME = "annotate"
 HELP = "build WEG-style datasets and train the semantic parser on them"
@@ -21,24 +21,8 @@ ACTIONS: dict[str, str] = {
 }
 
 
-def _load(module_name: str) -> ModuleType | None:
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as err:
-        if err.name == module_name:  # the action is not part of this build
-            return None
-        raise
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    sub = parser.add_subparsers(dest="action", metavar="ACTION")
-    for name, module_name in ACTIONS.items():
-        module = _load(module_name)
-        if module is None:
-            continue
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        module.add_arguments(p)
-        p.set_defaults(_action=module.run)
+    add_subcommands(parser, ACTIONS, dest="action", metavar="ACTION", run_attr="_action")
     parser.set_defaults(_group_parser=parser)
 
 
