@@ -214,8 +214,8 @@ def learning(n_scenes: int) -> list[dict[str, Any]]:
     import re
 
     from annotate.generate import generate_examples
-    from annotate.scenes import simulated_kbs
     from pipeline.language.learn import Example, TrainConfig, evaluate, train
+    from replay.scenes import simulated_kbs
 
     records = list(generate_examples(simulated_kbs(n_scenes, 0), seed=0))
 

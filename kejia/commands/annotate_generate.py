@@ -61,9 +61,9 @@ def run(args: argparse.Namespace) -> int:
     from annotate.dataset import dataset_kind, externalise_kbs, write_dataset
     from annotate.errors import AnnotateError
     from annotate.generate import DEFAULT_HOLDOUT, GeneratorConfig, generate_examples
-    from annotate.scenes import simulated_kbs
     from pipeline.errors import KBError
     from pipeline.kb import KnowledgeBase
+    from replay.scenes import simulated_kbs
 
     if args.scenes < 0:
         raise AnnotateError("--scenes must be >= 0")

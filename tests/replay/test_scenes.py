@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from annotate.errors import AnnotateError
-from annotate.scenes import scene_kb, simulated_kbs
 from pipeline.kb import Relation
+from replay.errors import ReplayError
+from replay.scenes import scene_kb, simulated_kbs
 
 
 def test_table1_scene_gives_the_table1_kb(table1_kb) -> None:
@@ -30,5 +30,5 @@ def test_simulated_kbs_are_deterministic_and_sized() -> None:
 
 
 def test_bad_request() -> None:
-    with pytest.raises(AnnotateError):
+    with pytest.raises(ReplayError):
         list(simulated_kbs(1, min_objects=5, max_objects=2))

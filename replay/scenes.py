@@ -1,6 +1,6 @@
 """Knowledge bases of simulated scenes: the ground truth the WEG generator describes.
 
-This is the annotation tools' one use of the simulator (``recorder.sim``): a scene's
+The replay is where the simulator (``recorder.sim``) meets the pipeline: a scene's
 ground-truth boxes go through the perception stage's spatial relations
 (:func:`pipeline.perception.build_kb`), which is exactly the KB the robot would build
 from a perfect perception. Everything else in :mod:`annotate` works on
@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from annotate.errors import AnnotateError
 from pipeline.kb import KBObject, KnowledgeBase
 from recorder.errors import RecorderError
+from replay.errors import ReplayError
 
 __all__ = ["scene_kb", "simulated_kbs"]
 
@@ -41,7 +41,7 @@ def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
     from recorder.sim.generate import random_scene
 
     if n_scenes < 0 or seed < 0 or not 1 <= min_objects <= max_objects:
-        raise AnnotateError(f"bad scene request: {n_scenes} scenes, seed {seed}, "
+        raise ReplayError(f"bad scene request: {n_scenes} scenes, seed {seed}, "
                             f"{min_objects}..{max_objects} objects (need n >= 0, seed >= 0, "
                             f"1 <= min <= max)")
     for i in range(n_scenes):
@@ -52,5 +52,5 @@ def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
         try:
             scene = random_scene(scene_seed, n_objects, name=scene_id)
         except RecorderError as err:
-            raise AnnotateError(f"scene {scene_id}: {err}") from err
+            raise ReplayError(f"scene {scene_id}: {err}") from err
         yield scene_id, scene_kb(scene)
