@@ -76,6 +76,7 @@ __all__ = [
     "beta_reduce",
     "binder_types",
     "canonical",
+    "children",
     "conj",
     "format_lf",
     "free_vars",
@@ -89,64 +90,52 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------- terms
-@dataclass(frozen=True, slots=True)
-class Var:
-    name: str
+class _Printed:
+    """Terms print in the ASCII syntax of :func:`format_lf`."""
+
+    __slots__ = ()
 
     def __str__(self) -> str:
-        return format_lf(self)
+        return format_lf(self)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, slots=True)
-class Const:
+class Var(_Printed):
     name: str
 
-    def __str__(self) -> str:
-        return format_lf(self)
+
+@dataclass(frozen=True, slots=True)
+class Const(_Printed):
+    name: str
 
 
 @dataclass(frozen=True, slots=True)
-class Pred:
+class Pred(_Printed):
     name: str
     args: tuple[Term, ...]
 
-    def __str__(self) -> str:
-        return format_lf(self)
-
 
 @dataclass(frozen=True, slots=True)
-class And:
+class And(_Printed):
     conjuncts: tuple[Term, ...]
 
-    def __str__(self) -> str:
-        return format_lf(self)
-
 
 @dataclass(frozen=True, slots=True)
-class Exists:
+class Exists(_Printed):
     var: str
     body: Term
 
-    def __str__(self) -> str:
-        return format_lf(self)
-
 
 @dataclass(frozen=True, slots=True)
-class Lambda:
+class Lambda(_Printed):
     var: str
     body: Term
 
-    def __str__(self) -> str:
-        return format_lf(self)
-
 
 @dataclass(frozen=True, slots=True)
-class App:
+class App(_Printed):
     fn: Term
     arg: Term
-
-    def __str__(self) -> str:
-        return format_lf(self)
 
 
 Term: TypeAlias = Var | Const | Pred | And | Exists | Lambda | App
@@ -446,6 +435,19 @@ def _order_conjuncts(term: Term, order: dict[str, int]) -> Term:
     return And(tuple(parts))
 
 
+def children(term: Term) -> tuple[Term, ...]:
+    """The immediate subterms of ``term``, left to right (binders: their body)."""
+    if isinstance(term, Pred):
+        return term.args
+    if isinstance(term, And):
+        return term.conjuncts
+    if isinstance(term, App):
+        return (term.fn, term.arg)
+    if isinstance(term, Exists | Lambda):
+        return (term.body,)
+    return ()
+
+
 def _first_occurrence(term: Term) -> dict[str, int]:
     """Bound variables numbered by first occurrence (lambdas in binder order first)."""
     order: dict[str, int] = {}
@@ -459,17 +461,11 @@ def _first_occurrence(term: Term) -> dict[str, int]:
         if isinstance(t, Var):
             if t.name in bound:
                 order.setdefault(t.name, len(order))
-        elif isinstance(t, Pred):
-            for a in t.args:
-                use(a, bound)
-        elif isinstance(t, And):
-            for c in t.conjuncts:
-                use(c, bound)
-        elif isinstance(t, App):
-            use(t.fn, bound)
-            use(t.arg, bound)
         elif isinstance(t, Exists | Lambda):
             use(t.body, bound | {t.var})
+        else:
+            for c in children(t):
+                use(c, bound)
 
     bind(term)
     use(term, frozenset())
@@ -477,16 +473,8 @@ def _first_occurrence(term: Term) -> dict[str, int]:
     def rest(t: Term) -> None:  # vacuous or unreached binders
         if isinstance(t, Exists | Lambda):
             order.setdefault(t.var, len(order))
-            rest(t.body)
-        elif isinstance(t, Pred):
-            for a in t.args:
-                rest(a)
-        elif isinstance(t, And):
-            for c in t.conjuncts:
-                rest(c)
-        elif isinstance(t, App):
-            rest(t.fn)
-            rest(t.arg)
+        for c in children(t):
+            rest(c)
 
     rest(term)
     return order

@@ -63,6 +63,7 @@ from pipeline.language.logic import (
     alpha_normal,
     binder_types,
     canonical,
+    children,
     format_lf,
     free_vars,
     predicate_name,
@@ -501,16 +502,8 @@ def _binder_order(term: Term, types: Mapping[str, object]) -> list[tuple[str, ob
     def go(t: Term) -> None:
         if isinstance(t, Lambda | Exists):
             out.append((t.var, types.get(t.var, "e")))
-            go(t.body)
-        elif isinstance(t, App):
-            go(t.fn)
-            go(t.arg)
-        elif isinstance(t, And):
-            for c in t.conjuncts:
-                go(c)
-        elif isinstance(t, Pred):
-            for a in t.args:
-                go(a)
+        for c in children(t):
+            go(c)
 
     go(term)
     return out
