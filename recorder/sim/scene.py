@@ -52,6 +52,7 @@ __all__ = [
     "Shape",
     "Speaker",
     "TableSpec",
+    "beam_geometry",
     "builtin_scene_names",
     "dump_scene",
     "footprints_overlap",
@@ -469,6 +470,12 @@ class CameraSpec:
         return np.array(self.k).reshape(3, 3)
 
 
+def beam_geometry(fov_deg: float, beams: int) -> tuple[float, float]:
+    """``(angle_min, angle_increment)`` of ``beams`` evenly spaced over ``fov_deg``,
+    centred on the x axis (radians)."""
+    return -math.radians(fov_deg) / 2, math.radians(fov_deg) / (beams - 1)
+
+
 @dataclass(frozen=True, slots=True)
 class LaserSpec:
     """A planar laser scanner in the x-y plane of its frame, beams spread evenly over
@@ -496,14 +503,11 @@ class LaserSpec:
 
     @property
     def angle_min(self) -> float:
-        return -math.radians(self.fov_deg) / 2
+        return beam_geometry(self.fov_deg, self.beams)[0]
 
     @property
     def angle_increment(self) -> float:
-        return math.radians(self.fov_deg) / (self.beams - 1)
-
-    def angles(self) -> np.ndarray:
-        return self.angle_min + self.angle_increment * np.arange(self.beams)
+        return beam_geometry(self.fov_deg, self.beams)[1]
 
 
 def _default_kinect() -> CameraSpec:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recorder.samples import CameraInfo, Transform, Transforms
-from recorder.sim.scene import CameraSpec, LaserSpec, Pose, SceneSpec
+from recorder.sim.scene import CameraSpec, LaserSpec, Pose, SceneSpec, beam_geometry
 from recorder.topics import BASE_LINK
 
 __all__ = [
@@ -167,11 +167,11 @@ class LaserModel:
 
     @property
     def angle_min(self) -> float:
-        return -math.radians(self.fov_deg) / 2
+        return beam_geometry(self.fov_deg, self.beams)[0]
 
     @property
     def angle_increment(self) -> float:
-        return math.radians(self.fov_deg) / (self.beams - 1)
+        return beam_geometry(self.fov_deg, self.beams)[1]
 
     def angles(self) -> np.ndarray:
         return self.angle_min + np.arange(self.beams) * self.angle_increment
