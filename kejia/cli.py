@@ -18,6 +18,7 @@ from kejia.commands import add_subcommands
 from pipeline.errors import PipelineError
 from recorder.errors import RecorderError
 from replay.errors import ReplayError
+from sim.errors import SimError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -34,7 +35,7 @@ COMMANDS: dict[str, str] = {
     "demo": "kejia.commands.demo",
 }
 
-_HANDLED = (RecorderError, PipelineError, ReplayError, AnnotateError, OSError)
+_HANDLED = (RecorderError, SimError, PipelineError, ReplayError, AnnotateError, OSError)
 
 
 def build_parser() -> argparse.ArgumentParser:

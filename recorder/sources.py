@@ -8,13 +8,22 @@ can open them.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any, Protocol, runtime_checkable
 
 from recorder.errors import SourceError
 from recorder.samples import Sample
 
-__all__ = ["SOURCES", "Source", "SourceFactory", "open_source", "register_source"]
+__all__ = [
+    "SOURCES",
+    "Source",
+    "SourceFactory",
+    "open_source",
+    "register_source",
+    "resolve_source",
+    "source_names",
+]
 
 
 @runtime_checkable
@@ -35,25 +44,41 @@ class Source(Protocol):
 
 SourceFactory = Callable[..., Source]
 
-SOURCES: dict[str, SourceFactory] = {}
+SOURCES: dict[str, SourceFactory | str] = {
+    # Built-in sources, imported only when opened: name -> "module:factory".
+    "sim": "sim.source:open_sim_source",
+}
+"""The registry: a factory, or a lazy ``"module:factory"`` reference to one."""
 
 
-def register_source(name: str, factory: SourceFactory) -> None:
-    """Make ``factory`` available as ``open_source(name, ...)``."""
+def register_source(name: str, factory: SourceFactory | str) -> None:
+    """Make ``factory`` (or ``"module:factory"``) available as ``open_source(name, ...)``."""
     SOURCES[name] = factory
+
+
+def source_names() -> list[str]:
+    """The registered sources' names, sorted."""
+    return sorted(SOURCES)
+
+
+def resolve_source(name: str) -> SourceFactory:
+    """The factory registered as ``name``, importing its module if it is a lazy entry."""
+    try:
+        entry = SOURCES[name]
+    except KeyError as err:
+        known = ", ".join(source_names()) or "none"
+        raise SourceError(f"unknown source {name!r} (registered: {known})") from err
+    if not isinstance(entry, str):
+        return entry
+    module_name, _, attr = entry.partition(":")
+    try:
+        factory: SourceFactory = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as err:
+        raise SourceError(f"source {name!r}: cannot load {entry!r}: {err}") from err
+    SOURCES[name] = factory
+    return factory
 
 
 def open_source(name: str, /, **options: Any) -> Source:
     """Open the registered source ``name`` with its keyword options."""
-    _load_builtin_sources()
-    try:
-        factory = SOURCES[name]
-    except KeyError as err:
-        known = ", ".join(sorted(SOURCES)) or "none"
-        raise SourceError(f"unknown source {name!r} (registered: {known})") from err
-    return factory(**options)
-
-
-def _load_builtin_sources() -> None:
-    # Importing the simulator registers it under "sim".
-    import recorder.sim  # noqa: F401
+    return resolve_source(name)(**options)

@@ -1,6 +1,6 @@
 """Knowledge bases of simulated scenes: the ground truth the WEG generator describes.
 
-The replay is where the simulator (``recorder.sim``) meets the pipeline: a scene's
+The replay is where the simulator (``sim``) meets the pipeline: a scene's
 ground-truth boxes go through the perception stage's spatial relations
 (:func:`pipeline.perception.build_kb`), which is exactly the KB the robot would build
 from a perfect perception. Everything else in :mod:`annotate` works on
@@ -15,14 +15,14 @@ from typing import Any
 import numpy as np
 
 from pipeline.kb import KBObject, KnowledgeBase
-from recorder.errors import RecorderError
 from replay.errors import ReplayError
+from sim.errors import SimError
 
 __all__ = ["scene_kb", "simulated_kbs"]
 
 
 def scene_kb(scene: Any) -> KnowledgeBase:
-    """The ground-truth KB of a :class:`recorder.sim.SceneSpec` (axis-aligned boxes)."""
+    """The ground-truth KB of a :class:`sim.SceneSpec` (axis-aligned boxes)."""
     from pipeline.perception import build_kb
 
     objects = [KBObject(r.id, r.name, tuple(r.spec.categories), tuple(r.position),
@@ -35,10 +35,10 @@ def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
     """``(scene_id, kb)`` of ``n_scenes`` random scenes, deterministic in ``seed``.
 
     Scene ``i`` has between ``min_objects`` and ``max_objects`` catalogue objects and is
-    ``recorder.sim.generate.random_scene`` with a seed derived from ``(seed, i)``; its id
+    ``sim.generate.random_scene`` with a seed derived from ``(seed, i)``; its id
     is ``sim-<seed>-<i>``.
     """
-    from recorder.sim.generate import random_scene
+    from sim.generate import random_scene
 
     if n_scenes < 0 or seed < 0 or not 1 <= min_objects <= max_objects:
         raise ReplayError(f"bad scene request: {n_scenes} scenes, seed {seed}, "
@@ -51,6 +51,6 @@ def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
         scene_id = f"sim-{seed}-{i:04d}"
         try:
             scene = random_scene(scene_seed, n_objects, name=scene_id)
-        except RecorderError as err:
+        except SimError as err:
             raise ReplayError(f"scene {scene_id}: {err}") from err
         yield scene_id, scene_kb(scene)

@@ -76,16 +76,7 @@ def test_recover_command(tmp_path: Path, synthetic_source: str,
     assert (tmp_path / "cut.recovered.mcap").exists()
 
 
-def _sim_available() -> bool:
-    try:
-        import recorder.sim  # noqa: F401
-    except ImportError:
-        return False
-    return "sim" in SOURCES
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(not _sim_available(), reason="the simulated KeJia is not registered yet")
 def test_record_sim_is_byte_identical(tmp_path: Path) -> None:
     digests = []
     for name in ("a.mcap", "b.mcap"):

@@ -14,8 +14,8 @@ import pytest
 
 from recorder.logformat import CodecOptions, decode, encode
 from recorder.samples import ColorImage, DepthImage
-from recorder.sim.sensors import PinholeCamera
 from recorder.topics import ImageCodec
+from sim.sensors import PinholeCamera
 
 
 def _frames(shared_data: Path) -> list[Path]:

@@ -10,7 +10,7 @@ from replay.scenes import scene_kb, simulated_kbs
 
 
 def test_table1_scene_gives_the_table1_kb(table1_kb) -> None:
-    from recorder.sim import load_scene
+    from sim import load_scene
 
     kb = scene_kb(load_scene("table1"))
     assert [(o.id, o.name, o.categories) for o in kb.objects] == [

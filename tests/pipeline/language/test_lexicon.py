@@ -58,7 +58,7 @@ def test_tokenize() -> None:
 
 
 def test_seed_covers_the_paper_and_the_simulated_catalogue() -> None:
-    from recorder.sim.objects import CATALOGUE
+    from sim.objects import CATALOGUE
 
     lex = seed_lexicon()
     for name in CATALOGUE:

@@ -7,9 +7,9 @@ import pytest
 from pipeline.kb import KBObject, KnowledgeBase, Relation
 from pipeline.perception import build_kb
 from pipeline.planning import BlockingGraph, Goal, plan
-from recorder.sim.execute import ExecutionError, StagingConfig, apply_step, execute_plan
-from recorder.sim.execute import SimState as State
-from recorder.sim.scene import ObjectSpec, SceneSpec, TableSpec, footprints_overlap, load_scene
+from sim.execute import ExecutionError, StagingConfig, apply_step, execute_plan
+from sim.execute import SimState as State
+from sim.scene import ObjectSpec, SceneSpec, TableSpec, footprints_overlap, load_scene
 
 
 def _kb(scene: SceneSpec) -> KnowledgeBase:

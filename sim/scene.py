@@ -29,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from recorder.errors import RecorderError
 from recorder.samples import GroundTruthObject
-from recorder.sim.objects import CATALOGUE, RGB, ObjectModel, Shape, find_model
+from sim.errors import SceneError
+from sim.objects import CATALOGUE, RGB, ObjectModel, Shape, find_model
 
 __all__ = [
     "DEFAULT_START_NS",
@@ -73,9 +73,6 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]  # x, y, z, w (the order of recorder.samples)
 
-
-class SceneError(RecorderError):
-    """A scene spec is malformed or physically inconsistent; the message names the field."""
 
 
 class Speaker(StrEnum):
@@ -1326,7 +1323,7 @@ def dump_scene(scene: SceneSpec, fmt: str = "yaml", *, compact: bool = False,
 
 
 def builtin_scene_names() -> tuple[str, ...]:
-    """Names of the scenes shipped in ``recorder/sim/scenes/`` (e.g. ``table1``)."""
+    """Names of the scenes shipped in ``sim/scenes/`` (e.g. ``table1``)."""
     return tuple(sorted(p.stem for p in SCENES_DIR.glob("*.yaml")))
 
 

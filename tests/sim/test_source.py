@@ -13,10 +13,6 @@ import pytest
 
 from recorder.errors import SourceError
 from recorder.samples import CameraInfo, ColorImage, DepthImage, GroundTruth, LaserScan, Transforms
-from recorder.sim import noise as nz
-from recorder.sim.scene import CameraSpec, SceneSpec, load_scene
-from recorder.sim.sensors import PinholeCamera
-from recorder.sim.source import TOPIC_ORDER, SimSource, open_sim_source
 from recorder.sources import Source, open_source
 from recorder.topics import (
     CAMERA1394_IMAGE,
@@ -28,6 +24,10 @@ from recorder.topics import (
     SIM_GROUND_TRUTH,
     TF,
 )
+from sim import noise as nz
+from sim.scene import CameraSpec, SceneSpec, load_scene
+from sim.sensors import PinholeCamera
+from sim.source import TOPIC_ORDER, SimSource, open_sim_source
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_registered_and_implements_the_protocol(table1: SceneSpec, tmp_path: Pat
     assert isinstance(by_name, Source) and isinstance(by_name, SimSource)
     assert by_name.seed == 3 and by_name.scene == table1
     assert open_source("sim").scene.name == "table1"
-    from recorder.sim.scene import dump_scene
+    from sim.scene import dump_scene
 
     path = tmp_path / "mine.yaml"
     path.write_text(dump_scene(replace(table1, name="mine")))
@@ -359,8 +359,8 @@ sys.path.insert(0, {tests!r})
 if hasattr(os, "sched_setaffinity"):
     os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # one CPU: one render thread
 from test_source import _digest, _small
-from recorder.sim.scene import load_scene
-from recorder.sim.source import SimSource
+from sim.scene import load_scene
+from sim.source import SimSource
 print(_digest(SimSource(_small(load_scene("table1"))), 0.3))
 """
 

@@ -11,7 +11,7 @@ Frames (REP 103 / REP 105; the names are those of :mod:`recorder.topics`):
 - The ``laser`` frame is a body frame (x forward, y left, z up); beam ``i`` points at the
   bearing ``angle_min + i * angle_increment``, counter-clockwise from x, in its x-y plane.
 
-Poses are :class:`recorder.sim.scene.Pose` (position, unit quaternion ``(x, y, z, w)``): the
+Poses are :class:`sim.scene.Pose` (position, unit quaternion ``(x, y, z, w)``): the
 pose of a child frame in its parent, mapping ``p_parent = R @ p_child + t``.
 
 The Kinect v1 is a structured-light sensor: an infrared projector and an infrared camera
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from recorder.samples import CameraInfo, Transform, Transforms
-from recorder.sim.scene import CameraSpec, LaserSpec, Pose, SceneSpec, beam_geometry
 from recorder.topics import BASE_LINK
+from sim.scene import CameraSpec, LaserSpec, Pose, SceneSpec, beam_geometry
 
 __all__ = [
     "KINECT_V1",

@@ -9,9 +9,9 @@ import cv2
 import numpy as np
 import pytest
 
-from recorder.sim.objects import CATALOGUE, Shape
-from recorder.sim.scene import ObjectSpec
-from recorder.sim.textures import (
+from sim.objects import CATALOGUE, Shape
+from sim.scene import ObjectSpec
+from sim.textures import (
     TextureSpec,
     catalogue_textures,
     object_texture,

@@ -6,7 +6,7 @@ objects of different rows "in front of"/"behind"), stacks some on flat-topped ob
 (boxes and cans; nothing stands on a bottle), and puts some objects right behind others so
 that the Kinect sees them partly occluded. Every choice is drawn from
 ``numpy.random.default_rng(seed)``: the same arguments give the same scene, on any
-machine. The result is a validated :class:`~recorder.sim.scene.SceneSpec`.
+machine. The result is a validated :class:`~sim.scene.SceneSpec`.
 
 When no table is given, a table just large enough for the objects is chosen (the default
 0.6 m x 1.0 m table for up to a dozen objects), and the room grows with it.
@@ -20,8 +20,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from recorder.sim.objects import CATALOGUE, ObjectModel, Shape
-from recorder.sim.scene import (
+from sim.objects import CATALOGUE, ObjectModel, Shape
+from sim.scene import (
     DEFAULT_START_NS,
     DialogueLine,
     ObjectSpec,

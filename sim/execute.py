@@ -24,8 +24,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
-from recorder.errors import RecorderError
-from recorder.sim.scene import ObjectSpec, SceneError, SceneSpec, footprints_overlap
+from sim.errors import ExecutionError
+from sim.scene import ObjectSpec, SceneError, SceneSpec, footprints_overlap
 
 __all__ = [
     "ExecutedStep",
@@ -42,9 +42,6 @@ Vec3 = tuple[float, float, float]
 
 ACTIONS = ("grasp", "putdown", "give")
 
-
-class ExecutionError(RecorderError):
-    """A plan step cannot be executed in the simulated scene."""
 
 
 @dataclass(frozen=True, slots=True)

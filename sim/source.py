@@ -1,6 +1,6 @@
 """The simulated KeJia as a recording source: ``open_source("sim", scene="table1", seed=7)``.
 
-:class:`SimSource` renders each sensor of a :class:`~recorder.sim.scene.SceneSpec` once,
+:class:`SimSource` renders each sensor of a :class:`~sim.scene.SceneSpec` once,
 noise-free (objects are static during a session), and draws every frame's noise from
 ``np.random.default_rng([seed, sensor_index, frame_index])``: frame ``i`` of a sensor is
 the same whatever else was produced before it, and the same spec and seed give
@@ -40,23 +40,6 @@ from recorder.samples import (
     Sample,
     Transforms,
 )
-from recorder.sim import noise as nz
-from recorder.sim.render import (
-    CameraRender,
-    LaserRender,
-    Renderer,
-    lighting_from_spec,
-    scene_primitives,
-)
-from recorder.sim.scene import SceneError, SceneSpec, load_scene, scene_to_dict
-from recorder.sim.sensors import (
-    KINECT_V1,
-    KinectGeometry,
-    LaserModel,
-    PinholeCamera,
-    sensor_transforms,
-)
-from recorder.sources import register_source
 from recorder.topics import (
     CAMERA1394_CALIBRATION,
     CAMERA1394_IMAGE,
@@ -67,6 +50,22 @@ from recorder.topics import (
     LASER_SCAN,
     SIM_GROUND_TRUTH,
     TF,
+)
+from sim import noise as nz
+from sim.render import (
+    CameraRender,
+    LaserRender,
+    Renderer,
+    lighting_from_spec,
+    scene_primitives,
+)
+from sim.scene import SceneError, SceneSpec, load_scene, scene_to_dict
+from sim.sensors import (
+    KINECT_V1,
+    KinectGeometry,
+    LaserModel,
+    PinholeCamera,
+    sensor_transforms,
 )
 
 __all__ = [
@@ -510,5 +509,3 @@ def _int_option(key: str, text: str) -> int:
     except ValueError as err:
         raise SourceError(f"sim source: {key} must be an integer, got {text!r}") from err
 
-
-register_source("sim", open_sim_source)

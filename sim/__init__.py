@@ -3,13 +3,13 @@
 ``load_scene("table1")`` gives the paper's scene, ``random_scene(seed, n)`` a random one;
 ``docs/scene-spec.md`` documents the scene file format.
 
-The renderer and the ``sim`` source (registered on import) build on the scene model
-exported here.
+The renderer and the ``sim`` source (``recorder.sources`` opens it by name) build on the
+scene model exported here. The recorder sees this package only through the source registry.
 """
 
-from recorder.sim.generate import GeneratorParams, random_scene
-from recorder.sim.objects import CATALOGUE, PAPER_OBJECTS, ObjectModel, Shape, find_model
-from recorder.sim.scene import (
+from sim.generate import GeneratorParams, random_scene
+from sim.objects import CATALOGUE, PAPER_OBJECTS, ObjectModel, Shape, find_model
+from sim.scene import (
     CameraSpec,
     DialogueLine,
     LaserSpec,
@@ -55,4 +55,3 @@ __all__ = [
     "load_scene",
     "random_scene",
 ]
-from recorder.sim import source as _source  # noqa: F401  (registers the "sim" source)

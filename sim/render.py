@@ -17,7 +17,7 @@ the noise models need come from one ray through each pixel centre. ``docs/simula
 gives the equations.
 
 Everything here is noise-free and deterministic: objects are static during a session, so
-a session renders each sensor once and :mod:`recorder.sim.noise` draws per-frame noise.
+a session renders each sensor once and :mod:`sim.noise` draws per-frame noise.
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from recorder.samples import Vec3
-from recorder.sim.scene import LightingSpec, ObjectSpec, Pose, SceneSpec
-from recorder.sim.sensors import LaserModel, PinholeCamera, rotation_matrix
+from sim.scene import LightingSpec, ObjectSpec, Pose, SceneSpec
+from sim.sensors import LaserModel, PinholeCamera, rotation_matrix
 
 __all__ = [
     "CameraRender",
@@ -321,7 +321,7 @@ def _lathe_mesh(profile: Sequence[tuple[float, float, int]], rx: float, ry: floa
 
 def _bottle_profile(height: float) -> tuple[list[tuple[float, float, int]],
                                             dict[int, tuple[float, float]]]:
-    from recorder.sim.textures import BOTTLE_LABEL_FRACTION  # the label covers the body
+    from sim.textures import BOTTLE_LABEL_FRACTION  # the label covers the body
 
     h = height
     z = -h / 2
@@ -809,7 +809,7 @@ def _tint(rgb: Sequence[int], towards: int, amount: float) -> tuple[int, int, in
 
 def object_primitives(scene: SceneSpec) -> list[Primitive]:
     """One primitive per object of ``scene``, at its resolved pose, with its label texture."""
-    from recorder.sim.textures import object_texture
+    from sim.textures import object_texture
 
     out = []
     for r in scene.resolved_objects():

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from recorder.sim.render import (
+from sim.render import (
     Light,
     Lighting,
     Material,
@@ -16,8 +16,8 @@ from recorder.sim.render import (
     linear_to_srgb,
     srgb_to_linear,
 )
-from recorder.sim.scene import Pose
-from recorder.sim.sensors import LaserModel, PinholeCamera, transform_points
+from sim.scene import Pose
+from sim.sensors import LaserModel, PinholeCamera, transform_points
 
 CAM = PinholeCamera(160, 120, 130.0, 130.0, 79.5, 59.5)
 GREY = Material.uniform((128, 128, 128))
@@ -250,7 +250,7 @@ def test_bad_inputs_are_rejected() -> None:
 
 
 def test_banding_does_not_change_the_image(monkeypatch: pytest.MonkeyPatch) -> None:
-    import recorder.sim.render as render
+    import sim.render as render
 
     box = Primitive("box", (0.2, 0.3, 0.2), Pose((1.5, 0.1, -0.05)), (GREY,), 7, "box")
     world = Renderer([_wall(3.0), box])

@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from recorder.errors import RecorderError
-from recorder.sim.objects import CATALOGUE, PAPER_OBJECTS, Shape
-from recorder.sim.scene import (
+from sim.objects import CATALOGUE, PAPER_OBJECTS, Shape
+from sim.scene import (
     DialogueLine,
     ObjectSpec,
     Pose,
@@ -376,7 +376,7 @@ def test_round_trip_property(name: str, obj_name: str, line: str, seed: int, con
 
 @pytest.mark.parametrize("fmt", ["yaml", "json"])
 def test_compact_dump_round_trips(table1: SceneSpec, fmt: str) -> None:
-    from recorder.sim.generate import random_scene
+    from sim.generate import random_scene
 
     text = dump_scene(table1, fmt, compact=True)
     assert load_scene(text) == table1

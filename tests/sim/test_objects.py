@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from pipeline.kb import KnowledgeBase
-from recorder.sim.objects import (
+from sim.objects import (
     CATALOGUE,
     PAPER_OBJECTS,
     ObjectModel,

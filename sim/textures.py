@@ -8,7 +8,7 @@ give the same pixels (the random generator is seeded from a CRC of the name, not
 Python's salted ``hash``), and different objects give images that ORB/SIFT feature
 matching tells apart, which is what the recognition stage of the pipeline relies on.
 
-Mapping contract with the renderer (:mod:`recorder.sim.render`): a box shows the whole
+Mapping contract with the renderer (:mod:`sim.render`): a box shows the whole
 texture on each face (stretched to the face), so the texture has the aspect of the front
 face (width ``size[1]`` by height ``size[2]``); a can or bottle wraps it once around its
 side with the texture's horizontal centre (u = 0.5) facing the robot, so the texture has
@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from recorder.sim.objects import CATALOGUE, RGB, Shape
-from recorder.sim.scene import ObjectSpec
+from sim.objects import CATALOGUE, RGB, Shape
+from sim.scene import ObjectSpec
 
 __all__ = [
     "BOTTLE_LABEL_FRACTION",

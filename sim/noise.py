@@ -1,12 +1,12 @@
 """Sensor noise models of the simulated KeJia: Kinect v1 depth, colour cameras, the laser.
 
 Every random function takes an explicit :class:`numpy.random.Generator`; nothing here keeps
-state. A session renders each sensor once, noise-free (:mod:`recorder.sim.render`), then
+state. A session renders each sensor once, noise-free (:mod:`sim.render`), then
 *prepares* what does not change between frames (per-pixel noise levels, the probability of
 a missing depth reading, the optical blur) and draws each frame's noise from a generator
 seeded with ``(scene seed, sensor index, frame index)``: frames do not depend on the order
 they are produced in. The models and their sources are written down in
-``docs/simulator.md``; the parameters come from :class:`recorder.sim.scene.NoiseSpec`.
+``docs/simulator.md``; the parameters come from :class:`sim.scene.NoiseSpec`.
 
 Kinect depth (z along the optical axis, metres):
 
@@ -32,7 +32,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from recorder.sim.scene import NoiseSpec
+from sim.scene import NoiseSpec
 
 __all__ = [
     "ColorNoiseBase",

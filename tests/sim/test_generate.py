@@ -6,9 +6,9 @@ import pytest
 
 from pipeline.kb import KBObject, Relation
 from pipeline.perception.relations import build_kb
-from recorder.sim.generate import GeneratorParams, random_scene
-from recorder.sim.objects import CATALOGUE, Shape
-from recorder.sim.scene import SceneError, SceneSpec, TableSpec, dump_scene, load_scene
+from sim.generate import GeneratorParams, random_scene
+from sim.objects import CATALOGUE, Shape
+from sim.scene import SceneError, SceneSpec, TableSpec, dump_scene, load_scene
 
 SEEDS = range(12)
 
