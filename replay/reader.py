@@ -58,20 +58,24 @@ class Recording:
     skipped: dict[str, int] = field(default_factory=dict)
     _streams: tuple[IO[bytes], ...] = ()
 
-    def messages(self, topics: Collection[str] | None = None) -> Iterator[LogMessage]:
-        """Decoded messages of ``topics`` (all when ``None``) in replay order."""
-        per_file = [self._file_messages(p, s, topics) for p, s in
+    def messages(self, topics: Collection[str] | None = None, *, start_ns: int | None = None,
+                 end_ns: int | None = None) -> Iterator[LogMessage]:
+        """Decoded messages of ``topics`` (all when ``None``) in replay order, with log
+        times in ``[start_ns, end_ns)`` (unbounded when ``None``)."""
+        per_file = [self._file_messages(p, s, topics, start_ns, end_ns) for p, s in
                     zip(self.paths, self._streams, strict=True)]
         yield from heapq.merge(*per_file, key=lambda m: m.sort_key)
 
-    def _file_messages(self, path: Path, stream: IO[bytes],
-                       topics: Collection[str] | None) -> Iterator[LogMessage]:
+    def _file_messages(self, path: Path, stream: IO[bytes], topics: Collection[str] | None,
+                       start_ns: int | None = None, end_ns: int | None = None
+                       ) -> Iterator[LogMessage]:
         stream.seek(0)
         reader = make_reader(stream)
         batch: list[LogMessage] = []
         try:
             for schema, channel, message in reader.iter_messages(
-                    topics=list(topics) if topics is not None else None, log_time_order=True):
+                    topics=list(topics) if topics is not None else None, log_time_order=True,
+                    start_time=start_ns, end_time=end_ns):
                 name = schema.name if schema is not None else ""
                 if name not in DECODERS:  # mirrors (e.g. foxglove.Log) and foreign schemas
                     self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
