@@ -23,7 +23,8 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 
 from recorder.errors import RecorderError
 from recorder.logformat import MESSAGE_CLASSES
-from recorder.scan import MAGIC, ScanState, scan
+from recorder.mcapfile import MAGIC
+from recorder.scan import ScanState, scan
 from recorder.writer import RECORDER_STATS
 
 __all__ = ["InfoError", "RecordingInfo", "TopicInfo", "format_info", "read_info"]

@@ -48,6 +48,7 @@ from recorder.errors import RecorderError
 __all__ = ["MAGIC", "ChunkedMcapWriter", "Compression"]
 
 MAGIC = b"\x89MCAP0\r\n"
+"""The 8 bytes that open and close every MCAP file (the one definition in the project)."""
 
 
 class Compression(StrEnum):

@@ -32,10 +32,10 @@ from mcap.records import (
 )
 
 from recorder.errors import RecorderError
+from recorder.mcapfile import MAGIC
 
 __all__ = ["NotMcapError", "ScanState", "scan"]
 
-MAGIC = b"\x89MCAP0\r\n"
 _RECORD_TYPES: dict[int, Any] = {
     Opcode.HEADER: Header, Opcode.FOOTER: Footer, Opcode.SCHEMA: Schema,
     Opcode.CHANNEL: Channel, Opcode.MESSAGE: Message, Opcode.CHUNK: Chunk,

@@ -24,6 +24,12 @@ Time: ``publish_time`` is the sample's capture time, ``log_time`` the time the r
 received it, taken from :attr:`RecorderOptions.clock`: :class:`SystemClock` for live
 sensors, :class:`FixedLatency` (capture time plus a constant) for simulated sources, so
 that the same source and seed give a byte-identical file.
+
+The output file is created with an exclusive ``fcntl.flock`` lock held until it is
+closed, so a second recorder on the same path fails with :class:`OutputLockedError`
+instead of interleaving its bytes; ``overwrite=False`` refuses an existing file.
+Options, clocks and statistics are in :mod:`recorder.options`; the writer thread and
+the file rotation are the private ``_Writer``.
 """
 
 from __future__ import annotations
@@ -31,25 +37,44 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import errno
+import fcntl
 import os
 import threading
 import time
 from collections import deque
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType, TracebackType
-from typing import IO, Any, Literal, Protocol
+from typing import IO, Any
 
 import numpy as np
 from google.protobuf.message import Message
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from recorder import logformat
-from recorder.errors import RecorderError
-from recorder.logformat import CodecOptions
-from recorder.mcapfile import ChunkedMcapWriter, Compression
-from recorder.topics import DIALOGUE_LOG, TOPICS, TopicSpec, topic_spec
+from recorder.atomic import OutputExistsError
+from recorder.errors import (
+    BadSampleError,
+    ClockError,
+    DiskFullError,
+    OutputError,
+    OutputLockedError,
+    RecorderClosedError,
+    RecorderError,
+)
+from recorder.mcapfile import ChunkedMcapWriter
+from recorder.options import (
+    RECORDER_STATS,
+    RECORDING_METADATA,
+    FixedLatency,
+    LogClock,
+    RecorderOptions,
+    RecordingStats,
+    SystemClock,
+)
+from recorder.split import split_path
+from recorder.topics import TopicSpec, topic_spec
 
 __all__ = [
     "RECORDER_STATS",
@@ -60,157 +85,15 @@ __all__ = [
     "FixedLatency",
     "LogClock",
     "OutputError",
+    "OutputLockedError",
     "Recorder",
     "RecorderClosedError",
     "RecorderOptions",
     "RecordingStats",
     "SystemClock",
+    "open_locked",
     "split_path",
 ]
-
-RECORDING_METADATA = "recording"
-RECORDER_STATS = "recorder_stats"
-
-
-# ---------------------------------------------------------------------- errors
-class BadSampleError(RecorderError):
-    """A sample that does not fit its topic (type, image shape or dtype)."""
-
-
-class ClockError(RecorderError):
-    """Capture times that go backwards on a topic."""
-
-
-class OutputError(RecorderError):
-    """The output file cannot be created or written."""
-
-
-class DiskFullError(OutputError):
-    """The disk is full (ENOSPC); what was written before stays recoverable."""
-
-
-class RecorderClosedError(RecorderError):
-    """A write to a recorder that is closed or not started."""
-
-
-# ---------------------------------------------------------------------- clocks
-class LogClock(Protocol):
-    """Gives the ``log_time`` (ns since the epoch) of a sample received now."""
-
-    def __call__(self, capture_ns: int) -> int: ...
-
-
-@dataclass(frozen=True, slots=True)
-class SystemClock:
-    """The wall clock: the true reception time, for live sensors."""
-
-    def __call__(self, capture_ns: int) -> int:
-        return time.time_ns()
-
-
-@dataclass(frozen=True, slots=True)
-class FixedLatency:
-    """Deterministic reception time: capture time plus ``latency_ns`` (simulated sources)."""
-
-    latency_ns: int = 1_000_000
-
-    def __call__(self, capture_ns: int) -> int:
-        return capture_ns + self.latency_ns
-
-
-# ---------------------------------------------------------------------- options and stats
-@dataclass(frozen=True, slots=True)
-class RecorderOptions:
-    """How a recording is written.
-
-    ``chunk_size`` (bytes, uncompressed) and ``chunk_duration_s`` (log time) bound each
-    chunk: a crash loses at most the open chunk. ``split_size`` (bytes) and
-    ``split_duration_s`` start a new file ``NAME_000.mcap``, ``NAME_001.mcap``, ...
-    ``topics`` restricts the recording to those topics (others are skipped and counted
-    in ``skipped``); ``mirrors`` lists the mirror topics to write (e.g. ``/dialogue/log``).
-    ``queue_messages`` and ``queue_bytes`` bound the queue between producer and writer;
-    ``encode_threads`` encode samples (JPEG, PNG, protobuf) in parallel, written in
-    order; ``background_io`` compresses and writes chunks on other threads; ``fsync``
-    forces every chunk to the disk (survives a power loss; slower).
-    """
-
-    compression: Compression = Compression.ZSTD
-    zstd_level: int = 1
-    chunk_size: int = 8 * 1024 * 1024
-    chunk_duration_s: float = 1.0
-    codecs: CodecOptions = field(default_factory=CodecOptions)
-    split_size: int | None = None
-    split_duration_s: float | None = None
-    topics: frozenset[str] | None = None
-    mirrors: frozenset[str] = frozenset({DIALOGUE_LOG})
-    queue_messages: int = 512
-    queue_bytes: int = 512 * 1024 * 1024
-    background_io: bool = True
-    encode_threads: int = 2
-    fsync: bool = False
-    backpressure: Literal["drop", "block"] = "drop"
-    clock: LogClock = field(default_factory=SystemClock)
-    topic_table: Mapping[str, TopicSpec] = field(default_factory=lambda: TOPICS)
-
-    def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "compression", Compression(self.compression))
-        except ValueError as err:
-            raise RecorderError(f"unknown compression {self.compression!r} "
-                                f"(expected none, lz4 or zstd)") from err
-        if self.backpressure not in ("drop", "block"):
-            raise RecorderError(f"backpressure must be 'drop' or 'block', not "
-                                f"{self.backpressure!r}")
-        if self.encode_threads < 0:
-            raise RecorderError("encode_threads must be >= 0")
-        if self.queue_messages < 1 or self.queue_bytes < 1:
-            raise RecorderError("the queue bounds must be positive")
-        if self.chunk_duration_s <= 0 or self.chunk_size <= 0:
-            raise RecorderError("chunk_size and chunk_duration_s must be positive")
-        if self.split_size is not None and self.split_size <= 0:
-            raise RecorderError("split_size must be positive")
-        if self.split_duration_s is not None and self.split_duration_s <= 0:
-            raise RecorderError("split_duration_s must be positive")
-        for name in (self.topics or frozenset()) | self.mirrors:
-            topic_spec(name, self.topic_table)
-        for name in self.mirrors:
-            if name not in logformat.MIRRORS:
-                raise RecorderError(f"{name} is not a mirror topic "
-                                    f"(mirrors: {', '.join(sorted(logformat.MIRRORS))})")
-
-
-@dataclass(frozen=True, slots=True)
-class RecordingStats:
-    """What a recording wrote and lost, per topic.
-
-    ``received`` counts the samples accepted by :meth:`Recorder.write` (including the
-    dropped ones), ``written`` the messages in the files (mirrors included), ``dropped``
-    those lost to a full queue, ``skipped`` those of topics outside the topic filter.
-    """
-
-    files: tuple[Path, ...]
-    received: Mapping[str, int]
-    written: Mapping[str, int]
-    dropped: Mapping[str, int]
-    skipped: Mapping[str, int]
-    bytes_written: int
-    chunks: int
-    blocked_s: float
-    start_ns: int | None
-    end_ns: int | None
-
-    @property
-    def total_dropped(self) -> int:
-        return sum(self.dropped.values())
-
-    @property
-    def total_written(self) -> int:
-        return sum(self.written.values())
-
-
-def split_path(path: Path, index: int) -> Path:
-    """The name of the ``index``-th file of a split recording: ``NAME_003.mcap``."""
-    return path.with_name(f"{path.stem}_{index:03d}{path.suffix or '.mcap'}")
 
 
 def _software_version() -> str:
@@ -222,7 +105,37 @@ def _software_version() -> str:
         return "kejia (unknown version)"
 
 
-# ---------------------------------------------------------------------- the recorder
+def open_locked(path: Path, *, overwrite: bool) -> IO[bytes]:
+    """``path`` opened for writing under an exclusive ``flock``, then emptied.
+
+    The file is locked *before* it is truncated, so a second writer on a path that is
+    being written fails with :class:`OutputLockedError` and destroys nothing;
+    ``overwrite=False`` refuses an existing file (:class:`OutputExistsError`).
+    """
+    flags = os.O_WRONLY | os.O_CREAT | (0 if overwrite else os.O_EXCL)
+    try:
+        fd = os.open(path, flags, 0o666)
+    except FileExistsError as err:
+        raise OutputExistsError(f"{path} exists (pass --overwrite to replace it)") from err
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as err:
+        os.close(fd)
+        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise OutputLockedError(
+                f"{path} is being written by another recording (it holds the file's lock); "
+                "choose another output or stop that recording") from err
+        raise
+    try:
+        os.ftruncate(fd, 0)
+    except OSError as err:  # e.g. /dev/full: a device is not truncated
+        if err.errno not in (errno.EINVAL, errno.ENOTTY):
+            os.close(fd)
+            raise
+    return os.fdopen(fd, "wb")
+
+
+# ---------------------------------------------------------------------- the queue items
 @dataclass(slots=True)
 class _Item:
     topic: str
@@ -234,29 +147,272 @@ class _Item:
 
 
 _STOP = object()
+_Encoded = tuple[list[tuple[str, type[Message], Any]], dict[str, str]]
 
 
+# ---------------------------------------------------------------------- the writer thread
+class _Writer:
+    """The writer thread's side: encoding, chunks, files and their rotation.
+
+    It takes queued items through ``take`` (blocking when told to), has them encoded on
+    a small pool, writes them in queue order and starts a new file when a split bound is
+    reached. Only this thread touches the files once the first one is open; the
+    producer reads the counters for snapshots.
+    """
+
+    def __init__(self, path: Path | None, stream: IO[bytes] | None, options: RecorderOptions,
+                 metadata: Mapping[str, str], *, overwrite: bool,
+                 dropped: Callable[[], tuple[dict[str, int], int]],
+                 stats_extra: Callable[[], Mapping[str, str]] | None) -> None:
+        self.options = options
+        self._path = path
+        self._stream_arg = stream
+        self._metadata = metadata
+        self._overwrite = overwrite
+        self._dropped = dropped
+        self._stats_extra = stats_extra
+        self.files: list[Path] = []
+        self._file: IO[bytes] | None = None
+        self.mcap: ChunkedMcapWriter | None = None
+        self._channels: dict[str, int] = {}
+        self._schema_ids: dict[str, int] = {}
+        self.written: dict[str, int] = {}
+        self.file_written: dict[str, int] = {}
+        self._file_start_ns: int | None = None
+        self.bytes_done = 0
+        self.chunks_done = 0
+        self.start_ns: int | None = None
+        self.end_ns: int | None = None
+        self._dropped_at_file_start: dict[str, int] = {}
+
+    @property
+    def split(self) -> bool:
+        return bool(self.options.split_size or self.options.split_duration_s)
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, take: Callable[[bool], Any], fail: Callable[[BaseException], None]) -> None:
+        opts = self.options
+        pool = (concurrent.futures.ThreadPoolExecutor(
+            max_workers=opts.encode_threads, thread_name_prefix="kejia-encode")
+            if opts.encode_threads > 0 else None)
+        # samples being encoded, in queue order; written in that order
+        pending: deque[tuple[_Item, Any]] = deque()
+        depth = 2 * max(1, opts.encode_threads)
+        try:
+            while True:
+                item = take(not pending)
+                if item is None:  # nothing new: finish the oldest encoding
+                    self._write_encoded(*pending.popleft())
+                    continue
+                if item is _STOP:
+                    while pending:
+                        self._write_encoded(*pending.popleft())
+                    return
+                if pool is None:
+                    self._write_encoded(item, self._encode(item))
+                    continue
+                pending.append((item, pool.submit(self._encode, item)))
+                if len(pending) >= depth:
+                    self._write_encoded(*pending.popleft())
+        except OSError as err:
+            fail(self.output_error(err))
+        except RecorderError as err:
+            fail(err)
+        except Exception as err:  # a bug or a codec failure: never hang the producer
+            fail(RecorderError(f"recorder writer thread failed: {err!r}"))
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+
+    def _encode(self, item: _Item) -> _Encoded:
+        """The serialized messages of ``item`` (runs on the encoding pool)."""
+        opts = self.options
+        if isinstance(item.payload, Message):
+            return [(item.topic, type(item.payload), item.payload.SerializeToString())], {}
+        cls, data = logformat.serialize(item.payload, opts.codecs)
+        parts: list[tuple[str, type[Message], Any]] = [(item.topic, cls, data)]
+        parts += [(t, type(m), m.SerializeToString())
+                  for t, m in logformat.mirrors(item.payload, opts.mirrors, opts.codecs)]
+        return parts, logformat.channel_metadata(item.payload)
+
+    def _write_encoded(self, item: _Item, encoded: Any) -> None:
+        if isinstance(encoded, concurrent.futures.Future):
+            encoded = encoded.result()
+        parts, meta = encoded
+        self._maybe_split(item.log_ns)
+        mcap = self.mcap
+        assert mcap is not None
+        for topic, cls, data in parts:
+            channel_id = self._channels.get(topic)
+            if channel_id is None:
+                channel_id = self._register(topic, cls, meta if topic == item.topic else {})
+            mcap.add_message(channel_id, item.log_ns, item.capture_ns, item.sequence, data)
+            self.file_written[topic] = self.file_written.get(topic, 0) + 1
+        if self.start_ns is None:
+            self.start_ns = item.log_ns
+        self.end_ns = item.log_ns if self.end_ns is None else max(self.end_ns, item.log_ns)
+
+    def _register(self, topic: str, cls: type[Message], meta: Mapping[str, str]) -> int:
+        mcap = self.mcap
+        assert mcap is not None
+        name = cls.DESCRIPTOR.full_name
+        schema_id = self._schema_ids.get(name)
+        if schema_id is None:
+            data = build_file_descriptor_set(cls).SerializeToString()
+            schema_id = mcap.register_schema(name, "protobuf", data)
+            self._schema_ids[name] = schema_id
+        channel_id = mcap.register_channel(topic, "protobuf", schema_id, meta)
+        self._channels[topic] = channel_id
+        return channel_id
+
+    # ------------------------------------------------------------------ rotation
+    def _maybe_split(self, log_ns: int) -> None:
+        opts = self.options
+        mcap = self.mcap
+        assert mcap is not None
+        if self._file_start_ns is None:
+            self._file_start_ns = log_ns
+            return
+        size_hit = (opts.split_size is not None
+                    and mcap.bytes_written + mcap.open_chunk_bytes >= opts.split_size)
+        time_hit = (opts.split_duration_s is not None
+                    and log_ns - self._file_start_ns >= opts.split_duration_s * 1e9)
+        if size_hit or time_hit:
+            self.finish_file()
+            self.open_file(len(self.files))
+            self._file_start_ns = log_ns
+
+    def open_file(self, index: int) -> None:
+        opts = self.options
+        if self._path is not None:
+            path = split_path(self._path, index) if self.split else self._path
+            try:
+                stream = open_locked(path, overwrite=self._overwrite)
+            except OSError as err:
+                raise self.output_error(err, path) from err
+            self.files.append(path)
+        else:
+            assert self._stream_arg is not None
+            stream = self._stream_arg
+        self._file = stream
+        try:
+            self.mcap = ChunkedMcapWriter(
+                stream, compression=opts.compression, chunk_size=opts.chunk_size,
+                chunk_duration_ns=int(opts.chunk_duration_s * 1e9), zstd_level=opts.zstd_level,
+                library=_software_version(), background=opts.background_io,
+                fsync=opts.fsync and self._path is not None)
+            self._channels = {}
+            self._schema_ids = {}
+            self.file_written = {}
+            meta = {
+                **self._metadata,
+                "software": _software_version(),
+                "compression": opts.compression.value,
+                "rgb_codec": opts.codecs.rgb.value,
+                "depth_codec": opts.codecs.depth.value,
+                "chunk_duration_s": repr(opts.chunk_duration_s),
+                "file_index": str(index),
+            }
+            self.mcap.add_metadata(RECORDING_METADATA, meta)
+        except OSError as err:
+            self.abandon_file()
+            raise self.output_error(err) from err
+
+    def _stats_record(self) -> dict[str, str]:
+        """The ``recorder_stats`` record of the current file: its own messages and drops."""
+        all_dropped, blocked = self._dropped()
+        dropped = {t: n - self._dropped_at_file_start.get(t, 0) for t, n in all_dropped.items()}
+        dropped = {t: n for t, n in dropped.items() if n}
+        self._dropped_at_file_start = dict(all_dropped)
+        out = {
+            "messages_total": str(sum(self.file_written.values())),
+            "dropped_total": str(sum(dropped.values())),
+            "blocked_s": f"{blocked / 1e9:.3f}",
+            "queue_messages": str(self.options.queue_messages),
+            "queue_bytes": str(self.options.queue_bytes),
+            "backpressure": self.options.backpressure,
+        }
+        for topic, n in sorted(self.file_written.items()):
+            out[f"messages:{topic}"] = str(n)
+        for topic, n in sorted(dropped.items()):
+            out[f"dropped:{topic}"] = str(n)
+        if self._stats_extra is not None:
+            out.update(self._stats_extra())
+        return out
+
+    def finish_file(self) -> None:
+        mcap, stream = self.mcap, self._file
+        if mcap is None or stream is None:
+            return
+        mcap.close_chunk()
+        mcap.add_metadata(RECORDER_STATS, self._stats_record())
+        mcap.finish()
+        self.bytes_done += mcap.bytes_written
+        self.chunks_done += mcap.chunk_count
+        for topic, n in self.file_written.items():
+            self.written[topic] = self.written.get(topic, 0) + n
+        self.file_written = {}
+        self.mcap = None
+        self._file = None
+        if self._path is not None:
+            stream.close()
+
+    def abandon_file(self) -> None:
+        """After a write error: keep what reached the disk; close without a footer."""
+        mcap, stream = self.mcap, self._file
+        if mcap is not None:
+            mcap.abort()
+            self.bytes_done += mcap.bytes_written
+            self.chunks_done += mcap.chunk_count
+        for topic, n in self.file_written.items():
+            self.written[topic] = self.written.get(topic, 0) + n
+        self.file_written = {}
+        self.mcap = None
+        self._file = None
+        if stream is not None and self._path is not None:
+            with contextlib.suppress(OSError):  # the buffered tail cannot be written either
+                stream.close()
+
+    def output_error(self, err: OSError, path: Path | None = None) -> OutputError:
+        if isinstance(err, OutputError):
+            return err
+        where = path or (self.files[-1] if self.files else self._path or "the output stream")
+        if err.errno == errno.ENOSPC:
+            return DiskFullError(
+                f"disk full while writing {where}: the complete chunks written so far are "
+                f"kept (restore them with `kejia recover {where}`)")
+        reason = err.strerror or str(err)
+        return OutputError(f"cannot write {where}: {reason} (check the path and permissions)")
+
+
+# ---------------------------------------------------------------------- the recorder
 class Recorder:
     """Records samples and messages to ``output`` (a path, or a binary stream).
 
     Use as a context manager (or call :meth:`open` and :meth:`close`). ``metadata``
     becomes the ``recording`` metadata record of every file (robot, session, scene,
     source options, ...); the software version and the recorder options are added.
+    ``overwrite=False`` refuses an existing output file; ``make_parents`` creates
+    missing parent folders. ``stats_extra`` returns keys added to every file's
+    ``recorder_stats`` record when the file is closed.
     """
 
     def __init__(self, output: str | os.PathLike[str] | IO[bytes],
                  metadata: Mapping[str, str] | None = None,
-                 options: RecorderOptions | None = None) -> None:
+                 options: RecorderOptions | None = None, *, overwrite: bool = True,
+                 make_parents: bool = False,
+                 stats_extra: Callable[[], Mapping[str, str]] | None = None) -> None:
         self.options = options or RecorderOptions()
-        self._metadata = {str(k): str(v) for k, v in (metadata or {}).items()}
+        meta = {str(k): str(v) for k, v in (metadata or {}).items()}
+        path: Path | None = None
+        stream: IO[bytes] | None = None
         if isinstance(output, str | os.PathLike):
-            self._path: Path | None = Path(output)
-            self._stream_arg: IO[bytes] | None = None
+            path = Path(output)
         else:
-            self._path = None
-            self._stream_arg = output
+            stream = output
             if self.options.split_size or self.options.split_duration_s:
                 raise RecorderError("splitting needs an output path, not a stream")
+        self._make_parents = make_parents
         self._queue: deque[Any] = deque()
         self._queued_bytes = 0
         self._cond = threading.Condition()
@@ -270,20 +426,8 @@ class Recorder:
         self._skipped: dict[str, int] = {}
         self._blocked_ns = 0
         self._stats: RecordingStats | None = None
-        # writer-thread state
-        self._files: list[Path] = []
-        self._file: IO[bytes] | None = None
-        self._mcap: ChunkedMcapWriter | None = None
-        self._channels: dict[str, int] = {}
-        self._written: dict[str, int] = {}
-        self._file_written: dict[str, int] = {}
-        self._file_start_ns: int | None = None
-        self._bytes_done = 0
-        self._chunks_done = 0
-        self._start_ns: int | None = None
-        self._end_ns: int | None = None
-        self._schema_ids: dict[str, int] = {}
-        self._dropped_at_file_start: dict[str, int] = {}
+        self._writer = _Writer(path, stream, self.options, meta, overwrite=overwrite,
+                               dropped=self._dropped_snapshot, stats_extra=stats_extra)
 
     # ------------------------------------------------------------------ lifecycle
     def __enter__(self) -> Recorder:
@@ -298,9 +442,16 @@ class Recorder:
         """Create the first output file and start the writer thread."""
         if self._opened:
             raise RecorderError("the recorder is already open")
-        self._open_file(0)
+        path = self._writer._path
+        if path is not None and self._make_parents and not path.parent.exists():
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise self._writer.output_error(err, path.parent) from err
+        self._writer.open_file(0)
         self._opened = True
-        self._thread = threading.Thread(target=self._run, name="kejia-recorder", daemon=True)
+        self._thread = threading.Thread(target=self._writer.run, args=(self._take, self._fail),
+                                        name="kejia-recorder", daemon=True)
         self._thread.start()
 
     def close(self, raise_errors: bool = True) -> RecordingStats:
@@ -317,11 +468,11 @@ class Recorder:
             self._thread.join()
         if self._error is None:
             try:
-                self._finish_file()
+                self._writer.finish_file()
             except OSError as err:
-                self._error = self._output_error(err)
+                self._error = self._writer.output_error(err)
         else:
-            self._abandon_file()
+            self._writer.abandon_file()
         self._stats = self._make_stats()
         if self._error is not None and raise_errors:
             raise self._error
@@ -334,7 +485,7 @@ class Recorder:
 
     @property
     def files(self) -> tuple[Path, ...]:
-        return tuple(self._files)
+        return tuple(self._writer.files)
 
     # ------------------------------------------------------------------ producer side
     def write(self, topic: str, sample: Any, capture_ns: int | None = None) -> bool:
@@ -419,45 +570,17 @@ class Recorder:
         ranges = getattr(sample, "ranges", None)
         return int(ranges.nbytes) * 2 if isinstance(ranges, np.ndarray) else 256
 
-    # ------------------------------------------------------------------ writer side
-    def _run(self) -> None:
-        pool = (concurrent.futures.ThreadPoolExecutor(
-            max_workers=self.options.encode_threads, thread_name_prefix="kejia-encode")
-            if self.options.encode_threads > 0 else None)
-        # samples being encoded, in queue order; written in that order
-        pending: deque[tuple[_Item, Any]] = deque()
-        depth = 2 * max(1, self.options.encode_threads)
-        try:
-            while True:
-                with self._cond:
-                    while not self._queue and not pending:
-                        self._cond.wait()
-                    item = self._queue.popleft() if self._queue else None
-                    if item is not None and item is not _STOP:
-                        self._queued_bytes -= item.nbytes
-                    self._cond.notify_all()
-                if item is None:  # nothing new: finish the oldest encoding
-                    self._write_encoded(*pending.popleft())
-                    continue
-                if item is _STOP:
-                    while pending:
-                        self._write_encoded(*pending.popleft())
-                    return
-                if pool is None:
-                    self._write_encoded(item, self._encode(item))
-                    continue
-                pending.append((item, pool.submit(self._encode, item)))
-                if len(pending) >= depth:
-                    self._write_encoded(*pending.popleft())
-        except OSError as err:
-            self._fail(self._output_error(err))
-        except RecorderError as err:
-            self._fail(err)
-        except Exception as err:  # a bug or a codec failure: never hang the producer
-            self._fail(RecorderError(f"recorder writer thread failed: {err!r}"))
-        finally:
-            if pool is not None:
-                pool.shutdown(wait=True, cancel_futures=True)
+    # ------------------------------------------------------------------ shared with the writer
+    def _take(self, wait: bool) -> Any:
+        """The next queued item; ``None`` when the queue is empty and ``wait`` is false."""
+        with self._cond:
+            while wait and not self._queue:
+                self._cond.wait()
+            item = self._queue.popleft() if self._queue else None
+            if item is not None and item is not _STOP:
+                self._queued_bytes -= item.nbytes
+            self._cond.notify_all()
+        return item
 
     def _fail(self, err: BaseException) -> None:
         with self._cond:
@@ -466,177 +589,21 @@ class Recorder:
             self._queued_bytes = 0
             self._cond.notify_all()
 
-    def _encode(self, item: _Item) -> tuple[list[tuple[str, type[Message], Any]],
-                                            dict[str, str]]:
-        """The serialized messages of ``item`` (runs on the encoding pool)."""
-        opts = self.options
-        if isinstance(item.payload, Message):
-            return [(item.topic, type(item.payload), item.payload.SerializeToString())], {}
-        cls, data = logformat.serialize(item.payload, opts.codecs)
-        parts: list[tuple[str, type[Message], Any]] = [(item.topic, cls, data)]
-        parts += [(t, type(m), m.SerializeToString())
-                  for t, m in logformat.mirrors(item.payload, opts.mirrors, opts.codecs)]
-        return parts, logformat.channel_metadata(item.payload)
-
-    def _write_encoded(self, item: _Item, encoded: Any) -> None:
-        if isinstance(encoded, concurrent.futures.Future):
-            encoded = encoded.result()
-        parts, meta = encoded
-        self._maybe_split(item.log_ns)
-        mcap = self._mcap
-        assert mcap is not None
-        for topic, cls, data in parts:
-            channel_id = self._channels.get(topic)
-            if channel_id is None:
-                channel_id = self._register(topic, cls, meta if topic == item.topic else {})
-            mcap.add_message(channel_id, item.log_ns, item.capture_ns, item.sequence, data)
-            self._file_written[topic] = self._file_written.get(topic, 0) + 1
-        if self._start_ns is None:
-            self._start_ns = item.log_ns
-        self._end_ns = item.log_ns if self._end_ns is None else max(self._end_ns, item.log_ns)
-
-    def _register(self, topic: str, cls: type[Message], meta: Mapping[str, str]) -> int:
-        mcap = self._mcap
-        assert mcap is not None
-        name = cls.DESCRIPTOR.full_name
-        schema_id = self._schema_ids.get(name)
-        if schema_id is None:
-            data = build_file_descriptor_set(cls).SerializeToString()
-            schema_id = mcap.register_schema(name, "protobuf", data)
-            self._schema_ids[name] = schema_id
-        channel_id = mcap.register_channel(topic, "protobuf", schema_id, meta)
-        self._channels[topic] = channel_id
-        return channel_id
-
-    def _maybe_split(self, log_ns: int) -> None:
-        opts = self.options
-        mcap = self._mcap
-        assert mcap is not None
-        if self._file_start_ns is None:
-            self._file_start_ns = log_ns
-            return
-        size_hit = (opts.split_size is not None
-                    and mcap.bytes_written + mcap.open_chunk_bytes >= opts.split_size)
-        time_hit = (opts.split_duration_s is not None
-                    and log_ns - self._file_start_ns >= opts.split_duration_s * 1e9)
-        if size_hit or time_hit:
-            self._finish_file()
-            self._open_file(len(self._files))
-            self._file_start_ns = log_ns
-
-    # ------------------------------------------------------------------ files
-    def _open_file(self, index: int) -> None:
-        opts = self.options
-        split = bool(opts.split_size or opts.split_duration_s)
-        if self._path is not None:
-            path = split_path(self._path, index) if split else self._path
-            try:
-                stream: IO[bytes] = open(path, "wb")  # noqa: SIM115 (closed in _finish_file)
-            except OSError as err:
-                raise self._output_error(err, path) from err
-            self._files.append(path)
-        else:
-            assert self._stream_arg is not None
-            stream = self._stream_arg
-        self._file = stream
-        try:
-            self._mcap = ChunkedMcapWriter(
-                stream, compression=opts.compression, chunk_size=opts.chunk_size,
-                chunk_duration_ns=int(opts.chunk_duration_s * 1e9), zstd_level=opts.zstd_level,
-                library=_software_version(), background=opts.background_io,
-                fsync=opts.fsync and self._path is not None)
-            self._channels = {}
-            self._schema_ids = {}
-            self._file_written = {}
-            meta = {
-                **self._metadata,
-                "software": _software_version(),
-                "compression": opts.compression.value,
-                "rgb_codec": opts.codecs.rgb.value,
-                "depth_codec": opts.codecs.depth.value,
-                "chunk_duration_s": repr(opts.chunk_duration_s),
-                "file_index": str(index),
-            }
-            self._mcap.add_metadata(RECORDING_METADATA, meta)
-        except OSError as err:
-            self._abandon_file()
-            raise self._output_error(err) from err
-
-    def _stats_record(self) -> dict[str, str]:
-        """The ``recorder_stats`` record of the current file: its own messages and drops."""
+    def _dropped_snapshot(self) -> tuple[dict[str, int], int]:
         with self._cond:
-            dropped = {t: n - self._dropped_at_file_start.get(t, 0)
-                       for t, n in self._dropped.items()}
-            dropped = {t: n for t, n in dropped.items() if n}
-            self._dropped_at_file_start = dict(self._dropped)
-            blocked = self._blocked_ns
-        out = {
-            "messages_total": str(sum(self._file_written.values())),
-            "dropped_total": str(sum(dropped.values())),
-            "blocked_s": f"{blocked / 1e9:.3f}",
-            "queue_messages": str(self.options.queue_messages),
-            "queue_bytes": str(self.options.queue_bytes),
-            "backpressure": self.options.backpressure,
-        }
-        for topic, n in sorted(self._file_written.items()):
-            out[f"messages:{topic}"] = str(n)
-        for topic, n in sorted(dropped.items()):
-            out[f"dropped:{topic}"] = str(n)
-        return out
-
-    def _finish_file(self) -> None:
-        mcap, stream = self._mcap, self._file
-        if mcap is None or stream is None:
-            return
-        mcap.close_chunk()
-        mcap.add_metadata(RECORDER_STATS, self._stats_record())
-        mcap.finish()
-        self._bytes_done += mcap.bytes_written
-        self._chunks_done += mcap.chunk_count
-        for topic, n in self._file_written.items():
-            self._written[topic] = self._written.get(topic, 0) + n
-        self._file_written = {}
-        self._mcap = None
-        self._file = None
-        if self._path is not None:
-            stream.close()
-
-    def _abandon_file(self) -> None:
-        """After a write error: keep what reached the disk; close without a footer."""
-        mcap, stream = self._mcap, self._file
-        if mcap is not None:
-            mcap.abort()
-            self._bytes_done += mcap.bytes_written
-            self._chunks_done += mcap.chunk_count
-        for topic, n in self._file_written.items():
-            self._written[topic] = self._written.get(topic, 0) + n
-        self._mcap = None
-        self._file = None
-        if stream is not None and self._path is not None:
-            with contextlib.suppress(OSError):  # the buffered tail cannot be written either
-                stream.close()
-
-    def _output_error(self, err: OSError, path: Path | None = None) -> OutputError:
-        where = path or (self._files[-1] if self._files else self._path or "the output stream")
-        if err.errno == errno.ENOSPC:
-            return DiskFullError(
-                f"disk full while writing {where}: the complete chunks written so far are "
-                f"kept (restore them with `kejia recover {where}`)")
-        reason = err.strerror or str(err)
-        return OutputError(f"cannot write {where}: {reason} (check the path and permissions)")
+            return dict(self._dropped), self._blocked_ns
 
     def _make_stats(self) -> RecordingStats:
-        with self._cond:
-            dropped = dict(self._dropped)
-            blocked = self._blocked_ns
-        written = dict(self._written)
-        for topic, n in self._file_written.items():
+        dropped, blocked = self._dropped_snapshot()
+        w = self._writer
+        written = dict(w.written)
+        for topic, n in w.file_written.items():
             written[topic] = written.get(topic, 0) + n
-        mcap = self._mcap  # the writer thread replaces it when a file is split
+        mcap = w.mcap  # the writer thread replaces it when a file is split
         live = mcap.bytes_written if mcap is not None else 0
         return RecordingStats(
-            files=tuple(self._files), received=MappingProxyType(dict(self._received)),
+            files=tuple(w.files), received=MappingProxyType(dict(self._received)),
             written=MappingProxyType(written), dropped=MappingProxyType(dropped),
-            skipped=MappingProxyType(dict(self._skipped)), bytes_written=self._bytes_done + live,
-            chunks=self._chunks_done + (mcap.chunk_count if mcap is not None else 0),
-            blocked_s=blocked / 1e9, start_ns=self._start_ns, end_ns=self._end_ns)
+            skipped=MappingProxyType(dict(self._skipped)), bytes_written=w.bytes_done + live,
+            chunks=w.chunks_done + (mcap.chunk_count if mcap is not None else 0),
+            blocked_s=blocked / 1e9, start_ns=w.start_ns, end_ns=w.end_ns)
