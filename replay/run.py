@@ -1,0 +1,156 @@
+"""One replay of one recording, end to end: open, run, write, digest.
+
+:func:`replay_recording` is what ``kejia replay``, ``kejia demo``, the batch runners and
+the pytest plugin call. It runs the engine with the three sinks, writes the derived MCAP
+and the JSON summary where asked (through :func:`recorder.atomic.atomic_output`: a failure
+never leaves half a file), and returns a :class:`ReplayRun` with the digest of the
+outputs: ``sha256(sha256(derived MCAP) + sha256(summary))``, the same on every run,
+at every rate and with any number of workers.
+
+Damaged input: a file that cannot be read raises :class:`RecordingDamagedError` naming
+the file and the byte offset where the intact part ends; with ``recover=True`` each
+damaged file is first restored (:func:`recorder.recover.recover`, into a temporary
+folder) and what was intact is replayed, the recovery reports in :attr:`ReplayRun.notes`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from recorder.atomic import atomic_output
+from recorder.errors import RecorderError
+from recorder.scan import ScanState, scan
+from replay.engine import ReplayConfig, ReplayResult, run_replay
+from replay.errors import ReplayError
+from replay.kbsource import KBSource
+from replay.player import recording_summary
+from replay.reader import RecordingReadError, open_recording
+from replay.sinks import DerivedMcapSink, RowSink, SinkContext, SummarySink
+
+__all__ = ["RecordingDamagedError", "ReplayRun", "damage_report", "replay_recording"]
+
+
+class RecordingDamagedError(RecordingReadError):
+    """A recording file that is truncated or corrupt (names the file and the offset)."""
+
+
+@dataclass(slots=True)
+class ReplayRun:
+    """The outputs of one replay: digest, summary, batch row, derived MCAP bytes."""
+
+    recordings: tuple[str, ...]
+    digest: str
+    summary: dict[str, Any]
+    row: dict[str, Any]
+    derived: bytes
+    result: ReplayResult
+    timings: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+
+def damage_report(path: Path) -> str | None:
+    """Where and why ``path`` is damaged, or ``None`` when every record is intact."""
+    state = ScanState()
+    try:
+        with open(path, "rb") as f:
+            for _ in scan(f, state, salvage=False):
+                pass
+    except RecorderError as err:
+        return f"{path}: {err}"
+    except OSError as err:
+        return f"cannot read {path}: {err.strerror}"
+    if state.truncated or state.bad_chunks:
+        where = (f"intact up to byte {state.complete_bytes} of {state.size}"
+                 + (f" ({state.reason})" if state.reason else ""))
+        bad = f"; {state.bad_chunks} corrupt chunk(s)" if state.bad_chunks else ""
+        return f"{path}: damaged, {where}{bad}"
+    return None
+
+
+def _digest(derived: bytes, summary: bytes) -> str:
+    inner = hashlib.sha256(derived).digest() + hashlib.sha256(summary).digest()
+    return "sha256:" + hashlib.sha256(inner).hexdigest()
+
+
+def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None] | None,
+         rate: float | None, source: KBSource | None, names: tuple[str, ...]
+         ) -> tuple[ReplayResult, bytes, bytes, dict[str, Any], dict[str, Any], float | None]:
+    derived = io.BytesIO()
+    mcap_sink, summary_sink, row_sink = DerivedMcapSink(derived), SummarySink(), RowSink()
+    with open_recording(*paths) as rec:
+        summary = recording_summary(rec)
+        result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink), tick=tick,
+                            rate=rate, source=source)
+    context = SinkContext(names, config.to_json_dict(), result,
+                          summary.start_ns if summary else None)
+    mcap_sink.close(context)
+    summary_bytes = summary_sink.close(context)
+    row_sink.close(context)
+    assert summary_sink.summary is not None
+    span = None
+    if summary is not None and summary.start_ns is not None and summary.end_ns is not None:
+        span = (summary.end_ns - summary.start_ns) / 1e9
+    return (result, derived.getvalue(), summary_bytes, summary_sink.summary, row_sink.row,
+            span)
+
+
+def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConfig | None = None,
+                     *, derived_path: str | os.PathLike[str] | None = None,
+                     summary_path: str | os.PathLike[str] | None = None,
+                     recover: bool = False, tick: Callable[[int], None] | None = None,
+                     rate: float | None = None, source: KBSource | None = None) -> ReplayRun:
+    """Replay the files of one recording (see the module docstring)."""
+    cfg = config or ReplayConfig()
+    files = [Path(p) for p in paths]
+    if not files:
+        raise ReplayError("no recording given")
+    names = tuple(p.name for p in files)
+    notes: list[str] = []
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="kejia-replay-") as tmp:
+        try:
+            result, derived, summary_bytes, summary, row, span = _run(
+                files, cfg, tick, rate, source, names)
+        except RecordingReadError as err:
+            damaged = [(p, r) for p in files if (r := damage_report(p)) is not None]
+            if not damaged:
+                raise
+            if not recover:
+                detail = "; ".join(r for _, r in damaged)
+                raise RecordingDamagedError(
+                    f"{detail}: replay what is intact with --recover "
+                    f"(or restore it first with `kejia recover {damaged[0][0]}`)") from err
+            from recorder.recover import recover as restore
+
+            fixed = []
+            for p in files:
+                bad = next((r for q, r in damaged if q == p), None)
+                if bad is None:
+                    fixed.append(p)
+                    continue
+                report = restore(p, Path(tmp) / p.name)
+                notes.append(f"{bad}; {report.summary().splitlines()[0]}")
+                fixed.append(report.output)
+            result, derived, summary_bytes, summary, row, span = _run(
+                fixed, cfg, tick, rate, source, names)
+    elapsed = time.perf_counter() - t0
+    digest = _digest(derived, summary_bytes)
+    if derived_path is not None:
+        with atomic_output(derived_path) as out:
+            out.write(derived)
+    if summary_path is not None:
+        with atomic_output(summary_path) as out:
+            out.write(summary_bytes)
+    timings = {"wall_s": elapsed}
+    if span:
+        timings["recording_s"] = span
+        timings["x_real_time"] = span / elapsed if elapsed > 0 else float("inf")
+    return ReplayRun(names, digest, summary, row, derived, result, timings, tuple(notes))
