@@ -9,7 +9,8 @@ Every relation has an inverse (left/right, front/behind, above/below) and a KB a
 holds both directions: :meth:`KnowledgeBase.create` closes the sets under inversion and
 rejects contradictions.
 
-The JSON form (``format: kejia.kb/1``) is documented in ``docs/knowledge-base.md``.
+The JSON form (``format: kejia.kb/1``) is documented in ``docs/knowledge-base.md`` and
+read strictly by :mod:`pipeline.kb_format`.
 """
 
 from __future__ import annotations
@@ -26,12 +27,15 @@ from pipeline.errors import KBError
 
 __all__ = [
     "KB_FORMAT",
+    "KB_FRAME",
     "KBObject",
     "KnowledgeBase",
+    "Probabilities",
     "Relation",
 ]
 
 KB_FORMAT = "kejia.kb/1"
+KB_FRAME = "base_link"
 
 
 class Relation(StrEnum):
@@ -105,27 +109,44 @@ def _freeze_relations(rel: Mapping[Relation, Iterable[tuple[int, int]]]) -> Mapp
     return MappingProxyType({r: frozenset(rel.get(r, ())) for r in Relation})
 
 
+Probabilities = Mapping[Relation, Mapping[tuple[int, int], float]]
+
+
+def _freeze_probabilities(
+        probs: Mapping[Relation, Mapping[tuple[int, int], float]]) -> Probabilities:
+    return MappingProxyType({r: MappingProxyType(dict(sorted(probs.get(r, {}).items())))
+                             for r in Relation})
+
+
 @dataclass(frozen=True, slots=True)
 class KnowledgeBase:
     """Objects (ordered by id) and the six relation sets, closed under inversion.
 
-    Build one with :meth:`create` (which validates and completes the relations) or
-    :meth:`from_json`; the plain constructor trusts its arguments.
+    ``probabilities`` optionally holds, for related pairs only, how likely the relation is
+    (perception's per-pair probability, in [0, 1]; the inverse pair has the same value);
+    see :meth:`probability`. Build one with :meth:`create` (which validates and completes
+    the relations) or :meth:`loads` / :meth:`from_json_dict` (which also check the JSON
+    form strictly, :mod:`pipeline.kb_format`); the plain constructor trusts its arguments.
     """
 
     objects: tuple[KBObject, ...]
     relations: Mapping[Relation, frozenset[tuple[int, int]]] = field(
         default_factory=lambda: _freeze_relations({}))
+    probabilities: Probabilities = field(default_factory=lambda: _freeze_probabilities({}))
 
     # ------------------------------------------------------------------ building
     @classmethod
     def create(cls, objects: Iterable[KBObject],
                relations: Mapping[Relation, Iterable[tuple[int, int]]] | None = None,
+               probabilities: Mapping[Relation, Mapping[tuple[int, int], float]] | None = None,
                ) -> KnowledgeBase:
-        """Validate ``objects`` and ``relations`` and close the relations under inversion.
+        """Validate ``objects``, ``relations`` and ``probabilities`` and close the relations
+        (and probabilities) under inversion.
 
         Raises :class:`KBError` on duplicate ids, relations naming unknown objects or an
-        object with itself, and contradictions (x left of y and x right of y).
+        object with itself, contradictions (x left of y and x right of y), a probability
+        outside [0, 1], for a pair that is not related, or different for a pair and its
+        inverse.
         """
         objs = tuple(sorted(objects, key=lambda o: o.id))
         ids = [o.id for o in objs]
@@ -151,7 +172,24 @@ class KnowledgeBase:
                 x, y = min(clash)
                 raise KBError(
                     f"contradictory relations: {x} is both {a.value} and {b.value} of {y}")
-        return cls(objs, _freeze_relations(closed))
+        probs: dict[Relation, dict[tuple[int, int], float]] = {r: {} for r in Relation}
+        for rel, values in (probabilities or {}).items():
+            rel = Relation(rel)
+            for (x, y), p in values.items():
+                p = float(p)
+                if not 0.0 <= p <= 1.0:
+                    raise KBError(f"probability of {rel.value}({x}, {y}) is {p!r}, "
+                                  "not in [0, 1]")
+                if (x, y) not in closed[rel]:
+                    raise KBError(f"probability given for {rel.value}({x}, {y}), which is "
+                                  "not a relation of the knowledge base")
+                for key, pair in ((rel, (x, y)), (rel.inverse, (y, x))):
+                    old = probs[key].setdefault(pair, p)
+                    if old != p:
+                        raise KBError(
+                            f"{key.value}({pair[0]}, {pair[1]}) has two probabilities, "
+                            f"{old!r} and {p!r} (a pair and its inverse share one)")
+        return cls(objs, _freeze_relations(closed), _freeze_probabilities(probs))
 
     # ------------------------------------------------------------------ queries
     @property
@@ -173,6 +211,13 @@ class KnowledgeBase:
     def pairs(self, relation: Relation) -> frozenset[tuple[int, int]]:
         return self.relations[relation]
 
+    def probability(self, relation: Relation, x: int, y: int) -> float:
+        """How likely ``relation(x, y)`` is: the stored probability; 1.0 for a related pair
+        without one (hand-written KBs); 0.0 for a pair that is not related."""
+        if (x, y) not in self.relations[relation]:
+            return 0.0
+        return self.probabilities[relation].get((x, y), 1.0)
+
     def related(self, object_id: int, relation: Relation) -> frozenset[int]:
         """The ``y`` with ``relation(object_id, y)``: the row of Table 1."""
         return frozenset(y for x, y in self.relations[relation] if x == object_id)
@@ -183,7 +228,8 @@ class KnowledgeBase:
 
     # ------------------------------------------------------------------ JSON form
     def to_json_dict(self) -> dict[str, Any]:
-        """The documented JSON form: one entry per object with its relation rows."""
+        """The documented JSON form: one entry per object with its relation rows (and its
+        rows of probabilities, when the KB has any)."""
         out_objects = []
         for o in self.objects:
             entry: dict[str, Any] = {"id": o.id, "name": o.name, "categories": list(o.categories)}
@@ -194,8 +240,12 @@ class KnowledgeBase:
             entry["confidence"] = float(o.confidence)
             rows = {r.value: sorted(self.related(o.id, r)) for r in Relation}
             entry["relations"] = {k: v for k, v in rows.items() if v}
+            probs = {r.value: {str(y): p for (x, y), p in self.probabilities[r].items()
+                               if x == o.id} for r in Relation}
+            if any(probs.values()):
+                entry["relation_probabilities"] = {k: v for k, v in probs.items() if v}
             out_objects.append(entry)
-        return {"format": KB_FORMAT, "frame": "base_link", "objects": out_objects}
+        return {"format": KB_FORMAT, "frame": KB_FRAME, "objects": out_objects}
 
     def dumps(self) -> str:
         """The JSON form as text: indented, with lists of scalars kept on one line."""
@@ -205,62 +255,19 @@ class KnowledgeBase:
             lambda m: "[" + re.sub(r",\n\s*", ", ", m.group(1).strip()) + "]", text) + "\n"
 
     @classmethod
-    def from_json_dict(cls, data: Mapping[str, Any]) -> KnowledgeBase:
-        if not isinstance(data, Mapping):
-            raise KBError("a knowledge base must be a JSON object with an 'objects' list")
-        fmt = data.get("format", KB_FORMAT)
-        if fmt != KB_FORMAT:
-            raise KBError(f"unsupported knowledge base format {fmt!r} (expected {KB_FORMAT!r})")
-        raw_objects = data.get("objects")
-        if not isinstance(raw_objects, list):
-            raise KBError("a knowledge base needs an 'objects' list")
-        objects: list[KBObject] = []
-        relations: dict[Relation, list[tuple[int, int]]] = {r: [] for r in Relation}
-        for i, entry in enumerate(raw_objects):
-            where = f"objects[{i}]"
-            try:
-                oid = int(entry["id"])
-                name = str(entry["name"])
-                cats = entry.get("categories", [])
-                if not isinstance(cats, list) or not all(isinstance(c, str) for c in cats):
-                    raise KBError(f"{where}.categories must be a list of strings")
-                pos = _vec3(entry.get("position"), f"{where}.position")
-                size = _vec3(entry.get("size"), f"{where}.size")
-                conf = float(entry.get("confidence", 1.0))
-                rows = entry.get("relations", {})
-                if not isinstance(rows, Mapping):
-                    raise KBError(f"{where}.relations must map relation names to id lists")
-                for rel_name, targets in rows.items():
-                    try:
-                        rel = Relation(rel_name)
-                    except ValueError as err:
-                        raise KBError(
-                            f"{where}.relations: unknown relation {rel_name!r} "
-                            f"(expected one of {[r.value for r in Relation]})") from err
-                    relations[rel].extend((oid, int(t)) for t in targets)
-            except KBError:
-                raise
-            except (KeyError, TypeError, ValueError) as err:
-                raise KBError(f"{where} is malformed: {err!r}") from err
-            objects.append(KBObject(oid, name, tuple(cats), pos, size, conf))
-        return cls.create(objects, relations)
+    def from_json_dict(cls, data: Any) -> KnowledgeBase:
+        """The KB of a parsed ``kejia.kb/1`` document, checked strictly
+        (:func:`pipeline.kb_format.kb_from_json_dict`)."""
+        from pipeline.kb_format import kb_from_json_dict
+
+        return kb_from_json_dict(data)
 
     @classmethod
-    def loads(cls, text: str) -> KnowledgeBase:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise KBError(f"knowledge base is not valid JSON: {err}") from err
-        return cls.from_json_dict(data)
+    def loads(cls, text: str | bytes) -> KnowledgeBase:
+        """The KB of a ``kejia.kb/1`` text (:func:`pipeline.kb_format.kb_loads`)."""
+        from pipeline.kb_format import kb_loads
+
+        return kb_loads(text)
 
 
 _INLINE_LIST = re.compile(r'\[((?:[^\[\]{}"]|"(?:[^"\\]|\\.)*")*)\]')
-
-
-def _vec3(value: Any, where: str) -> Vec3 | None:
-    if value is None:
-        return None
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise KBError(f"{where} must be a list of three numbers")
-    x, y, z = (float(v) for v in value)
-    return (x, y, z)

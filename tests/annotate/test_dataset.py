@@ -126,7 +126,8 @@ _DROP = object()
     (_line(format="kejia.weg/9"), "unsupported dataset format"),
     (_line(colour="red"), "unknown field(s) ['colour']"),
     (_line(kb={"objects": "x"}), "field 'kb'"),
-    (_line(kb={"objects": [{"id": 1, "name": "a", "categories": ["food"]}]}),
+    (_line(kb={"format": "kejia.kb/1",
+               "objects": [{"id": 1, "name": "a", "categories": ["food"]}]}),
      "names object(s) [3] that are not in the example's knowledge base"),
     (_line(kb={"objects": [{"id": 3, "name": "a"}]}, kb_ref="x.json"), "are exclusive"),
 ])
