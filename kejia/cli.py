@@ -12,13 +12,8 @@ import os
 import sys
 from collections.abc import Sequence
 
-from annotate.errors import AnnotateError
 from kejia import __version__
 from kejia.commands import add_subcommands
-from pipeline.errors import PipelineError
-from recorder.errors import RecorderError
-from replay.errors import ReplayError
-from sim.errors import SimError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -27,6 +22,11 @@ COMMANDS: dict[str, str] = {
     "record": "kejia.commands.record",
     "info": "kejia.commands.info",
     "recover": "kejia.commands.recover",
+    "cat": "kejia.commands.cat",
+    "filter": "kejia.commands.filter",
+    "merge": "kejia.commands.merge",
+    "compress": "kejia.commands.compress",
+    "sources": "kejia.commands.sources",
     "parse": "kejia.commands.parse",
     "ground": "kejia.commands.ground",
     "chat": "kejia.commands.chat",
@@ -35,7 +35,21 @@ COMMANDS: dict[str, str] = {
     "demo": "kejia.commands.demo",
 }
 
-_HANDLED = (RecorderError, SimError, PipelineError, ReplayError, AnnotateError, OSError)
+# The root exception of each package (module -> class). A root is looked up only once its
+# module is loaded: an error of a package that was never imported cannot occur, and
+# ``kejia --help`` does not import the packages.
+_ROOTS: dict[str, str] = {
+    "recorder.errors": "RecorderError",
+    "sim.errors": "SimError",
+    "pipeline.errors": "PipelineError",
+    "replay.errors": "ReplayError",
+    "annotate.errors": "AnnotateError",
+}
+
+
+def _handled() -> tuple[type[BaseException], ...]:
+    roots = [getattr(sys.modules[m], name) for m, name in _ROOTS.items() if m in sys.modules]
+    return (OSError, *roots)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,9 +74,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         with contextlib.suppress(OSError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except _HANDLED as err:
-        print(f"kejia {args.command}: error: {err}", file=sys.stderr)
+    except Exception as err:
+        if not isinstance(err, _handled()):
+            raise  # a bug: the traceback is what a report needs
+        print(f"{_prog(args)}: error: {_message(err)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"kejia {args.command}: interrupted", file=sys.stderr)
+        print(f"{_prog(args)}: interrupted", file=sys.stderr)
         return 130
+
+
+def _prog(args: argparse.Namespace) -> str:
+    """``kejia CMD`` (``kejia CMD ACTION`` in a command group such as ``annotate``)."""
+    action = getattr(args, "action", None)
+    return f"kejia {args.command}" + (f" {action}" if isinstance(action, str) else "")
+
+
+def _message(err: BaseException) -> str:
+    """The error's message; an OSError as ``FILE: reason`` (never a bare ``[Errno 2]``)."""
+    if isinstance(err, OSError) and err.strerror:
+        files = [str(f) for f in (err.filename, err.filename2) if f is not None]
+        return f"{' -> '.join(files)}: {err.strerror}" if files else err.strerror
+    return str(err) or type(err).__name__

@@ -1,0 +1,44 @@
+"""Options shared by the commands that read part of a recording: topics and a time window."""
+
+from __future__ import annotations
+
+import argparse
+
+from recorder.selection import Selection, SelectionError, TimeBound, parse_topics
+
+__all__ = ["add_compression_argument", "add_selection_arguments", "selection_of"]
+
+_TIME_HELP = ("seconds from the recording's start (its first message), e.g. 2.5, or an "
+              "absolute log time in ns, e.g. 1767225600001000000ns")
+
+
+def _time_bound(text: str) -> TimeBound:
+    try:
+        return TimeBound.parse(text)
+    except SelectionError as err:
+        raise argparse.ArgumentTypeError(str(err)) from err
+
+
+def add_selection_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--topics``, ``--exclude``, ``--start`` and ``--end``."""
+    parser.add_argument("--topics", metavar="T1,T2,...",
+                        help="only these topics (default: all)")
+    parser.add_argument("--exclude", metavar="T1,T2,...",
+                        help="leave these topics out (default: none)")
+    parser.add_argument("--start", type=_time_bound, metavar="TIME",
+                        help=f"first log time taken, inclusive (default: the start); {_TIME_HELP}")
+    parser.add_argument("--end", type=_time_bound, metavar="TIME",
+                        help="log time where the selection ends, exclusive (default: the end); "
+                             "same forms as --start")
+
+
+def add_compression_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+                        help="chunk compression of the output (default zstd)")
+
+
+def selection_of(args: argparse.Namespace) -> Selection:
+    """The :class:`Selection` of the parsed options."""
+    return Selection(topics=parse_topics(args.topics),
+                     exclude=parse_topics(args.exclude) or frozenset(),
+                     start=args.start, end=args.end)
