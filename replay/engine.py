@@ -60,7 +60,7 @@ from replay.player import Player, Window
 from replay.reader import Recording
 from replay.sync import SyncConfig, SyncedFrame, Synchroniser, SyncStats
 
-__all__ = ["OutputSink", "ReplayConfig", "ReplayResult", "run_replay"]
+__all__ = ["OutputSink", "ReplayConfig", "ReplayResult", "planner_config", "run_replay"]
 
 
 class OutputSink(Protocol):
@@ -339,3 +339,35 @@ def run_replay(recording: Recording, config: ReplayConfig | None = None, *,
     ``source`` overrides the configured KB source (e.g. a perception source with a custom
     library)."""
     return _Engine(recording, config or ReplayConfig(), sinks, tick, rate, source).run()
+
+
+def planner_config(options: Iterable[str]) -> PlannerConfig:
+    """A :class:`PlannerConfig` from ``KEY=VALUE`` texts (``prune=false``, ``max_horizon=9``)."""
+    fields = PlannerConfig.__dataclass_fields__
+    values: dict[str, Any] = {}
+    for item in options:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or key not in fields:
+            raise ReplayError(f"planner option {item!r} is not KEY=VALUE with KEY one of "
+                              f"{', '.join(fields)}")
+        default = getattr(PlannerConfig(), key)
+        raw = text.strip().lower()
+        try:
+            if raw in ("none", "null"):
+                values[key] = None
+            elif isinstance(default, bool):
+                if raw not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError(text)
+                values[key] = raw in ("true", "1", "yes")
+            elif key in ("max_horizon", "threads"):
+                values[key] = int(raw)
+            else:
+                values[key] = float(raw)
+        except ValueError as err:
+            raise ReplayError(f"planner option {key}: {text!r} is not a valid value "
+                              f"(default {default!r})") from err
+    try:
+        return PlannerConfig(**values)
+    except PlanningError as err:
+        raise ReplayError(f"planner options: {err}") from err

@@ -91,6 +91,7 @@ class DerivedMcapSink:
     def close(self, context: SinkContext) -> bytes:
         self._writer.add_metadata("replay", {
             "format": SUMMARY_FORMAT, "recordings": json.dumps(list(context.recordings)),
+            "start_ns": str(context.start_ns if context.start_ns is not None else ""),
             "config": json.dumps(context.config, sort_keys=True)})
         if context.result.metadata:
             self._writer.add_metadata("recording", dict(context.result.metadata))
