@@ -32,6 +32,9 @@ COMMANDS: dict[str, str] = {
     "chat": "kejia.commands.chat",
     "plan": "kejia.commands.plan",
     "annotate": "kejia.commands.annotate",
+    "replay": "kejia.commands.replay",
+    "diff": "kejia.commands.diff",
+    "import": "kejia.commands.import_bag",
     "demo": "kejia.commands.demo",
 }
 
