@@ -135,10 +135,18 @@ class PerceptionConfig:
     (with no pose: of the camera's up direction, -y optical, within ``unposed_tilt_deg``)."""
     unposed_tilt_deg: float = 60.0
     """Without a camera pose, how far the table normal may be from the camera's -y axis."""
+    table_height_range_m: tuple[float, float] = (0.15, 1.6)
+    """With a camera pose: a table top is this high above ``base_link``'s origin (REP 103's
+    base is at floor level), which tells a table from the floor."""
     plane_min_points: int = 500
     """A table plane needs at least this many inlier points (count)."""
     plane_max_candidates: int = 4
     """How many planes RANSAC extracts, largest first, looking for a horizontal one."""
+    ransac: str = "numpy"
+    """RANSAC implementation (``pipeline.perception.table.PLANE_FITTERS``): ``numpy``
+    (single-threaded, the default: open3d's threads cost more than they gain on the
+    small subsample, ~4x slower on a loaded 2-core machine) or ``open3d``
+    (``segment_plane`` seeded with ``o3d.utility.random.seed``)."""
     seed: int = 0
     """Seed of RANSAC (``o3d.utility.random.seed``) and of every other random choice."""
     # --- objects above the table

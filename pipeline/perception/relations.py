@@ -53,6 +53,7 @@ __all__ = [
     "build_kb",
     "points_in_relation",
     "relation_between",
+    "relation_probabilities",
     "spatial_relations",
 ]
 
@@ -227,6 +228,51 @@ def points_in_relation(points: np.ndarray, landmark: Box, relation: Relation, *,
             up = offset[:, axis] > 0
             return (best == k) & (best_score > min_offset) & (up if rel is positive else ~up)
     raise RelationError(f"unknown relation {relation!r}")  # pragma: no cover
+
+
+def relation_probabilities(boxes: Iterable[Box],
+                           relations: Mapping[Relation, Iterable[tuple[int, int]]], *,
+                           temperature: float = 0.02, overlap_margin: float = 0.0,
+                           gated: bool = True) -> Mapping[tuple[Relation, int, int], float]:
+    """The probability of each related pair: ``result[(rel, a, b)]`` for every
+    ``(a, b) in relations[rel]``.
+
+    It is a softmax over the six gated Eq. 2 scores of the pair, ``v_w . diff`` for
+    ``w`` in the six relations (``+d`` and ``-d`` for the centre offset ``d`` on each axis),
+    with the relations of a closed gate left out (probability 0) and ``temperature`` in
+    metres: ``P(w) = exp(s_w / T) / sum_w' exp(s_w' / T)``. A pair far apart along one
+    open axis and aligned on the others gets a probability near 1; a pair with similar
+    offsets on two open axes (a diagonal neighbour) about 1/2 for each. (Eq. 1's
+    distribution over relations, made explicit.)
+    """
+    if not np.isfinite(temperature) or temperature <= 0:
+        raise RelationError(f"temperature must be > 0 metres, got {temperature}")
+    items = {b.id: b for b in boxes}
+    out: dict[tuple[Relation, int, int], float] = {}
+    for rel, pairs in relations.items():
+        for a, b in pairs:
+            ba, bb = items[a], items[b]
+            ca, cb = np.asarray(ba.center), np.asarray(bb.center)
+            ha, hb = np.asarray(ba.size) / 2, np.asarray(bb.size) / 2
+            overlap = (np.minimum(ca + ha, cb + hb) - np.maximum(ca - ha, cb - hb)
+                       > overlap_margin)
+            gates = {2: overlap[0] and overlap[1], 0: bool(overlap[1]), 1: bool(overlap[0])}
+            off = ca - cb
+            scores: dict[Relation, float] = {}
+            for axis, positive, negative in _AXES:
+                if gated and not gates[axis]:
+                    continue
+                scores[positive] = float(off[axis])
+                scores[negative] = float(-off[axis])
+            if Relation(rel) not in scores:
+                out[(Relation(rel), int(a), int(b))] = 0.0
+                continue
+            vals = np.array(list(scores.values())) / temperature
+            vals -= vals.max()
+            w = np.exp(vals)
+            p = dict(zip(scores, w / w.sum(), strict=True))
+            out[(Relation(rel), int(a), int(b))] = float(p[Relation(rel)])
+    return MappingProxyType(out)
 
 
 def build_kb(objects: Iterable[KBObject], *, overlap_margin: float = 0.0,

@@ -1,0 +1,198 @@
+"""Camera geometry: back-projection into ``base_link``, projection, the aligned RGB-D image.
+
+Pure, numpy-vectorised functions of arrays and :class:`~pipeline.perception.frame.
+PinholeCamera` records:
+
+- :func:`back_project`: a depth image (metres along the optical axis) to an organised
+  ``(H, W, 3)`` cloud in the camera frame or, with a pose, in ``base_link``;
+- :func:`project`: points in ``base_link`` to pixel coordinates of a posed camera;
+- :func:`zbuffer`: the nearest point per pixel of a camera (which points it sees);
+- :func:`register_image`: the paper's aligned RGB-D image, the colour of another camera
+  (the 1394) sampled at every Kinect point that camera sees (z-buffer: a point hidden
+  behind a nearer one takes no colour);
+- :func:`splat_mask`: the pixels of another camera covered by a set of points, with
+  occlusion by the other points.
+
+Camera frames are optical (z forward, x right, y down); poses are 4x4 camera -> base.
+Distortion coefficients of the cameras are ignored (the Kinect's registered images are
+rectified; the 1394 camera is calibrated without distortion in the recordings).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from pipeline.perception.frame import PerceptionError, PinholeCamera
+
+__all__ = [
+    "back_project",
+    "invert_pose",
+    "project",
+    "register_image",
+    "splat_mask",
+    "transform_points",
+    "valid_depth",
+    "zbuffer",
+]
+
+
+def valid_depth(depth_m: np.ndarray, min_m: float, max_m: float) -> np.ndarray:
+    """``(H, W)`` bool: finite readings within ``[min_m, max_m]`` (0 and NaN are missing)."""
+    d = np.asarray(depth_m)
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(d) & (d >= min_m) & (d <= max_m)
+
+
+def back_project(depth_m: np.ndarray, camera: PinholeCamera,
+                 pose: np.ndarray | None = None) -> np.ndarray:
+    """The organised cloud ``(H, W, 3)`` float32 of a depth image: pixel ``(u, v)`` at depth
+    ``z`` is ``((u - cx) z / fx, (v - cy) z / fy, z)`` in the camera frame, mapped by
+    ``pose`` (camera -> base, 4x4) when given. Missing readings give NaN."""
+    d = np.asarray(depth_m, dtype=np.float32)
+    if d.shape != camera.shape:
+        raise PerceptionError(
+            f"depth image is {d.shape[1] if d.ndim > 1 else '?'}x{d.shape[0]} but the "
+            f"calibration is {camera.width}x{camera.height}")
+    z = np.where(np.isfinite(d) & (d > 0), d, np.float32(np.nan))
+    u = (np.arange(camera.width, dtype=np.float32) - np.float32(camera.cx)) / np.float32(
+        camera.fx)
+    v = (np.arange(camera.height, dtype=np.float32) - np.float32(camera.cy)) / np.float32(
+        camera.fy)
+    cloud = np.empty((*d.shape, 3), dtype=np.float32)
+    cloud[..., 0] = u[None, :] * z
+    cloud[..., 1] = v[:, None] * z
+    cloud[..., 2] = z
+    if pose is not None:
+        cloud = transform_points(cloud.reshape(-1, 3), pose).reshape(cloud.shape)
+    return cloud
+
+
+def transform_points(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """``points`` (N, 3) mapped by the 4x4 ``pose`` (float32 out)."""
+    m = np.asarray(pose, dtype=np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise PerceptionError(f"a pose must be a finite 4x4 matrix, got shape {m.shape}")
+    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    r = m[:3, :3].astype(np.float32)
+    t = m[:3, 3].astype(np.float32)
+    out = np.empty_like(p)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    for k in range(3):  # three fused multiply-adds beat a (N, 3) x (3, 3) BLAS call
+        out[:, k] = x * r[k, 0] + y * r[k, 1] + z * r[k, 2] + t[k]
+    return out
+
+
+def invert_pose(pose: np.ndarray) -> np.ndarray:
+    """The inverse of a rigid 4x4 pose."""
+    m = np.asarray(pose, dtype=np.float64)
+    inv = np.eye(4)
+    inv[:3, :3] = m[:3, :3].T
+    inv[:3, 3] = -m[:3, :3].T @ m[:3, 3]
+    return inv
+
+
+def project(points_base: np.ndarray, camera: PinholeCamera, pose: np.ndarray,
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel coordinates of base-frame points in a camera at ``pose`` (camera -> base):
+    ``(u, v, z)`` float arrays, ``z`` the depth along its optical axis (<= 0: behind it)."""
+    pc = transform_points(points_base, invert_pose(pose))
+    z = pc[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = camera.fx * pc[:, 0] / z + camera.cx
+        v = camera.fy * pc[:, 1] / z + camera.cy
+    return u, v, z
+
+
+def _pixel_index(u: np.ndarray, v: np.ndarray, z: np.ndarray, camera: PinholeCamera,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Flat pixel index of each projected point and which points land in the image."""
+    with np.errstate(invalid="ignore"):
+        ui = np.floor(u + 0.5)
+        vi = np.floor(v + 0.5)
+        ok = (np.isfinite(ui) & np.isfinite(vi) & (z > 0) & (ui >= 0) & (vi >= 0)
+              & (ui < camera.width) & (vi < camera.height))
+    idx = np.zeros(len(u), dtype=np.int64)
+    idx[ok] = vi[ok].astype(np.int64) * camera.width + ui[ok].astype(np.int64)
+    return idx, ok
+
+
+def zbuffer(points_base: np.ndarray, camera: PinholeCamera, pose: np.ndarray,
+            radius_px: int = 0) -> np.ndarray:
+    """``(H, W)`` float32 depth of the nearest point per pixel of the camera (inf: none);
+    each point covers the ``(2 radius + 1)^2`` pixels around its projection."""
+    u, v, z = project(points_base, camera, pose)
+    buf = np.full(camera.width * camera.height, np.inf, dtype=np.float32)
+    for dv in range(-radius_px, radius_px + 1):
+        for du in range(-radius_px, radius_px + 1):
+            idx, ok = _pixel_index(u + du, v + dv, z, camera)
+            np.minimum.at(buf, idx[ok], z[ok].astype(np.float32))
+    return buf.reshape(camera.shape)
+
+
+def register_image(points_base: np.ndarray, image: np.ndarray, camera: PinholeCamera,
+                   pose: np.ndarray, *, tolerance_m: float = 0.02,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The colour of ``image`` (from a camera at ``pose``) at each of ``points_base``
+    (N, 3; NaN rows allowed): ``(colours (N, 3) uint8, seen (N,) bool)``. A point is seen
+    when it projects into the image and is no farther than ``tolerance_m`` behind the
+    nearest point on its pixel (the z-buffer of all the points, so a point hidden behind
+    a nearer one takes no colour)."""
+    pts = np.asarray(points_base, dtype=np.float32).reshape(-1, 3)
+    finite = np.all(np.isfinite(pts), axis=1)
+    u, v, z = project(np.where(finite[:, None], pts, 0), camera, pose)
+    idx, ok = _pixel_index(u, v, z, camera)
+    ok &= finite
+    buf = np.full(camera.width * camera.height, np.inf, dtype=np.float32)
+    np.minimum.at(buf, idx[ok], z[ok].astype(np.float32))
+    # a point near the z-buffer of its pixel or of a neighbour is seen (sampling gaps of
+    # the lower-resolution cloud leave holes in the buffer)
+    near = _min3(buf.reshape(camera.shape)).reshape(-1)
+    seen = ok & (z <= near[idx] + tolerance_m)
+    colours = np.zeros((len(pts), 3), dtype=np.uint8)
+    flat = np.asarray(image).reshape(-1, 3)
+    colours[seen] = flat[idx[seen]]
+    return colours, seen
+
+
+def _min3(a: np.ndarray) -> np.ndarray:
+    """3x3 minimum filter (erosion) of a float image, inf-padded."""
+    return cv2.erode(a.astype(np.float32), np.ones((3, 3), np.uint8),
+                     borderType=cv2.BORDER_CONSTANT, borderValue=np.inf)
+
+
+def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamera,
+               pose: np.ndarray, *, radius_px: int = 1, values: np.ndarray | None = None,
+               ) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(labels (H, W) uint16, values (H, W) float32 or None)`` in a camera: each point
+    (N, 3) paints its label (N,; 0 = an occluder only) and value on the
+    ``(2 radius + 1)^2`` pixels around its projection, the nearest point winning (a
+    z-buffer); unpainted pixels get label 0 and value NaN."""
+    pts = np.asarray(points_base, dtype=np.float32).reshape(-1, 3)
+    lab = np.asarray(labels).reshape(-1)
+    finite = np.all(np.isfinite(pts), axis=1)
+    pts, lab = pts[finite], lab[finite]
+    val = None if values is None else np.asarray(values, dtype=np.float32).reshape(-1)[finite]
+    u, v, z = project(pts, camera, pose)
+    n = camera.width * camera.height
+    best_z = np.full(n, np.inf, dtype=np.float32)
+    best_l = np.zeros(n, dtype=np.uint16)
+    best_v = None if val is None else np.full(n, np.nan, dtype=np.float32)
+    order = np.argsort(-z, kind="stable")  # far to near: nearer points overwrite
+    u, v, z, lab = u[order], v[order], z[order], lab[order]
+    if val is not None:
+        val = val[order]
+    for dv in range(-radius_px, radius_px + 1):
+        for du in range(-radius_px, radius_px + 1):
+            idx, ok = _pixel_index(u + du, v + dv, z, camera)
+            sel = np.flatnonzero(ok)
+            i = idx[sel]
+            closer = z[sel] < best_z[i]
+            sel, i = sel[closer], i[closer]
+            # with repeated indices the last write wins: the nearest point (sorted)
+            best_z[i] = z[sel]
+            best_l[i] = lab[sel]
+            if best_v is not None and val is not None:
+                best_v[i] = val[sel]
+    return (best_l.reshape(camera.shape),
+            None if best_v is None else best_v.reshape(camera.shape))

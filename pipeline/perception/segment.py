@@ -1,0 +1,130 @@
+"""Clustering the points above the table into object candidates.
+
+- :func:`connected_components`: labels of an undirected graph given as edge arrays,
+  vectorised (hooking on the smaller label and pointer jumping; a few rounds of numpy);
+- :func:`euclidean_clusters`: Euclidean clustering on a voxel grid: points are binned into
+  cubes of ``voxel_m``; two occupied voxels whose centres are at most
+  ``cluster_distance_m`` apart are connected (the offsets are enumerated once, the
+  neighbours found by binary search of the sorted voxel codes); a cluster is a connected
+  component. It is PCL's ``EuclideanClusterExtraction`` up to the voxel quantisation;
+- :func:`depth_edge_parts`: in an organised cloud, the parts of a cluster that are
+  connected in the image without crossing a depth discontinuity (neighbouring pixels
+  farther apart along the ray than ``depth_jump_m`` plus 2 % of the depth).
+
+Each returns labels; the caller (:mod:`pipeline.perception.perceiver`) decides what a
+cluster becomes and records what it drops and why.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["connected_components", "depth_edge_parts", "euclidean_clusters", "relabel"]
+
+
+def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Component label (the smallest node index of its component) of each of ``n`` nodes,
+    for the undirected edges ``(u[k], v[k])``."""
+    labels = np.arange(n, dtype=np.int64)
+    u = np.asarray(u, dtype=np.int64)
+    v = np.asarray(v, dtype=np.int64)
+    while len(u):
+        lu, lv = labels[u], labels[v]
+        diff = lu != lv
+        if not diff.any():
+            break
+        u, v, lu, lv = u[diff], v[diff], lu[diff], lv[diff]
+        lo = np.minimum(lu, lv)
+        hi = np.maximum(lu, lv)
+        np.minimum.at(labels, hi, lo)  # hook the larger root under the smaller label
+        while True:  # pointer jumping to the roots
+            nxt = labels[labels]
+            if np.array_equal(nxt, labels):
+                break
+            labels = nxt
+    return labels
+
+
+def relabel(labels: np.ndarray, valid: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """Consecutive labels ``0..k-1`` in order of first appearance (``-1`` where not
+    ``valid``) and ``k``."""
+    lab = np.asarray(labels)
+    out = np.full(lab.shape, -1, dtype=np.int64)
+    sel = np.ones(lab.shape, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
+    if not sel.any():
+        return out, 0
+    uniq, first, inv = np.unique(lab[sel], return_index=True, return_inverse=True)
+    rank = np.empty(len(uniq), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(uniq))
+    out[sel] = rank[inv]
+    return out, len(uniq)
+
+
+def _offsets(voxel_m: float, distance_m: float) -> np.ndarray:
+    r = int(np.ceil(distance_m / voxel_m))
+    rng = np.arange(-r, r + 1)
+    g = np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), axis=-1).reshape(-1, 3)
+    near = np.linalg.norm(g, axis=1) * voxel_m <= distance_m + 1e-9
+    g = g[near]
+    # half of the neighbourhood (lexicographically positive): each edge once
+    pos = (g[:, 0] > 0) | ((g[:, 0] == 0) & (g[:, 1] > 0)) | (
+        (g[:, 0] == 0) & (g[:, 1] == 0) & (g[:, 2] > 0))
+    return g[pos]
+
+
+def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
+                       ) -> tuple[np.ndarray, int]:
+    """``(labels, k)``: cluster ``0..k-1`` of each point (N, 3), by the voxel-grid
+    Euclidean clustering of the module docstring; clusters are numbered in order of
+    their first point."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(pts) == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    ijk = np.floor(pts / voxel_m).astype(np.int64)
+    ijk -= ijk.min(axis=0)
+    r = int(np.ceil(distance_m / voxel_m))
+    dims = ijk.max(axis=0) + 2 * r + 1
+    ijk += r
+    codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    vox, inv = np.unique(codes, return_inverse=True)
+    us, vs = [], []
+    for off in _offsets(voxel_m, distance_m):
+        oc = (off[0] * dims[1] + off[1]) * dims[2] + off[2]
+        target = vox + oc
+        pos = np.searchsorted(vox, target)
+        pos = np.minimum(pos, len(vox) - 1)
+        hit = vox[pos] == target
+        us.append(np.flatnonzero(hit))
+        vs.append(pos[hit])
+    u = np.concatenate(us) if us else np.zeros(0, dtype=np.int64)
+    v = np.concatenate(vs) if vs else np.zeros(0, dtype=np.int64)
+    vlab = connected_components(len(vox), u, v)
+    return relabel(vlab[inv])
+
+
+def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,
+                     ) -> tuple[np.ndarray, int]:
+    """``(labels, k)``: the parts of a set of pixels (flat indices into ``depth_m``, an
+    ``(H, W)`` depth image) connected through 4-neighbours whose depths differ by at most
+    ``jump_m + 0.02 * depth``."""
+    pix = np.asarray(pixels, dtype=np.int64)
+    h, w = depth_m.shape
+    if len(pix) == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    order = np.argsort(pix, kind="stable")
+    spix = pix[order]
+    z = np.asarray(depth_m, dtype=np.float32).reshape(-1)
+    us, vs = [], []
+    for step, ok in ((1, (spix % w) < w - 1), (w, spix < (h - 1) * w)):
+        target = spix + step
+        pos = np.minimum(np.searchsorted(spix, target), len(spix) - 1)
+        hit = ok & (spix[pos] == target)
+        a, b = np.flatnonzero(hit), pos[hit]
+        za, zb = z[spix[a]], z[spix[b]]
+        close = np.abs(za - zb) <= jump_m + 0.02 * np.minimum(za, zb)
+        us.append(a[close])
+        vs.append(b[close])
+    lab_sorted = connected_components(len(spix), np.concatenate(us), np.concatenate(vs))
+    lab = np.empty(len(pix), dtype=np.int64)
+    lab[order] = lab_sorted
+    return relabel(lab)

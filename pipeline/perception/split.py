@@ -1,0 +1,152 @@
+"""Splitting clusters that hold several objects: stacks and objects that touch.
+
+Distance alone merges objects that touch (the sample's ice tea stands on the porridge;
+boxes stand side by side on real tables). Two kinds of cue split them:
+
+- geometric, from the cluster's points (:func:`layer_heights`): the cluster's *height
+  profile*, its footprint (the extent of its points in x and y) per horizontal slice of
+  ``layer_bin_m``. Going down, a stack's footprint grows abruptly where the upper object
+  ends (by at least ``layer_min_step_m`` and ``layer_min_shrink`` of its width within two
+  slices), while one object's outline changes gradually (a bottle's shoulder) or not at
+  all. Both parts must be at least ``min_part_height_m`` tall, so a mug's handle or a
+  bottle's cap does not split an object. Depth discontinuities in the organised image
+  are the second geometric cue (:func:`pipeline.perception.segment.depth_edge_parts`);
+- recognition (:func:`recognition_split`): a cluster that is taller than any library
+  object it looks like is tried at the heights where a library object would end (its
+  bottom plus a library height, its top minus one, and the geometric candidates); a
+  split is kept when the part above and the part below are recognised as two different
+  library objects whose heights agree with the parts' (the size filter).
+
+The functions return split heights (metres, in the frame's z); the caller cuts the
+cluster there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.perception.frame import PerceptionConfig
+
+__all__ = ["PartGuess", "layer_heights", "recognition_split", "size_consistent"]
+
+
+def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
+                  min_part_height_m: float) -> list[float]:
+    """Heights where the cluster's footprint grows abruptly going down (candidate stack
+    boundaries), most pronounced first. ``floor_z`` is the height the cluster stands on
+    (the table)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(pts) < 2 * config.min_part_points:
+        return []
+    z = pts[:, 2]
+    top = float(np.percentile(z, 99.5))
+    bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
+    if len(bins) < 4:
+        return []
+    which = np.clip(np.digitize(z, bins) - 1, 0, len(bins) - 2)
+    nb = len(bins) - 1
+    count = np.bincount(which, minlength=nb)
+    min_bin_points = 8
+    width = np.maximum(_grouped_range(which, pts[:, 0], count),
+                       _grouped_range(which, pts[:, 1], count))
+    width[count < min_bin_points] = np.nan
+    out: list[tuple[float, float]] = []
+    for b in range(2, nb - 2):
+        below = width[b - 2:b]  # two slices below the boundary
+        above = width[b:b + 2]  # two slices above it
+        if np.isnan(below).any() or np.isnan(above).any():
+            continue
+        w_lo, w_hi = float(np.min(below)), float(np.max(above))
+        step = w_lo - w_hi
+        h = float(bins[b])
+        if (step >= config.layer_min_step_m and step >= config.layer_min_shrink * w_lo
+                and h - floor_z >= min_part_height_m and top - h >= min_part_height_m):
+            out.append((step, h))
+    out.sort(key=lambda s: -s[0])
+    chosen: list[float] = []
+    for _, h in out:
+        if all(abs(h - c) > 2 * config.layer_bin_m for c in chosen):
+            chosen.append(h)
+    return chosen
+
+
+def _grouped_range(group: np.ndarray, values: np.ndarray, count: np.ndarray,
+                   q: float = 0.03) -> np.ndarray:
+    """Per group, the spread between the ``q`` and ``1 - q`` quantiles of ``values``
+    (nearest rank; vectorised by one sort of (group, value))."""
+    order = np.lexsort((values, group))
+    sv = values[order]
+    starts = np.concatenate([[0], np.cumsum(count)[:-1]])
+    last = np.maximum(count - 1, 0)
+    lo = sv[np.minimum(starts + np.floor(q * last).astype(np.int64), len(sv) - 1)]
+    hi = sv[np.minimum(starts + np.ceil((1 - q) * last).astype(np.int64), len(sv) - 1)]
+    return np.where(count > 0, hi - lo, np.nan)
+
+
+def size_consistent(measured: Sequence[float], library_size: Sequence[float],
+                    tolerance: float) -> bool:
+    """The paper's false-positive filter on one object: its measured height is within
+    ``tolerance`` (a fraction) of the library's, and its horizontal extent is not larger
+    than the library's largest horizontal diagonal by more than ``tolerance`` (a partial
+    view may show less of an object, never more)."""
+    mx, my, mz = (float(v) for v in measured)
+    lx, ly, lz = (float(v) for v in library_size)
+    if lz <= 0 or abs(mz - lz) > tolerance * lz:
+        return False
+    diag = float(np.hypot(lx, ly))
+    return max(mx, my) <= diag * (1 + tolerance)
+
+
+@dataclass(frozen=True, slots=True)
+class PartGuess:
+    """A recognised part: its name, score and library height (metres)."""
+
+    name: str
+    score: float
+    height_m: float
+
+
+def recognition_split(bottom: float, top: float, library_heights: Sequence[float],
+                      geometric: Sequence[float], guess: Callable[[float, bool],
+                                                                  PartGuess | None],
+                      *, min_part_height_m: float, tolerance: float,
+                      max_candidates: int = 12) -> tuple[float, PartGuess, PartGuess] | None:
+    """The best height at which to cut a cluster spanning ``[bottom, top]`` into two
+    recognised objects, or ``None``.
+
+    ``guess(z, upper)`` recognises the part above (``upper``) or below the cut at ``z``.
+    Candidates are the geometric cues first, then ``top - h`` and ``bottom + h`` for the
+    library heights ``h`` in the given order (the likeliest objects first), the first
+    ``max_candidates`` distinct ones (1 cm apart) are tried; a cut is accepted when both
+    parts are recognised as different objects whose library heights agree with the
+    parts' heights within ``tolerance``.
+    Among accepted cuts the one with the largest summed score wins.
+    """
+    span = top - bottom
+    cands: list[float] = list(geometric)
+    for h in library_heights:  # in the caller's order of likelihood
+        cands.extend((top - float(h), bottom + float(h)))
+    seen: list[float] = []
+    for z in cands:
+        if (z - bottom >= min_part_height_m and top - z >= min_part_height_m
+                and all(abs(z - s) > 0.01 for s in seen)):
+            seen.append(z)
+    best: tuple[float, PartGuess, PartGuess] | None = None
+    best_score = -np.inf
+    for z in seen[:max_candidates]:
+        up = guess(z, True)
+        if up is None or abs((top - z) - up.height_m) > tolerance * up.height_m:
+            continue
+        low = guess(z, False)
+        if low is None or low.name == up.name or abs(
+                (z - bottom) - low.height_m) > tolerance * low.height_m:
+            continue
+        score = up.score + low.score
+        if score > best_score:
+            best, best_score = (z, up, low), score
+    if best is None or span <= 0:
+        return None
+    return best

@@ -1,0 +1,291 @@
+"""The table: the largest horizontal plane of the cloud, its extent and the points above it.
+
+:func:`find_table` runs a seeded RANSAC plane segmentation (``PerceptionConfig.ransac``:
+numpy, or open3d's ``segment_plane`` seeded with ``o3d.utility.random.seed``; both
+deterministic) on a regular subsample of the valid points, takes the
+planes largest first and keeps the first one that is horizontal: its normal within
+``PerceptionConfig.plane_max_tilt_deg`` of the up direction (``base_link`` z when the
+camera pose is known; the camera's up, optical -y, within ``unposed_tilt_deg`` when it is
+not) and, with a pose, at a table's height above the floor (``table_height_range_m``).
+The plane is refined by a least-squares fit of all its inliers; its extent is the convex
+hull of the inliers in the main connected regions of the image (so that a coplanar
+surface far away does not widen the table).
+
+:func:`table_frame` gives the frame perception uses when no camera pose is known: z up
+along the table normal, x away from the sensor (the optical axis projected on the
+table), origin below the camera on the table plane.
+
+:func:`above_table` selects the points above the table, inside its extent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejection, TablePlane
+
+__all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "plane_heights",
+           "table_frame"]
+
+_RANSAC_SAMPLE = 5000
+"""At most this many points (a regular subsample) go into RANSAC."""
+_REFINE_SAMPLE = 80000
+"""At most this many points of an unorganised cloud go into the plane's refinement."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TableResult:
+    """The table found (or ``None``), its inlier mask over the input points, and the
+    planes rejected on the way with their reasons."""
+
+    plane: TablePlane | None
+    inliers: np.ndarray
+    rejections: tuple[Rejection, ...]
+    reason: str = ""
+
+
+def plane_heights(points: np.ndarray, plane: TablePlane) -> np.ndarray:
+    """Signed height of each point (N, 3) above the plane (metres, NaN stays NaN)."""
+    n = np.asarray(plane.normal, dtype=np.float32)
+    return np.asarray(points, dtype=np.float32) @ n + np.float32(plane.offset)
+
+
+def _fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares plane: the normal is the covariance's least eigenvector."""
+    p = points.astype(np.float64)
+    c = p.mean(axis=0)
+    q = p - c
+    _, vecs = np.linalg.eigh(q.T @ q)
+    n = vecs[:, 0]
+    return n, float(-n @ c)
+
+
+def _ransac_open3d(points: np.ndarray, distance: float, iterations: int, seed: int,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """open3d's ``segment_plane`` seeded with ``o3d.utility.random.seed``."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    o3d.utility.random.seed(seed)
+    model, inl = pcd.segment_plane(distance, 3, iterations)
+    return np.asarray(model, dtype=np.float64), np.asarray(inl, dtype=np.int64)
+
+
+def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: int,
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The same RANSAC in numpy, single-threaded: ``iterations`` planes through three
+    random points (``numpy.random.default_rng(seed)``), scored by inlier count in blocks of
+    hypotheses; the first best wins."""
+    rng = np.random.default_rng(seed)
+    n_pts = len(points)
+    tri = rng.integers(0, n_pts, size=(iterations, 3))
+    a, b, c = points[tri[:, 0]], points[tri[:, 1]], points[tri[:, 2]]
+    normal = np.cross(b - a, c - a)
+    norm = np.linalg.norm(normal, axis=1)
+    ok = norm > 1e-12
+    normal = normal[ok] / norm[ok, None]
+    offset = -np.sum(normal * a[ok], axis=1)
+    if len(normal) == 0:
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
+    p32 = points.astype(np.float32)
+    best, best_count = 0, -1
+    for start in range(0, len(normal), 64):
+        nb = normal[start:start + 64].astype(np.float32)
+        ob = offset[start:start + 64].astype(np.float32)
+        counts = (np.abs(p32 @ nb.T + ob) <= distance).sum(axis=0)
+        k = int(np.argmax(counts))
+        if counts[k] > best_count:
+            best, best_count = start + k, int(counts[k])
+    inl = np.flatnonzero(np.abs(points @ normal[best] + offset[best]) <= distance)
+    return np.array([*normal[best], offset[best]]), inl
+
+
+PLANE_FITTERS: dict[str, Callable[[np.ndarray, float, int, int],
+                                  tuple[np.ndarray, np.ndarray]]] = {
+    "numpy": _ransac_numpy,
+    "open3d": _ransac_open3d,
+}
+"""RANSAC plane fitters by name (``PerceptionConfig.ransac``): ``(points (M, 3), inlier
+distance, iterations, seed) -> (plane (a, b, c, d), inlier indices)``."""
+
+
+def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float, float, float],
+               max_tilt_deg: float, height_range: tuple[float, float] | None = None,
+               image_shape: tuple[int, int] | None = None) -> TableResult:
+    """The table in ``points`` (N, 3; NaN rows are missing readings).
+
+    ``up`` is the unit up direction of the points' frame; ``height_range`` (metres along
+    ``up``) bounds where a table can be; ``image_shape`` (H, W) tells that the points are
+    an organised cloud in row-major order (the extent then uses image connectivity).
+    """
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    finite = np.all(np.isfinite(pts), axis=1)
+    idx_all = np.flatnonzero(finite)
+    empty = np.zeros(len(pts), dtype=bool)
+    if len(idx_all) < config.plane_min_points:
+        return TableResult(None, empty, (), f"only {len(idx_all)} valid points (a table needs "
+                           f"at least {config.plane_min_points})")
+    step = max(1, len(idx_all) // _RANSAC_SAMPLE)
+    sample = idx_all[::step]
+    upv = np.asarray(up, dtype=np.float64)
+    upv /= np.linalg.norm(upv)
+    cos_max = np.cos(np.radians(max_tilt_deg))
+    rejections: list[Rejection] = []
+    remaining = sample
+    for k in range(config.plane_max_candidates):
+        min_sample = max(3, config.plane_min_points // step)
+        if len(remaining) < min_sample:
+            break
+        try:
+            fit = PLANE_FITTERS[config.ransac]
+        except KeyError as err:
+            raise PerceptionError(f"unknown RANSAC implementation {config.ransac!r} (known: "
+                                  f"{', '.join(PLANE_FITTERS)})") from err
+        model, inl = fit(pts[remaining].astype(np.float64), config.plane_distance_m,
+                         config.plane_iterations, config.seed + k)
+        if len(inl) < min_sample:
+            rejections.append(Rejection("table", f"plane {k + 1}", f"{len(inl) * step} "
+                                        f"points, fewer than {config.plane_min_points}"))
+            break
+        n = np.asarray(model[:3], dtype=np.float64)
+        d = float(model[3])
+        norm = float(np.linalg.norm(n))
+        n, d = n / norm, d / norm
+        if n @ upv < 0:
+            n, d = -n, -d
+        tilt = float(np.degrees(np.arccos(np.clip(n @ upv, -1, 1))))
+        height = -d  # height of the plane along n at the frame's origin
+        if n @ upv < cos_max:
+            rejections.append(Rejection("table", f"plane {k + 1}",
+                                        f"tilted {tilt:.1f} deg from up (limit "
+                                        f"{max_tilt_deg:g} deg)"))
+        elif height_range is not None and not height_range[0] <= height <= height_range[1]:
+            rejections.append(Rejection("table", f"plane {k + 1}",
+                                        f"at height {height:.2f} m (a table is "
+                                        f"{height_range[0]:g}-{height_range[1]:g} m high)"))
+        else:
+            plane, mask = _refine(pts, finite, n, d, tilt, config, upv, image_shape)
+            if plane is not None:
+                return TableResult(plane, mask, tuple(rejections))
+            rejections.append(Rejection("table", f"plane {k + 1}", "too few inliers after "
+                                        "refinement"))
+        keep = np.ones(len(remaining), dtype=bool)
+        keep[inl] = False
+        remaining = remaining[keep]
+    reason = "no horizontal plane found"
+    if rejections:
+        reason += " (" + "; ".join(r.reason for r in rejections) + ")"
+    return TableResult(None, empty, tuple(rejections), reason)
+
+
+def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: float,
+            config: PerceptionConfig, upv: np.ndarray, image_shape: tuple[int, int] | None,
+            ) -> tuple[TablePlane | None, np.ndarray]:
+    # the fit and the extent use every second row and column (an organised cloud) or at
+    # most _REFINE_SAMPLE points: plenty for a plane, four times cheaper
+    if image_shape is not None and len(pts) == image_shape[0] * image_shape[1]:
+        grid = np.arange(len(pts)).reshape(image_shape)[::2, ::2]
+        sub_shape: tuple[int, int] | None = (grid.shape[0], grid.shape[1])
+        sub = grid.reshape(-1)
+    else:
+        sub = np.arange(0, len(pts), max(1, len(pts) // _REFINE_SAMPLE))
+        sub_shape = None
+    sp = np.where(finite[sub, None], pts[sub], np.float32(np.nan))
+    mask = np.zeros(len(sub), dtype=bool)
+    for _ in range(2):  # least-squares refit on every inlier, then the final inliers
+        with np.errstate(invalid="ignore"):
+            mask = np.abs(sp @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
+        if mask.sum() * len(pts) / len(sub) < config.plane_min_points:
+            return None, np.zeros(len(pts), dtype=bool)
+        mask = _main_regions(mask, sub_shape)
+        n2, d2 = _fit_plane(sp[mask])
+        if n2 @ upv < 0:
+            n2, d2 = -n2, -d2
+        n, d = n2, d2
+    tilt = float(np.degrees(np.arccos(np.clip(n @ upv, -1, 1))))
+    inl = sp[mask]
+    lo, hi = inl.min(axis=0), inl.max(axis=0)
+    hull = _hull_xy(inl)
+    with np.errstate(invalid="ignore"):
+        full = np.abs(pts @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
+    full = _main_regions(full & finite, image_shape)
+    plane = TablePlane(normal=(float(n[0]), float(n[1]), float(n[2])), offset=float(d),
+                       extent_min=(float(lo[0]), float(lo[1]), float(lo[2])),
+                       extent_max=(float(hi[0]), float(hi[1]), float(hi[2])),
+                       inliers=int(full.sum()), tilt_deg=tilt, hull=hull)
+    return plane, full
+
+
+def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.ndarray:
+    """The inliers in the image regions at least a tenth the size of the largest one."""
+    if image_shape is None or mask.size != image_shape[0] * image_shape[1]:
+        return mask
+    img = cv2.morphologyEx(mask.reshape(image_shape).astype(np.uint8), cv2.MORPH_CLOSE,
+                           np.ones((5, 5), np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(img, connectivity=8)
+    if n <= 1:
+        return mask
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    keep = np.zeros(n, dtype=bool)
+    keep[1:] = areas >= 0.1 * areas.max()
+    return mask & keep[lab.reshape(-1)]
+
+
+def _hull_xy(points: np.ndarray) -> np.ndarray:
+    xy = np.ascontiguousarray(points[:, :2], dtype=np.float32)
+    if len(xy) < 3:
+        return xy.astype(np.float64)
+    hull = cv2.convexHull(xy.reshape(-1, 1, 2)).reshape(-1, 2)
+    return hull.astype(np.float64)
+
+
+def above_table(points: np.ndarray, plane: TablePlane, config: PerceptionConfig,
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """``(mask, heights)``: which points (N, 3) are object candidates (between
+    ``min_height_m`` and ``max_height_m`` above the plane and, seen from above, inside the
+    table's hull grown by ``table_margin_m``), and every point's height above the plane."""
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    h = plane_heights(pts, plane)
+    with np.errstate(invalid="ignore"):
+        mask = (h >= config.min_height_m) & (h <= config.max_height_m)
+    hull = plane.hull
+    if len(hull) >= 3 and mask.any():
+        idx = np.flatnonzero(mask)
+        xy = pts[idx, :2].astype(np.float64)
+        inside = np.ones(len(idx), dtype=bool)
+        # convex hull, counter-clockwise or clockwise: same side of every edge
+        a = hull
+        b = np.roll(hull, -1, axis=0)
+        edge = b - a
+        length = np.maximum(np.linalg.norm(edge, axis=1), 1e-12)
+        area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
+        sign = 1.0 if area2 >= 0 else -1.0
+        for k in range(len(a)):
+            cross = (edge[k, 0] * (xy[:, 1] - a[k, 1]) - edge[k, 1] * (xy[:, 0] - a[k, 0]))
+            inside &= sign * cross / length[k] >= -config.table_margin_m
+        mask[idx[~inside]] = False
+    return mask, h
+
+
+def table_frame(plane: TablePlane) -> np.ndarray:
+    """The pose (4x4, camera -> table frame) of the frame derived from the table plane
+    found in camera coordinates: z along the plane normal (up), x the optical axis
+    projected on the plane (away from the sensor), y = z x x, origin the camera's foot on
+    the plane. The table is then at height 0 and REP 103 conventions hold."""
+    z = np.asarray(plane.normal, dtype=np.float64)
+    optical = np.array([0.0, 0.0, 1.0])
+    x = optical - (optical @ z) * z
+    if np.linalg.norm(x) < 1e-6:  # looking straight down: image up is forward
+        x = np.array([0.0, -1.0, 0.0]) - z[1] * z
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    rot = np.stack([x, y, z])  # rows: the new axes in camera coordinates
+    origin = -plane.offset * z  # the camera's foot on the plane (camera at 0)
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[:3, 3] = -rot @ origin
+    return pose
