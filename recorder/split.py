@@ -85,8 +85,8 @@ def resolve_inputs(inputs: Iterable[str | os.PathLike[str]]) -> RecordingInputs:
 
     A part is missing when its number lies below the highest number seen (among the
     inputs and their siblings on disk) and no such file exists, or when it was named
-    but does not exist. Files that do not exist are kept in ``files`` (the reader
-    names them in its error) unless they are parts of a group.
+    but does not exist. Named files are kept in ``files`` even when they do not exist
+    (the reader names them in its error).
     """
     files: list[Path] = []
     for item in map(Path, inputs):
@@ -109,9 +109,7 @@ def resolve_inputs(inputs: Iterable[str | os.PathLike[str]]) -> RecordingInputs:
                    if i not in on_disk]
         present = tuple(p for i, p in sorted(named.items()) if i in on_disk)
         groups.append(SplitGroup(base, present, tuple(missing)))
-    missing_set = {p for g in groups for p in g.missing}
-    kept = tuple(f for f in files if f not in missing_set)
-    return RecordingInputs(kept, tuple(groups))
+    return RecordingInputs(tuple(files), tuple(groups))
 
 
 def _glob_escape(text: str) -> str:

@@ -7,6 +7,11 @@ order: by ``log_time``, ties broken by the stable key (topic, sequence), files m
 samples of :mod:`recorder.samples`; mirror topics (``/dialogue/log``) and messages of other
 schemas are passed over (and counted in :attr:`Recording.skipped`), so recordings written
 by other tools replay as far as they can.
+
+Every chunk's CRC is checked (:mod:`recorder.reading`): a damaged recording is an error
+naming the file and the byte offset, unless ``skip_damaged=True``; then the damage is
+skipped and listed in :attr:`Recording.report` (``report.lines()``). Missing parts of a
+split recording are listed in :attr:`Recording.warnings`.
 """
 
 from __future__ import annotations
@@ -18,12 +23,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-
 from recorder.errors import RecorderError
 from recorder.logformat import DECODERS, decode, parse_message
+from recorder.reading import ReadReport, read_file_metadata, read_messages
 from recorder.samples import Sample
+from recorder.scan import file_buffer
+from recorder.split import resolve_inputs
 from replay.errors import ReplayError
 
 __all__ = ["LogMessage", "Recording", "RecordingReadError", "open_recording"]
@@ -57,6 +62,9 @@ class Recording:
     metadata: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     skipped: dict[str, int] = field(default_factory=dict)
     _streams: tuple[IO[bytes], ...] = ()
+    skip_damaged: bool = False
+    report: ReadReport = field(default_factory=ReadReport)
+    warnings: tuple[str, ...] = ()
 
     def messages(self, topics: Collection[str] | None = None, *, start_ns: int | None = None,
                  end_ns: int | None = None) -> Iterator[LogMessage]:
@@ -69,13 +77,11 @@ class Recording:
     def _file_messages(self, path: Path, stream: IO[bytes], topics: Collection[str] | None,
                        start_ns: int | None = None, end_ns: int | None = None
                        ) -> Iterator[LogMessage]:
-        stream.seek(0)
-        reader = make_reader(stream)
         batch: list[LogMessage] = []
         try:
-            for schema, channel, message in reader.iter_messages(
-                    topics=list(topics) if topics is not None else None, log_time_order=True,
-                    start_time=start_ns, end_time=end_ns):
+            for schema, channel, message in read_messages(
+                    file_buffer(stream), path, topics=topics, skip_damaged=self.skip_damaged,
+                    report=self.report):
                 name = schema.name if schema is not None else ""
                 if name not in DECODERS:  # mirrors (e.g. foxglove.Log) and foreign schemas
                     self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
@@ -93,33 +99,44 @@ class Recording:
                     yield from batch
                     batch.clear()
                 batch.append(item)
-        except McapError as err:
-            raise RecordingReadError(
-                f"{path} is not a readable MCAP file ({err}); if the recording was "
-                f"interrupted, run `kejia recover {path}` first") from err
+        except RecordingReadError:
+            raise
+        except RecorderError as err:  # damage (names the file and the offset)
+            raise RecordingReadError(str(err)) from err
         batch.sort(key=lambda m: m.sort_key)
         yield from batch
 
 
 @contextmanager
-def open_recording(*paths: str | Path) -> Iterator[Recording]:
-    """Open one recording (several files are merged in replay order)."""
+def open_recording(*paths: str | Path, skip_damaged: bool = False) -> Iterator[Recording]:
+    """Open one recording (several files, or a folder of them, are merged in replay order).
+
+    ``skip_damaged`` reads around damaged chunks and records instead of failing; what
+    was skipped is in :attr:`Recording.report`.
+    """
     if not paths:
         raise RecordingReadError("open_recording needs at least one file")
+    try:
+        inputs = resolve_inputs(paths)
+    except RecorderError as err:
+        raise RecordingReadError(str(err)) from err
+    report = ReadReport()
     with ExitStack() as stack:
         streams = []
         metadata: dict[str, Mapping[str, str]] = {}
-        for p in map(Path, paths):
+        for p in inputs.files:
             try:
                 stream = stack.enter_context(p.open("rb"))
             except OSError as err:
                 raise RecordingReadError(f"cannot open recording {p}: {err.strerror}") from err
             try:
-                for record in make_reader(stream).iter_metadata():
+                for record in read_file_metadata(file_buffer(stream), p,
+                                                 skip_damaged=skip_damaged, report=report):
                     metadata.setdefault(record.name, dict(record.metadata))
-            except McapError as err:
+            except RecorderError as err:
                 raise RecordingReadError(
                     f"{p} is not a readable MCAP file ({err}); if the recording was "
                     f"interrupted, run `kejia recover {p}` first") from err
             streams.append(stream)
-        yield Recording(tuple(Path(p) for p in paths), metadata, {}, tuple(streams))
+        yield Recording(inputs.files, metadata, {}, tuple(streams), skip_damaged, report,
+                        inputs.warnings)
