@@ -343,7 +343,7 @@ class _Scanner:
                 yield record
 
 
-_NAMES = {Opcode.CHUNK: "chunk", Opcode.SCHEMA: "schema record",
+_NAMES: dict[int, str] = {Opcode.CHUNK: "chunk", Opcode.SCHEMA: "schema record",
           Opcode.CHANNEL: "channel record", Opcode.METADATA: "metadata record",
           Opcode.MESSAGE_INDEX: "message index", Opcode.HEADER: "header",
           Opcode.FOOTER: "footer", Opcode.MESSAGE: "message", Opcode.ATTACHMENT: "attachment",
@@ -351,7 +351,7 @@ _NAMES = {Opcode.CHUNK: "chunk", Opcode.SCHEMA: "schema record",
           Opcode.METADATA_INDEX: "metadata index", Opcode.SUMMARY_OFFSET: "summary offset",
           Opcode.DATA_END: "data end", Opcode.ATTACHMENT_INDEX: "attachment index"}
 # damage to these loses data; the others are indexes or copies the reader can do without
-_FATAL = {Opcode.CHUNK, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.MESSAGE,
+_FATAL: set[int] = {Opcode.CHUNK, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.MESSAGE,
           Opcode.ATTACHMENT}
 
 
