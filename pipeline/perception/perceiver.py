@@ -53,10 +53,10 @@ from pipeline.perception.split import (
     recognition_split,
     size_consistent,
 )
-from pipeline.perception.table import above_table, find_table, table_frame
+from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
 from pipeline.perception.tracking import Track, Tracker, paper_order
 
-__all__ = ["UNKNOWN", "Perceiver", "perceive"]
+__all__ = ["UNKNOWN", "Perceiver", "perceive", "perceive_points"]
 
 UNKNOWN = "unknown"
 """The name of an object recognition could not name (it keeps its geometry)."""
@@ -64,6 +64,9 @@ UNKNOWN = "unknown"
 _MIN_PART_HEIGHT_M = 0.03
 """A part of a split stack is at least this tall (no object of a table top is flatter)."""
 
+
+_MAX_SPLIT_CANDIDATES = 6
+"""Cut heights a recognition split tries at most (the likeliest first)."""
 
 _DEPTH_PART_FRACTION = 0.15
 """A part separated by depth discontinuities holds at least this fraction of its
@@ -91,6 +94,7 @@ class _Context:
     plane: TablePlane
     rejections: list[Rejection] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
+    organised: bool = True
     _hires: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
 
     def tick(self, stage: str, t0: float) -> float:
@@ -136,30 +140,46 @@ def _check(bundle: SensorBundle) -> None:
 
 
 def _prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Rejection],
-             timings: dict[str, float]) -> _Context | str:
+             timings: dict[str, float], points: np.ndarray | None = None) -> _Context | str:
     t0 = time.perf_counter()
-    _check(bundle)
-    depth = np.asarray(bundle.depth_m, dtype=np.float32)
-    valid = valid_depth(depth, config.min_depth_m, config.max_depth_m)
-    finite = np.isfinite(depth) & (depth > 0)
+    organised = points is None
+    if organised:
+        _check(bundle)
+        depth = np.asarray(bundle.depth_m, dtype=np.float32)
+        valid = valid_depth(depth, config.min_depth_m, config.max_depth_m)
+        finite = np.isfinite(depth) & (depth > 0)
+        what = "the depth image has no valid reading (all 0 or NaN)"
+    else:
+        pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+        finite = np.all(np.isfinite(pts), axis=1) & np.any(pts != 0, axis=1)
+        depth = np.linalg.norm(np.where(finite[:, None], pts, 0), axis=1)[None, :]
+        finite = finite[None, :]
+        valid = finite & (depth >= config.min_depth_m) & (depth <= config.max_depth_m)
+        what = "the point cloud has no valid point (all NaN or zero)"
     if not finite.any():
-        return "the depth image has no valid reading (all 0 or NaN)"
+        return what
     if not valid.any():
         med = float(np.median(depth[finite]))
-        return (f"no depth reading within {config.min_depth_m:g}-{config.max_depth_m:g} m "
-                f"(median reading {med:.4g} m: is the depth scale right?)")
+        return (f"no reading within {config.min_depth_m:g}-{config.max_depth_m:g} m of the "
+                f"sensor (median {med:.4g}: are the units or the depth scale right?)")
     depth = np.where(valid, depth, np.float32(np.nan))
     pose = bundle.camera_to_base
-    cloud = back_project(depth, bundle.camera, pose).reshape(-1, 3)
+    if organised:
+        cloud = back_project(depth, bundle.camera, pose).reshape(-1, 3)
+        shape: tuple[int, int] | None = bundle.camera.shape
+    else:
+        cloud = np.where(valid.reshape(-1, 1), pts, np.float32(np.nan))
+        if pose is not None:
+            cloud = transform_points(cloud, pose)
+        shape = None
     t0 = _tick(timings, "back_projection", t0)
     if pose is not None:
         res = find_table(cloud, config, up=(0.0, 0.0, 1.0),
                          max_tilt_deg=config.plane_max_tilt_deg,
-                         height_range=config.table_height_range_m,
-                         image_shape=bundle.camera.shape)
+                         height_range=config.table_height_range_m, image_shape=shape)
     else:
         res = find_table(cloud, config, up=(0.0, -1.0, 0.0),
-                         max_tilt_deg=config.unposed_tilt_deg, image_shape=bundle.camera.shape)
+                         max_tilt_deg=config.unposed_tilt_deg, image_shape=shape)
     rejections.extend(res.rejections)
     if res.plane is None:
         _tick(timings, "table", t0)
@@ -170,14 +190,11 @@ def _prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Re
         cloud = transform_points(cloud, pose)
         inl = cloud[res.inliers]
         lo, hi = inl.min(axis=0), inl.max(axis=0)
-        from pipeline.perception.table import _hull_xy  # one hull definition
-
-        plane = TablePlane((0.0, 0.0, 1.0), 0.0, tuple(map(float, lo)),  # type: ignore[arg-type]
-                           tuple(map(float, hi)), plane.inliers, 0.0,  # type: ignore[arg-type]
-                           _hull_xy(inl))
+        plane = TablePlane((0.0, 0.0, 1.0), 0.0, _vec(lo), _vec(hi), plane.inliers, 0.0,
+                           hull_xy(inl))
     _tick(timings, "table", t0)
     return _Context(bundle, config, None, cloud, depth, np.asarray(pose, dtype=np.float64),
-                    plane, rejections, timings)
+                    plane, rejections, timings, organised=organised)
 
 
 def _tick(timings: dict[str, float], stage: str, t0: float) -> float:
@@ -203,7 +220,8 @@ def _segments(ctx: _Context) -> list[_Segment]:
         if len(members) < cfg.min_cluster_points:
             small += 1
             continue
-        parts, np_ = depth_edge_parts(members, ctx.depth, cfg.depth_jump_m)
+        parts, np_ = (depth_edge_parts(members, ctx.depth, cfg.depth_jump_m)
+                      if ctx.organised else (members, 1))
         pieces = [members]
         if np_ > 1:
             sizes = np.bincount(parts)
@@ -356,13 +374,18 @@ def _name_segment(ctx: _Context, segs: list[_Segment], k: int,
             size, lib.entry(rec.name).size_m, tol):
         return [seg], [rec]
     top = float(np.percentile(ctx.points[seg.idx, 2], 99))
-    if top - seg.support_z >= 2 * _MIN_PART_HEIGHT_M and zimg is not None:
-        first = [n for n in (getattr(rec, "candidate", None), getattr(rec, "runner_up", None))
-                 if n]
+    geometric = layer_heights(ctx.points[seg.idx], ctx.config, seg.support_z,
+                              _MIN_PART_HEIGHT_M)
+    candidate = getattr(rec, "candidate", None)
+    # a stack is tried when the region looks like a library object of another height, or
+    # when its height profile shows layers (not for every unrecognised region: costly)
+    mismatch = candidate is not None and not size_consistent(
+        size, lib.entry(candidate).size_m, tol)
+    if (top - seg.support_z >= 2 * _MIN_PART_HEIGHT_M and zimg is not None
+            and (mismatch or geometric)):
+        first = [n for n in (candidate, getattr(rec, "runner_up", None)) if n]
         names = first + [n for n in lib.names if n not in first]
         heights = [lib.entry(n).size_m[2] for n in names]
-        geometric = layer_heights(ctx.points[seg.idx], ctx.config, seg.support_z,
-                                  _MIN_PART_HEIGHT_M)
 
         def guess(z: float, upper: bool) -> PartGuess | None:
             with np.errstate(invalid="ignore"):
@@ -373,7 +396,8 @@ def _name_segment(ctx: _Context, segs: list[_Segment], k: int,
             return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
 
         cut = recognition_split(seg.support_z, top, heights, geometric, guess,
-                                min_part_height_m=_MIN_PART_HEIGHT_M, tolerance=tol)
+                                min_part_height_m=_MIN_PART_HEIGHT_M, tolerance=tol,
+                                max_candidates=_MAX_SPLIT_CANDIDATES)
         if cut is not None:
             z, up, low = cut
             pz = ctx.points[seg.idx, 2]
@@ -400,11 +424,33 @@ def perceive(bundle: SensorBundle, config: PerceptionConfig | None = None,
     return _perceive(bundle, config or PerceptionConfig(), library, None)
 
 
+def perceive_points(points: np.ndarray, config: PerceptionConfig | None = None, *,
+                    colours: np.ndarray | None = None, pose: np.ndarray | None = None,
+                    stamp_ns: int = 0) -> PerceptionFrame:
+    """Perceive an unorganised point cloud (``(N, 3)`` metres, NaN or all-zero rows are
+    missing points; optical camera frame, or mapped to ``base_link`` by ``pose``).
+
+    Without image structure there are no depth-edge splits and no recognition (objects
+    are ``unknown``); ``labels`` and the objects' masks are ``(1, N)``, one per point.
+    """
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    n = len(pts)
+    if n == 0:
+        raise PerceptionError("the point cloud is empty")
+    rgb = (np.zeros((1, n, 3), np.uint8) if colours is None
+           else np.asarray(colours, dtype=np.uint8).reshape(1, n, 3))
+    from pipeline.perception.frame import PinholeCamera
+
+    dummy = PinholeCamera(1.0, 1.0, 0.0, 0.0, n, 1)
+    bundle = SensorBundle(stamp_ns, rgb, np.zeros((1, n), np.float32), dummy, pose)
+    return _perceive(bundle, config or PerceptionConfig(), None, None, pts)
+
+
 def _perceive(bundle: SensorBundle, config: PerceptionConfig, library: Any,
-              tracker: Tracker | None) -> PerceptionFrame:
+              tracker: Tracker | None, points: np.ndarray | None = None) -> PerceptionFrame:
     rejections: list[Rejection] = []
     timings: dict[str, float] = {}
-    prep = _prepare(bundle, config, rejections, timings)
+    prep = _prepare(bundle, config, rejections, timings, points)
     if isinstance(prep, str):
         return _empty(bundle, prep, rejections, timings=timings,
                       frame="base_link" if bundle.camera_to_base is not None else "table")
@@ -435,11 +481,16 @@ def _perceive(bundle: SensorBundle, config: PerceptionConfig, library: Any,
                             min_offset=config.min_offset_m)
     probs = relation_probabilities(rel_boxes, rel, temperature=config.relation_temperature_m,
                                    overlap_margin=config.overlap_margin_m)
-    kb = KnowledgeBase.create(kb_objects, rel)
+    # a pair and its inverse share one probability: give each pair once (a < b)
+    kb_probs: dict[Any, dict[tuple[int, int], float]] = {}
+    for (r, a, b), p in probs.items():
+        if a < b:
+            kb_probs.setdefault(r, {})[(a, b)] = round(p, 6)
+    kb = KnowledgeBase.create(kb_objects, rel, kb_probs)
     ctx.tick("relations", t0)
     return PerceptionFrame(
         bundle.stamp_ns, kb, ctx.plane, tuple(objects), tuple(ctx.rejections), labels,
-        MappingProxyType({(r.value, a, b): p for (r, a, b), p in sorted(probs.items())}),
+        MappingProxyType({(r.value, a, b): round(p, 6) for (r, a, b), p in sorted(probs.items())}),
         frame="base_link" if bundle.camera_to_base is not None else "table",
         reason="" if objects else "no object on the table",
         timings=MappingProxyType(dict(ctx.timings)))

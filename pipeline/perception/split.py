@@ -122,8 +122,7 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
     library heights ``h`` in the given order (the likeliest objects first), the first
     ``max_candidates`` distinct ones (1 cm apart) are tried; a cut is accepted when both
     parts are recognised as different objects whose library heights agree with the
-    parts' heights within ``tolerance``.
-    Among accepted cuts the one with the largest summed score wins.
+    parts' heights within ``tolerance``; the first accepted cut (the likeliest) wins.
     """
     span = top - bottom
     cands: list[float] = list(geometric)
@@ -134,8 +133,6 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
         if (z - bottom >= min_part_height_m and top - z >= min_part_height_m
                 and all(abs(z - s) > 0.01 for s in seen)):
             seen.append(z)
-    best: tuple[float, PartGuess, PartGuess] | None = None
-    best_score = -np.inf
     for z in seen[:max_candidates]:
         up = guess(z, True)
         if up is None or abs((top - z) - up.height_m) > tolerance * up.height_m:
@@ -144,9 +141,6 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
         if low is None or low.name == up.name or abs(
                 (z - bottom) - low.height_m) > tolerance * low.height_m:
             continue
-        score = up.score + low.score
-        if score > best_score:
-            best, best_score = (z, up, low), score
-    if best is None or span <= 0:
-        return None
-    return best
+        if span > 0:
+            return (z, up, low)
+    return None

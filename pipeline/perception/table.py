@@ -28,8 +28,8 @@ import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejection, TablePlane
 
-__all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "plane_heights",
-           "table_frame"]
+__all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy",
+           "plane_heights", "table_frame"]
 
 _RANSAC_SAMPLE = 5000
 """At most this many points (a regular subsample) go into RANSAC."""
@@ -209,7 +209,7 @@ def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: 
     tilt = float(np.degrees(np.arccos(np.clip(n @ upv, -1, 1))))
     inl = sp[mask]
     lo, hi = inl.min(axis=0), inl.max(axis=0)
-    hull = _hull_xy(inl)
+    hull = hull_xy(inl)
     with np.errstate(invalid="ignore"):
         full = np.abs(pts @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
     full = _main_regions(full & finite, image_shape)
@@ -235,7 +235,8 @@ def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.n
     return mask & keep[lab.reshape(-1)]
 
 
-def _hull_xy(points: np.ndarray) -> np.ndarray:
+def hull_xy(points: np.ndarray) -> np.ndarray:
+    """Convex hull (K, 2) of the points' x-y coordinates."""
     xy = np.ascontiguousarray(points[:, :2], dtype=np.float32)
     if len(xy) < 3:
         return xy.astype(np.float64)
