@@ -82,6 +82,9 @@ class Recording:
             for schema, channel, message in read_messages(
                     file_buffer(stream), path, topics=topics, skip_damaged=self.skip_damaged,
                     report=self.report):
+                if (start_ns is not None and message.log_time < start_ns) or (
+                        end_ns is not None and message.log_time >= end_ns):
+                    continue  # outside the time window: not decoded
                 name = schema.name if schema is not None else ""
                 if name not in DECODERS:  # mirrors (e.g. foxglove.Log) and foreign schemas
                     self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
