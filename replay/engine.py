@@ -91,6 +91,30 @@ class ReplayConfig:
     parser_name: str = "seed lexicon"
     kb_source_options: tuple[tuple[str, Any], ...] = ()
 
+    @classmethod
+    def from_json_dict(cls, data: Mapping[str, Any], parser: SemanticParser | None = None
+                       ) -> ReplayConfig:
+        """The configuration of :meth:`to_json_dict` (a golden file's ``config``); the parser
+        is ``parser`` (default: the seed lexicon), its digest is not checked here."""
+        try:
+            window = data.get("window") or {}
+            topics = data.get("topics")
+            return cls(
+                kb_source=str(data.get("kb_source", DEFAULT_KB_SOURCE)),
+                schedule=str(data.get("schedule", DEFAULT_SCHEDULE)),
+                every_n=int(data.get("every_n", 1)),
+                sync=SyncConfig(**dict(data.get("sync") or {})),
+                goal=Goal(data.get("goal", Goal.GIVE.value)),
+                planner=str(data.get("planner", "asp")),
+                planner_config=PlannerConfig(**dict(data.get("planner_config") or {})),
+                window=Window(window.get("from_s"), window.get("to_s")),
+                topics=None if topics is None else frozenset(topics),
+                min_confidence=float(data.get("min_confidence", 0.0)),
+                parser=parser,
+                parser_name=str((data.get("parser") or {}).get("name", "seed lexicon")))
+        except (TypeError, ValueError, PlanningError) as err:
+            raise ReplayError(f"not a replay configuration: {err}") from err
+
     def make_parser(self) -> SemanticParser:
         return self.parser if self.parser is not None else SemanticParser.default()
 
@@ -123,6 +147,7 @@ class ReplayResult:
     unused_topics: dict[str, int]
     unknown_topics: dict[str, str]
     metadata: Mapping[str, str]
+    start_ns: int | None = None
 
     def of(self, kind: type) -> list[Any]:
         return [o for o in self.outputs if isinstance(o, kind)]
@@ -305,7 +330,7 @@ class _Engine:
         unused, unknown = _other_topics(player, topics, self.recording.skipped)
         meta = self.recording.metadata.get("recording", {})
         return ReplayResult(self.outputs, self.sync.stats if self.sync else None, count,
-                            unused, unknown, dict(meta))
+                            unused, unknown, dict(meta), player.start_ns)
 
     def _push_frame(self, frame: SyncedFrame) -> None:
         self._push(frame.log_ns, _OBSERVATION, Observation(frame.log_ns, frame.stamp_ns, frame))

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from replay.errors import ReplayError
 
-__all__ = ["GoldenError", "compare_summaries", "flat_differences", "load_golden"]
+__all__ = ["GOLDEN_SUFFIX", "GoldenCase", "GoldenError", "check_golden", "compare_summaries",
+           "flat_differences", "golden_cases", "load_golden"]
 
 _MAX_LINES = 200
 
@@ -165,3 +167,43 @@ def compare_summaries(want: Mapping[str, Any], got: Mapping[str, Any]) -> list[s
     if len(lines) > _MAX_LINES:
         lines = [*lines[:_MAX_LINES], f"... and {len(lines) - _MAX_LINES} more differences"]
     return lines
+
+
+# ---------------------------------------------------------------------- golden cases
+@dataclass(frozen=True, slots=True)
+class GoldenCase:
+    """A golden file ``NAME.golden.json`` and the recording files it was made from."""
+
+    golden: Path
+    recordings: tuple[Path, ...]
+
+    @property
+    def name(self) -> str:
+        return self.golden.name.removesuffix(GOLDEN_SUFFIX)
+
+
+GOLDEN_SUFFIX = ".golden.json"
+
+
+def golden_cases(folder: str | Path) -> list[GoldenCase]:
+    """Every ``*.golden.json`` of ``folder`` with its recordings (named in the golden file,
+    looked up beside it), sorted by name."""
+    cases = []
+    for golden in sorted(Path(folder).glob(f"*{GOLDEN_SUFFIX}")):
+        data = load_golden(golden)
+        names = data.get("recordings") or [golden.name.removesuffix(GOLDEN_SUFFIX) + ".mcap"]
+        cases.append(GoldenCase(golden, tuple(golden.parent / str(n) for n in names)))
+    return cases
+
+
+def check_golden(case: GoldenCase) -> list[str]:
+    """Replay ``case`` with the configuration its golden file records; the differences."""
+    from replay.engine import ReplayConfig
+    from replay.run import replay_recording
+
+    want = load_golden(case.golden)
+    config = ReplayConfig.from_json_dict(want.get("config") or {})
+    missing = [p for p in case.recordings if not p.is_file()]
+    if missing:
+        raise GoldenError(f"{case.golden}: recording {missing[0]} not found")
+    return compare_summaries(want, replay_recording(case.recordings, config).summary)

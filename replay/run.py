@@ -8,9 +8,9 @@ outputs: ``sha256(sha256(derived MCAP) + sha256(summary))``, the same on every r
 at every rate and with any number of workers.
 
 Damaged input: a file that cannot be read raises :class:`RecordingDamagedError` naming
-the file and the byte offset where the intact part ends; with ``recover=True`` each
-damaged file is first restored (:func:`recorder.recover.recover`, into a temporary
-folder) and what was intact is replayed, the recovery reports in :attr:`ReplayRun.notes`.
+the file and the byte offset of the damage (:mod:`recorder.reading` checks every CRC);
+with ``recover=True`` the damaged parts are skipped, what is intact is replayed, and
+what was skipped is listed in :attr:`ReplayRun.notes`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from __future__ import annotations
 import hashlib
 import io
 import os
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -26,8 +25,6 @@ from pathlib import Path
 from typing import Any
 
 from recorder.atomic import atomic_output
-from recorder.errors import RecorderError
-from recorder.scan import ScanState, scan
 from replay.engine import ReplayConfig, ReplayResult, run_replay
 from replay.errors import ReplayError
 from replay.kbsource import KBSource
@@ -35,7 +32,7 @@ from replay.player import recording_summary
 from replay.reader import RecordingReadError, open_recording
 from replay.sinks import DerivedMcapSink, RowSink, SinkContext, SummarySink
 
-__all__ = ["RecordingDamagedError", "ReplayRun", "damage_report", "replay_recording"]
+__all__ = ["RecordingDamagedError", "ReplayRun", "replay_recording"]
 
 
 class RecordingDamagedError(RecordingReadError):
@@ -56,41 +53,28 @@ class ReplayRun:
     notes: tuple[str, ...] = ()
 
 
-def damage_report(path: Path) -> str | None:
-    """Where and why ``path`` is damaged, or ``None`` when every record is intact."""
-    state = ScanState()
-    try:
-        with open(path, "rb") as f:
-            for _ in scan(f, state, salvage=False):
-                pass
-    except RecorderError as err:
-        return f"{path}: {err}"
-    except OSError as err:
-        return f"cannot read {path}: {err.strerror}"
-    if state.truncated or state.bad_chunks:
-        where = (f"intact up to byte {state.complete_bytes} of {state.size}"
-                 + (f" ({state.reason})" if state.reason else ""))
-        bad = f"; {state.bad_chunks} corrupt chunk(s)" if state.bad_chunks else ""
-        return f"{path}: damaged, {where}{bad}"
-    return None
-
-
 def _digest(derived: bytes, summary: bytes) -> str:
     inner = hashlib.sha256(derived).digest() + hashlib.sha256(summary).digest()
     return "sha256:" + hashlib.sha256(inner).hexdigest()
 
 
 def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None] | None,
-         rate: float | None, source: KBSource | None, names: tuple[str, ...]
+         rate: float | None, source: KBSource | None, names: tuple[str, ...], recover: bool,
+         notes: list[str],
          ) -> tuple[ReplayResult, bytes, bytes, dict[str, Any], dict[str, Any], float | None]:
     derived = io.BytesIO()
     mcap_sink, summary_sink, row_sink = DerivedMcapSink(derived), SummarySink(), RowSink()
-    with open_recording(*paths) as rec:
+    with open_recording(*paths, skip_damaged=recover) as rec:
         summary = recording_summary(rec)
-        result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink), tick=tick,
-                            rate=rate, source=source)
-    context = SinkContext(names, config.to_json_dict(), result,
-                          summary.start_ns if summary else None)
+        try:
+            result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink),
+                                tick=tick, rate=rate, source=source)
+        except RecordingReadError as err:
+            raise RecordingDamagedError(
+                f"{err}; with kejia replay: --recover") from err
+        notes.extend(rec.warnings)
+        notes.extend(rec.report.lines())
+    context = SinkContext(names, config.to_json_dict(), result, result.start_ns)
     mcap_sink.close(context)
     summary_bytes = summary_sink.close(context)
     row_sink.close(context)
@@ -115,32 +99,8 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
     names = tuple(p.name for p in files)
     notes: list[str] = []
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="kejia-replay-") as tmp:
-        try:
-            result, derived, summary_bytes, summary, row, span = _run(
-                files, cfg, tick, rate, source, names)
-        except RecordingReadError as err:
-            damaged = [(p, r) for p in files if (r := damage_report(p)) is not None]
-            if not damaged:
-                raise
-            if not recover:
-                detail = "; ".join(r for _, r in damaged)
-                raise RecordingDamagedError(
-                    f"{detail}: replay what is intact with --recover "
-                    f"(or restore it first with `kejia recover {damaged[0][0]}`)") from err
-            from recorder.recover import recover as restore
-
-            fixed = []
-            for p in files:
-                bad = next((r for q, r in damaged if q == p), None)
-                if bad is None:
-                    fixed.append(p)
-                    continue
-                report = restore(p, Path(tmp) / p.name)
-                notes.append(f"{bad}; {report.summary().splitlines()[0]}")
-                fixed.append(report.output)
-            result, derived, summary_bytes, summary, row, span = _run(
-                fixed, cfg, tick, rate, source, names)
+    result, derived, summary_bytes, summary, row, span = _run(files, cfg, tick, rate, source,
+                                                             names, recover, notes)
     elapsed = time.perf_counter() - t0
     digest = _digest(derived, summary_bytes)
     if derived_path is not None:

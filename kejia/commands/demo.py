@@ -1,79 +1,106 @@
-"""``kejia demo``: the paper's worked example on a recording (the embedded sample)."""
+"""``kejia demo``: the paper's worked example on a recording (the embedded sample).
+
+A thin use of the replay (:func:`replay.run.replay_recording`): the knowledge base, the
+recorded dialogue replied to turn by turn (recorded robot lines beside the replies given
+now), the plan of the fetch goal, validated.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 NAME = "demo"
-HELP = ("the paper's worked example on a recording: knowledge base from the ground truth, "
-        "the recorded dialogue, the plan")
-
-DEFAULT_RECORDING = Path(__file__).resolve().parents[2] / "recordings" / "table1.mcap"
+HELP = ("the paper's worked example on a recording: knowledge base, the recorded dialogue, "
+        "the plan")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from replay.kbsource import DEFAULT_KB_SOURCE, KB_SOURCES
+
     parser.add_argument("recording", nargs="*", type=Path,
-                        help=f"MCAP file(s) of one recording (default: {DEFAULT_RECORDING.name} "
-                             "in recordings/)")
+                        help="MCAP file(s) of one recording (default: the sample table1.mcap, "
+                             "looked up in $KEJIA_RECORDINGS, ./recordings, then the "
+                             "checkout's recordings/)")
     parser.add_argument("--goal", choices=("hold", "give"), default="give",
                         help="what the plan achieves with the fetched object (default give)")
+    parser.add_argument("--kb", choices=tuple(KB_SOURCES), default=DEFAULT_KB_SOURCE,
+                        help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
+    parser.add_argument("--ground-truth", dest="kb", action="store_const",
+                        const="ground-truth", help="the same as --kb ground-truth")
     parser.add_argument("--json", action="store_true", help="machine-readable output")
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.kb import Relation
+    from pipeline.kb import KnowledgeBase, Relation
     from pipeline.planning import Goal
-    from replay.reader import open_recording
-    from replay.walkthrough import walk
+    from replay.engine import ReplayConfig
+    from replay.outputs import KBOutput, PlanOutput
+    from replay.run import replay_recording
+    from replay.sample import sample_recording
 
-    paths = args.recording or [DEFAULT_RECORDING]
-    with open_recording(*paths) as rec:
-        result = walk(rec, goal=Goal(args.goal))
-    kb = result.kb
+    paths = args.recording or [sample_recording()]
+    run_ = replay_recording(paths, ReplayConfig(kb_source=args.kb, goal=Goal(args.goal)))
+    s = run_.summary
+    kbs = run_.result.of(KBOutput)
+    kb: KnowledgeBase | None = kbs[-1].kb if kbs else None
+    plans = run_.result.of(PlanOutput)
+    plan = plans[-1] if plans else None
     if args.json:
         print(json.dumps({
             "recording": [str(p) for p in paths],
-            "metadata": dict(result.metadata),
-            "kb": kb.to_json_dict(),
-            "dialogue": [{"log_ns": ex.log_ns, "user": ex.user.text,
-                          "asr_confidence": ex.user.confidence,
-                          "recorded_reply": ex.recorded_reply, **ex.reply.to_json(kb)}
-                         for ex in result.exchanges],
-            "plan": None if result.plan is None else str(result.plan),
-            "plan_steps": None if result.plan is None else len(result.plan),
-        }, indent=2))
+            "metadata": dict(run_.result.metadata),
+            "kb_source": args.kb,
+            "kb": None if kb is None else kb.to_json_dict(),
+            "dialogue": [_turn_json(t) for t in s["turns"]],
+            "plan": None if plan is None or plan.plan is None else str(plan.plan),
+            "plan_steps": None if plan is None or plan.plan is None else len(plan.plan),
+            "skipped": s["skips"],
+            "digest": run_.digest,
+        }, indent=2, ensure_ascii=False))
         return 0
-    meta = result.metadata
+    meta = run_.result.metadata
     print(f"recording: {', '.join(map(str, paths))}")
     if meta:
         print(f"  robot {meta.get('robot', '?')}, scene {meta.get('scene', '?')}, "
               f"session {meta.get('session', '?')}")
-    print(f"\nknowledge base from the ground truth ({len(kb.objects)} objects):")
-    for o in kb.objects:
-        rows = "; ".join(f"{r.value}: {{{', '.join(map(str, sorted(kb.related(o.id, r))))}}}"
-                         for r in Relation if kb.related(o.id, r))
-        print(f"  {o.id} ({o.name}) {', '.join(o.categories)}  {rows}")
+    where = "the ground truth" if args.kb == "ground-truth" else args.kb
+    if kb is None:
+        print(f"\nno knowledge base from {where}")
+    else:
+        print(f"\nknowledge base from {where} ({len(kb.objects)} objects):")
+        for o in kb.objects:
+            rows = "; ".join(f"{r.value}: {{{', '.join(map(str, sorted(kb.related(o.id, r))))}}}"
+                             for r in Relation if kb.related(o.id, r))
+            print(f"  {o.id} ({o.name}) {', '.join(o.categories)}  {rows}")
     print("\ndialogue (U: recorded user turn, R: reply now, rec: recorded reply):")
-    for ex in result.exchanges:
-        print(f"  U: {ex.user.text}")
-        print(f"  R: {ex.reply.text}")
-        if ex.recorded_reply is not None and _norm(ex.recorded_reply) != _norm(ex.reply.text):
-            print(f"     (rec: {ex.recorded_reply})")
-    if result.plan is None:
+    for t in s["turns"]:
+        print(f"  U: {t['user']}")
+        print(f"  R: {t['reply']}")
+        rec = t["recorded_reply"]
+        if rec is not None and _norm(rec) != _norm(t["reply"]):
+            print(f"     (rec: {rec})")
+    for skip in s["skips"]:
+        print(f"  skipped: {skip['stage']}: {skip['reason']}")
+    if plan is None:
         print("\nno object was confirmed: nothing to plan")
         return 0
-    stats = result.plan.stats
-    print(f"\nplan ({result.goal.value} {result.plan.target}, {len(result.plan)} steps, "
-          "validated):")
-    print(f"  {result.plan}")
-    if stats is not None:
-        print(f"  solver: {stats.planner}, horizon {stats.horizon} (lower bound "
-              f"{stats.lower_bound}), {stats.relevant} relevant objects, "
-              f"{stats.solver_calls} solver call(s), {stats.atoms} atoms, {stats.rules} rules, "
-              f"{stats.total_time_s * 1000:.1f} ms")
+    if plan.plan is None:
+        print(f"\nno plan for {plan.target}: {plan.error}")
+        return 1
+    print(f"\nplan ({plan.goal.value} {plan.target}, {len(plan.plan)} steps, validated):")
+    print(f"  {plan.plan}")
+    if plan.plan.stats is not None:
+        print(f"  solver: {plan.plan.stats.summary()}")
     return 0
+
+
+def _turn_json(t: dict[str, Any]) -> dict[str, Any]:
+    keys = ("log_ns", "user", "asr_confidence", "recorded_reply", "turn", "reply", "act",
+            "user_act", "lf", "candidates", "candidate_names", "goal", "not_understood")
+    return {k: t.get(k) for k in keys}
 
 
 def _norm(text: str) -> str:
