@@ -1,5 +1,80 @@
-"""WEG-style datasets: schema, scene extraction, annotation UI, parser training, evaluation."""
+"""WEG-style datasets: schema, scene extraction, annotation UI, parser training, evaluation.
+
+The main verbs and records::
+
+    from annotate import generate_examples, write_dataset, read_dataset, train_on_dataset
+
+- the dataset (:mod:`annotate.dataset`): :class:`Example`, :func:`read_dataset`,
+  :func:`write_dataset`; the KB of an example (:mod:`annotate.kb_lookup`):
+  :class:`KBResolver`;
+- the generator (:mod:`annotate.generate`): :func:`generate_examples`,
+  :class:`GeneratorConfig`;
+- training and evaluation (:mod:`annotate.evaluation`): :func:`train_on_dataset`,
+  :func:`grounding_accuracy`, :class:`TrainingSummary`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from annotate.errors import AnnotateError
 
-__all__ = ["AnnotateError"]
+if TYPE_CHECKING:
+    from annotate.dataset import DatasetError, Example, read_dataset, write_dataset
+    from annotate.evaluation import TrainingSummary, grounding_accuracy, train_on_dataset
+    from annotate.generate import (
+        GeneratorConfig,
+        GeneratorError,
+        generate_examples,
+        generate_scene_examples,
+    )
+    from annotate.kb_lookup import KBResolver, externalise_kbs
+
+# Public name -> the module that defines it (imported on first access, so that
+# ``import annotate.errors`` stays cheap for the command line).
+_LAZY: dict[str, str] = {
+    "DatasetError": "annotate.dataset",
+    "Example": "annotate.dataset",
+    "read_dataset": "annotate.dataset",
+    "write_dataset": "annotate.dataset",
+    "TrainingSummary": "annotate.evaluation",
+    "grounding_accuracy": "annotate.evaluation",
+    "train_on_dataset": "annotate.evaluation",
+    "GeneratorConfig": "annotate.generate",
+    "GeneratorError": "annotate.generate",
+    "generate_examples": "annotate.generate",
+    "generate_scene_examples": "annotate.generate",
+    "KBResolver": "annotate.kb_lookup",
+    "externalise_kbs": "annotate.kb_lookup",
+}
+
+__all__ = [
+    "AnnotateError",
+    "DatasetError",
+    "Example",
+    "GeneratorConfig",
+    "GeneratorError",
+    "KBResolver",
+    "TrainingSummary",
+    "externalise_kbs",
+    "generate_examples",
+    "generate_scene_examples",
+    "grounding_accuracy",
+    "read_dataset",
+    "train_on_dataset",
+    "write_dataset",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'annotate' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

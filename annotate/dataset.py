@@ -1,7 +1,7 @@
 """The WEG-style dataset: one typed record per example, JSON Lines and Parquet.
 
 An :class:`Example` is one annotated description of a scene: the sentence a user said,
-its gold logical form (the ASCII syntax of :mod:`pipeline.language.logic`), the gold
+its gold logical form (the ASCII syntax of :mod:`pipeline.language.lf_text`), the gold
 grounding (the ids of the objects it denotes) and the knowledge base it is grounded in,
 with who annotated it and the split / template-family metadata that training uses to
 hold out whole phrasings.
@@ -13,7 +13,7 @@ convert losslessly. The format (``kejia.weg/1``) is documented in ``docs/dataset
 The knowledge base of an example is either inline (``kb``: the ``kejia.kb/1`` JSON form)
 or a reference (``kb_ref``: the path of a ``kejia.kb/1`` file, relative to the dataset
 file), or neither, in which case it is looked up by ``scene_id`` in a KB table that the
-caller provides. :class:`KBResolver` implements these rules.
+caller provides. :class:`annotate.kb_lookup.KBResolver` implements these rules.
 
 Every reader validates: a bad line raises :class:`DatasetError` naming the file, the
 line (or row) and the field, and saying what was expected.
@@ -25,13 +25,14 @@ import json
 import os
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 from annotate.errors import AnnotateError
 from pipeline.errors import PipelineError
 from pipeline.kb import KnowledgeBase
+from pipeline.language import UserAct, parse_lf
 
 __all__ = [
     "ACTS",
@@ -39,14 +40,15 @@ __all__ = [
     "FIELDS",
     "DatasetError",
     "Example",
-    "KBResolver",
     "by_split",
     "check_examples",
+    "check_grounding_in_kb",
     "dataset_kind",
-    "externalise_kbs",
+    "dumps_jsonl",
     "from_frame",
+    "is_label",
     "iter_jsonl_lines",
-    "parse_jsonl",
+    "loads_jsonl",
     "read_dataset",
     "read_jsonl",
     "read_parquet",
@@ -58,14 +60,21 @@ __all__ = [
 
 DATASET_FORMAT = "kejia.weg/1"
 
-#: The dialogue acts a sentence may carry (the parser's ``Parse.act``).
-ACTS = ("request", "inform", "query")
+#: The dialogue acts a sentence may carry (the values of :class:`~pipeline.language.UserAct`,
+#: the parser's ``Parse.act``), as the ``act`` field writes them.
+ACTS: tuple[str, ...] = tuple(a.value for a in UserAct)
 
 #: Every field of the JSON form, in the order the writer emits them.
 FIELDS = ("format", "id", "scene_id", "sentence", "lf", "grounding", "kb", "kb_ref",
           "annotator", "split", "family", "template", "act", "tags")
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:=/+|-]*$")
+
+
+def is_label(text: str) -> bool:
+    """Whether ``text`` is a label (split, family, template, tag): letters, digits and
+    ``_.:=/+|-``, starting with a letter or digit."""
+    return bool(_LABEL.match(text))
 
 
 class DatasetError(AnnotateError):
@@ -98,13 +107,16 @@ class Example:
     split: str | None = None
     family: str | None = None
     template: str | None = None
-    act: str | None = None
+    act: UserAct | None = None
     tags: tuple[str, ...] = field(default=())
 
     @classmethod
     def create(cls, *, id: str, scene_id: str, sentence: str, lf: str,
                grounding: Iterable[int], **rest: Any) -> Example:
-        """Build and validate an example; ``grounding`` may be any iterable of ids."""
+        """Build and validate an example; ``grounding`` may be any iterable of ids and
+        ``act`` a :class:`~pipeline.language.UserAct` or its string."""
+        if isinstance(rest.get("act"), str):
+            rest["act"] = _act(rest["act"], "example")
         ex = cls(id=id, scene_id=scene_id, sentence=sentence, lf=lf,
                  grounding=tuple(sorted({int(g) for g in grounding})), **rest)
         ex.validate()
@@ -130,16 +142,16 @@ class Example:
                                         or not self.kb_ref.strip()):
             raise DatasetError(f"{where}: field 'kb_ref' must be a non-empty path")
         if self.kb is not None:
-            _check_grounding_in_kb(self.grounding, self.kb, where)
+            check_grounding_in_kb(self.grounding, self.kb, where)
         for name in ("split", "family", "template"):
             value = getattr(self, name)
             if value is not None and (not isinstance(value, str) or not _LABEL.match(value)):
                 raise DatasetError(
                     f"{where}: field {name!r} must be a label of letters, digits and "
                     f"'_.:=/+|-' (e.g. 'train', 'relative.which'), got {value!r}")
-        if self.act is not None and self.act not in ACTS:
-            raise DatasetError(f"{where}: field 'act' must be one of {list(ACTS)}, "
-                               f"got {self.act!r}")
+        if self.act is not None and not isinstance(self.act, UserAct):
+            raise DatasetError(f"{where}: field 'act' must be a UserAct (one of "
+                               f"{list(ACTS)}), got {self.act!r}")
         if not all(isinstance(t, str) and _LABEL.match(t) for t in self.tags):
             raise DatasetError(f"{where}: field 'tags' must be a list of labels, "
                                f"got {list(self.tags)!r}")
@@ -160,10 +172,12 @@ class Example:
         if self.kb_ref is not None:
             out["kb_ref"] = self.kb_ref
         out["annotator"] = self.annotator
-        for name in ("split", "family", "template", "act"):
+        for name in ("split", "family", "template"):
             value = getattr(self, name)
             if value is not None:
                 out[name] = value
+        if self.act is not None:
+            out["act"] = self.act.value
         if self.tags:
             out["tags"] = list(self.tags)
         return out
@@ -212,22 +226,31 @@ class Example:
                  lf=strings["lf"] or "", grounding=tuple(sorted(grounding)), kb=kb,
                  kb_ref=strings["kb_ref"], annotator=strings["annotator"] or "unknown",
                  split=strings["split"], family=strings["family"],
-                 template=strings["template"], act=strings["act"], tags=tuple(tags))
+                 template=strings["template"],
+                 act=_act(strings["act"], where) if strings["act"] is not None else None,
+                 tags=tuple(tags))
         ex.validate(where)
         return ex
 
 
 # ---------------------------------------------------------------------- helpers
-def _check_lf(text: str, where: str) -> None:
-    from pipeline.language.logic import parse_lf
+def _act(text: str, where: str) -> UserAct:
+    try:
+        return UserAct(text)
+    except ValueError as err:
+        raise DatasetError(f"{where}: field 'act' must be one of {list(ACTS)}, "
+                           f"got {text!r}") from err
 
+
+def _check_lf(text: str, where: str) -> None:
     try:
         parse_lf(text)
     except PipelineError as err:
         raise DatasetError(f"{where}: field 'lf' is not a logical form: {err}") from err
 
 
-def _check_grounding_in_kb(grounding: Sequence[int], kb: KnowledgeBase, where: str) -> None:
+def check_grounding_in_kb(grounding: Sequence[int], kb: KnowledgeBase, where: str) -> None:
+    """Raise :class:`DatasetError` if ``grounding`` names an object ``kb`` lacks."""
     missing = sorted(set(grounding) - set(kb.ids))
     if missing:
         raise DatasetError(f"{where}: field 'grounding' names object(s) {missing} that are "
@@ -298,6 +321,7 @@ def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
 
 
 def iter_jsonl_lines(examples: Iterable[Example]) -> Iterator[str]:
+    """The JSON Lines text of ``examples``, one line (with its newline) at a time."""
     for ex in examples:
         yield json.dumps(ex.to_json_dict(), ensure_ascii=False, separators=(", ", ": ")) + "\n"
 
@@ -314,6 +338,11 @@ def write_jsonl(path: str | Path, examples: Iterable[Example]) -> int:
     return len(items)
 
 
+def dumps_jsonl(examples: Iterable[Example]) -> str:
+    """The JSON Lines text of a dataset (distinct ids); :func:`loads_jsonl` reads it back."""
+    return "".join(iter_jsonl_lines(check_examples(examples)))
+
+
 def read_jsonl(path: str | Path) -> list[Example]:
     """Read and validate a JSON Lines dataset; blank lines are ignored."""
     path = Path(path)
@@ -321,10 +350,12 @@ def read_jsonl(path: str | Path) -> list[Example]:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
         raise DatasetError(f"{path}: not UTF-8 text: {err}") from err
-    return parse_jsonl(text, str(path))
+    except OSError as err:
+        raise DatasetError(f"{path}: cannot read the dataset: {err.strerror or err}") from err
+    return loads_jsonl(text, str(path))
 
 
-def parse_jsonl(text: str, source: str = "<input>") -> list[Example]:
+def loads_jsonl(text: str, source: str = "<input>") -> list[Example]:
     """Parse JSON Lines ``text``; errors name ``source`` and the 1-based line number."""
     cache: dict[str, KnowledgeBase] = {}
     out: list[Example] = []
@@ -382,7 +413,7 @@ def to_frame(examples: Iterable[Example]) -> Any:
         "split": [e.split for e in items],
         "family": [e.family for e in items],
         "template": [e.template for e in items],
-        "act": [e.act for e in items],
+        "act": [e.act.value if e.act is not None else None for e in items],
         "tags": [list(e.tags) for e in items],
     }
     return pl.DataFrame(columns, schema=_schema())
@@ -428,9 +459,9 @@ def read_parquet(path: str | Path) -> list[Example]:
     try:
         meta = pl.read_parquet_metadata(path)
         frame = pl.read_parquet(path)
-    except (OSError, pl.exceptions.PolarsError) as err:
-        if isinstance(err, FileNotFoundError):
-            raise
+    except OSError as err:
+        raise DatasetError(f"{path}: cannot read the dataset: {err.strerror or err}") from err
+    except pl.exceptions.PolarsError as err:
         raise DatasetError(f"{path}: not a readable Parquet file: {err}") from err
     fmt = meta.get("format", DATASET_FORMAT)
     if fmt != DATASET_FORMAT:
@@ -467,86 +498,3 @@ def write_dataset(path: str | Path, examples: Iterable[Example]) -> int:
     path = Path(path)
     kind = dataset_kind(path)
     return write_jsonl(path, examples) if kind == "jsonl" else write_parquet(path, examples)
-
-
-# ---------------------------------------------------------------------- KBs
-class KBResolver:
-    """Finds the knowledge base of an example.
-
-    An inline ``kb`` wins; a ``kb_ref`` is a path to a ``kejia.kb/1`` file, relative to
-    ``base_dir`` (the dataset file's folder) unless absolute; otherwise ``scene_id`` is
-    looked up in ``table``. Loaded files are cached in the resolver.
-    """
-
-    def __init__(self, base_dir: str | Path | None = None,
-                 table: Mapping[str, KnowledgeBase] | None = None) -> None:
-        self._base = Path(base_dir) if base_dir is not None else Path()
-        self._table = dict(table or {})
-        self._files: dict[Path, KnowledgeBase] = {}
-
-    @classmethod
-    def for_dataset(cls, dataset_path: str | Path,
-                    table: Mapping[str, KnowledgeBase] | None = None) -> KBResolver:
-        return cls(Path(dataset_path).parent, table)
-
-    def __call__(self, example: Example) -> KnowledgeBase:
-        if example.kb is not None:
-            return example.kb
-        if example.kb_ref is not None:
-            path = Path(example.kb_ref)
-            if not path.is_absolute():
-                path = self._base / path
-            kb = self._files.get(path)
-            if kb is None:
-                try:
-                    kb = KnowledgeBase.loads(path.read_text(encoding="utf-8"))
-                except OSError as err:
-                    raise DatasetError(f"example {example.id!r}: field 'kb_ref': cannot "
-                                       f"read {path}: {err.strerror or err}") from err
-                except PipelineError as err:
-                    raise DatasetError(f"example {example.id!r}: field 'kb_ref': "
-                                       f"{path}: {err}") from err
-                self._files[path] = kb
-        else:
-            try:
-                kb = self._table[example.scene_id]
-            except KeyError as err:
-                raise DatasetError(
-                    f"example {example.id!r} has neither 'kb' nor 'kb_ref' and its scene "
-                    f"{example.scene_id!r} is not in the KB table (known scenes: "
-                    f"{sorted(self._table)[:10]})") from err
-        _check_grounding_in_kb(example.grounding, kb, f"example {example.id!r}")
-        return kb
-
-
-def externalise_kbs(examples: Iterable[Example], directory: str | Path,
-                    base_dir: str | Path) -> list[Example]:
-    """Write each scene's inline KB to ``directory/<scene_id>.json`` and refer to it.
-
-    Returns the examples with ``kb`` replaced by ``kb_ref`` (relative to ``base_dir``,
-    the folder the dataset file will be written to). Scenes whose examples carry
-    different inline KBs are an error.
-    """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    written: dict[str, str] = {}
-    out: list[Example] = []
-    for ex in examples:
-        if ex.kb is None:
-            out.append(ex)
-            continue
-        if not _LABEL.match(ex.scene_id) or "/" in ex.scene_id:
-            raise DatasetError(f"example {ex.id!r}: scene id {ex.scene_id!r} cannot be a "
-                               f"file name")
-        text = ex.kb.dumps()
-        target = directory / f"{ex.scene_id}.json"
-        if ex.scene_id in written:
-            if written[ex.scene_id] != text:
-                raise DatasetError(f"example {ex.id!r}: scene {ex.scene_id!r} has two "
-                                   f"different inline knowledge bases")
-        else:
-            target.write_text(text, encoding="utf-8")
-            written[ex.scene_id] = text
-        ref = os.path.relpath(target, Path(base_dir))
-        out.append(replace(ex, kb=None, kb_ref=Path(ref).as_posix()))
-    return out

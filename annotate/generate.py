@@ -33,8 +33,29 @@ from types import MappingProxyType
 
 from annotate.dataset import Example
 from annotate.errors import AnnotateError
+from annotate.phrasings import (
+    DEFAULT_HOLDOUT,
+    FAMILIES,
+    FRAMES,
+    NOUN_SYNONYMS,
+    NP_FAMILIES,
+    RELATION_PHRASES,
+    VERBS,
+    article,
+    plural_form,
+)
 from pipeline.kb import KnowledgeBase, Relation
-from pipeline.language.logic import Exists, Lambda, Pred, Term, Var, conj, format_lf, predicate_name
+from pipeline.language import (
+    Exists,
+    Lambda,
+    Pred,
+    Term,
+    UserAct,
+    Var,
+    conj,
+    format_lf,
+    predicate_name,
+)
 
 __all__ = [
     "DEFAULT_HOLDOUT",
@@ -47,6 +68,7 @@ __all__ = [
     "Description",
     "GeneratorConfig",
     "GeneratorError",
+    "GroundInKB",
     "Noun",
     "denotation",
     "description_lf",
@@ -152,95 +174,6 @@ def description_lf(description: Description) -> Term:
 _VAR_NAMES = ("x", "y", "z", "w", "v", "u", *(f"x{i}" for i in range(6, 64)))
 
 
-# ---------------------------------------------------------------------- phrasings
-RELATION_PHRASES: Mapping[Relation, tuple[tuple[str, str], ...]] = MappingProxyType({
-    Relation.LEFT: (("to-the-left-of", "to the left of"), ("left-of", "left of"),
-                    ("on-the-left-of", "on the left of"),
-                    ("on-the-left-side-of", "on the left side of"),
-                    ("just-left-of", "just left of"),
-                    ("to-the-left-hand-side-of", "to the left hand side of")),
-    Relation.RIGHT: (("to-the-right-of", "to the right of"), ("right-of", "right of"),
-                     ("on-the-right-of", "on the right of"),
-                     ("on-the-right-side-of", "on the right side of"),
-                     ("just-right-of", "just right of"),
-                     ("to-the-right-hand-side-of", "to the right hand side of")),
-    Relation.FRONT: (("in-front-of", "in front of"), ("just-in-front-of", "just in front of"),
-                     ("directly-in-front-of", "directly in front of"),
-                     ("closer-to-me-than", "closer to me than")),
-    Relation.BEHIND: (("behind", "behind"), ("in-back-of", "in back of"),
-                      ("just-behind", "just behind"), ("directly-behind", "directly behind"),
-                      ("at-the-back-of", "at the back of"),
-                      ("farther-away-than", "farther away than")),
-    Relation.ABOVE: (("above", "above"), ("on-top-of", "on top of"), ("on", "on"),
-                     ("over", "over"), ("stacked-on", "stacked on"), ("atop", "atop"),
-                     ("resting-on", "resting on")),
-    Relation.BELOW: (("below", "below"), ("under", "under"), ("beneath", "beneath"),
-                     ("underneath", "underneath"), ("lying-under", "lying under")),
-})
-"""English forms of each relation: (tag id, text)."""
-
-FRAMES: tuple[tuple[str, str], ...] = (
-    ("none", "{np}"),
-    ("i-want", "I want {np}"),
-    ("i-would-like", "I would like {np}"),
-    ("i-need", "I need {np}"),
-    ("give-me", "give me {np}"),
-    ("bring-me", "bring me {np}"),
-    ("fetch", "fetch {np}"),
-    ("get-me", "get me {np}"),
-    ("could-you-get-me", "could you get me {np}"),
-    ("can-you-bring-me", "can you bring me {np}"),
-    ("please-hand-me", "please hand me {np}"),
-    ("pass-me", "pass me {np}"),
-    ("hand-me", "hand me {np}"),
-    ("would-you-bring-me", "would you bring me {np}"),
-    ("may-i-have", "may I have {np}"),
-    ("i-am-looking-for", "I am looking for {np}"),
-    ("id-like", "I'd like {np}"),
-)
-"""Request frames around a noun phrase: (tag id, template)."""
-
-NOUN_SYNONYMS: Mapping[str, tuple[tuple[str, str], ...]] = MappingProxyType({
-    "drink": (("beverage", "beverages"),),
-    "food": (("food item", "food items"),),
-    "snack": (("treat", "treats"),),
-    "box": (("carton", "cartons"), ("package", "packages")),
-    "can": (("tin", "tins"),),
-    "object": (("item", "items"), ("thing", "things")),
-})
-"""Other words for some KB categories: (singular, plural); used at ``synonym_rate``."""
-
-FAMILIES: tuple[str, ...] = ("bare", "reduced", "relative-which", "relative-that",
-                             "relative-verb", "inform", "query")
-"""The template families (clause structures)."""
-
-_NP_FAMILIES = ("reduced", "relative-which", "relative-that", "relative-verb")
-_VERBS = (("stands", "which stands", "which stand"), ("sits", "that sits", "that sit"),
-          ("standing", "standing", "standing"), ("located", "located", "located"),
-          ("placed", "placed", "placed"))
-
-DEFAULT_HOLDOUT: tuple[str, ...] = (
-    "family=relative-verb", "frame=could-you-get-me", "rel=on-the-left-side-of",
-    "rel=underneath",
-)
-"""Tag patterns whose examples go to the ``test`` split by default (held-out phrasings)."""
-
-_MASS = frozenset({"food", "water", "milk", "porridge", "cereal", "soup", "beer", "yogurt"})
-
-
-def _plural(word: str) -> str:
-    if word in _MASS or word.endswith("s"):
-        return word
-    if word.endswith(("x", "z", "ch", "sh")):
-        return word + "es"
-    if len(word) > 1 and word.endswith("y") and word[-2] not in "aeiou":
-        return word[:-1] + "ies"
-    return word + "s"
-
-
-def _article(word: str) -> str:
-    return "an" if word[:1].lower() in "aeiou" else "a"
-
 
 # ---------------------------------------------------------------------- configuration
 @dataclass(frozen=True, slots=True)
@@ -283,10 +216,11 @@ class GeneratorConfig:
             raise GeneratorError(f"unknown template families {bad} (known: {list(FAMILIES)})")
 
 
-Grounder = Callable[[Term, KnowledgeBase], frozenset[int]]
+GroundInKB = Callable[[Term, KnowledgeBase], frozenset[int]]
+"""A logical form and a KB to the ids it denotes (:func:`pipeline.grounding.ground`)."""
 
 
-def _default_grounder() -> Grounder:
+def _default_grounder() -> GroundInKB:
     from pipeline.grounding import ground
 
     return ground
@@ -387,7 +321,7 @@ class _Words:
                 one, many = self.rng.choice(options)
                 self.tags.append(f"noun={one.replace(' ', '-')}")
                 return many if plural else one
-        return _plural(noun.text) if plural else noun.text
+        return plural_form(noun.text) if plural else noun.text
 
     def choose(self, items: Sequence[tuple[str, str]], key: str) -> str:
         tag, text = self.rng.choice(list(items))
@@ -405,7 +339,7 @@ def _noun_phrase(noun: Noun, plural: bool, w: _Words, landmark: bool) -> str:
             dets.append(("all-the", "all the"))
         det = w.choose(dets, "det")
         return f"{det} {word}".strip()
-    det = w.choose([("the", "the"), ("a", _article(word))], "det")
+    det = w.choose([("the", "the"), ("a", article(word))], "det")
     return f"{det} {word}"
 
 
@@ -425,39 +359,39 @@ def _landmark(d: Description, w: _Words) -> str:
     return f"{np} {rel} {_modifiers(d, w)}"
 
 
-def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str, str]:
+def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str, UserAct]:
     """Sentence text and dialogue act for ``d`` in ``family``."""
     be = "are" if plural else "is"
     if family == "bare":
         np = _noun_phrase(d.head, plural, w, landmark=False)
-        return w.choose(FRAMES, "frame").format(np=np), "request"
+        return w.choose(FRAMES, "frame").format(np=np), UserAct.REQUEST
     if family == "inform":
-        return f"the {w.noun(d.head, plural)} {be} {_modifiers(d, w)}", "inform"
+        return f"the {w.noun(d.head, plural)} {be} {_modifiers(d, w)}", UserAct.INFORM
     if family == "query":
         if d.head.word in _OBJECT_WORDS and not plural:
-            return f"what is {_modifiers(d, w)}", "query"
+            return f"what is {_modifiers(d, w)}", UserAct.QUERY
         head = w.noun(d.head, plural)
         form = w.choose([("which", "which {h} {be}"), ("tell-me", "tell me which {h} {be}")],
                         "query")
-        return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", "query"
+        return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", UserAct.QUERY
     np = _noun_phrase(d.head, plural, w, landmark=False)
     if family == "reduced":
         clause = f"{np} {_modifiers(d, w)}"
     elif family in ("relative-which", "relative-that"):
         clause = f"{np} {family.removeprefix('relative-')} {be} {_modifiers(d, w)}"
     else:  # relative-verb
-        verb = w.rng.choice(_VERBS)
+        verb = w.rng.choice(VERBS)
         w.tags.append(f"verb={verb[0]}")
         clause = f"{np} {verb[2] if plural else verb[1]} {_modifiers(d, w)}"
-    return w.choose(FRAMES, "frame").format(np=clause), "request"
+    return w.choose(FRAMES, "frame").format(np=clause), UserAct.REQUEST
 
 
-def _surface(text: str, act: str, w: _Words) -> str:
-    if act == "request" and "please" not in text and w.rng.random() < 0.15:
+def _surface(text: str, act: UserAct, w: _Words) -> str:
+    if act is UserAct.REQUEST and "please" not in text and w.rng.random() < 0.15:
         text = f"{text}, please"
     if w.rng.random() < 0.5:
         text = text[:1].upper() + text[1:]
-    end = {"query": ("?", "?", ""), "inform": (".", "")}.get(act, (".", "", "", "!"))
+    end = {UserAct.QUERY: ("?", "?", ""), UserAct.INFORM: (".", "")}.get(act, (".", "", "", "!"))
     return text + w.rng.choice(end)
 
 
@@ -465,7 +399,7 @@ def _families_for(d: Description, allowed: Sequence[str]) -> list[str]:
     if d.shape == "bare":
         fams = ["bare"]
     else:
-        fams = [*_NP_FAMILIES, "inform"]
+        fams = [*NP_FAMILIES, "inform"]
         if not d.head.is_name:  # "which porridge is ..." is not English
             fams.append("query")
     return [f for f in fams if f in allowed]
@@ -481,7 +415,7 @@ def _split(tags: Sequence[str], holdout: tuple[str, ...] | None) -> str | None:
 # ---------------------------------------------------------------------- entry points
 def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
                             config: GeneratorConfig | None = None,
-                            grounder: Grounder | None = None,
+                            grounder: GroundInKB | None = None,
                             inline_kb: bool = True) -> list[Example]:
     """Examples for one scene; deterministic in ``(kb, scene_id, seed, config)``.
 
@@ -555,7 +489,7 @@ def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
 
 def generate_examples(scenes: Iterable[tuple[str, KnowledgeBase]], seed: int = 0,
                       config: GeneratorConfig | None = None,
-                      grounder: Grounder | None = None,
+                      grounder: GroundInKB | None = None,
                       inline_kb: bool = True) -> Iterator[Example]:
     """Examples for every ``(scene_id, kb)``, scene after scene."""
     for scene_id, kb in scenes:

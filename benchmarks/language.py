@@ -51,8 +51,11 @@ if str(REPO) not in sys.path:
 
 from pipeline.grounding import Grounder, ground  # noqa: E402
 from pipeline.kb import KBObject, KnowledgeBase, Relation  # noqa: E402
-from pipeline.language.logic import parse_lf  # noqa: E402
-from pipeline.language.parser import ParserConfig, SemanticParser  # noqa: E402
+from pipeline.language import (  # noqa: E402
+    ParserConfig,
+    SemanticParser,
+    parse_lf,
+)
 
 PAPER = [
     "the drink to the right of a food",
@@ -214,7 +217,7 @@ def learning(n_scenes: int) -> list[dict[str, Any]]:
     import re
 
     from annotate.generate import generate_examples
-    from pipeline.language.learn import Example, TrainConfig, evaluate, train
+    from pipeline.language import SentenceLF, TrainConfig, evaluate, train
     from replay.scenes import simulated_kbs
 
     records = list(generate_examples(simulated_kbs(n_scenes, 0), seed=0))
@@ -230,9 +233,9 @@ def learning(n_scenes: int) -> list[dict[str, Any]]:
     settings = [("paraphrased", vary, seed), ("reduced seed", lambda t: t, reduced)]
     results = []
     for name, rewrite, base in settings:
-        tr = [Example.of(rewrite(r.sentence), r.lf, r.family) for r in records
+        tr = [SentenceLF.of(rewrite(r.sentence), r.lf, r.family) for r in records
               if r.split != "test"]
-        te = [Example.of(rewrite(r.sentence), r.lf, r.family) for r in records
+        te = [SentenceLF.of(rewrite(r.sentence), r.lf, r.family) for r in records
               if r.split == "test"]
         before = evaluate(base, te)
         t0 = time.perf_counter()
@@ -242,7 +245,7 @@ def learning(n_scenes: int) -> list[dict[str, Any]]:
         results.append({"setting": name, "train": len(tr), "test": len(te),
                         "before": round(before.accuracy, 4), "after": round(after.accuracy, 4),
                         "induced": len(report.induced), "train_seconds": round(seconds, 1),
-                        "by_family": after.to_json()["by_family"]})
+                        "by_family": after.to_json_dict()["by_family"]})
         print(f"   {name:13s} train {len(tr)}, held-out {len(te)}: exact match "
               f"{before.accuracy:.3f} -> {after.accuracy:.3f} ({len(report.induced)} entries "
               f"induced, {seconds:.1f} s)")

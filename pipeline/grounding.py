@@ -6,7 +6,7 @@ intersects; an existential projects. :func:`ground` computes it for any LF of th
 conjunctive-existential fragment, ``lambda x. exists y... . atom & atom & ...``:
 
 - a unary predicate ``p(v)`` holds for the objects with ``p`` among their categories or
-  whose name is ``p`` after :func:`~pipeline.language.logic.predicate_name` (``ice_tea``
+  whose name is ``p`` after :func:`~pipeline.language.terms.predicate_name` (``ice_tea``
   for "ice tea"); ``object`` and ``thing`` hold for every object; a predicate nothing
   has grounds to the empty set;
 - a binary predicate is one of the six ``*_rel`` relations (``left_rel(x, y)``: x is to
@@ -21,7 +21,10 @@ When the query's variables form a tree (every LF the grammar builds) this is exa
 costs time linear in the index entries touched, never the product of candidate sets;
 queries with cycles are finished by a backtracking check of the remaining candidates.
 
-Build a :class:`Grounder` once per KB to ground many queries against the same indexes.
+A variable no binder binds is an error (:class:`FreeVariableError`), not the empty set.
+
+Build a :class:`Grounder` once per KB to ground many queries against the same indexes;
+its bound method ``Grounder(kb).ground`` is a :data:`pipeline.dialogue.GroundFn`.
 """
 
 from __future__ import annotations
@@ -33,27 +36,33 @@ from types import MappingProxyType
 
 from pipeline.errors import PipelineError
 from pipeline.kb import KnowledgeBase, Relation
-from pipeline.language.errors import LanguageError
-from pipeline.language.logic import (
+from pipeline.language import (
     And,
     Const,
     Exists,
     Lambda,
+    LanguageError,
     Pred,
     Term,
     Var,
     canonical,
     format_lf,
+    free_vars,
     predicate_name,
 )
 
-__all__ = ["Grounder", "GroundingError", "ground", "ground_relation"]
+__all__ = ["FreeVariableError", "Grounder", "GroundingError", "ground", "ground_relation"]
 
 _ALL = frozenset({"object", "thing", "objects", "things", "item", "entity"})
 
 
 class GroundingError(PipelineError):
     """A logical form outside the groundable fragment (names the LF and the reason)."""
+
+
+class FreeVariableError(GroundingError):
+    """A logical form has a variable no binder binds (``y`` in ``lambda x. left_rel(x, y)``):
+    it denotes no set of objects. Bind it (``exists y.``) or quote an object name."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,6 +147,12 @@ class Grounder:
 
     def _query(self, lf: Term, arity: int
                ) -> tuple[tuple[str, ...], list[_Atom], list[str], dict[str, frozenset[int]]]:
+        free = sorted(free_vars(lf))
+        if free:
+            raise FreeVariableError(
+                f"cannot ground {format_lf(lf)}: free variable{'s' if len(free) > 1 else ''} "
+                f"{', '.join(free)} (bind {'them' if len(free) > 1 else 'it'} with 'exists' "
+                f"or 'lambda', or write an object as 3 or \"ice tea\")")
         try:
             term = canonical(lf)
         except LanguageError as err:
@@ -166,7 +181,7 @@ class Grounder:
             for a in c.args:
                 if isinstance(a, Var):
                     if a.name not in head and a.name not in exist:
-                        raise GroundingError(
+                        raise FreeVariableError(
                             f"cannot ground {format_lf(lf)}: variable {a.name!r} is free")
                     args.append(a.name)
                 elif isinstance(a, Const):

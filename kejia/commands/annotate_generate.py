@@ -54,40 +54,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import itertools
     import sys
     from collections import Counter
     from pathlib import Path
 
-    from annotate.dataset import dataset_kind, externalise_kbs, write_dataset
+    from annotate.dataset import dataset_kind, write_dataset
     from annotate.errors import AnnotateError
-    from annotate.generate import DEFAULT_HOLDOUT, GeneratorConfig, generate_examples
-    from pipeline.errors import KBError
+    from annotate.generate import DEFAULT_HOLDOUT, GeneratorConfig, generate_scene_examples
+    from annotate.kb_lookup import externalise_kbs
+    from kejia.progress import progress
     from pipeline.kb import KnowledgeBase
     from replay.scenes import simulated_kbs
 
     if args.scenes < 0:
-        raise AnnotateError("--scenes must be >= 0")
+        raise AnnotateError(f"--scenes must be >= 0, got {args.scenes}")
     dataset_kind(args.output)  # fail on a bad suffix before the work
     holdout = None if args.no_split else tuple(args.holdout or DEFAULT_HOLDOUT)
     config = GeneratorConfig(descriptions_per_object=args.per_object,
                              paraphrases=args.paraphrases, holdout=holdout)
-    scenes: list[tuple[str, KnowledgeBase]] = []
-    for path in map(Path, args.kb):
-        try:
-            scenes.append((path.stem, load_kb(path)))
-        except KBError as err:
-            raise KBError(f"{path}: {err}") from err
+    given: list[tuple[str, KnowledgeBase]] = [(Path(p).stem, load_kb(p)) for p in args.kb]
     lo, hi = args.objects
-    scenes.extend(simulated_kbs(args.scenes, args.seed, lo, hi))
-    ids = [s for s, _ in scenes]
-    if len(set(ids)) != len(ids):
-        raise AnnotateError(f"two scenes share an id: {sorted(i for i in ids if ids.count(i) > 1)}")
-    examples = list(generate_examples(scenes, seed=args.seed, config=config))
+    scenes = itertools.chain(given, simulated_kbs(args.scenes, args.seed, lo, hi))
+    total = len(given) + args.scenes
+    examples = []
+    seen: dict[str, str] = {}
+    with progress(total, "generating") as tick:
+        for scene_id, kb in scenes:  # simulated scenes are made one at a time
+            if scene_id in seen:
+                raise AnnotateError(f"two scenes share the id {scene_id!r} ({seen[scene_id]} "
+                                    f"and another); rename a --kb file")
+            seen[scene_id] = "a --kb file" if len(seen) < len(given) else "a simulated scene"
+            examples.extend(generate_scene_examples(kb, scene_id, args.seed, config))
+            tick(1)
     out = Path(args.output)
     if args.kb_dir:
         examples = externalise_kbs(examples, args.kb_dir, base_dir=out.parent.resolve())
     n = write_dataset(out, examples)
     splits = Counter(e.split or "unassigned" for e in examples)
     summary = ", ".join(f"{k} {v}" for k, v in sorted(splits.items()))
-    print(f"wrote {n} examples from {len(scenes)} scenes to {out} ({summary})", file=sys.stderr)
+    print(f"wrote {n} example{'s' if n != 1 else ''} from {total} "
+          f"scene{'s' if total != 1 else ''} to {out} ({summary})", file=sys.stderr)
     return 0

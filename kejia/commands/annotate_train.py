@@ -2,17 +2,15 @@
 
 Not a top-level command: the ``annotate`` group (:mod:`kejia.commands.annotate`) adds it.
 Examples of split ``test`` (or of the families given with ``--test-family``) are held
-out; the report gives exact-match accuracy (canonical LF equality) of the starting
-parser and of the trained one on them, per template family, and the grounding accuracy
-of the trained parser (predicted grounding equal to the gold one).
+out; the training and the report (exact match and grounding accuracy) are
+:func:`annotate.evaluation.train_on_dataset`'s. A progress bar shows on a terminal.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 
-from kejia.commands._inputs import load_parser
+from kejia.commands._inputs import load_parser, save_parser
 
 NAME = "train"
 HELP = "learn lexical entries and parse weights from a dataset; write one model file"
@@ -22,7 +20,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dataset", metavar="DATASET",
                         help="training data: .jsonl/.ndjson or .parquet (kejia.weg/1)")
     parser.add_argument("-o", "--output", required=True, metavar="MODEL",
-                        help="where to write the model (kejia.parser/1 JSON)")
+                        help="where to write the model (kejia.parser/1 JSON); an existing "
+                             "file is replaced only when training succeeds")
     parser.add_argument("--base", metavar="FILE",
                         help="start from this model (.json) or lexicon (.ccg) instead of "
                              "the seed lexicon")
@@ -41,88 +40,52 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
-    import sys
 
-    from annotate.dataset import Example as Record
-    from annotate.dataset import KBResolver, read_dataset
+    from annotate.dataset import read_dataset
     from annotate.errors import AnnotateError
-    from pipeline.grounding import Grounder, GroundingError
-    from pipeline.language.learn import Example, TrainConfig, evaluate, train
-    from pipeline.language.parser import SemanticParser
+    from annotate.evaluation import train_on_dataset
+    from annotate.kb_lookup import KBResolver
+    from kejia.progress import progress
+    from pipeline.language import TrainConfig
 
     if args.epochs < 0:
-        raise AnnotateError("--epochs must be >= 0")
+        raise AnnotateError(f"--epochs must be >= 0, got {args.epochs}")
     records = read_dataset(args.dataset)
-    if not records:
-        raise AnnotateError(f"{args.dataset}: the dataset holds no examples")
-    held = set(args.test_family)
-    train_recs = [r for r in records if r.split != "test" and r.family not in held]
-    test_recs = [r for r in records if r.split == "test" or r.family in held]
-    if not train_recs:
-        raise AnnotateError(f"{args.dataset}: every example is held out; nothing to train on")
-
-    def pairs(recs: list[Record]) -> list[Example]:
-        return [Example.of(r.sentence, r.lf, r.family) for r in recs]
-
     base = load_parser(args.base)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, genlex=not args.no_genlex)
-
-    def progress(epoch: int, mistakes: int, n: int) -> None:
-        print(f"epoch {epoch}: {mistakes}/{n} training examples mis-parsed", file=sys.stderr)
-
-    report = train(pairs(train_recs), base, config, progress=progress)
-    report.parser.save(args.output)
-
-    resolver = KBResolver.for_dataset(args.dataset)
-    grounders: dict[int, Grounder] = {}
-
-    def grounding_accuracy(parser: SemanticParser, recs: list[Record]) -> float | None:
-        if not recs:
-            return None
-        ok = 0
-        for r in recs:
-            try:
-                kb = resolver(r)
-            except AnnotateError:
-                return None
-            g = grounders.setdefault(id(kb), Grounder(kb))
-            parses = parser.parse(r.sentence, k=1)
-            with contextlib.suppress(GroundingError):
-                ok += bool(parses) and sorted(g.ground(parses[0].lf)) == list(r.grounding)
-        return ok / len(recs)
-
-    test = pairs(test_recs)
-    train_eval = evaluate(report.parser, pairs(train_recs))
-    base_eval = evaluate(base, test) if test else None
-    test_eval = evaluate(report.parser, test) if test else None
-    ground_acc = grounding_accuracy(report.parser, test_recs)
+    stages = config.epochs + (1 if config.genlex else 0)  # GENLEX reports as epoch 0
+    with progress(stages, "training") as tick:
+        parser, summary = train_on_dataset(
+            records, base, KBResolver.for_dataset(args.dataset), config,
+            test_families=args.test_family, progress=lambda _e, _m, _n: tick(1),
+            source=str(args.dataset))
+    save_parser(parser, args.output)
     if args.json:
-        out = {
-            "dataset": str(args.dataset),
-            "model": str(args.output),
-            "train_examples": len(train_recs),
-            "test_examples": len(test_recs),
-            "induced_entries": list(report.induced),
-            "epochs": [{"epoch": e, "mistakes": m, "n": n} for e, m, n in report.epochs],
-            "train_exact_match": train_eval.to_json(),
-            "test_exact_match_base": base_eval.to_json() if base_eval else None,
-            "test_exact_match": test_eval.to_json() if test_eval else None,
-            "test_grounding_accuracy": ground_acc,
-        }
-        print(json.dumps(out, indent=2))
+        out = {"dataset": str(args.dataset), "model": str(args.output),
+               **summary.to_json_dict()}
+        print(json.dumps(out, indent=2, ensure_ascii=False))
         return 0
-    print(f"trained on {len(train_recs)} examples, {len(report.induced)} entries induced; "
+    train_eval, base_eval, test_eval = (summary.train_exact_match,
+                                        summary.test_exact_match_base, summary.test_exact_match)
+    print(f"trained on {_count(summary.train_examples, 'example')}, "
+          f"{_count(len(summary.induced), 'entry', 'entries')} induced; "
           f"model written to {args.output}")
-    for line in report.induced:
+    for line in summary.induced:
         print(f"  + {line}")
+    for epoch, mistakes, n in summary.epochs:
+        print(f"epoch {epoch}: {mistakes}/{n} training examples mis-parsed")
     print(f"train exact match: {train_eval.correct}/{train_eval.n} = {train_eval.accuracy:.3f}")
     if base_eval is not None and test_eval is not None:
         print(f"held-out exact match: base {base_eval.accuracy:.3f} -> trained "
               f"{test_eval.correct}/{test_eval.n} = {test_eval.accuracy:.3f}")
         for fam, correct, n in test_eval.by_family:
             print(f"  {fam}: {correct}/{n}")
-        if ground_acc is not None:
-            print(f"held-out grounding accuracy: {ground_acc:.3f}")
+        if summary.test_grounding_accuracy is not None:
+            print(f"held-out grounding accuracy: {summary.test_grounding_accuracy:.3f}")
     else:
         print("no held-out examples (no split 'test' and no --test-family)")
     return 0
+
+
+def _count(n: int, one: str, many: str | None = None) -> str:
+    return f"{n} {one if n == 1 else (many or one + 's')}"

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
                 pass
         reply = manager.turn(text, confidence)
         if args.json:
-            out.write(json.dumps(reply.to_json(kb), ensure_ascii=False) + "\n")
+            out.write(json.dumps(reply.to_json_dict(kb), ensure_ascii=False) + "\n")
         else:
             out.write(("robot> " if interactive else "") + reply.text + "\n")
         out.flush()

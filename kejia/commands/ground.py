@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from pipeline.grounding import Grounder
-    from pipeline.language.logic import canonical, format_lf, parse_lf
+    from pipeline.language import canonical, format_lf, parse_lf
 
     kb = load_kb(args.kb)
     text = " ".join(args.text)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 from kejia.commands._inputs import load_parser
 
 if TYPE_CHECKING:
-    from pipeline.language.parser import SemanticParser
+    from pipeline.language import SemanticParser
 
 NAME = "parse"
 HELP = "parse a sentence into ranked logical forms (CCG semantic parser)"
@@ -56,7 +56,7 @@ def _show(parser: SemanticParser, text: str, args: argparse.Namespace, json_line
     result = parser.parse_chart(text, k=args.k)
     if args.json:
         data = {"text": text, "tokens": list(result.tokens),
-                "parses": [p.to_json() for p in result.parses]}
+                "parses": [p.to_json_dict() for p in result.parses]}
         print(json.dumps(data, ensure_ascii=False) if json_lines else
               json.dumps(data, indent=2, ensure_ascii=False))
         return 0 if result.parses else 1

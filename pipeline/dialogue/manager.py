@@ -32,15 +32,26 @@ from typing import Any
 
 from pipeline.dialogue.replies import Phrase, ReplyTemplates, describe, quote_words
 from pipeline.errors import PipelineError
+from pipeline.grounding import Grounder
 from pipeline.kb import KnowledgeBase
-from pipeline.language.lexicon import tokenize
-from pipeline.language.logic import App, Lambda, Term, Var, beta_reduce, conj
-from pipeline.language.parser import Parse, SemanticParser
+from pipeline.language import (
+    App,
+    Lambda,
+    Parse,
+    SemanticParser,
+    Term,
+    UserAct,
+    Var,
+    beta_reduce,
+    conj,
+    tokenize,
+)
 
 __all__ = [
     "DialogueManager",
     "DialogueState",
     "FetchGoal",
+    "GroundFn",
     "Reply",
     "RobotAct",
     "combine_queries",
@@ -48,7 +59,8 @@ __all__ = [
     "yes_no",
 ]
 
-Grounder = Callable[[Term], frozenset[int]]
+GroundFn = Callable[[Term], frozenset[int]]
+"""Grounding in one KB: a logical form to the ids it denotes (``Grounder(kb).ground``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,7 +107,7 @@ class Reply:
 
     text: str
     act: RobotAct
-    user_act: str | None
+    user_act: UserAct | None
     candidates: frozenset[int]
     goal: FetchGoal | None = None
     not_understood: tuple[str, ...] = ()
@@ -103,12 +115,15 @@ class Reply:
     turn: int = 0
     user_text: str = ""
 
-    def to_json(self, kb: KnowledgeBase | None = None) -> dict[str, Any]:
-        """The JSON form of ``kejia chat --json`` (``docs/dialogue.md``)."""
+    def to_json_dict(self, kb: KnowledgeBase | None = None) -> dict[str, Any]:
+        """The JSON form of ``kejia chat --json`` (``docs/dialogue.md``); with ``kb`` it
+        also names the candidates and the goal."""
         ids = sorted(self.candidates)
         out: dict[str, Any] = {
             "turn": self.turn, "user": self.user_text, "reply": self.text,
-            "act": self.act.value, "user_act": self.user_act, "lf": self.lf_text,
+            "act": self.act.value,
+            "user_act": self.user_act.value if self.user_act is not None else None,
+            "lf": self.lf_text,
             "candidates": ids,
         }
         if kb is not None:
@@ -139,7 +154,7 @@ def combine_queries(first: Term | None, second: Term) -> Term:
 
 
 # ---------------------------------------------------------------------- transition
-def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: Grounder,
+def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: GroundFn,
          templates: ReplyTemplates | None = None, user_text: str = "",
          unknown_words: Sequence[str] = (), heard: bool = True,
          answer: str | None = None) -> tuple[DialogueState, Reply]:
@@ -197,7 +212,7 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         return reply(kept, RobotAct.NO_MATCH,
                      t.render(which, description=phrase.singular(), bare=phrase.bare()))
 
-    if parse.act == "query":
+    if parse.act is UserAct.QUERY:
         if not grounding:
             return no_match(lf)
         new = DialogueState(grounding, lf, turn, None)
@@ -208,7 +223,7 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         return reply(new, RobotAct.ASK, _count_text(t, "count", lf, grounding, kb))
 
     narrowing = state.is_open and state.candidates is not None and (
-        parse.act == "inform" or bool(grounding & state.candidates))
+        parse.act is UserAct.INFORM or bool(grounding & state.candidates))
     if narrowing:
         assert state.candidates is not None
         candidates = grounding & state.candidates
@@ -288,15 +303,13 @@ class DialogueManager:
     state: DialogueState = field(default_factory=DialogueState)
     history: list[Reply] = field(default_factory=list)
     min_confidence: float = 0.0
-    _ground: Grounder | None = None
+    _ground: GroundFn | None = None
 
     def __post_init__(self) -> None:
-        from pipeline.grounding import Grounder as KBGrounder
-
         names = [o.name for o in self.kb.objects] + sorted(self.kb.categories)
         self.parser = self.parser.with_names(names)
         if self._ground is None:
-            self._ground = KBGrounder(self.kb).ground
+            self._ground = Grounder(self.kb).ground
 
     @classmethod
     def default(cls, kb: KnowledgeBase) -> DialogueManager:

@@ -16,8 +16,18 @@ from dataclasses import dataclass
 
 from pipeline.errors import PipelineError
 from pipeline.kb import KnowledgeBase, Relation
-from pipeline.language.errors import LanguageError
-from pipeline.language.logic import And, App, Const, Exists, Lambda, Pred, Term, Var, predicate_name
+from pipeline.language import (
+    And,
+    App,
+    Const,
+    Exists,
+    Lambda,
+    LanguageError,
+    Pred,
+    Term,
+    Var,
+    predicate_name,
+)
 
 __all__ = [
     "Phrase",

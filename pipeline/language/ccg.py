@@ -28,7 +28,9 @@ from dataclasses import dataclass
 from typing import Protocol, TypeAlias
 
 from pipeline.language.errors import LanguageError
-from pipeline.language.logic import App, Lambda, Term, Var, beta_reduce, free_vars
+from pipeline.language.reduction import beta_reduce
+from pipeline.language.terms import App, Lambda, Term, Var
+from pipeline.language.variables import free_vars
 
 __all__ = [
     "COMBINATORS",

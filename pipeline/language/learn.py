@@ -25,7 +25,7 @@ The result is a :class:`~pipeline.language.parser.SemanticParser`: one model fil
 (``kejia.parser/1``) holding lexicon and weights.
 
 Exact match (:func:`evaluate`) compares canonical LFs
-(:func:`~pipeline.language.logic.lf_equal`).
+(:func:`~pipeline.language.equality.lf_equal`).
 """
 
 from __future__ import annotations
@@ -35,14 +35,17 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from pipeline.language.ccg import parse_category
-from pipeline.language.lexicon import LexEntry, Lexicon, tokenize
-from pipeline.language.logic import Term, canonical, parse_lf, predicates
+from pipeline.language.equality import canonical
+from pipeline.language.lexicon import LexEntry, Lexicon
+from pipeline.language.lf_text import parse_lf
 from pipeline.language.parser import Parse, SemanticParser
+from pipeline.language.terms import Term, predicates
+from pipeline.language.tokens import tokenize
 
 __all__ = [
     "TEMPLATES",
     "Evaluation",
-    "Example",
+    "SentenceLF",
     "TrainConfig",
     "TrainReport",
     "evaluate",
@@ -78,15 +81,19 @@ _ALWAYS_ALLOWED = frozenset({"object", "thing"})
 
 
 @dataclass(frozen=True, slots=True)
-class Example:
-    """A training or test pair; ``family`` names its phrasing (for held-out reports)."""
+class SentenceLF:
+    """A sentence and its gold logical form, for training or testing a parser.
+
+    ``family`` names its phrasing (for held-out reports). (The dataset's richer record,
+    with grounding and KB, is :class:`annotate.dataset.Example`.)
+    """
 
     sentence: str
     lf: Term
     family: str | None = None
 
     @classmethod
-    def of(cls, sentence: str, lf_text: str, family: str | None = None) -> Example:
+    def of(cls, sentence: str, lf_text: str, family: str | None = None) -> SentenceLF:
         return cls(sentence, parse_lf(lf_text), family)
 
 
@@ -114,7 +121,7 @@ class Evaluation:
     def accuracy(self) -> float:
         return self.correct / self.n if self.n else 0.0
 
-    def to_json(self) -> dict[str, object]:
+    def to_json_dict(self) -> dict[str, object]:
         return {"n": self.n, "correct": self.correct, "accuracy": round(self.accuracy, 4),
                 "no_parse": self.no_parse,
                 "by_family": {f: {"correct": c, "n": m} for f, c, m in self.by_family}}
@@ -230,7 +237,7 @@ def _best_gold(parser: SemanticParser, sentence: str, gold: Term, k: int, beam: 
     return None
 
 
-def _induce(ex: Example, gold: Term, parser: SemanticParser, weights: dict[str, float],
+def _induce(ex: SentenceLF, gold: Term, parser: SemanticParser, weights: dict[str, float],
             focus: set[str], cfg: TrainConfig, max_skipped: int | None = None
             ) -> list[LexEntry]:
     """The candidates of the best gold parse, trying short n-grams over unknown words first."""
@@ -261,12 +268,14 @@ def _lex_keys(p: Parse) -> list[str]:
     return [f[4:] for f, _ in p.features if f.startswith("lex:")]
 
 
-def train(examples: Sequence[Example], parser: SemanticParser | None = None,
+def train(examples: Sequence[SentenceLF], parser: SemanticParser | None = None,
           config: TrainConfig | None = None,
           progress: Callable[[int, int, int], None] | None = None) -> TrainReport:
     """Induce entries and learn weights; deterministic in ``(examples, parser, config)``.
 
-    ``progress(epoch, mistakes, n)`` is called after every epoch.
+    ``progress(epoch, mistakes, n)`` is called after every epoch; with GENLEX on, it is
+    first called as epoch 0 after lexical induction, ``mistakes`` being the examples that
+    remain underivable.
     """
     cfg = config or TrainConfig()
     parser = parser or SemanticParser.default()
@@ -312,8 +321,11 @@ def train(examples: Sequence[Example], parser: SemanticParser | None = None,
                 lexicon = lexicon.with_entries(new)
                 current = SemanticParser(lexicon, weights, current.config)
             if not missed or len(missed) == len(pending):
+                pending = missed
                 break
             pending = missed
+        if progress is not None:
+            progress(0, len(pending), len(examples))
 
     # --- averaged perceptron
     rng = random.Random(cfg.seed)
@@ -372,7 +384,7 @@ def train(examples: Sequence[Example], parser: SemanticParser | None = None,
     return TrainReport(model, tuple(sorted(induced)), tuple(history))
 
 
-def evaluate(parser: SemanticParser, examples: Iterable[Example]) -> Evaluation:
+def evaluate(parser: SemanticParser, examples: Iterable[SentenceLF]) -> Evaluation:
     """Exact-match accuracy of the best parse (canonical LF equality)."""
     n = correct = none = 0
     fam: dict[str, list[int]] = {}

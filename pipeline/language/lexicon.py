@@ -14,11 +14,15 @@ Lexicon file format (``*.ccg``, UTF-8, one item a line)
   ``in front of`` or ``ice tea`` match consecutive tokens); every phrase gets the same
   category and semantics;
 - ``CATEGORY`` is read by :func:`pipeline.language.ccg.parse_category`, ``LF`` by
-  :func:`pipeline.language.logic.parse_lf` (see ``docs/language.md``);
+  :func:`pipeline.language.lf_text.parse_lf` (see ``docs/language.md``);
 - ``rule NAME: SOURCE => TARGET : LF`` declares a unary type-changing rule; ``LF`` is
   applied to the constituent's semantics;
-- words are matched after :func:`tokenize` (lowercase, contractions expanded,
-  punctuation dropped).
+- words are matched after :func:`~pipeline.language.tokens.tokenize` (lowercase,
+  contractions expanded, punctuation dropped);
+- the semantics of an entry has no free variable.
+
+A lexicon is text in and text out (:meth:`Lexicon.loads`, :meth:`Lexicon.dumps`): reading
+and writing files is the caller's business. The seed lexicon is the package's own data.
 
 An unknown word that ends like an English plural (``-s``, ``-es``, ``-ies``) is looked up
 by its singular when the singular has a noun (``N``) entry; such a match carries the
@@ -28,11 +32,9 @@ feature ``morph:plural``.
 from __future__ import annotations
 
 import re
-import unicodedata
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from importlib import resources
-from pathlib import Path
 
 from pipeline.language.ccg import (
     Category,
@@ -42,7 +44,11 @@ from pipeline.language.ccg import (
     parse_category,
 )
 from pipeline.language.errors import LanguageError, LexiconError
-from pipeline.language.logic import Term, format_lf, parse_lf, type_of
+from pipeline.language.lf_text import format_lf, parse_lf
+from pipeline.language.lf_types import type_of
+from pipeline.language.terms import Term
+from pipeline.language.tokens import tokenize
+from pipeline.language.variables import free_vars
 
 __all__ = [
     "LexEntry",
@@ -51,10 +57,7 @@ __all__ = [
     "parse_entry",
     "seed_lexicon",
     "seed_lexicon_text",
-    "tokenize",
 ]
-
-MAX_TOKEN_CHARS = 40
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,49 +80,22 @@ def format_entry(entry: LexEntry) -> str:
             f"{format_lf(entry.semantics)}")
 
 
-_CONTRACTIONS = (
-    (r"\bi'd\b", "i would"), (r"\bi'm\b", "i am"), (r"\bi'll\b", "i will"),
-    (r"\bwhat's\b", "what is"), (r"\bthat's\b", "that is"), (r"\bit's\b", "it is"),
-    (r"\bthere's\b", "there is"), (r"\bwhere's\b", "where is"), (r"\bwho's\b", "who is"),
-    (r"\bhere's\b", "here is"), (r"\blet's\b", "let us"), (r"n't\b", " not"),
-    (r"'re\b", " are"), (r"'ve\b", " have"), (r"'ll\b", " will"), (r"'d\b", " would"),
-    (r"'s\b", " is"),
-)
-_CONTRACTION_RES = tuple((re.compile(p), r) for p, r in _CONTRACTIONS)
-_WORD = re.compile(r"[0-9a-z]+(?:-[0-9a-z]+)*")
-
-
-def tokenize(text: str, limit: int | None = None) -> list[str]:
-    """Lowercase words of ``text``; contractions expanded, punctuation and symbols dropped.
-
-    ``limit`` bounds the characters examined, so that any input is tokenised in time
-    linear in ``limit``. Words longer than ``MAX_TOKEN_CHARS`` are cut.
-    """
-    if limit is not None:
-        text = text[:limit]
-    text = unicodedata.normalize("NFKC", text).lower()
-    text = text.replace("\u2019", "'").replace("`", "'")
-    for pat, rep in _CONTRACTION_RES:
-        text = pat.sub(rep, text)
-    out: list[str] = []
-    for m in _WORD.finditer(text):
-        word = m.group(0)[:MAX_TOKEN_CHARS]
-        out.extend(p for p in word.split("-") if p) if "-" in word else out.append(word)
-    return out
-
-
 _ENTRY_LINE = re.compile(r"^(?P<words>[^:=]+?)\s*:=\s*(?P<cat>[^:]+?)\s*:\s*(?P<lf>.+)$")
 _RULE_LINE = re.compile(
     r"^rule\s+(?P<name>[A-Za-z0-9_\-]+)\s*:\s*(?P<src>[^=]+?)\s*=>\s*(?P<tgt>[^:]+?)"
     r"\s*:\s*(?P<lf>.+)$")
 
 
-def _check_semantics(sem: Term, cat: Category, where: str) -> None:
+def _check_semantics(sem: Term, where: str) -> None:
+    free = free_vars(sem)
+    if free:
+        raise LexiconError(f"{where}: the semantics {format_lf(sem)} has free variable(s) "
+                           f"{', '.join(sorted(free))} (bind them with lambda or exists; "
+                           f"write an object name as a quoted constant)")
     try:
         type_of(sem)
     except LanguageError as err:
         raise LexiconError(f"{where}: {err}") from err
-    del cat
 
 
 def parse_entry(line: str, source: str = "seed", where: str = "entry") -> list[LexEntry]:
@@ -132,7 +108,7 @@ def parse_entry(line: str, source: str = "seed", where: str = "entry") -> list[L
         sem = parse_lf(m.group("lf"))
     except LanguageError as err:
         raise LexiconError(f"{where}: {err}") from err
-    _check_semantics(sem, cat, where)
+    _check_semantics(sem, where)
     entries = []
     for phrase in m.group("words").split("|"):
         words = tuple(tokenize(phrase))
@@ -184,7 +160,8 @@ class Lexicon:
 
     # ----------------------------------------------------------- building
     @classmethod
-    def from_text(cls, text: str, source: str = "seed", name: str = "lexicon") -> Lexicon:
+    def loads(cls, text: str, source: str = "seed", name: str = "lexicon") -> Lexicon:
+        """The lexicon of a ``*.ccg`` text; errors name ``name`` and the line."""
         entries: list[LexEntry] = []
         rules: list[UnaryRule] = []
         for lineno, raw in enumerate(text.splitlines(), 1):
@@ -198,22 +175,11 @@ class Lexicon:
                 entries.extend(parse_entry(line, source, where))
         return cls(tuple(entries), tuple(rules))
 
-    @classmethod
-    def load(cls, path: str | Path) -> Lexicon:
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as err:
-            raise LexiconError(f"cannot read lexicon {p}: {err}") from err
-        return cls.from_text(text, source=p.stem, name=str(p))
-
-    def to_text(self) -> str:
+    def dumps(self) -> str:
+        """The ``*.ccg`` text of the lexicon (rules first); :meth:`loads` reads it back."""
         lines = [_format_rule(r) for r in self.rules]
         lines += [format_entry(e) for e in self.unique_entries()]
         return "\n".join(lines) + "\n"
-
-    def save(self, path: str | Path) -> None:
-        Path(path).write_text(self.to_text(), encoding="utf-8")
 
     def unique_entries(self) -> Iterator[LexEntry]:
         for entries in self._index.values():
@@ -281,4 +247,4 @@ def seed_lexicon_text() -> str:
 
 def seed_lexicon() -> Lexicon:
     """The seed lexicon: the paper's vocabulary and the simulated object set."""
-    return Lexicon.from_text(seed_lexicon_text(), source="seed", name="seed.ccg")
+    return Lexicon.loads(seed_lexicon_text(), source="seed", name="seed.ccg")

@@ -6,7 +6,7 @@ act, a printable derivation and the words it skipped.
 
 How it works
 ------------
-1. :func:`~pipeline.language.lexicon.tokenize` the text (at most
+1. :func:`~pipeline.language.tokens.tokenize` the text (at most
    ``ParserConfig.max_chars`` characters). Words no entry knows are skipped up front
    (each adds the feature ``skip:unknown``); tokens beyond ``max_tokens`` are skipped too.
 2. CKY over the remaining tokens: lexical entries (multi-word ones included) fill the
@@ -28,8 +28,10 @@ in the model take :data:`DEFAULT_WEIGHTS` (by feature, then by prefix up to ``:`
 Bounds: the chart work is at most ``O(max_tokens^3 * beam^2)`` combinations whatever the
 input; :class:`ChartStats` reports the counters of one run.
 
-The model file (``kejia.parser/1``, JSON): ``{"format", "lexicon": [lines], "weights":
-{feature: weight}, "config": {...}}``; see ``docs/language.md``.
+The model (``kejia.parser/1``, JSON): ``{"format", "lexicon": [lines], "weights":
+{feature: weight}, "config": {...}}``; see ``docs/language.md``. The parser turns it into
+text and back (:meth:`SemanticParser.dumps`, :meth:`SemanticParser.loads`); reading and
+writing model files is the caller's business.
 """
 
 from __future__ import annotations
@@ -38,10 +40,10 @@ import itertools
 import json
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from pipeline.language.acts import UserAct, act_of
 from pipeline.language.ccg import (
     COMBINATORS,
     Category,
@@ -49,26 +51,25 @@ from pipeline.language.ccg import (
     Primitive,
     format_category,
 )
+from pipeline.language.equality import alpha_normal, canonical
 from pipeline.language.errors import LanguageError, ModelError
-from pipeline.language.lexicon import LexEntry, Lexicon, seed_lexicon, tokenize
-from pipeline.language.logic import (
+from pipeline.language.lexicon import LexEntry, Lexicon, seed_lexicon
+from pipeline.language.lf_text import format_lf
+from pipeline.language.lf_types import FnType, binder_types
+from pipeline.language.terms import (
     And,
     App,
     Exists,
-    FnType,
     Lambda,
     Pred,
     Term,
     Var,
-    alpha_normal,
-    binder_types,
-    canonical,
     children,
-    format_lf,
-    free_vars,
     predicate_name,
     predicates,
 )
+from pipeline.language.tokens import tokenize
+from pipeline.language.variables import free_vars
 
 __all__ = [
     "DEFAULT_WEIGHTS",
@@ -79,7 +80,6 @@ __all__ = [
     "ParseResult",
     "ParserConfig",
     "SemanticParser",
-    "act_of",
     "display_lf",
 ]
 
@@ -147,12 +147,12 @@ class Derivation:
     def __str__(self) -> str:
         return "\n".join(self.lines())
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"rule": self.rule, "category": self.category, "lf": self.lf_text}
         if self.words:
             d["words"] = list(self.words)
         if self.children:
-            d["children"] = [c.to_json() for c in self.children]
+            d["children"] = [c.to_json_dict() for c in self.children]
         return d
 
 
@@ -164,15 +164,16 @@ class Parse:
     lf_text: str
     score: float
     category: str
-    act: str
+    act: UserAct
     derivation: Derivation
     skipped: tuple[str, ...]
     features: tuple[tuple[str, int], ...] = ()
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json_dict(self) -> dict[str, Any]:
+        """The JSON form of ``kejia parse --json`` (``docs/language.md``)."""
         return {"lf": self.lf_text, "score": round(self.score, 6), "category": self.category,
-                "act": self.act, "skipped": list(self.skipped),
-                "derivation": self.derivation.to_json()}
+                "act": self.act.value, "skipped": list(self.skipped),
+                "derivation": self.derivation.to_json_dict()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -192,15 +193,6 @@ class ParseResult:
     parses: tuple[Parse, ...]
     tokens: tuple[str, ...]
     stats: ChartStats
-
-
-def act_of(category: str) -> str:
-    """The dialogue act of a root category: request, inform or query."""
-    if category.startswith("S[q]"):
-        return "query"
-    if category.startswith("S[dcl]") or category == "PP":
-        return "inform"
-    return "request"
 
 
 _ROOTS = frozenset({"N", "NP", "PP", "S"})
@@ -244,21 +236,19 @@ class SemanticParser:
         return cls(seed_lexicon())
 
     @classmethod
-    def load(cls, path: str | Path) -> SemanticParser:
-        """A model file (``*.json``, ``kejia.parser/1``) or a bare lexicon file (``*.ccg``)."""
-        p = Path(path)
-        if p.suffix == ".ccg":
-            return cls(Lexicon.load(p))
+    def loads(cls, text: str, name: str = "model") -> SemanticParser:
+        """A parser from the text of a model (``kejia.parser/1`` JSON); errors name ``name``."""
         try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except OSError as err:
-            raise ModelError(f"cannot read parser model {p}: {err}") from err
-        except (json.JSONDecodeError, UnicodeDecodeError) as err:
-            raise ModelError(f"parser model {p} is not valid JSON: {err}") from err
-        return cls.from_json_dict(data, name=str(p))
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ModelError(f"parser model {name} is not valid JSON: {err}") from err
+        except RecursionError as err:
+            raise ModelError(f"parser model {name} is nested too deeply") from err
+        return cls.from_json_dict(data, name=name)
 
     @classmethod
     def from_json_dict(cls, data: Any, name: str = "model") -> SemanticParser:
+        """A parser from the JSON form of :meth:`to_json_dict`; errors name ``name``."""
         if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
             raise ModelError(f"{name} is not a parser model (expected format {MODEL_FORMAT!r})")
         lines = data.get("lexicon")
@@ -267,23 +257,28 @@ class SemanticParser:
         weights = data.get("weights", {})
         if not isinstance(weights, dict):
             raise ModelError(f"{name}: 'weights' must map feature names to numbers")
+        config_data = data.get("config", {})
+        if not isinstance(config_data, dict):
+            raise ModelError(f"{name}: 'config' must be an object of parser bounds")
         try:
             w = {str(k): float(v) for k, v in weights.items()}
-            config = ParserConfig(**data.get("config", {}))
-        except (TypeError, ValueError) as err:
+            config = ParserConfig(**config_data)
+        except (TypeError, ValueError, LanguageError) as err:
             raise ModelError(f"{name}: bad weights or config: {err}") from err
-        lexicon = Lexicon.from_text("\n".join(lines), source="model", name=name)
+        lexicon = Lexicon.loads("\n".join(lines), source="model", name=name)
         return cls(lexicon, w, config)
 
     def to_json_dict(self) -> dict[str, Any]:
+        """The model's JSON form (``kejia.parser/1``): lexicon lines, weights, bounds."""
         return {"format": MODEL_FORMAT,
-                "lexicon": self.lexicon.to_text().splitlines(),
+                "lexicon": self.lexicon.dumps().splitlines(),
                 "weights": {k: self.weights[k] for k in sorted(self.weights)},
                 "config": asdict(self.config)}
 
-    def save(self, path: str | Path) -> None:
-        text = json.dumps(self.to_json_dict(), indent=1, ensure_ascii=False, sort_keys=False)
-        Path(path).write_text(text + "\n", encoding="utf-8")
+    def dumps(self) -> str:
+        """The model text (``kejia.parser/1`` JSON, one trailing newline); :meth:`loads`
+        reads it back."""
+        return json.dumps(self.to_json_dict(), indent=1, ensure_ascii=False) + "\n"
 
     def with_weights(self, weights: Mapping[str, float]) -> SemanticParser:
         return SemanticParser(self.lexicon, dict(weights), self.config)
@@ -302,7 +297,10 @@ class SemanticParser:
             words = tuple(tokenize(name))
             if not words or words in self.lexicon:
                 continue
-            pred = predicate_name(" ".join(words))
+            try:
+                pred = predicate_name(" ".join(words))
+            except LanguageError:
+                continue  # no letter or digit (a lone combining mark): not a noun
             extra.append(LexEntry(words, Primitive("N"), Lambda("x", Pred(pred, (Var("x"),))),
                                   "kb"))
         if not extra:

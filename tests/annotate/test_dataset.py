@@ -14,11 +14,10 @@ from annotate.dataset import (
     DATASET_FORMAT,
     DatasetError,
     Example,
-    KBResolver,
     by_split,
-    externalise_kbs,
+    dumps_jsonl,
     from_frame,
-    parse_jsonl,
+    loads_jsonl,
     read_dataset,
     read_jsonl,
     read_parquet,
@@ -28,6 +27,8 @@ from annotate.dataset import (
     write_parquet,
 )
 from annotate.errors import AnnotateError
+from annotate.kb_lookup import KBResolver, externalise_kbs
+from pipeline.language import UserAct
 
 
 @pytest.fixture()
@@ -36,7 +37,7 @@ def examples(table1_kb):
         Example.create(id="t1-0", scene_id="table1", sentence="I want food",
                        lf="lambda x. food(x)", grounding=[8, 3], kb=table1_kb,
                        annotator="paper", split="train", family="bare",
-                       template="bare|frame.i-want", act="request", tags=("frame=i-want",)),
+                       template="bare|frame.i-want", act=UserAct.REQUEST, tags=("frame=i-want",)),
         Example.create(id="t1-1", scene_id="table1", sentence="The food is below a box",
                        lf="lambda x. exists y. food(x) & below_rel(x, y) & box(y)",
                        grounding={3}, kb=table1_kb, annotator="paper", act="inform"),
@@ -89,11 +90,29 @@ def test_jsonl_lines_are_documented_json(tmp_path: Path, examples) -> None:
     assert first["kb"]["format"] == "kejia.kb/1"
     third = json.loads(lines[2])
     assert "kb" not in third and third["kb_ref"] == "kbs/table1.json"
+    assert (tmp_path / "a.jsonl").read_text(encoding="utf-8") == dumps_jsonl(examples)
+
+
+def test_the_act_is_a_user_act_written_as_its_string(tmp_path: Path, examples) -> None:
+    assert examples[0].act is UserAct.REQUEST and examples[1].act is UserAct.INFORM
+    assert [json.loads(x).get("act") for x in dumps_jsonl(examples).splitlines()[:2]] == [
+        "request", "inform"]
+    again = loads_jsonl(dumps_jsonl(examples))
+    assert again[1].act is UserAct.INFORM
+    write_parquet(tmp_path / "a.parquet", examples)
+    assert pl.read_parquet(tmp_path / "a.parquet")["act"].to_list()[:2] == ["request", "inform"]
+    assert read_parquet(tmp_path / "a.parquet")[0].act is UserAct.REQUEST
+
+
+@pytest.mark.parametrize("name", ["missing.jsonl", "missing.parquet"])
+def test_a_missing_file_is_a_dataset_error_naming_it(tmp_path: Path, name: str) -> None:
+    with pytest.raises(DatasetError, match=f"{name}: cannot read the dataset"):
+        read_dataset(tmp_path / name)
 
 
 def test_blank_lines_are_ignored(examples) -> None:
     text = "\n".join(json.dumps(e.to_json_dict()) for e in examples[:2])
-    assert parse_jsonl("\n" + text.replace("\n", "\n\n") + "\n\n") == examples[:2]
+    assert loads_jsonl("\n" + text.replace("\n", "\n\n") + "\n\n") == examples[:2]
 
 
 def _line(**change) -> str:
@@ -129,12 +148,13 @@ _DROP = object()
     (_line(kb={"format": "kejia.kb/1",
                "objects": [{"id": 1, "name": "a", "categories": ["food"]}]}),
      "names object(s) [3] that are not in the example's knowledge base"),
-    (_line(kb={"objects": [{"id": 3, "name": "a"}]}, kb_ref="x.json"), "are exclusive"),
+    (_line(kb={"format": "kejia.kb/1", "objects": [{"id": 3, "name": "a", "categories": []}]},
+           kb_ref="x.json"), "are exclusive"),
 ])
 def test_validation_names_line_and_field(line: str, needle: str) -> None:
     good = _line(id="e0")
     with pytest.raises(DatasetError) as info:
-        parse_jsonl(good + "\n\n" + line + "\n", "data.jsonl")
+        loads_jsonl(good + "\n\n" + line + "\n", "data.jsonl")
     message = str(info.value)
     assert message.startswith("data.jsonl:3: "), message
     assert needle in message, message
@@ -146,7 +166,7 @@ def test_errors_derive_from_the_package_root() -> None:
 
 def test_duplicate_ids_are_rejected() -> None:
     with pytest.raises(DatasetError, match="'e1' is used twice"):
-        parse_jsonl(_line() + "\n" + _line() + "\n")
+        loads_jsonl(_line() + "\n" + _line() + "\n")
 
 
 def test_parquet_row_errors_name_the_row(examples) -> None:
@@ -230,7 +250,7 @@ def _examples(draw, kb):
             kb_ref=None if inline else draw(st.sampled_from([None, "kbs/a.json"])),
             annotator=draw(_texts), split=draw(st.none() | _labels),
             family=draw(st.none() | _labels), template=draw(st.none() | _labels),
-            act=draw(st.sampled_from([None, "request", "inform", "query"])),
+            act=draw(st.sampled_from([None, *UserAct])),
             tags=tuple(draw(st.lists(_labels, max_size=3)))))
     return out
 

@@ -27,7 +27,7 @@ from annotate.generate import (
     generate_scene_examples,
 )
 from pipeline.kb import KnowledgeBase, Relation
-from pipeline.language.logic import (
+from pipeline.language import (
     And,
     Exists,
     Lambda,

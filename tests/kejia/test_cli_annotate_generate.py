@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from annotate.dataset import KBResolver, read_dataset
+from annotate.dataset import read_dataset
 from annotate.errors import AnnotateError
+from annotate.kb_lookup import KBResolver
 from kejia.commands import annotate_generate
 
 
@@ -52,7 +53,7 @@ def test_generate_holdout_option(tmp_path: Path) -> None:
 
 
 def test_generate_rejects_duplicate_scene_ids(tmp_path: Path, table1_kb_path: Path) -> None:
-    with pytest.raises(AnnotateError, match="share an id"):
+    with pytest.raises(AnnotateError, match="share the id"):
         _run("-o", str(tmp_path / "x.jsonl"), "--scenes", "0", "--kb", str(table1_kb_path),
              "--kb", str(table1_kb_path))
 
@@ -62,7 +63,7 @@ def test_through_the_kejia_command(tmp_path: Path, capsys) -> None:
 
     out = tmp_path / "d.jsonl"
     assert main(["annotate", "generate", "--scenes", "1", "--seed", "2", "-o", str(out)]) == 0
-    assert "examples from 1 scenes" in capsys.readouterr().err
+    assert "examples from 1 scene to" in capsys.readouterr().err
     assert read_dataset(out)
     assert main(["annotate", "generate", "--scenes", "1", "-o", str(tmp_path / "x.csv")]) == 1
     assert "unknown dataset file type" in capsys.readouterr().err

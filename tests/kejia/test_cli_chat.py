@@ -64,10 +64,10 @@ def test_verbose_goes_to_stderr(monkeypatch, capsys, table1_kb_path: Path) -> No
 
 
 def test_model_option(monkeypatch, capsys, tmp_path: Path, table1_kb_path: Path) -> None:
-    from pipeline.language.parser import SemanticParser
+    from pipeline.language import SemanticParser
 
     model = tmp_path / "model.json"
-    SemanticParser.default().save(model)
+    model.write_text(SemanticParser.default().dumps(), encoding="utf-8")
     code, out, _ = _chat(monkeypatch, capsys, TABLE3, "--kb", str(table1_kb_path),
                          "--model", str(model))
     assert code == 0 and out.splitlines()[-1].startswith("Ok, you want the porridge.")

@@ -1,8 +1,11 @@
-"""``kejia parse``, ``kejia ground`` and ``kejia annotate train``."""
+"""``kejia parse``, ``kejia ground``, ``kejia annotate train``: outputs, golden JSON, errors."""
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,6 +13,7 @@ import pytest
 
 from kejia.cli import main
 from pipeline.kb import KnowledgeBase
+from tests.conftest import REPO
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -110,7 +114,8 @@ def test_annotate_train(capsys, tmp_path: Path, table1_kb: KnowledgeBase) -> Non
     assert report["test_examples"] > 0
     assert any(e.startswith("beverage := N") for e in report["induced_entries"])
     assert report["test_exact_match"]["accuracy"] >= report["test_exact_match_base"]["accuracy"]
-    assert "epoch 1:" in err
+    assert err == ""  # no progress bar in a pipe
+    assert report["epochs"][0]["epoch"] == 1
     code, out, _ = _run(capsys, "parse", "--model", str(model), "the beverage", "--json")
     assert json.loads(out)["parses"][0]["lf"] == "lambda x. drink(x)"
 
@@ -129,3 +134,136 @@ def test_parse_stdin_json_lines(capsys, monkeypatch) -> None:
     assert [r["text"] for r in rows] == ["the drink", "xyzzy", "I want food"]
     assert [len(r["parses"]) for r in rows] == [1, 0, 1]
     assert code == 1  # one line did not parse
+
+
+# ------------------------------------------------------------------ golden --json, errors
+# Each run is a fresh interpreter with a different PYTHONHASHSEED: string hashing (set and
+# dict orders) differs between the two runs, as it does between a user's two runs.
+TABLE3 = ("Tell me what objects are on the table?\nI want food\nThe food is below a box\n"
+          "I want the drínk\n我要牛奶\n")
+
+
+def _kejia(args: list[str], hash_seed: str, stdin: str = "") -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+    return subprocess.run([sys.executable, "-m", "kejia", *args], input=stdin, text=True,
+                          capture_output=True, cwd=REPO, env=env, timeout=300, check=False)
+
+
+def _twice(args: list[str], stdin: str = "") -> str:
+    a = _kejia(args, "1", stdin)
+    b = _kejia(args, "2", stdin)
+    assert a.returncode == 0, a.stderr
+    assert a.stdout == b.stdout, f"kejia {' '.join(args)} --json differs between runs"
+    assert a.stdout.strip()
+    return a.stdout
+
+
+@pytest.mark.slow
+def test_parse_ground_and_chat_json_are_byte_identical(table1_kb_path: Path,
+                                                       tmp_path: Path) -> None:
+    out = _twice(["parse", "--json", "-"], "the drink to the right of a food\n"
+                 "I want the drink which is to the left of a food\nwhat is on the box\n")
+    rows = [json.loads(line) for line in out.splitlines()]
+    assert [len(r["parses"]) > 0 for r in rows] == [True, True, True]
+    _twice(["parse", "--json", "--k", "5", "the drink behind the can which is right of a box"])
+    _twice(["ground", "--json", "--kb", str(table1_kb_path), "I want food"])
+    _twice(["ground", "--json", "--kb", str(table1_kb_path), "--lf",
+            "lambda x. exists y. exists z. drink(x) & left_rel(x, y) & food(y) & "
+            "behind_rel(x, z) & object(z)"])
+    _twice(["chat", "--json", "--kb", str(table1_kb_path), "--list-up-to", "3"], TABLE3)
+
+
+@pytest.mark.slow
+def test_annotate_json_and_outputs_are_byte_identical(tmp_path: Path) -> None:
+    runs = []
+    for seed in ("1", "2"):
+        data = tmp_path / f"d{seed}.jsonl"
+        model = tmp_path / f"m{seed}.json"
+        gen = _kejia(["annotate", "generate", "--scenes", "1", "--seed", "4", "--objects",
+                      "4:5", "--per-object", "1", "--paraphrases", "1", "-o", str(data)], seed)
+        assert gen.returncode == 0, gen.stderr
+        train = _kejia(["annotate", "train", str(data), "-o", str(model), "--epochs", "1",
+                        "--json"], seed)
+        assert train.returncode == 0, train.stderr
+        report = json.loads(train.stdout)
+        runs.append((data.read_bytes(), model.read_bytes(),
+                     json.dumps({k: v for k, v in report.items()
+                                 if k not in ("dataset", "model")})))
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["parse", "--model", "{missing}", "the drink"], "cannot read parser model {missing}"),
+    (["parse", "--model", "{bad}", "the drink"], "parser model {bad} is not valid JSON"),
+    (["parse", "--model", "{missing_ccg}", "the drink"], "cannot read lexicon {missing_ccg}"),
+    (["parse", "--k", "0", "the drink"], "--k must be at least 1"),
+    (["ground", "--kb", "{missing}", "the drink"], "{missing}"),
+    (["chat", "--kb", "{table}", "--model", "{bad}"], "{bad}"),
+    (["annotate", "train", "{missing_data}", "-o", "{out}"], "{missing_data}: cannot read"),
+    (["annotate", "generate", "-o", "{tmp}/x.csv", "--scenes", "0"], "x.csv"),
+])
+def test_errors_are_one_prefixed_line_naming_the_file(capsys, tmp_path: Path,
+                                                      table1_kb_path: Path, argv: list[str],
+                                                      needle: str) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("{", encoding="utf-8")
+    names = {"missing": str(tmp_path / "missing.json"), "bad": str(bad),
+             "missing_ccg": str(tmp_path / "missing.ccg"), "table": str(table1_kb_path),
+             "missing_data": str(tmp_path / "missing.jsonl"), "out": str(tmp_path / "m.json"),
+             "tmp": str(tmp_path)}
+    code, _, err = _run(capsys, *[a.format(**names) for a in argv])
+    assert code == 1
+    command = " ".join(argv[:2]) if argv[0] == "annotate" else argv[0]
+    assert err.startswith(f"kejia {command}: error: "), err
+    assert len(err.splitlines()) == 1, err
+    assert needle.format(**names) in err
+    assert "Errno" not in err and "Traceback" not in err
+
+
+def test_ground_lf_with_a_free_variable_is_an_error(capsys, table1_kb_path: Path) -> None:
+    """Issue 7.9: ``--lf`` with a free variable grounded to the empty set."""
+    code, out, err = _run(capsys, "ground", "--kb", str(table1_kb_path), "--lf",
+                          "lambda x. left_rel(x, y)", "--json")
+    assert code == 1 and out == ""
+    assert err.startswith("kejia ground: error: ") and "free variable y" in err
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path), "--lf",
+                        'lambda x. left_rel(x, "ice tea")', "--json")
+    assert code == 0 and json.loads(out)["ids"] == [1]
+
+
+def test_a_failed_training_keeps_the_existing_model(capsys, tmp_path: Path) -> None:
+    model = tmp_path / "m.json"
+    model.write_text("precious", encoding="utf-8")
+    data = tmp_path / "empty.jsonl"
+    data.write_text("\n", encoding="utf-8")
+    code, _, err = _run(capsys, "annotate", "train", str(data), "-o", str(model))
+    assert code == 1 and "holds no examples" in err
+    assert model.read_text(encoding="utf-8") == "precious"
+
+
+@pytest.mark.parametrize("text, tokens, code", [
+    ("I want the drínk", ["i", "want", "the", "drínk"], 1),  # one unknown word, not "dr nk"
+    ("我要牛奶", ["我要牛奶"], 1),
+    ("хочу молоко", ["хочу", "молоко"], 1),
+    ("ｔｈｅ ｄｒｉｎｋ", ["the", "drink"], 0),
+    ("the Müller-Käse left of the café", ["the", "müller", "käse", "left", "of", "the",
+                                          "café"], 1),
+])
+def test_parse_of_accented_and_non_latin_text(capsys, text: str, tokens: list[str],
+                                              code: int) -> None:
+    status, out, _ = _run(capsys, "parse", "--json", text)
+    assert (status, json.loads(out)["tokens"]) == (code, tokens)
+
+
+def test_chat_names_non_latin_objects(monkeypatch, capsys, tmp_path: Path) -> None:
+    import io
+
+    kb = {"format": "kejia.kb/1", "objects": [
+        {"id": 1, "name": "牛奶", "categories": ["drink"]},
+        {"id": 2, "name": "café", "categories": ["drink"]}]}
+    path = tmp_path / "kb.json"
+    path.write_text(json.dumps(kb, ensure_ascii=False), encoding="utf-8")
+    monkeypatch.setattr("sys.stdin", io.StringIO("I want the 牛奶\nI want the Café\n"))
+    assert main(["chat", "--kb", str(path), "--json"]) == 0
+    turns = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [t["candidates"] for t in turns] == [[1], [2]]

@@ -9,20 +9,27 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipeline.grounding import Grounder, GroundingError, ground, ground_relation
+from pipeline.errors import PipelineError
+from pipeline.grounding import (
+    FreeVariableError,
+    Grounder,
+    GroundingError,
+    ground,
+    ground_relation,
+)
 from pipeline.kb import KBObject, KnowledgeBase, Relation
-from pipeline.language.logic import (
+from pipeline.language import (
     And,
     Const,
     Exists,
     Lambda,
     Pred,
+    SemanticParser,
     Term,
     Var,
     parse_lf,
     predicate_name,
 )
-from pipeline.language.parser import SemanticParser
 
 
 @pytest.mark.parametrize("lf, ids", [
@@ -76,7 +83,7 @@ def test_relation_grounding(table1_kb: KnowledgeBase) -> None:
 
 @pytest.mark.parametrize("lf, match", [
     ("lambda x. lambda y. left_rel(x, y)", "expected 1 lambda"),
-    ("drink(amsa)", "expected 1 lambda"),
+    ('drink("amsa")', "expected 1 lambda"),
     ("lambda x. near_rel(x, 3)", "unknown relation"),
     ("lambda x. p(x, x, x)", "takes 3 arguments"),
     ("lambda x. lambda f. f(x)", "expected 1 lambda"),
@@ -84,6 +91,30 @@ def test_relation_grounding(table1_kb: KnowledgeBase) -> None:
 def test_outside_the_fragment(table1_kb: KnowledgeBase, lf: str, match: str) -> None:
     with pytest.raises(GroundingError, match=match):
         ground(parse_lf(lf), table1_kb)
+
+
+@pytest.mark.parametrize("lf, free", [
+    ("lambda x. left_rel(x, y)", "y"),  # issue 7.9: was the empty set
+    ("lambda x. exists y. left_rel(x, y) & behind_rel(y, z) & box(z)", "z"),
+    ("lambda x. drink(w) & food(x)", "w"),
+    ("lambda x. left_rel(x, pretz)", "pretz"),  # a name must be quoted: "pretz"
+])
+def test_a_free_variable_is_an_error_not_the_empty_set(table1_kb: KnowledgeBase, lf: str,
+                                                        free: str) -> None:
+    with pytest.raises(FreeVariableError, match=f"free variable {free}") as info:
+        ground(parse_lf(lf), table1_kb)
+    assert isinstance(info.value, GroundingError | PipelineError)
+
+
+
+def test_a_free_variable_in_a_relation_query_is_an_error(table1_kb: KnowledgeBase) -> None:
+    with pytest.raises(FreeVariableError, match="free variable z"):
+        ground_relation(parse_lf("lambda x. lambda y. left_rel(x, z)"), table1_kb)
+
+
+def test_quoted_names_and_ids_are_constants(table1_kb: KnowledgeBase) -> None:
+    assert ground(parse_lf('lambda x. left_rel(x, "pretz")'), table1_kb) == \
+        ground(parse_lf("lambda x. left_rel(x, 5)"), table1_kb)
 
 
 # ------------------------------------------------------------------ brute force

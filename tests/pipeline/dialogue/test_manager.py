@@ -17,8 +17,7 @@ from pipeline.dialogue import (
 )
 from pipeline.grounding import Grounder
 from pipeline.kb import KBObject, KnowledgeBase, Relation
-from pipeline.language.logic import lf_equal, parse_lf
-from pipeline.language.parser import SemanticParser
+from pipeline.language import SemanticParser, UserAct, lf_equal, parse_lf
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +33,13 @@ def manager(parser, table1_kb) -> DialogueManager:
 def test_table3_dialogue_runs_to_the_porridge(manager) -> None:
     r1 = manager.turn("Tell me what objects are on the table?")
     assert r1.text == "There are eight objects on the table. Which one do you want?"
-    assert r1.act is RobotAct.ASK and r1.user_act == "query"
+    assert r1.act is RobotAct.ASK and r1.user_act is UserAct.QUERY
     assert r1.candidates == set(range(1, 9)) and r1.goal is None
     r2 = manager.turn("I want food")
     assert r2.text.startswith("Ok, there are two kinds of food on the table")
     assert r2.act is RobotAct.ASK and r2.candidates == {3, 8} and r2.goal is None
     r3 = manager.turn("The food is below a box")
-    assert r3.user_act == "inform"
+    assert r3.user_act is UserAct.INFORM
     assert r3.text == "Ok, you want the porridge. I will fetch it for you."
     assert r3.act is RobotAct.CONFIRM and r3.candidates == {3}
     assert r3.goal == FetchGoal(3)
@@ -181,7 +180,7 @@ def test_combine_queries() -> None:
 def test_reply_json(manager, table1_kb) -> None:
     manager.turn("I want food")
     r = manager.turn("The food is below a box")
-    data = r.to_json(table1_kb)
+    data = r.to_json_dict(table1_kb)
     assert data["goal"] == {"object_id": 3, "name": "porridge"}
     assert data["candidates"] == [3] and data["candidate_names"] == ["porridge"]
     assert data["act"] == "confirm" and data["user_act"] == "inform"

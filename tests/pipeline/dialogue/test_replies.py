@@ -13,7 +13,7 @@ from pipeline.dialogue.replies import (
     plural,
     quote_words,
 )
-from pipeline.language.logic import parse_lf
+from pipeline.language import parse_lf
 
 
 @pytest.mark.parametrize(("n", "word"), [(0, "zero"), (1, "one"), (2, "two"), (8, "eight"),

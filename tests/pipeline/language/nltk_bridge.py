@@ -12,9 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from pipeline.language.ccg import Category, Functor, Primitive, format_category
-from pipeline.language.lexicon import LexEntry, Lexicon, tokenize
-from pipeline.language.logic import (
+from pipeline.language import (
     And,
     App,
     Const,
@@ -27,6 +25,8 @@ from pipeline.language.logic import (
     canonical,
     parse_lf,
 )
+from pipeline.language.ccg import Category, Functor, Primitive, format_category
+from pipeline.language.lexicon import LexEntry, Lexicon, tokenize
 
 __all__ = ["NltkParser", "nltk_lexicon_text", "nltk_tokens", "to_nltk_semantics"]
 

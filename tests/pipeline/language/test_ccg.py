@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from pipeline.language import App, Var, beta_reduce, format_lf, parse_lf
 from pipeline.language.ccg import (
     COMBINATORS,
     Functor,
@@ -14,7 +15,6 @@ from pipeline.language.ccg import (
     unify,
 )
 from pipeline.language.errors import LanguageError
-from pipeline.language.logic import App, Var, beta_reduce, format_lf, parse_lf
 
 
 @pytest.mark.parametrize("text", [

@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
 
 from pipeline.kb import KnowledgeBase
-from pipeline.language.learn import Example, TrainConfig, evaluate, genlex, train
-from pipeline.language.logic import canonical, parse_lf
-from pipeline.language.parser import SemanticParser
+from pipeline.language import (
+    SemanticParser,
+    SentenceLF,
+    TrainConfig,
+    canonical,
+    evaluate,
+    genlex,
+    parse_lf,
+    train,
+)
 
 
 def _lf(text: str):
@@ -31,12 +37,12 @@ def test_genlex_proposes_templates_over_unknown_words() -> None:
 
 def test_learns_new_words_and_multiword_relations() -> None:
     train_set = [
-        Example.of("the beverage", "lambda x. drink(x)"),
-        Example.of("bring me a beverage behind the porridge",
+        SentenceLF.of("the beverage", "lambda x. drink(x)"),
+        SentenceLF.of("bring me a beverage behind the porridge",
                    "lambda x. exists y. drink(x) & behind_rel(x, y) & porridge(y)"),
-        Example.of("the can to the left hand side of the box",
+        SentenceLF.of("the can to the left hand side of the box",
                    "lambda x. exists y. can(x) & left_rel(x, y) & box(y)"),
-        Example.of("I want the amsa to the left hand side of a food",
+        SentenceLF.of("I want the amsa to the left hand side of a food",
                    "lambda x. exists y. amsa(x) & left_rel(x, y) & food(y)"),
     ]
     seed = SemanticParser.default()
@@ -45,9 +51,9 @@ def test_learns_new_words_and_multiword_relations() -> None:
     assert ("to the left hand side of := PP/NP : lambda g. lambda x. exists y. "
             "left_rel(x, y) & g(y)") in report.induced
     unseen = [
-        Example.of("give me the beverages to the left hand side of the water",
+        SentenceLF.of("give me the beverages to the left hand side of the water",
                    "lambda x. exists y. drink(x) & left_rel(x, y) & water(y)"),
-        Example.of("the snack which is to the left hand side of a beverage",
+        SentenceLF.of("the snack which is to the left hand side of a beverage",
                    "lambda x. exists y. snack(x) & left_rel(x, y) & drink(y)"),
     ]
     assert evaluate(seed, unseen).correct == 0
@@ -65,8 +71,8 @@ def test_perceptron_repairs_a_bad_ranking() -> None:
          "lambda x. exists y. exists z. snack(x) & left_rel(x, y) & bottle(y) "
          "& front_rel(y, z) & amsa(z)"),
     ]
-    examples = [Example.of(s, lf) for s, lf in pairs]
-    held_out = Example.of("the can above the box which is behind a drink",
+    examples = [SentenceLF.of(s, lf) for s, lf in pairs]
+    held_out = SentenceLF.of("the can above the box which is behind a drink",
                           "lambda x. exists y. exists z. can(x) & above_rel(x, y) & box(y) "
                           "& behind_rel(y, z) & drink(z)")
     assert evaluate(bad, [*examples, held_out]).correct == 0
@@ -76,7 +82,7 @@ def test_perceptron_repairs_a_bad_ranking() -> None:
     assert evaluate(report.parser, [held_out]).correct == 1
 
 
-def _paraphrased_splits(kb: KnowledgeBase) -> tuple[list[Example], list[Example]]:
+def _paraphrased_splits(kb: KnowledgeBase) -> tuple[list[SentenceLF], list[SentenceLF]]:
     from annotate.generate import GeneratorConfig, generate_scene_examples
 
     subs = [(r"\bdrinks\b", "beverages"), (r"\bdrink\b", "beverage"), (r"\bbox\b", "carton"),
@@ -91,8 +97,8 @@ def _paraphrased_splits(kb: KnowledgeBase) -> tuple[list[Example], list[Example]
     config = GeneratorConfig(descriptions_per_object=3, paraphrases=2,
                              holdout=("family=relative-verb", "family=relative-which"))
     records = generate_scene_examples(kb, "table1", seed=5, config=config)
-    tr = [Example.of(vary(r.sentence), r.lf, r.family) for r in records if r.split == "train"]
-    te = [Example.of(vary(r.sentence), r.lf, r.family) for r in records if r.split == "test"]
+    tr = [SentenceLF.of(vary(r.sentence), r.lf, r.family) for r in records if r.split == "train"]
+    te = [SentenceLF.of(vary(r.sentence), r.lf, r.family) for r in records if r.split == "test"]
     return tr, te
 
 
@@ -108,20 +114,19 @@ def test_held_out_phrasing_families(table1_kb: KnowledgeBase) -> None:
     assert after.accuracy > before.accuracy + 0.3
 
 
-def test_training_is_deterministic_and_the_model_reloads(tmp_path: Path) -> None:
-    data = [Example.of("the beverage", "lambda x. drink(x)"),
-            Example.of("a carton left of the beverage",
-                       "lambda x. exists y. box(x) & left_rel(x, y) & drink(y)")]
+def test_training_is_deterministic_and_the_model_reloads() -> None:
+    data = [SentenceLF.of("the beverage", "lambda x. drink(x)"),
+            SentenceLF.of("a carton left of the beverage",
+                          "lambda x. exists y. box(x) & left_rel(x, y) & drink(y)")]
     a = train(data, config=TrainConfig(epochs=2, seed=3)).parser
     b = train(data, config=TrainConfig(epochs=2, seed=3)).parser
     assert json.dumps(a.to_json_dict()) == json.dumps(b.to_json_dict())
-    path = tmp_path / "model.json"
-    a.save(path)
-    loaded = SemanticParser.load(path)
+    assert a.dumps() == b.dumps()
+    loaded = SemanticParser.loads(a.dumps())
     assert loaded.parse("the carton")[0].lf == _lf("lambda x. box(x)")
 
 
 @pytest.mark.parametrize("sentence", ["", "zzz qqq"])
 def test_training_tolerates_unparseable_examples(sentence: str) -> None:
-    report = train([Example.of(sentence, "lambda x. drink(x)")], config=TrainConfig(epochs=1))
+    report = train([SentenceLF.of(sentence, "lambda x. drink(x)")], config=TrainConfig(epochs=1))
     assert report.parser.lexicon is not None

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from pipeline.language import parse_lf, predicate_name
 from pipeline.language.ccg import parse_category
 from pipeline.language.errors import LexiconError
 from pipeline.language.lexicon import Lexicon, parse_entry, seed_lexicon, tokenize
-from pipeline.language.logic import parse_lf, predicate_name
 
 
 def test_entry_line_with_alternatives() -> None:
@@ -28,20 +28,18 @@ def test_entry_line_with_alternatives() -> None:
 ])
 def test_errors_name_the_line(line: str, where: str) -> None:
     with pytest.raises(LexiconError, match=where):
-        Lexicon.from_text("# header\n" + line + "\n", name="t.ccg")
+        Lexicon.loads("# header\n" + line + "\n", name="t.ccg")
 
 
-def test_text_round_trip(tmp_path: Path) -> None:
+def test_text_round_trip() -> None:
     lex = seed_lexicon()
-    path = tmp_path / "lex.ccg"
-    lex.save(path)
-    again = Lexicon.load(path)
+    again = Lexicon.loads(lex.dumps())
     assert {e.key for e in again.unique_entries()} == {e.key for e in lex.unique_entries()}
     assert again.rules == lex.rules
 
 
 def test_plural_fallback_only_for_nouns() -> None:
-    lex = Lexicon.from_text("cup := N : lambda x. cup(x)\nthe := NP/N : lambda f. f\n")
+    lex = Lexicon.loads("cup := N : lambda x. cup(x)\nthe := NP/N : lambda f. f\n")
     [(entry, feats)] = lex.lookup(("cups",))
     assert entry.words == ("cup",) and feats == ("morph:plural",)
     assert lex.lookup(("thes",)) == ()
@@ -55,6 +53,44 @@ def test_tokenize() -> None:
     assert tokenize("\x00\x1b[31m; rm -rf / #") == ["31m", "rm", "rf"]
     assert tokenize("x" * 100) == ["x" * 40]
     assert len(tokenize("a " * 10_000, limit=100)) == 50
+
+
+@pytest.mark.parametrize("text, words", [
+    ("I want the drínk", ["i", "want", "the", "drínk"]),  # precomposed accent
+    ("I want the dri\u0301nk", ["i", "want", "the", "drínk"]),  # combining accent (NFKC)
+    ("Der Müller-Käse, bitte!", ["der", "müller", "käse", "bitte"]),
+    ("the crème brûlée", ["the", "crème", "brûlée"]),
+    ("ÉCLAIR", ["éclair"]),
+    ("我要牛奶", ["我要牛奶"]),  # no spaces in Chinese: one run is one word
+    ("хочу молоко", ["хочу", "молоко"]),
+    ("मुझे पानी चाहिए", ["मुझे", "पानी", "चाहिए"]),  # combining vowel signs stay inside
+    ("the 牛奶 left of the cafe\u0301", ["the", "牛奶", "left", "of", "the", "café"]),
+    ("ｆｕｌｌ　ｗｉｄｔｈ", ["full", "width"]),  # NFKC folds compatibility forms
+])
+def test_tokenize_is_unicode_aware(text: str, words: list[str]) -> None:
+    assert tokenize(text) == words
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=200))
+def test_tokens_are_whole_words_of_any_script(text: str) -> None:
+    for word in tokenize(text):
+        assert word and len(word) <= 40
+        assert not any(ch.isspace() for ch in word)
+
+
+@pytest.mark.parametrize("name, predicate", [
+    ("Ice Tea", "ice_tea"), ("Café", "cafe"), ("crème brûlée", "creme_brulee"),
+    ("牛奶", "u725b_u5976"), ("Ice 牛奶", "ice_u725b_u5976"), ("7up", "n7up"),
+])
+def test_predicate_names_of_any_script_are_ascii_identifiers(name: str, predicate: str) -> None:
+    assert predicate_name(name) == predicate
+    assert parse_lf(f"lambda x. {predicate}(x)")  # an identifier of the text form
+
+
+def test_free_variables_in_entries_are_refused() -> None:
+    with pytest.raises(LexiconError, match="free variable"):
+        Lexicon.loads("cup := N : lambda x. left_rel(x, y)\n", name="t.ccg")
 
 
 def test_seed_covers_the_paper_and_the_simulated_catalogue() -> None:

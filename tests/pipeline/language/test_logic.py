@@ -6,8 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipeline.language.errors import LanguageError
-from pipeline.language.logic import (
+from pipeline.language import (
     And,
     App,
     Const,
@@ -27,6 +26,7 @@ from pipeline.language.logic import (
     substitute,
     type_of,
 )
+from pipeline.language.errors import LanguageError
 
 PAPER = "lambda x. exists y. drink(x) & left_rel(x, y) & food(y)"
 

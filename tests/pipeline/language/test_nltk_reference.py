@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from pipeline.language import ParserConfig, SemanticParser
 from pipeline.language.lexicon import seed_lexicon
-from pipeline.language.parser import ParserConfig, SemanticParser
 
 pytest.importorskip("nltk.ccg")
 

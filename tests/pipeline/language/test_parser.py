@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pipeline.language.errors import ModelError
-from pipeline.language.logic import canonical, parse_lf
-from pipeline.language.parser import ParserConfig, SemanticParser
+from pipeline.language import (
+    Lexicon,
+    ModelError,
+    ParserConfig,
+    SemanticParser,
+    UserAct,
+    canonical,
+    parse_lf,
+)
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +122,7 @@ def test_derivation_is_printable(parser: SemanticParser) -> None:
     best = parser.parse("the drink to the right of a food")[0]
     text = str(best.derivation)
     assert "'to the right of'" in text and "pp_postmod" in text
-    assert best.derivation.to_json()["category"] == "NP"
+    assert best.derivation.to_json_dict()["category"] == "NP"
 
 
 def test_with_names_adds_unknown_objects(parser: SemanticParser) -> None:
@@ -130,35 +134,35 @@ def test_with_names_adds_unknown_objects(parser: SemanticParser) -> None:
     assert p2.with_names(["porridge"]).lexicon == p2.lexicon
 
 
-def test_model_file_round_trip(tmp_path: Path, parser: SemanticParser) -> None:
+def test_model_text_round_trip(parser: SemanticParser) -> None:
     trained = parser.with_weights({"attach:high": 0.5, "skip:unknown": -3.0})
-    path = tmp_path / "model.json"
-    trained.save(path)
-    again = SemanticParser.load(path)
+    again = SemanticParser.loads(trained.dumps())
     assert again.weights == trained.weights and again.config == trained.config
+    assert again.dumps() == trained.dumps()
     sentence = "the drink behind the can which is right of a box"
     assert [p.lf for p in again.parse(sentence)] == [p.lf for p in trained.parse(sentence)]
     # the changed weight changes the ranking: high attachment now wins
     assert again.parse(sentence)[0].lf != parser.parse(sentence)[0].lf
 
 
-def test_bad_model_files(tmp_path: Path) -> None:
-    bad = tmp_path / "bad.json"
-    bad.write_text("{not json")
-    with pytest.raises(ModelError, match="not valid JSON"):
-        SemanticParser.load(bad)
-    bad.write_text('{"format": "other"}')
-    with pytest.raises(ModelError, match=r"kejia\.parser/1"):
-        SemanticParser.load(bad)
-    with pytest.raises(ModelError, match="cannot read"):
-        SemanticParser.load(tmp_path / "missing.json")
+@pytest.mark.parametrize("text, message", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "other"}', r"kejia\.parser/1"),
+    ('{"format": "kejia.parser/1", "lexicon": "x"}', "list of lexicon lines"),
+    ('{"format": "kejia.parser/1", "lexicon": [], "config": {"beam": 0}}', "bad weights or config"),
+    ('{"format": "kejia.parser/1", "lexicon": [], "config": []}', "'config' must be"),
+    ("[" * 100_000, "nested too deeply|not valid JSON"),
+])
+def test_bad_model_texts_name_the_model(text: str, message: str) -> None:
+    with pytest.raises(ModelError, match=message) as info:
+        SemanticParser.loads(text, name="m.json")
+    assert "m.json" in str(info.value)
 
 
-def test_lexicon_file_loads_as_parser(tmp_path: Path) -> None:
-    path = tmp_path / "tiny.ccg"
-    path.write_text("rule bare_noun: N => NP : lambda f. f\n"
-                    "cup := N : lambda x. cup(x)\nthe := NP/N : lambda f. f\n")
-    p = SemanticParser.load(path)
+def test_lexicon_text_makes_a_parser() -> None:
+    lexicon = Lexicon.loads("rule bare_noun: N => NP : lambda f. f\n"
+                            "cup := N : lambda x. cup(x)\nthe := NP/N : lambda f. f\n")
+    p = SemanticParser(lexicon)
     assert p.parse("the cup")[0].lf == canonical(parse_lf("lambda x. cup(x)"))
 
 
@@ -199,7 +203,7 @@ def test_never_crashes_and_stays_bounded(text: str) -> None:
     assert n <= cfg.max_tokens
     assert result.stats.combinations <= 2 * (n ** 3) * cfg.beam ** 2
     for p in result.parses:
-        assert p.act in ("request", "inform", "query")
+        assert isinstance(p.act, UserAct)
         assert parse_lf(p.lf_text) == p.lf
 
 
@@ -211,8 +215,7 @@ def test_ten_thousand_characters(parser: SemanticParser) -> None:
 
 
 def test_derivation_names_function_variables(parser: SemanticParser) -> None:
-    from pipeline.language.logic import alpha_equal, binder_types
-    from pipeline.language.parser import display_lf
+    from pipeline.language import alpha_equal, binder_types, display_lf
 
     best = parser.parse("I want the drink which is to the left of a food")[0]
     lines = str(best.derivation)

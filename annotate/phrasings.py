@@ -1,0 +1,118 @@
+"""The English of the WEG generator: relation phrases, request frames, synonyms, families.
+
+Every phrasing carries a tag id (the first of each pair) that the generator records in
+an example's ``tags`` (``rel=...``, ``frame=...``, ``noun=...``), so that training can
+hold out whole phrasings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from pipeline.kb import Relation
+
+__all__ = [
+    "DEFAULT_HOLDOUT",
+    "FAMILIES",
+    "FRAMES",
+    "NOUN_SYNONYMS",
+    "NP_FAMILIES",
+    "RELATION_PHRASES",
+    "VERBS",
+    "article",
+    "plural_form",
+]
+
+RELATION_PHRASES: Mapping[Relation, tuple[tuple[str, str], ...]] = MappingProxyType({
+    Relation.LEFT: (("to-the-left-of", "to the left of"), ("left-of", "left of"),
+                    ("on-the-left-of", "on the left of"),
+                    ("on-the-left-side-of", "on the left side of"),
+                    ("just-left-of", "just left of"),
+                    ("to-the-left-hand-side-of", "to the left hand side of")),
+    Relation.RIGHT: (("to-the-right-of", "to the right of"), ("right-of", "right of"),
+                     ("on-the-right-of", "on the right of"),
+                     ("on-the-right-side-of", "on the right side of"),
+                     ("just-right-of", "just right of"),
+                     ("to-the-right-hand-side-of", "to the right hand side of")),
+    Relation.FRONT: (("in-front-of", "in front of"), ("just-in-front-of", "just in front of"),
+                     ("directly-in-front-of", "directly in front of"),
+                     ("closer-to-me-than", "closer to me than")),
+    Relation.BEHIND: (("behind", "behind"), ("in-back-of", "in back of"),
+                      ("just-behind", "just behind"), ("directly-behind", "directly behind"),
+                      ("at-the-back-of", "at the back of"),
+                      ("farther-away-than", "farther away than")),
+    Relation.ABOVE: (("above", "above"), ("on-top-of", "on top of"), ("on", "on"),
+                     ("over", "over"), ("stacked-on", "stacked on"), ("atop", "atop"),
+                     ("resting-on", "resting on")),
+    Relation.BELOW: (("below", "below"), ("under", "under"), ("beneath", "beneath"),
+                     ("underneath", "underneath"), ("lying-under", "lying under")),
+})
+"""English forms of each relation: (tag id, text)."""
+
+FRAMES: tuple[tuple[str, str], ...] = (
+    ("none", "{np}"),
+    ("i-want", "I want {np}"),
+    ("i-would-like", "I would like {np}"),
+    ("i-need", "I need {np}"),
+    ("give-me", "give me {np}"),
+    ("bring-me", "bring me {np}"),
+    ("fetch", "fetch {np}"),
+    ("get-me", "get me {np}"),
+    ("could-you-get-me", "could you get me {np}"),
+    ("can-you-bring-me", "can you bring me {np}"),
+    ("please-hand-me", "please hand me {np}"),
+    ("pass-me", "pass me {np}"),
+    ("hand-me", "hand me {np}"),
+    ("would-you-bring-me", "would you bring me {np}"),
+    ("may-i-have", "may I have {np}"),
+    ("i-am-looking-for", "I am looking for {np}"),
+    ("id-like", "I'd like {np}"),
+)
+"""Request frames around a noun phrase: (tag id, template)."""
+
+NOUN_SYNONYMS: Mapping[str, tuple[tuple[str, str], ...]] = MappingProxyType({
+    "drink": (("beverage", "beverages"),),
+    "food": (("food item", "food items"),),
+    "snack": (("treat", "treats"),),
+    "box": (("carton", "cartons"), ("package", "packages")),
+    "can": (("tin", "tins"),),
+    "object": (("item", "items"), ("thing", "things")),
+})
+"""Other words for some KB categories: (singular, plural); used at ``synonym_rate``."""
+
+FAMILIES: tuple[str, ...] = ("bare", "reduced", "relative-which", "relative-that",
+                             "relative-verb", "inform", "query")
+"""The template families (clause structures)."""
+
+NP_FAMILIES: tuple[str, ...] = ("reduced", "relative-which", "relative-that", "relative-verb")
+"""The families that write a noun phrase inside a request frame."""
+VERBS: tuple[tuple[str, str, str], ...] = (
+    ("stands", "which stands", "which stand"), ("sits", "that sits", "that sit"),
+    ("standing", "standing", "standing"), ("located", "located", "located"),
+    ("placed", "placed", "placed"))
+"""Verbs of the ``relative-verb`` family: (tag id, singular, plural)."""
+
+DEFAULT_HOLDOUT: tuple[str, ...] = (
+    "family=relative-verb", "frame=could-you-get-me", "rel=on-the-left-side-of",
+    "rel=underneath",
+)
+"""Tag patterns whose examples go to the ``test`` split by default (held-out phrasings)."""
+
+_MASS = frozenset({"food", "water", "milk", "porridge", "cereal", "soup", "beer", "yogurt"})
+
+
+def plural_form(word: str) -> str:
+    """The English plural of a noun (mass nouns and words in -s stay as they are)."""
+    if word in _MASS or word.endswith("s"):
+        return word
+    if word.endswith(("x", "z", "ch", "sh")):
+        return word + "es"
+    if len(word) > 1 and word.endswith("y") and word[-2] not in "aeiou":
+        return word[:-1] + "ies"
+    return word + "s"
+
+
+def article(word: str) -> str:
+    """``a`` or ``an`` before ``word``."""
+    return "an" if word[:1].lower() in "aeiou" else "a"

@@ -1,0 +1,147 @@
+"""Types of logical forms: ``e`` (entities), ``t`` (truth values), functions ``<a,b>``.
+
+:func:`type_of` infers them by unification (predicates take entities and give truth
+values; existentials range over entities).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeAlias
+
+from pipeline.language.errors import LanguageError
+from pipeline.language.lf_text import format_lf
+from pipeline.language.terms import And, Const, Exists, Lambda, Pred, Term, Var
+
+__all__ = ["FnType", "Type", "binder_types", "type_of"]
+
+
+@dataclass(frozen=True, slots=True)
+class FnType:
+    arg: Type
+    result: Type
+
+    def __str__(self) -> str:
+        return f"<{self.arg},{self.result}>"
+
+
+@dataclass(frozen=True, slots=True)
+class _TVar:
+    id: int
+
+    def __str__(self) -> str:
+        return f"?{self.id}"
+
+
+Type: TypeAlias = str | FnType | _TVar  # "e", "t", functions; _TVar only while inferring
+
+
+def type_of(term: Term) -> Type:
+    """The type of ``term``: ``"e"``, ``"t"`` or a :class:`FnType` (see :func:`_infer`)."""
+    return _infer(term)[0]
+
+
+def binder_types(term: Term) -> dict[str, Type]:
+    """The inferred type of each binder's variable, by name (for terms whose binders have
+    distinct names, e.g. after :func:`alpha_normal`). Raises like :func:`type_of`."""
+    return _infer(term)[1]
+
+
+def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
+    """The type of ``term``: ``"e"``, ``"t"`` or a :class:`FnType`.
+
+    Predicate arguments are entities and predicates are truth-valued; conjuncts and
+    quantifier bodies are truth values; existentials range over entities. Variables whose
+    type nothing constrains default to ``e``. Raises :class:`LanguageError` when the term
+    is ill-typed (``drink(x) & x``, ``drink(lambda y. food(y))``).
+    """
+    subst: dict[int, Type] = {}
+    counter = [0]
+
+    def new() -> _TVar:
+        counter[0] += 1
+        return _TVar(counter[0])
+
+    def walk(t: Type) -> Type:
+        while isinstance(t, _TVar) and t.id in subst:
+            t = subst[t.id]
+        return t
+
+    def occurs(v: _TVar, t: Type) -> bool:
+        t = walk(t)
+        if t == v:
+            return True
+        return isinstance(t, FnType) and (occurs(v, t.arg) or occurs(v, t.result))
+
+    def unify(a: Type, b: Type, where: Term) -> None:
+        a, b = walk(a), walk(b)
+        if a == b:
+            return
+        if isinstance(a, _TVar):
+            if occurs(a, b):
+                raise LanguageError(f"ill-typed logical form (infinite type) at {format_lf(where)}")
+            subst[a.id] = b
+            return
+        if isinstance(b, _TVar):
+            unify(b, a, where)
+            return
+        if isinstance(a, FnType) and isinstance(b, FnType):
+            unify(a.arg, b.arg, where)
+            unify(a.result, b.result, where)
+            return
+        raise LanguageError(
+            f"ill-typed logical form: {format_lf(where)} is used as {_show(b, walk)} "
+            f"but is {_show(a, walk)}")
+
+    free: dict[str, Type] = {}
+    binders: dict[str, Type] = {}
+
+    def infer(t: Term, env: dict[str, Type]) -> Type:
+        if isinstance(t, Var):
+            if t.name in env:
+                return env[t.name]
+            return free.setdefault(t.name, new())
+        if isinstance(t, Const):
+            return "e"
+        if isinstance(t, Pred):
+            for a in t.args:
+                unify(infer(a, env), "e", a)
+            return "t"
+        if isinstance(t, And):
+            for c in t.conjuncts:
+                unify(infer(c, env), "t", c)
+            return "t"
+        if isinstance(t, Exists):
+            binders[t.var] = "e"
+            unify(infer(t.body, {**env, t.var: "e"}), "t", t.body)
+            return "t"
+        if isinstance(t, Lambda):
+            v = new()
+            binders[t.var] = v
+            body = infer(t.body, {**env, t.var: v})
+            return FnType(v, body)
+        fn = infer(t.fn, env)
+        arg = infer(t.arg, env)
+        res = new()
+        unify(fn, FnType(arg, res), t.fn)
+        return res
+
+    result = infer(term, {})
+
+    def resolve(t: Type) -> Type:
+        t = walk(t)
+        if isinstance(t, _TVar):
+            return "e"
+        if isinstance(t, FnType):
+            return FnType(resolve(t.arg), resolve(t.result))
+        return t
+
+    return resolve(result), {k: resolve(v) for k, v in binders.items()}
+
+
+def _show(t: Type, walk: Callable[[Type], Type]) -> str:
+    t = walk(t)
+    if isinstance(t, FnType):
+        return f"<{_show(t.arg, walk)},{_show(t.result, walk)}>"
+    return "?" if isinstance(t, _TVar) else str(t)
