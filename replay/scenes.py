@@ -1,8 +1,9 @@
 """Knowledge bases of simulated scenes: the ground truth the WEG generator describes.
 
-The replay is where the simulator (``sim``) meets the pipeline: a scene's
-ground-truth boxes go through the perception stage's spatial relations
-(:func:`pipeline.perception.build_kb`), which is exactly the KB the robot would build
+The replay is where the simulator (``sim``) meets the pipeline. A scene's KB takes the
+one path every ground-truth KB takes: the scene's ground-truth records
+(:meth:`sim.SceneSpec.ground_truth_objects`, what ``/sim/ground_truth`` carries) through
+:func:`replay.groundtruth.kb_from_objects`, which is exactly the KB the robot would build
 from a perfect perception. Everything else in :mod:`annotate` works on
 :class:`~pipeline.kb.KnowledgeBase` values and does not know where they came from.
 """
@@ -10,24 +11,20 @@ from a perfect perception. Everything else in :mod:`annotate` works on
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 
-from pipeline.kb import KBObject, KnowledgeBase
+from pipeline.kb import KnowledgeBase
 from replay.errors import ReplayError
-from sim.errors import SimError
+from replay.groundtruth import kb_from_objects
+from sim import SceneSpec, SimError, random_scene
 
 __all__ = ["scene_kb", "simulated_kbs"]
 
 
-def scene_kb(scene: Any) -> KnowledgeBase:
-    """The ground-truth KB of a :class:`sim.SceneSpec` (axis-aligned boxes)."""
-    from pipeline.perception import build_kb
-
-    objects = [KBObject(r.id, r.name, tuple(r.spec.categories), tuple(r.position),
-                        tuple(r.aabb_size())) for r in scene.resolved_objects()]
-    return build_kb(objects)
+def scene_kb(scene: SceneSpec) -> KnowledgeBase:
+    """The ground-truth KB of a simulated scene (the boxes of its ground truth)."""
+    return kb_from_objects(scene.ground_truth_objects())
 
 
 def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
@@ -35,11 +32,9 @@ def simulated_kbs(n_scenes: int, seed: int = 0, min_objects: int = 6,
     """``(scene_id, kb)`` of ``n_scenes`` random scenes, deterministic in ``seed``.
 
     Scene ``i`` has between ``min_objects`` and ``max_objects`` catalogue objects and is
-    ``sim.generate.random_scene`` with a seed derived from ``(seed, i)``; its id
+    ``sim.random_scene`` with a seed derived from ``(seed, i)``; its id
     is ``sim-<seed>-<i>``.
     """
-    from sim.generate import random_scene
-
     if n_scenes < 0 or seed < 0 or not 1 <= min_objects <= max_objects:
         raise ReplayError(f"bad scene request: {n_scenes} scenes, seed {seed}, "
                             f"{min_objects}..{max_objects} objects (need n >= 0, seed >= 0, "

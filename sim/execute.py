@@ -24,8 +24,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
-from sim.errors import ExecutionError
-from sim.scene import ObjectSpec, SceneError, SceneSpec, footprints_overlap
+from sim.errors import ExecutionError, SceneError
+from sim.scene import SceneSpec
+from sim.world import ObjectSpec, footprints_overlap
 
 __all__ = [
     "ExecutedStep",

@@ -20,17 +20,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim.errors import SceneError
 from sim.objects import CATALOGUE, ObjectModel, Shape
-from sim.scene import (
-    DEFAULT_START_NS,
-    DialogueLine,
-    ObjectSpec,
-    RoomSpec,
-    SceneError,
-    SceneSpec,
-    TableSpec,
-    footprints_overlap,
-)
+from sim.scene import DEFAULT_START_NS, DialogueLine, SceneSpec
+from sim.world import ObjectSpec, RoomSpec, TableSpec, footprints_overlap
 
 __all__ = ["GeneratorParams", "random_scene"]
 

@@ -6,7 +6,7 @@ state. A session renders each sensor once, noise-free (:mod:`sim.render`), then
 a missing depth reading, the optical blur) and draws each frame's noise from a generator
 seeded with ``(scene seed, sensor index, frame index)``: frames do not depend on the order
 they are produced in. The models and their sources are written down in
-``docs/simulator.md``; the parameters come from :class:`sim.scene.NoiseSpec`.
+``docs/simulator.md``; the parameters come from :class:`sim.rig.NoiseSpec`.
 
 Kinect depth (z along the optical axis, metres):
 
@@ -32,7 +32,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from sim.scene import NoiseSpec
+from sim.rig import NoiseSpec
 
 __all__ = [
     "ColorNoiseBase",

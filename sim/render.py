@@ -29,132 +29,18 @@ from typing import Any
 
 import numpy as np
 
-from recorder.samples import Vec3
-from sim.scene import LightingSpec, ObjectSpec, Pose, SceneSpec
+from sim.atlas import build_atlas, sample_bilinear
+from sim.meshes import primitive_mesh
+from sim.poses import Pose, Vec3
+from sim.primitives import Light as Light  # re-exported: import it from sim
+from sim.primitives import Lighting, Material, Primitive, linear_to_srgb, luma, srgb_to_linear
 from sim.sensors import LaserModel, PinholeCamera, rotation_matrix
+from sim.stage import object_primitives as object_primitives  # re-exported: import from sim
+from sim.stage import room_primitives as room_primitives  # re-exported: import from sim
 
-__all__ = [
-    "CameraRender",
-    "LaserRender",
-    "Light",
-    "Lighting",
-    "Material",
-    "Primitive",
-    "Renderer",
-    "lighting_from_spec",
-    "linear_to_srgb",
-    "mean_reflectance",
-    "object_primitives",
-    "room_primitives",
-    "scene_primitives",
-    "srgb_to_linear",
-]
+__all__ = ["CameraRender", "LaserRender", "Renderer"]
 
-SHAPES = ("box", "cylinder", "bottle", "plane")
 _BAND_RAYS = 1 << 16  # rays per band of a camera image (the arrays of a band fit in cache)
-_SEGMENTS = 48  # facets around a cylinder; smooth normals hide them in the shading
-
-
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """sRGB-encoded values in [0, 1] to linear light (IEC 61966-2-1)."""
-    c = np.asarray(c, dtype=np.float32)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
-
-def linear_to_srgb(c: np.ndarray) -> np.ndarray:
-    """Linear light in [0, 1] to sRGB-encoded values in [0, 1] (clipped)."""
-    c = np.clip(np.asarray(c, dtype=np.float32), 0.0, 1.0)
-    return np.where(c <= 0.0031308, c * 12.92,
-                    1.055 * np.power(c, 1 / 2.4) - 0.055).astype(np.float32)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Material:
-    """How a surface looks.
-
-    ``texture`` is an ``(H, W, 3)`` uint8 sRGB image. With ``tile`` (metres per texture
-    repeat) it is repeated over the surface (wood, floor, wall paint); without it, it is
-    stretched over each face (a box's faces, a can's label wrapped once around).
-    ``specular`` is the Blinn-Phong reflectance (0 = matte), ``shininess`` its exponent.
-    ``ir_reflectance`` is the reflectance at the Kinect's and the laser's near-infrared
-    wavelength; ``None`` takes the texture's luminance.
-    """
-
-    texture: np.ndarray
-    tile: float | None = None
-    specular: float = 0.0
-    shininess: float = 40.0
-    ir_reflectance: float | None = None
-
-    def __post_init__(self) -> None:
-        t = self.texture
-        if t.ndim != 3 or t.shape[2] != 3 or t.dtype != np.uint8 or min(t.shape[:2]) < 1:
-            raise ValueError(f"a texture must be an (H, W, 3) uint8 image, got {t.shape} "
-                             f"{t.dtype}")
-        if self.tile is not None and self.tile <= 0:
-            raise ValueError(f"texture tile size must be positive, got {self.tile}")
-
-    @classmethod
-    def uniform(cls, rgb: tuple[int, int, int], **kwargs: float | None) -> Material:
-        """A single-colour material."""
-        return cls(np.array(rgb, dtype=np.uint8).reshape(1, 1, 3), **kwargs)  # type: ignore[arg-type]
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Primitive:
-    """One solid of the scene, posed in ``base_link`` (its origin is its bounding-box centre).
-
-    ``size`` is the full extent along the local x, y, z axes (z up). Shapes: ``box``;
-    ``cylinder`` (upright, elliptic if x and y differ); ``bottle`` (a cylinder body, a
-    tapered shoulder, a neck and a cap; ``materials`` may give the label, the plastic of
-    shoulder and neck, and the cap); ``plane`` (the local x-y rectangle, facing +z, for
-    floor, walls and ceiling). ``materials`` holds one material, or for a bottle up to
-    three (label, neck, cap; missing ones repeat the last). ``instance_id`` is what the
-    instance mask shows (0 = not an object).
-    """
-
-    shape: str
-    size: Vec3
-    pose: Pose
-    materials: tuple[Material, ...]
-    instance_id: int = 0
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        if self.shape not in SHAPES:
-            raise ValueError(f"unknown shape {self.shape!r} (known: {', '.join(SHAPES)})")
-        if any(s <= 0 for s in self.size[:2]) or (self.shape != "plane" and self.size[2] <= 0):
-            raise ValueError(f"{self.name or self.shape}: size must be positive, got {self.size}")
-        if not self.materials:
-            raise ValueError(f"{self.name or self.shape}: at least one material is needed")
-        if not 0 <= self.instance_id <= 65535:
-            raise ValueError(f"instance id must fit in uint16, got {self.instance_id}")
-
-
-@dataclass(frozen=True, slots=True)
-class Light:
-    """A light: a point light at ``position`` or, when it is ``None``, a directional light
-    shining along ``direction`` (from the light towards the scene). ``intensity`` is the
-    linear irradiance on a surface facing it (at ``reference_distance`` for a point light,
-    falling off with the inverse square), ``color`` its linear RGB tint."""
-
-    intensity: float = 1.0
-    position: Vec3 | None = None
-    direction: Vec3 = (0.0, 0.0, -1.0)
-    color: Vec3 = (1.0, 1.0, 1.0)
-    reference_distance: float = 1.5
-    shadows: bool = True
-
-
-@dataclass(frozen=True, slots=True)
-class Lighting:
-    """Ambient light (linear, relative to full white) plus a few lights; ``exposure`` scales
-    the linear image before gamma encoding."""
-
-    ambient: float = 0.25
-    lights: tuple[Light, ...] = (Light(intensity=0.8, position=(1.0, 0.4, 2.4)),)
-    exposure: float = 1.0
-    background: tuple[int, int, int] = (40, 40, 45)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -191,166 +77,6 @@ class LaserRender:
     instance: np.ndarray
 
 
-# ------------------------------------------------------------------------- meshes
-
-
-@dataclass(slots=True)
-class _Mesh:
-    vertices: np.ndarray  # (V, 3) local
-    triangles: np.ndarray  # (M, 3) int
-    corner_uv: np.ndarray  # (M, 3, 2)
-    corner_normals: np.ndarray  # (M, 3, 3) local
-    part: np.ndarray  # (M,) index into the primitive's materials
-    uv_metric: np.ndarray  # (M,) bool: uv in metres (divided by the tile size when tiled)
-
-
-def _empty_mesh() -> _Mesh:
-    return _Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3, 2)),
-                 np.zeros((0, 3, 3)), np.zeros(0, np.int64), np.zeros(0, bool))
-
-
-def _concat(meshes: Sequence[_Mesh]) -> _Mesh:
-    out = _empty_mesh()
-    offset = 0
-    tris = []
-    for m in meshes:
-        tris.append(m.triangles + offset)
-        offset += len(m.vertices)
-    out.vertices = np.concatenate([m.vertices for m in meshes])
-    out.triangles = np.concatenate(tris)
-    out.corner_uv = np.concatenate([m.corner_uv for m in meshes])
-    out.corner_normals = np.concatenate([m.corner_normals for m in meshes])
-    out.part = np.concatenate([m.part for m in meshes])
-    out.uv_metric = np.concatenate([m.uv_metric for m in meshes])
-    return out
-
-
-def _quad(center: np.ndarray, right: np.ndarray, up: np.ndarray, width: float, height: float,
-          part: int = 0, metric: bool = False) -> _Mesh:
-    """A rectangle seen from the side its normal ``right x up`` points to; the texture's
-    u runs along ``right``, its v downwards (against ``up``)."""
-    normal = np.cross(right, up)
-    hw, hh = width / 2, height / 2
-    corners = np.array([center - right * hw + up * hh, center + right * hw + up * hh,
-                        center + right * hw - up * hh, center - right * hw - up * hh])
-    if metric:  # texture coordinates in metres along the face (for tiled materials)
-        uv = np.array([[0.0, 0.0], [width, 0.0], [width, height], [0.0, height]])
-    else:
-        uv = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    # counter-clockwise seen from the normal's side
-    tri = np.array([[0, 2, 1], [0, 3, 2]])
-    return _Mesh(corners, tri, uv[tri], np.broadcast_to(normal, (2, 3, 3)).copy(),
-                 np.full(2, part), np.full(2, metric))
-
-
-def _box_mesh(size: Vec3, metric: bool) -> _Mesh:
-    sx, sy, sz = (s / 2 for s in size)
-    ex, ey, ez = np.eye(3)
-    faces = [
-        # outward normal, right (as seen from outside, up = +z for the sides), up
-        (-ex * sx, -ey, ez, 2 * sy, 2 * sz),  # front: faces the robot
-        (ex * sx, ey, ez, 2 * sy, 2 * sz),  # back
-        (ey * sy, -ex, ez, 2 * sx, 2 * sz),  # left side
-        (-ey * sy, ex, ez, 2 * sx, 2 * sz),  # right side
-        (ez * sz, -ey, ex, 2 * sy, 2 * sx),  # top: reads upright from the robot
-        (-ez * sz, -ey, -ex, 2 * sy, 2 * sx),  # bottom
-    ]
-    return _concat([_quad(c, r, u, w, h, 0, metric) for c, r, u, w, h in faces])
-
-
-def _lathe_mesh(profile: Sequence[tuple[float, float, int]], rx: float, ry: float,
-                v_ranges: dict[int, tuple[float, float]], cap_parts: tuple[int, int]) -> _Mesh:
-    """A solid of revolution about local z.
-
-    ``profile`` is a list of ``(z, relative radius, part)`` rings from bottom to top; the band
-    between ring i and i+1 belongs to ring i+1's part. The label of each part is wrapped once
-    around (u = angle / 2 pi, u = 0.5 facing -x, i.e. the robot) with v spanning the part's
-    ``v_ranges`` z interval top to bottom. Caps (parts ``cap_parts``: bottom, top) close the
-    solid.
-    """
-    n = _SEGMENTS
-    phi = np.linspace(0.0, 2 * np.pi, n + 1)  # duplicated seam column for the texture
-    cos, sin = np.cos(phi), np.sin(phi)
-    zs = np.array([p[0] for p in profile])
-    rs = np.array([p[1] for p in profile])
-    meshes: list[_Mesh] = []
-    for i in range(len(profile) - 1):
-        part = profile[i + 1][2]
-        z0, z1, r0, r1 = zs[i], zs[i + 1], rs[i], rs[i + 1]
-        if z1 <= z0:
-            continue
-        lo, hi = v_ranges[part]
-        # slope of the band: the normal leans up where the radius shrinks
-        dz, dr = z1 - z0, r1 - r0
-        ring0 = np.stack([rx * r0 * cos, ry * r0 * sin, np.full(n + 1, z0)], axis=-1)
-        ring1 = np.stack([rx * r1 * cos, ry * r1 * sin, np.full(n + 1, z1)], axis=-1)
-        # normal of an elliptic cylinder: (cos/rx, sin/ry) in the plane, tilted by the slope
-        nrm = np.stack([cos / rx, sin / ry, np.zeros(n + 1)], axis=-1)
-        nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
-        tilt = -dr * max(rx, ry) / math.hypot(dz, dr * max(rx, ry))
-        nrm = nrm * math.sqrt(max(0.0, 1 - tilt * tilt)) + np.array([0.0, 0.0, tilt])
-        u = (phi - np.pi) / (2 * np.pi) + 0.5
-        v0, v1 = (hi - z0) / (hi - lo), (hi - z1) / (hi - lo)
-        verts = np.concatenate([ring0, ring1])
-        a = np.arange(n)
-        tri = np.concatenate([np.stack([a, a + 1, n + 1 + a + 1], -1),
-                              np.stack([a, n + 1 + a + 1, n + 1 + a], -1)])
-        uv_all = np.concatenate([np.stack([u, np.full(n + 1, v0)], -1),
-                                 np.stack([u, np.full(n + 1, v1)], -1)])
-        nrm_all = np.concatenate([nrm, nrm])
-        meshes.append(_Mesh(verts, tri, uv_all[tri], nrm_all[tri], np.full(len(tri), part),
-                            np.zeros(len(tri), bool)))
-    for z, r, part, up in ((zs[0], rs[0], cap_parts[0], False),
-                           (zs[-1], rs[-1], cap_parts[1], True)):
-        if r <= 0:
-            continue
-        ring = np.stack([rx * r * cos[:-1], ry * r * sin[:-1], np.full(n, z)], axis=-1)
-        verts = np.concatenate([[[0.0, 0.0, z]], ring])
-        a = np.arange(n)
-        tri = np.stack([np.zeros(n, int), 1 + a, 1 + (a + 1) % n], -1)
-        if not up:
-            tri = tri[:, [0, 2, 1]]
-        # planar mapping of the cap onto the texture's centre, read from the robot's side
-        uv_v = np.stack([0.5 - verts[:, 1] / (2 * rx * r + 1e-12) * 0.5,
-                         0.5 - verts[:, 0] / (2 * ry * r + 1e-12) * 0.5], -1)
-        normal = np.array([0.0, 0.0, 1.0 if up else -1.0])
-        meshes.append(_Mesh(verts, tri, uv_v[tri], np.broadcast_to(normal, (n, 3, 3)).copy(),
-                            np.full(n, part), np.zeros(n, bool)))
-    return _concat(meshes)
-
-
-def _bottle_profile(height: float) -> tuple[list[tuple[float, float, int]],
-                                            dict[int, tuple[float, float]]]:
-    from sim.textures import BOTTLE_LABEL_FRACTION  # the label covers the body
-
-    h = height
-    z = -h / 2
-    body_top = z + BOTTLE_LABEL_FRACTION * h
-    shoulder_top, neck_top = z + 0.80 * h, z + 0.90 * h
-    profile = [(z, 1.0, 0), (body_top, 1.0, 0), (shoulder_top, 0.42, 1), (neck_top, 0.36, 1),
-               (neck_top, 0.42, 2), (z + h, 0.42, 2)]
-    v_ranges = {0: (z, body_top), 1: (body_top, neck_top), 2: (neck_top, z + h)}
-    return profile, v_ranges
-
-
-def _primitive_mesh(p: Primitive) -> _Mesh:
-    sx, sy, sz = p.size
-    metric = p.materials[0].tile is not None
-    if p.shape == "box":
-        return _box_mesh(p.size, metric)
-    if p.shape == "plane":
-        return _quad(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), sx, sy, 0,
-                     metric)
-    if p.shape == "cylinder":
-        prof = [(-sz / 2, 1.0, 0), (sz / 2, 1.0, 0)]
-        return _lathe_mesh(prof, sx / 2, sy / 2, {0: (-sz / 2, sz / 2)}, (1, 1))
-    profile, v_ranges = _bottle_profile(sz)
-    return _lathe_mesh(profile, sx / 2, sy / 2, v_ranges, (1, 2))
-
-
-# ------------------------------------------------------------------------- renderer
-
-
 @dataclass(slots=True)
 class _Hits:
     t: np.ndarray  # (N,) hit parameter (inf = none)
@@ -362,43 +88,6 @@ class _Hits:
     cos: np.ndarray  # (N,) cosine of the incidence angle (0 where no hit)
     distance: np.ndarray  # (N,) ray length to the hit in metres
     view: np.ndarray  # (N, 3) unit vector from the hit back to the ray's origin
-
-
-@dataclass(slots=True)
-class _TextureAtlas:
-    """Every material's mip-mapped texture in one flat texel array.
-
-    Level ``l`` of material ``k`` is entry ``level_base[k] + l``; each entry is stored with
-    a one-texel border (wrapped for tiled materials, replicated for stretched ones), so that
-    bilinear filtering never needs a modulo.
-    """
-
-    texels: np.ndarray  # (T, 3) float32 linear RGB
-    entry_offset: np.ndarray  # (E,) int64 offset of the padded level
-    entry_width: np.ndarray  # (E,) int64 unpadded width
-    entry_height: np.ndarray  # (E,) int64
-    level_base: np.ndarray  # (K,) int64
-    levels: np.ndarray  # (K,) int64
-    tiled: np.ndarray  # (K,) bool
-    specular: np.ndarray  # (K,) float32
-    shininess: np.ndarray  # (K,) float32
-    ir: np.ndarray  # (K,) float32 (nan = from the texture)
-
-
-def _mip_levels(lin: np.ndarray) -> list[np.ndarray]:
-    """The box-filtered pyramid of a linear-light image, down to a single texel."""
-    out = [lin]
-    while max(out[-1].shape[:2]) > 1:
-        img = out[-1]
-        h, w = img.shape[:2]
-        if h > 1:
-            img = img[: h // 2 * 2]
-            img = 0.5 * (img[0::2] + img[1::2])
-        if w > 1:
-            img = img[:, : w // 2 * 2]
-            img = 0.5 * (img[:, 0::2] + img[:, 1::2])
-        out.append(img.astype(np.float32))
-    return out
 
 
 class Renderer:
@@ -423,7 +112,7 @@ class Renderer:
         tri_offset: list[int] = []
         count = 0
         for prim in self.primitives:
-            mesh = _primitive_mesh(prim)
+            mesh = primitive_mesh(prim)
             rot = rotation_matrix(prim.pose)
             pos = np.asarray(prim.pose.position, dtype=float)
             verts = mesh.vertices @ rot.T + pos
@@ -463,7 +152,7 @@ class Renderer:
         metric = np.concatenate(tri_metric)
         self._corner_uv[metric] /= tile[metric, None, None].astype(np.float32)
         self._tri_inst = np.concatenate(tri_inst)
-        self._atlas = self._build_atlas(materials)
+        self._atlas = build_atlas(materials)
         # texels per metre of each triangle at mip level 0 (for the level of detail)
         cu = self._corner_uv.astype(np.float64)
         uv_area = 0.5 * np.abs((cu[:, 1, 0] - cu[:, 0, 0]) * (cu[:, 2, 1] - cu[:, 0, 1])
@@ -476,40 +165,6 @@ class Renderer:
 
     def _tensor(self, a: np.ndarray) -> Any:
         return self._o3d.core.Tensor.from_numpy(np.ascontiguousarray(a))
-
-    @staticmethod
-    def _build_atlas(materials: Sequence[Material]) -> _TextureAtlas:
-        flat: list[np.ndarray] = []
-        offs: list[int] = []
-        ws: list[int] = []
-        hs: list[int] = []
-        base: list[int] = []
-        nlev: list[int] = []
-        off = 0
-        for m in materials:
-            lin = srgb_to_linear(m.texture.astype(np.float32) / 255.0)
-            levels = _mip_levels(lin)
-            base.append(len(offs))
-            nlev.append(len(levels))
-            for lev in levels:
-                h, w = lev.shape[:2]
-                padded = np.pad(lev, ((1, 1), (1, 1), (0, 0)),
-                                mode="wrap" if m.tile is not None else "edge")
-                flat.append(padded.reshape(-1, 3))
-                offs.append(off)
-                ws.append(w)
-                hs.append(h)
-                off += (h + 2) * (w + 2)
-        return _TextureAtlas(
-            texels=np.ascontiguousarray(np.concatenate(flat), dtype=np.float32),
-            entry_offset=np.asarray(offs, np.int64), entry_width=np.asarray(ws, np.int64),
-            entry_height=np.asarray(hs, np.int64), level_base=np.asarray(base, np.int64),
-            levels=np.asarray(nlev, np.int64),
-            tiled=np.asarray([m.tile is not None for m in materials]),
-            specular=np.asarray([m.specular for m in materials], np.float32),
-            shininess=np.asarray([m.shininess for m in materials], np.float32),
-            ir=np.asarray([np.nan if m.ir_reflectance is None else m.ir_reflectance
-                           for m in materials], np.float32))
 
     # ----------------------------------------------------------------- ray casting
 
@@ -576,43 +231,17 @@ class Renderer:
         l0 = np.floor(lod)
         frac = lod - l0
         base = np.take(a.level_base, mat)
-        col = self._bilinear(uv, mat, base + l0.astype(np.int64))
+        col = sample_bilinear(self._atlas, uv, mat, base + l0.astype(np.int64))
         # blend two levels only where the level of detail is well between them (a cheap
         # trilinear filter: within 0.2 of a level, that level alone is sampled)
         frac = np.clip((frac - 0.2) / 0.6, 0, 1)
         blend = np.flatnonzero(frac > 0)
         if len(blend):
             fb = frac[blend, None]
-            upper = self._bilinear(uv[blend], mat[blend], base[blend]
+            upper = sample_bilinear(self._atlas, uv[blend], mat[blend], base[blend]
                                    + l0[blend].astype(np.int64) + 1)
             col[blend] = col[blend] * (1 - fb) + upper * fb
         return col, mat
-
-    def _bilinear(self, uv: np.ndarray, mat: np.ndarray, entry: np.ndarray) -> np.ndarray:
-        a = self._atlas
-        w = np.take(a.entry_width, entry)
-        hgt = np.take(a.entry_height, entry)
-        wf, hf = w.astype(np.float32), hgt.astype(np.float32)
-        # stretched textures clamp to their border texels, tiled ones repeat
-        tiled = np.take(a.tiled, mat)
-        u = np.where(tiled, uv[:, 0], np.clip(uv[:, 0], 0.5 / wf, 1 - 0.5 / wf))
-        v = np.where(tiled, uv[:, 1], np.clip(uv[:, 1], 0.5 / hf, 1 - 0.5 / hf))
-        u = u - np.floor(u)
-        v = v - np.floor(v)
-        x = u * wf - 0.5
-        y = v * hf - 0.5
-        x0 = np.floor(x)
-        y0 = np.floor(y)
-        fx = (x - x0)[:, None]
-        fy = (y - y0)[:, None]
-        stride = w + 2
-        i00 = np.take(a.entry_offset, entry) + (y0.astype(np.int64) + 1) * stride \
-            + x0.astype(np.int64) + 1
-        t = a.texels
-        top = np.take(t, i00, axis=0) * (1 - fx) + np.take(t, i00 + 1, axis=0) * fx
-        i10 = i00 + stride
-        bot = np.take(t, i10, axis=0) * (1 - fx) + np.take(t, i10 + 1, axis=0) * fx
-        return top * (1 - fy) + bot * fy
 
     def _shade(self, h: _Hits, pixel_angle: float) -> tuple[np.ndarray, np.ndarray]:
         """Linear RGB of every ray (the background colour where nothing is hit) and the
@@ -686,10 +315,10 @@ class Renderer:
             ir[idx] = fixed
             free = np.flatnonzero(np.isnan(fixed))
             if len(free) and albedo is not None:
-                ir[idx[free]] = _luma(albedo[idx[free]])
+                ir[idx[free]] = luma(albedo[idx[free]])
             elif len(free):
                 sampled, _ = self._albedo(self._subset(sub, free), pixel_angle)
-                ir[idx[free]] = _luma(sampled)
+                ir[idx[free]] = luma(sampled)
             spec[idx] = self._atlas.specular[mat]
         return ir, spec
 
@@ -776,166 +405,3 @@ class Renderer:
         inst = np.where(h.hit, np.take(self._tri_inst, h.tri), 0).astype(np.uint16)
         return LaserRender(model=model, pose=pose, ranges=rng, cos_incidence=h.cos,
                            ir_reflectance=ir, instance=inst)
-
-
-def _luma(rgb_linear: np.ndarray) -> np.ndarray:
-    """Relative luminance (Rec. 709 weights) of linear RGB."""
-    return (rgb_linear @ np.array([0.2126, 0.7152, 0.0722], np.float32)).astype(np.float32)
-
-
-# ------------------------------------------------------------------------- the scene's world
-
-SPECULAR_REFLECTANCE = 0.55  # Blinn-Phong k_s of metal and glass ("specular" objects)
-MATTE_REFLECTANCE = 0.04  # the slight gloss of printed cardboard and plastic
-DARK_IR_REFLECTANCE = 0.03  # near-infrared reflectance of "dark" objects (black plastic)
-
-
-def mean_reflectance(texture: np.ndarray) -> float:
-    """The mean relative luminance (linear) of an sRGB texture: a surface's reflectance."""
-    lin = srgb_to_linear(np.asarray(texture, np.float32) / 255.0)
-    return float(_luma(lin.reshape(-1, 3)).mean())
-
-
-def lighting_from_spec(spec: LightingSpec) -> Lighting:
-    """The scene's directional light and ambient term."""
-    return Lighting(ambient=spec.ambient,
-                    lights=(Light(intensity=spec.intensity, direction=spec.direction),))
-
-
-def _tint(rgb: Sequence[int], towards: int, amount: float) -> tuple[int, int, int]:
-    r, g, b = (round(c + (towards - c) * amount) for c in rgb)
-    return (r, g, b)
-
-
-def object_primitives(scene: SceneSpec) -> list[Primitive]:
-    """One primitive per object of ``scene``, at its resolved pose, with its label texture."""
-    from sim.textures import object_texture
-
-    out = []
-    for r in scene.resolved_objects():
-        o: ObjectSpec = r.spec
-        ks = SPECULAR_REFLECTANCE if o.specular else MATTE_REFLECTANCE
-        shin = 60.0 if o.specular else 12.0
-        texture = object_texture(o)
-        # near-infrared reflectance: printing inks are mostly transparent in the near
-        # infrared, so a label reflects about its average; "dark" objects absorb it
-        ir = DARK_IR_REFLECTANCE if o.dark else mean_reflectance(texture)
-        label = Material(texture, specular=ks, shininess=shin, ir_reflectance=ir)
-        pose = Pose(tuple(r.position), tuple(r.rotation))  # type: ignore[arg-type]
-        main = o.colors[0]
-        if o.shape == "box":
-            prim = Primitive("box", o.size, pose, (label,), o.id, o.name)
-        elif o.shape == "can":  # printed side, bare metal top and bottom
-            metal = Material.uniform((176, 176, 180), specular=0.6, shininess=50.0,
-                                     ir_reflectance=DARK_IR_REFLECTANCE if o.dark else 0.5)
-            prim = Primitive("cylinder", o.size, pose, (label, metal), o.id, o.name)
-        else:  # bottle: label on the body, plastic or glass shoulder and neck, a cap
-            # glass (specular) takes the label's dominant colour, plastic a light tint
-            neck_rgb = _tint(main, 0, 0.2) if o.specular else _tint(o.colors[-1], 235, 0.5)
-            plastic = Material.uniform(neck_rgb, specular=max(ks, 0.2), shininess=40.0,
-                                       ir_reflectance=ir)
-            cap = Material.uniform(_tint(main, 0, 0.15), specular=0.1, shininess=20.0,
-                                   ir_reflectance=ir)
-            prim = Primitive("bottle", o.size, pose, (label, plastic, cap), o.id, o.name)
-        out.append(prim)
-    return out
-
-
-def room_primitives(scene: SceneSpec) -> list[Primitive]:
-    """The table (top and four legs), the floor, the four walls and the ceiling."""
-    t, room = scene.table, scene.room
-    def mat(texture: np.ndarray, **kw: float) -> Material:
-        return Material(texture, ir_reflectance=mean_reflectance(texture), **kw)
-
-    wood = mat(_wood_texture(t.color), tile=0.5, specular=0.08, shininess=20.0)
-    leg_wood = mat(_wood_texture(_tint(t.color, 0, 0.25), seed=2), tile=0.5)
-    floor = mat(_tile_texture(room.floor_color), tile=1.0)
-    wall = mat(_paint_texture(room.wall_color), tile=1.0)
-    ceiling = mat(_paint_texture(_tint(room.wall_color, 255, 0.4), seed=5), tile=1.0)
-    cx, cy = t.center
-    top_z = t.height - t.thickness / 2
-    prims = [Primitive("box", (t.size[0], t.size[1], t.thickness), Pose((cx, cy, top_z)),
-                       (wood,), 0, "table top")]
-    leg_h = t.height - t.thickness
-    for k, (lx, ly) in enumerate(t.leg_centers()):
-        prims.append(Primitive("box", (t.leg_size, t.leg_size, leg_h),
-                               Pose((lx, ly, leg_h / 2)), (leg_wood,), 0, f"table leg {k}"))
-    (x0, x1), (y0, y1) = room.x_range, room.y_range
-    rx, ry = room.center
-    sx, sy, hz, wt = room.size[0], room.size[1], room.height, room.wall_thickness
-    prims.append(Primitive("plane", (sx, sy, 0.0), Pose((rx, ry, 0.0)), (floor,), 0, "floor"))
-    prims.append(Primitive("plane", (sx, sy, 0.0), Pose((rx, ry, hz)), (ceiling,), 0,
-                           "ceiling"))
-    for name, size, pos in (
-            ("wall front", (wt, sy + 2 * wt, hz), (x1 + wt / 2, ry, hz / 2)),
-            ("wall back", (wt, sy + 2 * wt, hz), (x0 - wt / 2, ry, hz / 2)),
-            ("wall left", (sx, wt, hz), (rx, y1 + wt / 2, hz / 2)),
-            ("wall right", (sx, wt, hz), (rx, y0 - wt / 2, hz / 2))):
-        prims.append(Primitive("box", size, Pose(pos), (wall,), 0, name))  # type: ignore[arg-type]
-    return prims
-
-
-def scene_primitives(scene: SceneSpec) -> list[Primitive]:
-    """Everything the sensors of ``scene`` can see."""
-    return room_primitives(scene) + object_primitives(scene)
-
-
-# Procedural textures of the furniture and the room: fixed seeds (they are part of the
-# world, not of the noise), so that every session of a scene shows the same surfaces.
-
-def _smooth_noise(shape: tuple[int, int], cells: int, rng: np.random.Generator) -> np.ndarray:
-    """Tileable value noise in [0, 1]: a random ``cells`` x ``cells`` lattice, bicubic-like
-    smooth interpolation with wrap-around."""
-    h, w = shape
-    lattice = rng.random((cells, cells))
-    y = np.arange(h) * cells / h
-    x = np.arange(w) * cells / w
-    y0, x0 = np.floor(y).astype(int), np.floor(x).astype(int)
-    fy, fx = y - y0, x - x0
-    fy, fx = fy * fy * (3 - 2 * fy), fx * fx * (3 - 2 * fx)
-    y1, x1 = (y0 + 1) % cells, (x0 + 1) % cells
-    a = lattice[np.ix_(y0, x0)] * (1 - fx) + lattice[np.ix_(y0, x1)] * fx
-    b = lattice[np.ix_(y1, x0)] * (1 - fx) + lattice[np.ix_(y1, x1)] * fx
-    return a * (1 - fy[:, None]) + b * fy[:, None]
-
-
-def _to_image(base: Sequence[int], shade: np.ndarray) -> np.ndarray:
-    img = np.asarray(base, float)[None, None, :] * shade[..., None]
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
-
-
-def _wood_texture(color: Sequence[int], size: int = 256, seed: int = 1) -> np.ndarray:
-    """Wood grain along u (the table's x): wavy growth rings and fine streaks."""
-    rng = np.random.default_rng([0x600D, seed])
-    warp = _smooth_noise((size, size), 4, rng)
-    v = np.arange(size)[:, None] / size
-    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (9 * v + 1.6 * warp))
-    streaks = _smooth_noise((size, size), 64, rng)
-    shade = 0.82 + 0.16 * rings ** 3 + 0.10 * (streaks - 0.5)
-    return _to_image(color, shade)
-
-
-def _tile_texture(color: Sequence[int], size: int = 256, tiles: int = 2, seed: int = 3
-                  ) -> np.ndarray:
-    """Floor tiles with grout lines and a speckled surface (``tiles`` per texture side)."""
-    rng = np.random.default_rng([0x7113, seed])
-    shade = 0.92 + 0.10 * _smooth_noise((size, size), 16, rng) \
-        + 0.10 * (rng.random((size, size)) - 0.5)
-    cell = size // tiles
-    for k in range(tiles):  # each tile a slightly different shade
-        for j in range(tiles):
-            shade[k * cell:(k + 1) * cell, j * cell:(j + 1) * cell] *= 0.94 + 0.1 * rng.random()
-    grout = np.zeros(size, bool)
-    for k in range(tiles):
-        grout[k * cell: k * cell + 3] = True
-    shade[grout, :] = 0.55
-    shade[:, grout] = 0.55
-    return _to_image(color, shade)
-
-
-def _paint_texture(color: Sequence[int], size: int = 128, seed: int = 4) -> np.ndarray:
-    """Matte paint: low-frequency blotches and a faint roller texture."""
-    rng = np.random.default_rng([0x9A17, seed])
-    shade = 0.95 + 0.06 * _smooth_noise((size, size), 4, rng) \
-        + 0.04 * (_smooth_noise((size, size), 32, rng) - 0.5)
-    return _to_image(color, shade)

@@ -11,7 +11,7 @@ Frames (REP 103 / REP 105; the names are those of :mod:`recorder.topics`):
 - The ``laser`` frame is a body frame (x forward, y left, z up); beam ``i`` points at the
   bearing ``angle_min + i * angle_increment``, counter-clockwise from x, in its x-y plane.
 
-Poses are :class:`sim.scene.Pose` (position, unit quaternion ``(x, y, z, w)``): the
+Poses are :class:`sim.poses.Pose` (position, unit quaternion ``(x, y, z, w)``): the
 pose of a child frame in its parent, mapping ``p_parent = R @ p_child + t``.
 
 The Kinect v1 is a structured-light sensor: an infrared projector and an infrared camera
@@ -29,7 +29,9 @@ import numpy as np
 
 from recorder.samples import CameraInfo, Transform, Transforms
 from recorder.topics import BASE_LINK
-from sim.scene import CameraSpec, LaserSpec, Pose, SceneSpec, beam_geometry
+from sim.poses import Pose
+from sim.rig import CameraSpec, LaserSpec, beam_geometry
+from sim.scene import SceneSpec
 
 __all__ = [
     "KINECT_V1",

@@ -52,14 +52,10 @@ from recorder.topics import (
     TF,
 )
 from sim import noise as nz
-from sim.render import (
-    CameraRender,
-    LaserRender,
-    Renderer,
-    lighting_from_spec,
-    scene_primitives,
-)
-from sim.scene import SceneError, SceneSpec, load_scene, scene_to_dict
+from sim.errors import SceneError
+from sim.render import CameraRender, LaserRender, Renderer
+from sim.scene import SceneSpec
+from sim.scenefile import load_scene
 from sim.sensors import (
     KINECT_V1,
     KinectGeometry,
@@ -67,6 +63,7 @@ from sim.sensors import (
     PinholeCamera,
     sensor_transforms,
 )
+from sim.stage import lighting_from_spec, scene_primitives
 
 __all__ = [
     "CALIBRATION_RATE_HZ",
@@ -111,7 +108,7 @@ def _scene_digest(scene: SceneSpec) -> str:
     import hashlib
     import json
 
-    text = json.dumps(scene_to_dict(scene), sort_keys=True, separators=(",", ":"))
+    text = json.dumps(scene.to_json_dict(), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -188,8 +185,7 @@ class SimSource:
         }
         self._tf_clock = _Clock(scene.start_ns, rig.tf_rate_hz)
         self._calib_clock = _Clock(scene.start_ns, CALIBRATION_RATE_HZ)
-        self._objects: tuple[GroundTruthObject, ...] = tuple(
-            r.to_ground_truth() for r in scene.resolved_objects())
+        self._objects: tuple[GroundTruthObject, ...] = scene.ground_truth_objects()
         self._renderer: Renderer | None = None
         self._kinect: KinectBase | None = None
         self._c1394: nz.ColorNoiseBase | None = None

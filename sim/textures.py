@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from sim.objects import CATALOGUE, RGB, Shape
-from sim.scene import ObjectSpec
+from sim.world import ObjectSpec
 
 __all__ = [
     "BOTTLE_LABEL_FRACTION",

@@ -7,9 +7,10 @@ import pytest
 from pipeline.kb import KBObject, KnowledgeBase, Relation
 from pipeline.perception import build_kb
 from pipeline.planning import BlockingGraph, Goal, plan
+from sim import ObjectSpec, SceneSpec, TableSpec, load_scene
 from sim.execute import ExecutionError, StagingConfig, apply_step, execute_plan
 from sim.execute import SimState as State
-from sim.scene import ObjectSpec, SceneSpec, TableSpec, footprints_overlap, load_scene
+from sim.world import footprints_overlap
 
 
 def _kb(scene: SceneSpec) -> KnowledgeBase:

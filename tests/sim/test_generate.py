@@ -6,9 +6,9 @@ import pytest
 
 from pipeline.kb import KBObject, Relation
 from pipeline.perception.relations import build_kb
+from sim import SceneError, SceneSpec, TableSpec, load_scene
 from sim.generate import GeneratorParams, random_scene
 from sim.objects import CATALOGUE, Shape
-from sim.scene import SceneError, SceneSpec, TableSpec, dump_scene, load_scene
 
 SEEDS = range(12)
 
@@ -25,8 +25,8 @@ def test_valid_and_deterministic(n: int) -> None:
         assert isinstance(scene, SceneSpec)  # constructing it validated it
         assert scene.ids == tuple(range(1, n + 1))
         assert scene == random_scene(seed, n)
-        assert dump_scene(scene) == dump_scene(random_scene(seed, n))
-        assert load_scene(dump_scene(scene)) == scene
+        assert scene.dumps() == random_scene(seed, n).dumps()
+        assert load_scene(scene.dumps()) == scene
         if n <= len(CATALOGUE):
             assert len({o.name for o in scene.objects}) == n  # no duplicates needed
 
@@ -41,7 +41,7 @@ def test_many_seeds_fit_the_default_table() -> None:
 
 
 def test_seeds_give_different_scenes() -> None:
-    scenes = {dump_scene(random_scene(seed, 8)) for seed in SEEDS}
+    scenes = {random_scene(seed, 8).dumps() for seed in SEEDS}
     assert len(scenes) == len(SEEDS)
 
 

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sim import NoiseSpec
 from sim import noise as nz
-from sim.scene import NoiseSpec
 
 QUIET = NoiseSpec(edge_dropout=0.0, dark_dropout=0.0, specular_dropout=0.0, grazing_dropout=0.0,
                   random_dropout=0.0)

@@ -7,16 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.render import (
-    Light,
-    Lighting,
-    Material,
-    Primitive,
-    Renderer,
-    linear_to_srgb,
-    srgb_to_linear,
-)
-from sim.scene import Pose
+from sim import Pose
+from sim.primitives import Light, Lighting, Material, Primitive, linear_to_srgb, srgb_to_linear
+from sim.render import Renderer
 from sim.sensors import LaserModel, PinholeCamera, transform_points
 
 CAM = PinholeCamera(160, 120, 130.0, 130.0, 79.5, 59.5)

@@ -11,23 +11,22 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from recorder.errors import RecorderError
-from sim.objects import CATALOGUE, PAPER_OBJECTS, Shape
-from sim.scene import (
+from sim import (
+    CATALOGUE,
+    PAPER_OBJECTS,
     DialogueLine,
     ObjectSpec,
     Pose,
     SceneError,
     SceneSpec,
+    Shape,
+    SimError,
     Speaker,
     TableSpec,
     builtin_scene_names,
-    dump_scene,
-    footprints_overlap,
     load_scene,
-    scene_from_dict,
-    scene_to_dict,
 )
+from sim.world import footprints_overlap
 
 MINIMAL = """
 name: mini
@@ -55,18 +54,18 @@ def _raw(**changes: object) -> dict:
 # ------------------------------------------------------------------ round trips
 @pytest.mark.parametrize("fmt", ["yaml", "json"])
 def test_table1_round_trips_through_text(table1: SceneSpec, fmt: str) -> None:
-    assert load_scene(dump_scene(table1, fmt)) == table1
+    assert load_scene(table1.dumps(fmt)) == table1
 
 
 def test_round_trip_through_a_file(tmp_path: Path, table1: SceneSpec) -> None:
     path = tmp_path / "scene.yaml"
-    path.write_text(dump_scene(table1))
+    path.write_text(table1.dumps())
     assert load_scene(path) == table1
     assert load_scene(str(path)) == table1
 
 
 def test_dump_is_deterministic_text(table1: SceneSpec) -> None:
-    assert dump_scene(table1) == dump_scene(load_scene(dump_scene(table1)))
+    assert table1.dumps() == load_scene(table1.dumps()).dumps()
 
 
 def test_edited_scene_round_trips(table1: SceneSpec) -> None:
@@ -74,7 +73,7 @@ def test_edited_scene_round_trips(table1: SceneSpec) -> None:
         replace(o, position=(o.position[0], o.position[1] + 0.001), yaw=0.3,
                 texture_seed=7, specular=True) if o.id == 5 else o
         for o in table1.objects)
-    back = load_scene(dump_scene(moved))
+    back = load_scene(moved.dumps())
     assert back == moved and back != table1
 
 
@@ -84,7 +83,7 @@ def test_builtin_scene_by_name() -> None:
         scene = load_scene(name)
         assert scene.name == name and scene.objects and scene.dialogue
         assert scene.dialogue[-1].time_s <= 5.0
-        assert load_scene(dump_scene(scene, compact=True)) == scene
+        assert load_scene(scene.dumps(compact=True)) == scene
     scene = load_scene("table1")
     assert scene.name == "table1"
     assert [o.name for o in sorted(scene.objects, key=lambda o: o.id)] == list(PAPER_OBJECTS)
@@ -99,7 +98,7 @@ def test_catalogue_reference_fills_in_the_model() -> None:
 
 
 def test_explicit_fields_override_the_catalogue() -> None:
-    scene = scene_from_dict(_raw(objects=[
+    scene = SceneSpec.from_json_dict(_raw(objects=[
         {"id": 4, "object": "Ice_Tea", "name": "lemon tea", "size": [0.07, 0.07, 0.1],
          "position": [0.7, 0.0], "yaw_deg": 90}]))
     o = scene.object(4)
@@ -108,7 +107,7 @@ def test_explicit_fields_override_the_catalogue() -> None:
 
 
 def test_object_without_catalogue() -> None:
-    scene = scene_from_dict(_raw(objects=[
+    scene = SceneSpec.from_json_dict(_raw(objects=[
         {"id": 9, "name": "mug", "categories": ["cup"], "shape": "can",
          "size": [0.08, 0.08, 0.1], "position": [0.7, 0.0], "colors": [[10, 20, 30]]}]))
     assert scene.object(9).shape is Shape.CAN
@@ -274,11 +273,11 @@ def test_footprints_overlap() -> None:
 ])
 def test_validation_names_the_field(data: dict, message: str) -> None:
     with pytest.raises(SceneError, match=message):
-        scene_from_dict(data)
+        SceneSpec.from_json_dict(data)
 
 
-def test_scene_error_is_a_recorder_error() -> None:
-    assert issubclass(SceneError, RecorderError)
+def test_scene_error_is_a_sim_error() -> None:
+    assert issubclass(SceneError, SimError)
 
 
 def test_constructing_an_invalid_scene_in_code_fails() -> None:
@@ -319,14 +318,14 @@ def test_dialogue_line_speaker_is_normalised() -> None:
     assert DialogueLine(0.0, "robot", "hello").speaker is Speaker.ROBOT  # type: ignore[arg-type]
 
 
-def test_scene_to_dict_is_plain_data(table1: SceneSpec) -> None:
+def test_to_json_dict_is_plain_data(table1: SceneSpec) -> None:
     import json
 
-    json.dumps(scene_to_dict(table1))  # raises on numpy scalars or tuples of objects
+    json.dumps(table1.to_json_dict())  # raises on numpy scalars or tuples of objects
 
 
 def test_the_documented_example_loads() -> None:
-    doc = (Path(__file__).resolve().parents[3] / "docs" / "scene-spec.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "scene-spec.md").read_text()
     start = doc.index("## A full example")
     block = doc[doc.index("```yaml\n", start) + len("```yaml\n"):]
     block = block[:block.index("```")]
@@ -335,7 +334,7 @@ def test_the_documented_example_loads() -> None:
     assert scene.object(3).on == 2 and scene.object(4).name == "stout"
     assert scene.object(4).dark and math.isclose(scene.object(3).yaw, math.radians(10))
     assert scene.sensors.camera_1394.pose != load_scene(MINIMAL).sensors.camera_1394.pose
-    assert load_scene(dump_scene(scene)) == scene
+    assert load_scene(scene.dumps()) == scene
 
 
 def test_editing_helpers(table1: SceneSpec) -> None:
@@ -371,25 +370,25 @@ def test_round_trip_property(name: str, obj_name: str, line: str, seed: int, con
     scene = SceneSpec(name, (ObjectSpec.from_model("coke", 1, (x, y), name=obj_name),),
                       seed=seed, dialogue=(DialogueLine(t, Speaker.USER, line, conf),))
     for fmt in ("yaml", "json"):
-        assert load_scene(dump_scene(scene, fmt)) == scene
+        assert load_scene(scene.dumps(fmt)) == scene
 
 
 @pytest.mark.parametrize("fmt", ["yaml", "json"])
 def test_compact_dump_round_trips(table1: SceneSpec, fmt: str) -> None:
     from sim.generate import random_scene
 
-    text = dump_scene(table1, fmt, compact=True)
+    text = table1.dumps(fmt, compact=True)
     assert load_scene(text) == table1
     assert "object: porridge" in text or '"object": "porridge"' in text
     assert "noise" not in text and "sensors" not in text  # all defaults
-    assert len(text) < len(dump_scene(table1, fmt)) / 3
+    assert len(text) < len(table1.dumps(fmt)) / 3
     edited = table1.with_object(replace(table1.object(6), name="still water", yaw=0.1))
     edited = replace(edited, noise=replace(edited.noise, rgb_sigma=5.0),
                      sensors=replace(edited.sensors, tf_rate_hz=2.0))
-    assert load_scene(dump_scene(edited, fmt, compact=True)) == edited
+    assert load_scene(edited.dumps(fmt, compact=True)) == edited
     for seed in range(5):
         scene = random_scene(seed, 12)
-        assert load_scene(dump_scene(scene, fmt, compact=True)) == scene
+        assert load_scene(scene.dumps(fmt, compact=True)) == scene
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [

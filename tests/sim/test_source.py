@@ -24,8 +24,8 @@ from recorder.topics import (
     SIM_GROUND_TRUTH,
     TF,
 )
+from sim import CameraSpec, SceneSpec, load_scene
 from sim import noise as nz
-from sim.scene import CameraSpec, SceneSpec, load_scene
 from sim.sensors import PinholeCamera
 from sim.source import TOPIC_ORDER, SimSource, open_sim_source
 
@@ -73,10 +73,9 @@ def test_registered_and_implements_the_protocol(table1: SceneSpec, tmp_path: Pat
     assert isinstance(by_name, Source) and isinstance(by_name, SimSource)
     assert by_name.seed == 3 and by_name.scene == table1
     assert open_source("sim").scene.name == "table1"
-    from sim.scene import dump_scene
 
     path = tmp_path / "mine.yaml"
-    path.write_text(dump_scene(replace(table1, name="mine")))
+    path.write_text(replace(table1, name="mine").dumps())
     assert open_sim_source(str(path)).scene.name == "mine"
     assert open_sim_source(table1).seed == table1.seed
     md = by_name.metadata
@@ -359,8 +358,7 @@ sys.path.insert(0, {tests!r})
 if hasattr(os, "sched_setaffinity"):
     os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # one CPU: one render thread
 from test_source import _digest, _small
-from sim.scene import load_scene
-from sim.source import SimSource
+from sim import SimSource, load_scene
 print(_digest(SimSource(_small(load_scene("table1"))), 0.3))
 """
 
@@ -371,7 +369,7 @@ def test_same_bytes_in_another_process_on_one_cpu(table1: SceneSpec) -> None:
 
     here = _digest(SimSource(_small(table1)), 0.3)
     script = _DIGEST_SCRIPT.format(tests=str(Path(__file__).resolve().parent))
-    repo = Path(__file__).resolve().parents[3]
+    repo = Path(__file__).resolve().parents[2]
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          check=True, timeout=300, cwd=repo)
     assert out.stdout.strip() == here

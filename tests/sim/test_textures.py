@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
+from sim import ObjectSpec
 from sim.objects import CATALOGUE, Shape
-from sim.scene import ObjectSpec
 from sim.textures import (
     TextureSpec,
     catalogue_textures,

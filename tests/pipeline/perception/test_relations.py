@@ -21,7 +21,7 @@ from pipeline.perception.relations import (
 
 
 def _table1_objects() -> list[KBObject]:
-    from sim.scene import load_scene
+    from sim import load_scene
 
     scene = load_scene("table1")
     return [KBObject(r.id, r.name, r.spec.categories, r.position, r.aabb_size())
@@ -158,7 +158,7 @@ def test_errors() -> None:
 
 
 def test_clutter_scene_relations() -> None:
-    from sim.scene import load_scene
+    from sim import load_scene
 
     scene = load_scene("clutter")
     kb = build_kb(KBObject(r.id, r.name, r.spec.categories, r.position, r.aabb_size())
