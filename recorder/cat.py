@@ -34,7 +34,7 @@ from mcap.records import Channel, Schema
 from mcap_protobuf.decoder import DecoderFactory
 
 from recorder.errors import RecorderError
-from recorder.inputs import iter_messages, open_inputs, resolve_selection
+from recorder.inputs import open_inputs
 from recorder.logformat import DECODERS, MESSAGE_CLASSES, decode, parse_message
 from recorder.selection import Selection
 
@@ -72,16 +72,25 @@ class CatMessage:
 
 
 def cat_messages(paths: Sequence[str | os.PathLike[str]],
-                 selection: Selection | None = None) -> Iterator[CatMessage]:
-    """The selected messages of ``paths`` (merged by log time), decoded."""
-    with open_inputs(paths) as inputs:
-        sel = resolve_selection(selection or Selection(), inputs)
-        factories = [DecoderFactory() for _ in inputs]  # they cache by schema id, per file
-        for m in iter_messages(inputs, sel):
+                 selection: Selection | None = None, *, skip_damaged: bool = False,
+                 warn: Callable[[str], None] | None = None) -> Iterator[CatMessage]:
+    """The selected messages of ``paths`` (files or folders, merged by log time), decoded.
+    ``warn`` receives the warnings: missing parts of a split recording (before the first
+    message), damage read around with ``skip_damaged`` (at the end)."""
+    with open_inputs(paths, skip_damaged=skip_damaged) as inputs:
+        for warning in inputs.warnings:
+            if warn is not None:
+                warn(warning)
+        sel = inputs.resolve(selection or Selection())
+        factories = [DecoderFactory() for _ in inputs.files]  # they cache by schema id
+        for m in inputs.messages(sel):
             schema_name = m.schema.name if m.schema is not None else ""
             data = message_data(m.schema, m.channel, m.message.data, factories[m.index])
             yield CatMessage(m.channel.topic, schema_name, m.message.log_time,
                              m.message.publish_time, m.message.sequence, data)
+        for line in inputs.report.lines():
+            if warn is not None:
+                warn(line)
 
 
 def message_data(schema: Schema | None, channel: Channel, data: bytes,

@@ -37,7 +37,7 @@ from mcap.writer import CompressionType, Writer
 
 from recorder.atomic import atomic_output
 from recorder.errors import RecorderError
-from recorder.inputs import InputFile, InputMessage, iter_messages, open_inputs, resolve_selection
+from recorder.inputs import InputMessage, Inputs, open_inputs
 from recorder.mcapfile import Compression
 from recorder.reencode import ReencodeOptions, Reencoder, SchemaKey
 from recorder.selection import ResolvedSelection, Selection
@@ -60,6 +60,8 @@ _COMPRESSION_TYPES = {Compression.NONE: CompressionType.NONE,
                       Compression.LZ4: CompressionType.LZ4,
                       Compression.ZSTD: CompressionType.ZSTD}
 
+_Paths = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+
 Progress = Callable[[int | None], AbstractContextManager[Callable[[int], None]]]
 """``progress(total)`` opens a display and yields ``tick(n)`` (``kejia.progress.progress``)."""
 
@@ -81,6 +83,7 @@ class EditReport:
     attachments: int
     reencoded: int
     kept_undecodable: int
+    warnings: tuple[str, ...] = ()
 
     def summary(self) -> str:
         n_topics = len(self.per_topic)
@@ -99,32 +102,38 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def filter_recording(path: str | os.PathLike[str], output: str | os.PathLike[str],
+def filter_recording(path: _Paths, output: str | os.PathLike[str],
                      selection: Selection | None = None, *,
                      compression: Compression = Compression.ZSTD,
+                     skip_damaged: bool = False,
                      progress: Progress | None = None) -> EditReport:
-    """Write the messages of ``path`` that ``selection`` takes to ``output``."""
-    return _edit("filter", [path], output, selection, None, compression, progress)
+    """Write the messages of ``path`` that ``selection`` takes to ``output``. ``path`` is
+    one file, or several (a folder, the parts of a split recording) read as one."""
+    return _edit("filter", path, output, selection, None, compression, skip_damaged,
+                 progress)
 
 
 def merge_recordings(paths: Sequence[str | os.PathLike[str]], output: str | os.PathLike[str],
                      selection: Selection | None = None, *,
                      compression: Compression = Compression.ZSTD,
+                     skip_damaged: bool = False,
                      progress: Progress | None = None) -> EditReport:
-    """Write the messages of all ``paths`` (two or more) in log-time order to ``output``."""
-    if len(paths) < 2:
-        raise EditError(f"merge needs at least two input files, got {len(paths)}")
-    return _edit("merge", paths, output, selection, None, compression, progress)
+    """Write the messages of all ``paths`` (two or more files, or folders of them) in
+    log-time order to ``output``."""
+    return _edit("merge", list(paths), output, selection, None, compression, skip_damaged,
+                 progress)
 
 
-def compress_recording(path: str | os.PathLike[str], output: str | os.PathLike[str],
+def compress_recording(path: _Paths, output: str | os.PathLike[str],
                        options: ReencodeOptions | None = None, *,
                        selection: Selection | None = None,
                        compression: Compression = Compression.ZSTD,
+                       skip_damaged: bool = False,
                        progress: Progress | None = None) -> EditReport:
-    """Write ``path`` to ``output`` with the image codecs of ``options`` and ``compression``."""
-    return _edit("compress", [path], output, selection, options or ReencodeOptions(),
-                 compression, progress)
+    """Write ``path`` (one file, or several read as one) to ``output`` with the image
+    codecs of ``options`` and ``compression``."""
+    return _edit("compress", path, output, selection, options or ReencodeOptions(),
+                 compression, skip_damaged, progress)
 
 
 # ---------------------------------------------------------------------- the copy
@@ -218,7 +227,7 @@ def _metadata(name: str, data: Mapping[str, str], compression: Compression,
 def _edit_record(job: _Job) -> dict[str, str]:
     sel, selection, reencode = job.resolved, job.selection, job.reencode
     record = {"operation": job.operation,
-              "inputs": ", ".join(f.path.name for f in job.inputs),
+              "inputs": ", ".join(f.path.name for f in job.inputs.files),
               "compression": job.compression.value}
     if sel.topics is not None:
         record["topics"] = ",".join(sorted(sel.topics))
@@ -244,7 +253,7 @@ class _Job:
 
     operation: str
     target: Path
-    inputs: Sequence[InputFile]
+    inputs: Inputs
     selection: Selection
     resolved: ResolvedSelection
     reencode: ReencodeOptions | None
@@ -254,42 +263,46 @@ class _Job:
         """Messages to copy (``None`` when a time window makes it unknown in advance)."""
         if self.resolved.start_ns is not None or self.resolved.end_ns is not None:
             return None
-        return sum(t.messages for f in self.inputs for t in f.info.topics
+        return sum(t.messages for f in self.inputs.files for t in f.info.topics
                    if self.resolved.takes(t.topic))
 
 
-def _edit(operation: str, paths: Sequence[str | os.PathLike[str]],
-          output: str | os.PathLike[str], selection: Selection | None,
-          reencode: ReencodeOptions | None, compression: Compression,
-          progress: Progress | None) -> EditReport:
-    sources = [Path(p) for p in paths]
+def _edit(operation: str, paths: _Paths, output: str | os.PathLike[str],
+          selection: Selection | None, reencode: ReencodeOptions | None,
+          compression: Compression, skip_damaged: bool, progress: Progress | None
+          ) -> EditReport:
+    named = [paths] if isinstance(paths, str | os.PathLike) else list(paths)
     target = Path(output)
-    _check_output(sources, target)
+    _check_output([Path(p) for p in named], target)
     reencoder = Reencoder(reencode) if reencode is not None else None
-    with open_inputs(sources) as inputs:
+    with open_inputs(named, skip_damaged=skip_damaged) as inputs:
+        sources = [f.path for f in inputs.files]
+        if operation == "merge" and len(sources) < 2:
+            raise EditError(f"merge needs at least two input files, got {len(sources)}")
+        _check_output(sources, target)
         selection = selection or Selection()
-        job = _Job(operation, target, inputs, selection, resolve_selection(selection, inputs),
+        job = _Job(operation, target, inputs, selection, inputs.resolve(selection),
                    reencode, Compression(compression))
-        # read before the messages: the readers share each input's stream
-        metadata = [(m.name, m.metadata) for f in inputs for m in f.metadata()]
-        attachments = [a for f in inputs for a in f.attachments()]
+        metadata = [(m.name, m.metadata) for m in inputs.metadata()]
+        attachments = inputs.attachments()
         try:
             with atomic_output(target) as stream:
                 out = _write(job, stream, reencoder, metadata, attachments, progress)
-        except OSError as err:  # the output's folder, the disk; inputs raise InputError
+        except OSError as err:  # the output's folder, the disk; inputs raise RecorderError
             raise EditError(f"cannot write {target}: {err.strerror or err}") from err
+        warnings = (*inputs.warnings, *inputs.report.lines())
     return EditReport(
         operation=operation, inputs=tuple(sources), output=target,
         messages=sum(out.per_topic.values()), per_topic=MappingProxyType(dict(out.per_topic)),
         metadata=len(metadata) + 1, attachments=len(attachments),
         reencoded=reencoder.converted if reencoder else 0,
-        kept_undecodable=reencoder.kept_undecodable if reencoder else 0)
+        kept_undecodable=reencoder.kept_undecodable if reencoder else 0, warnings=warnings)
 
 
 def _write(job: _Job, stream: IO[bytes], reencoder: Reencoder | None,
            metadata: Sequence[tuple[str, Mapping[str, str]]],
            attachments: Sequence[Attachment], progress: Progress | None) -> _Output:
-    header = job.inputs[0].header
+    header = job.inputs.files[0].header
     writer = Writer(stream, chunk_size=_CHUNK_SIZE,
                     compression=_COMPRESSION_TYPES[job.compression])
     writer.start(profile=header.profile if header else "", library=_library())
@@ -300,11 +313,11 @@ def _write(job: _Job, stream: IO[bytes], reencoder: Reencoder | None,
         writer.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
     display = progress(job.total()) if progress is not None else nullcontext(None)
     with display as tick:
-        for message in iter_messages(job.inputs, job.resolved):
+        for message in job.inputs.messages(job.resolved):
             out.message(message)
             if tick is not None:
                 tick(1)
-    for index, f in enumerate(job.inputs):  # channels with no message in the window
+    for index, f in enumerate(job.inputs.files):  # channels with no message in the window
         for schema, channel in f.channels():
             if job.resolved.takes(channel.topic) and not out.has_channel(index, channel):
                 out.channel_id(index, channel, _key(schema))

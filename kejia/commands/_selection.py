@@ -6,7 +6,13 @@ import argparse
 
 from recorder.selection import Selection, SelectionError, TimeBound, parse_topics
 
-__all__ = ["add_compression_argument", "add_selection_arguments", "selection_of"]
+__all__ = [
+    "add_compression_argument",
+    "add_reading_arguments",
+    "add_selection_arguments",
+    "selection_of",
+    "warn",
+]
 
 _TIME_HELP = ("seconds from the recording's start (its first message), e.g. 2.5, or an "
               "absolute log time in ns, e.g. 1767225600001000000ns")
@@ -42,3 +48,21 @@ def selection_of(args: argparse.Namespace) -> Selection:
     return Selection(topics=parse_topics(args.topics),
                      exclude=parse_topics(args.exclude) or frozenset(),
                      start=args.start, end=args.end)
+
+
+def add_reading_arguments(parser: argparse.ArgumentParser, *, several: str) -> None:
+    """The inputs (files or folders) and ``--skip-damaged``; ``several`` says what
+    several inputs mean."""
+    parser.add_argument("files", nargs="+", metavar="IN",
+                        help="MCAP files, or folders of them (the parts of a split "
+                             f"recording; a missing part is named in a warning); {several}")
+    parser.add_argument("--skip-damaged", action="store_true",
+                        help="read around damaged chunks and records, listing them in "
+                             "warnings (default: stop at the first, naming the file and byte)")
+
+
+def warn(command: str, message: str) -> None:
+    """``kejia COMMAND: warning: MESSAGE`` on stderr."""
+    import sys
+
+    print(f"kejia {command}: warning: {message}", file=sys.stderr)

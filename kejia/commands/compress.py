@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from kejia.commands._selection import add_compression_argument
+from kejia.commands._selection import add_compression_argument, add_reading_arguments
 
 NAME = "compress"
 HELP = "re-encode an MCAP file: image codecs (raw, jpeg, png) and chunk compression"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="IN", help="the MCAP file to read (not modified)")
+    add_reading_arguments(parser, several="several are read as one recording (not modified)")
     parser.add_argument("-o", "--output", required=True, metavar="OUT",
                         help="the file to write (replaced only when it succeeds)")
     parser.add_argument("--rgb", choices=("raw", "jpeg"), default=None,
@@ -28,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from functools import partial
 
+    from kejia.commands._selection import warn
     from kejia.progress import progress
     from recorder.edit import compress_recording
     from recorder.mcapfile import Compression
@@ -38,8 +39,11 @@ def run(args: argparse.Namespace) -> int:
         rgb=ImageCodec(args.rgb) if args.rgb else None,
         depth=ImageCodec(args.depth) if args.depth else None,
         jpeg_quality=args.jpeg_quality, png_level=args.png_level)
-    report = compress_recording(args.file, args.output, options,
+    report = compress_recording(args.files, args.output, options,
                                 compression=Compression(args.compression),
+                                skip_damaged=args.skip_damaged,
                                 progress=partial(progress, label="compress"))
+    for warning in report.warnings:
+        warn(NAME, warning)
     print(report.summary())
     return 0

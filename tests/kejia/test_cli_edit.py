@@ -79,7 +79,7 @@ def test_errors_have_the_prefix_and_name_the_value(capsys: pytest.CaptureFixture
          "kejia merge: error: merge needs at least two input files, got 1", ""),
         (("compress", str(part), "-o", str(tmp_path / "no" / "such" / "x.mcap"), "--rgb",
           "raw", "--jpeg-quality", "0"), "kejia compress: error:", "jpeg_quality"),
-        (("cat", str(tmp_path)), "kejia cat: error:", "is a folder"),
+        (("cat", str(tmp_path)), "kejia cat: error:", "holds no .mcap files"),
     ]
     for argv, prefix, named in cases:
         code, _, err = _run(capsys, *argv)
@@ -148,3 +148,22 @@ def test_help_texts_state_defaults() -> None:
             if action.required or action.const is True:  # required, or a flag
                 continue
             assert "default" in action.help, f"kejia {name} {action.option_strings[0]}"
+
+
+def test_split_recordings_warn_about_missing_parts(capsys: pytest.CaptureFixture[str],
+                                                  part: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "rec"
+    folder.mkdir()
+    for i, (start, end) in enumerate([("0", "0.2"), ("0.2", "0.4"), ("0.4", "0.7")]):
+        assert main(["filter", str(part), "-o", str(folder / f"rec_{i:03d}.mcap"),
+                     "--start", start, "--end", end]) == 0
+    (folder / "rec_001.mcap").unlink()
+    capsys.readouterr()
+    for argv in (("cat", str(folder), "--topics", "/dialogue"),
+                 ("filter", str(folder), "-o", str(tmp_path / "f.mcap")),
+                 ("merge", str(folder), "-o", str(tmp_path / "m.mcap")),
+                 ("compress", str(folder), "-o", str(tmp_path / "c.mcap"))):
+        code, _, err = _run(capsys, *argv)
+        assert code == 0
+        assert err.startswith(f"kejia {argv[0]}: warning: split recording") and (
+            "1 part missing (rec_001.mcap)" in err), err

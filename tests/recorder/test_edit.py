@@ -19,7 +19,6 @@ from recorder.edit import (
     merge_recordings,
 )
 from recorder.errors import RecorderError
-from recorder.inputs import InputError
 from recorder.logformat import decode, parse_message
 from recorder.mcapfile import Compression
 from recorder.reencode import ReencodeOptions
@@ -265,10 +264,15 @@ def test_a_failed_filter_leaves_the_existing_output(tmp_path: Path, small: Path)
     damaged.write_bytes(bytes(data))
     out = tmp_path / "out.mcap"
     out.write_bytes(b"the previous output")
-    with pytest.raises(InputError, match=r"damaged\.mcap"):
+    with pytest.raises(RecorderError, match=r"damaged\.mcap: damaged at byte \d+"):
         filter_recording(damaged, out)
     assert out.read_bytes() == b"the previous output"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["damaged.mcap", "out.mcap"]
+    # read around the damage when asked: the rest is copied, what was skipped is reported
+    report = filter_recording(damaged, out, skip_damaged=True)
+    lost = [r for r in messages(small) if r[LOG] >= last.message_start_time]
+    assert messages(out) == [r for r in messages(small) if r not in lost]
+    assert len(report.warnings) == 1 and "skipped" in report.warnings[0]
 
 
 @pytest.mark.parametrize(("selection", "message"), [
@@ -293,5 +297,23 @@ def test_missing_and_non_mcap_inputs_name_the_file(tmp_path: Path) -> None:
     text.write_text("not a recording")
     with pytest.raises(RecorderError, match=r"notes\.mcap"):
         filter_recording(text, tmp_path / "x.mcap")
-    with pytest.raises(RecorderError, match="is a folder"):
-        filter_recording(tmp_path, tmp_path / "x.mcap")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(RecorderError, match=r"holds no \.mcap files"):
+        filter_recording(empty, tmp_path / "x.mcap")
+
+
+def test_a_folder_of_a_split_recording_is_read_as_one(tmp_path: Path, small: Path) -> None:
+    parts = tmp_path / "long"
+    parts.mkdir()
+    bounds = ["0", "0.2", "0.4", "0.7"]
+    for i in range(3):
+        filter_recording(small, parts / f"long_{i:03d}.mcap", Selection(
+            start=TimeBound.parse(bounds[i]), end=TimeBound.parse(bounds[i + 1])))
+    out = tmp_path / "whole.mcap"
+    report = filter_recording(parts, out)
+    assert messages(out) == messages(small) and report.warnings == ()
+    assert len(report.inputs) == 3
+    (parts / "long_001.mcap").unlink()
+    report = merge_recordings([parts], out)
+    assert report.warnings and "1 part missing (long_001.mcap)" in report.warnings[0]
