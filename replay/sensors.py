@@ -407,7 +407,7 @@ def read_cloud(path: str | Path) -> CloudFile:
 
         if not p.is_file():
             raise SensorError(f"cannot read {p}: no such file")
-        pcd = o3d.io.read_point_cloud(str(p), remove_nan_points=False,
+        pcd = o3d.io.read_point_cloud(p, remove_nan_points=False,
                                       remove_infinite_points=False)
         pts = np.asarray(pcd.points, dtype=np.float32)
         if len(pts) == 0:

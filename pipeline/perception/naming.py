@@ -1,0 +1,173 @@
+"""Naming objects: recognition on the recognition view, and stacks split by recognition.
+
+The recognition view is the 1394 image when the bundle has one (the objects' points are
+projected into it with a z-buffer, so each object's mask there excludes what hides it),
+else the Kinect colour image. Each region's SIFT features are extracted once
+(:class:`RegionRecognizer`); the halves of a possible stack are recognised from the
+features inside them (:func:`pipeline.perception.split.recognition_split`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pipeline.perception.frame import Rejection
+from pipeline.perception.geometry import splat_mask
+from pipeline.perception.split import (
+    PartGuess,
+    layer_heights,
+    recognition_split,
+    size_consistent,
+)
+from pipeline.perception.stages import (
+    MIN_PART_HEIGHT_M,
+    Context,
+    Segment,
+    measured_size,
+    splat_radius,
+)
+
+__all__ = ["RegionRecognizer", "confidence", "name_segment", "recognition_view"]
+
+_MAX_SPLIT_CANDIDATES = 6
+"""Cut heights a recognition split tries at most (the likeliest first)."""
+
+def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.ndarray | None,
+                                                          np.ndarray]:
+    """Label and height images of the recognition view (1394 or Kinect), and its RGB."""
+    if ctx.view is not None:
+        return ctx.view
+    b = ctx.bundle
+    if b.hires is not None and b.hires_camera is not None and b.hires_to_base is not None \
+            and b.camera_to_base is not None:
+        lab = np.zeros(len(ctx.points), dtype=np.uint16)
+        above = np.zeros(len(ctx.points), dtype=bool)
+        for k, s in enumerate(segs):
+            lab[s.idx] = k + 1
+            above[s.idx] = True
+        radius = splat_radius(b)
+        img, zimg = splat_mask(ctx.points[above], lab[above], b.hires_camera,
+                               np.asarray(b.hires_to_base), radius_px=radius,
+                               values=ctx.points[above, 2])
+        ctx.view = (img, zimg, np.asarray(b.hires))
+    else:
+        h, w = b.camera.shape
+        img = np.zeros(h * w, dtype=np.uint16)
+        zimg = np.full(h * w, np.nan, dtype=np.float32)
+        for k, s in enumerate(segs):
+            img[s.idx] = k + 1
+            zimg[s.idx] = ctx.points[s.idx, 2]
+        ctx.view = (img.reshape(h, w), zimg.reshape(h, w), np.asarray(b.rgb))
+    return ctx.view
+
+
+def _cropobject_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if len(rows) == 0:
+        return None
+    h, w = mask.shape
+    return (slice(max(0, rows[0] - margin), min(h, rows[-1] + margin + 1)),
+            slice(max(0, cols[0] - margin), min(w, cols[-1] + margin + 1)))
+
+
+class RegionRecognizer:
+    """Recognition of one region of the recognition view: SIFT features are extracted
+    once for the region's crop; parts of it (the halves of a possible stack) are
+    recognised from the features that fall inside them."""
+
+    def __init__(self, library: Any, image: np.ndarray, mask: np.ndarray, margin: int):
+        from pipeline.perception.features import extract_features
+        from pipeline.perception.recognition import RecognitionConfig
+
+        self.library = library
+        self.config = RecognitionConfig()
+        self.box = _cropobject_box(mask, margin)
+        self.feats = None
+        if self.box is not None:
+            self.mask = mask[self.box]
+            self.feats = extract_features(image[self.box], self.mask, self.config.features)
+
+    def __call__(self, part: np.ndarray | None = None) -> Any:
+        """The recognition of the whole region, or of ``part`` (a mask of the full view)."""
+        from pipeline.perception.features import Features
+        from pipeline.perception.recognition import recognize_features
+
+        if self.feats is None or self.box is None:
+            return None
+        m = self.mask if part is None else part[self.box]
+        feats = self.feats
+        if part is not None:
+            xy = np.floor(feats.points + 0.5).astype(np.int64)
+            xy[:, 0] = np.clip(xy[:, 0], 0, m.shape[1] - 1)
+            xy[:, 1] = np.clip(xy[:, 1], 0, m.shape[0] - 1)
+            keep = m[xy[:, 1], xy[:, 0]]
+            feats = Features(feats.points[keep], feats.responses[keep],
+                             feats.descriptors[keep])
+        rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+        if len(rows) == 0:
+            return None
+        diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
+        return recognize_features(self.library, feats, diag, None, self.config)
+
+
+def name_segment(ctx: Context, segs: list[Segment], k: int,
+                  ) -> tuple[list[Segment], list[Any]]:
+    """Recognise segment ``k``; a stack no library object explains is tried split."""
+    seg = segs[k]
+    lab, zimg, image = recognition_view(ctx, segs)
+    mask = lab == k + 1
+    run = RegionRecognizer(ctx.library, image, mask, ctx.config.crop_margin_px)
+    rec = run()
+    lib = ctx.library
+    size = measured_size(ctx, seg)
+    tol = ctx.config.size_tolerance
+    if rec is not None and rec.name is not None and size_consistent(
+            size, lib.entry(rec.name).size_m, tol):
+        return [seg], [rec]
+    top = float(np.percentile(ctx.points[seg.idx, 2], 99))
+    geometric = layer_heights(ctx.points[seg.idx], ctx.config, seg.support_z,
+                              MIN_PART_HEIGHT_M)
+    candidate = getattr(rec, "candidate", None)
+    # a stack is tried when the region looks like a library object of another height, or
+    # when its height profile shows layers (not for every unrecognised region: costly)
+    mismatch = candidate is not None and not size_consistent(
+        size, lib.entry(candidate).size_m, tol)
+    if (top - seg.support_z >= 2 * MIN_PART_HEIGHT_M and zimg is not None
+            and (mismatch or geometric)):
+        first = [n for n in (candidate, getattr(rec, "runner_up", None)) if n]
+        names = first + [n for n in lib.names if n not in first]
+        heights = [lib.entry(n).size_m[2] for n in names]
+
+        def guess(z: float, upper: bool) -> PartGuess | None:
+            with np.errstate(invalid="ignore"):
+                part = mask & ((zimg >= z) if upper else (zimg < z))
+            r = run(part)
+            if r is None or r.name is None:
+                return None
+            return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
+
+        cut = recognition_split(seg.support_z, top, heights, geometric, guess,
+                                min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
+                                max_candidates=_MAX_SPLIT_CANDIDATES)
+        if cut is not None:
+            z, up, low = cut
+            pz = ctx.points[seg.idx, 2]
+            a = Segment(seg.idx[pz >= z], z, "recognition", up)
+            b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low)
+            return [a, b], [None, None]
+    if rec is not None and rec.name is not None:
+        ctx.rejections.append(Rejection(
+            "recognition", f"{rec.name!r}", f"size filter: measured "
+            f"{np.round(size, 3).tolist()} m, library {list(lib.entry(rec.name).size_m)} m "
+            f"(tolerance {tol:g})"))
+    return [seg], [rec]
+
+
+def confidence(rec: Any) -> float:
+    score = float(getattr(rec, "score", 0.0))
+    runner = float(getattr(rec, "runner_up_score", 0.0) or 0.0)
+    return score / (score + runner) if score > 0 else 0.0
+
+

@@ -1,0 +1,271 @@
+"""The geometric stages of one frame, on a shared context (used by the perceiver).
+
+:func:`prepare` validates the bundle, back-projects the valid depth readings and finds
+the table (deriving the frame from it when the camera pose is unknown); :func:`segments`
+clusters the points above the table and splits clusters at depth discontinuities and at
+the height-profile steps of stacks; :func:`object_box` gives an object's box, reaching
+down to what it stands on. See :mod:`pipeline.perception.perceiver` for the whole.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from pipeline.kb import KnowledgeBase
+from pipeline.perception.frame import (
+    PerceptionConfig,
+    PerceptionError,
+    PerceptionFrame,
+    Rejection,
+    SensorBundle,
+    TablePlane,
+)
+from pipeline.perception.geometry import back_project, transform_points, valid_depth
+from pipeline.perception.segment import depth_edge_parts, euclidean_clusters
+from pipeline.perception.split import PartGuess, layer_heights
+from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
+
+__all__ = ["MIN_PART_HEIGHT_M", "Context", "Segment", "check_bundle", "empty_frame",
+           "measured_size", "object_box", "prepare", "segments", "splat_radius",
+           "support_height", "tick", "vec3"]
+
+MIN_PART_HEIGHT_M = 0.03
+"""A part of a split stack is at least this tall (no object of a table top is flatter)."""
+
+
+_DEPTH_PART_FRACTION = 0.15
+"""A part separated by depth discontinuities holds at least this fraction of its
+cluster's points."""
+
+
+@dataclass(slots=True)
+class Segment:
+    """One object candidate: indices into the frame's points, what it stands on."""
+
+    idx: np.ndarray
+    support_z: float
+    split_by: str = ""
+    guess: PartGuess | None = None
+
+
+@dataclass(slots=True)
+class Context:
+    bundle: SensorBundle
+    config: PerceptionConfig
+    library: Any
+    points: np.ndarray  # (N, 3) base/table frame, NaN where invalid
+    depth: np.ndarray  # (H, W) metres, NaN where invalid
+    pose: np.ndarray
+    plane: TablePlane
+    rejections: list[Rejection] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    organised: bool = True
+    view: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
+
+    def tick(self, stage: str, t0: float) -> float:
+        t = time.perf_counter()
+        self.timings[stage] = self.timings.get(stage, 0.0) + (t - t0)
+        return t
+
+
+def empty_frame(bundle: SensorBundle, reason: str, rejections: list[Rejection],
+           plane: TablePlane | None = None, frame: str = "base_link",
+           timings: dict[str, float] | None = None) -> PerceptionFrame:
+    h, w = np.asarray(bundle.depth_m).shape[:2] if np.ndim(bundle.depth_m) >= 2 else (0, 0)
+    return PerceptionFrame(bundle.stamp_ns, KnowledgeBase.create([]), plane, (),
+                           tuple(rejections), np.zeros((h, w), dtype=np.uint16),
+                           frame=frame, reason=reason,
+                           timings=MappingProxyType(dict(timings or {})))
+
+
+def check_bundle(bundle: SensorBundle) -> None:
+    cam = bundle.camera
+    depth = np.asarray(bundle.depth_m)
+    rgb = np.asarray(bundle.rgb)
+    if cam is None:
+        raise PerceptionError("no calibration: the Kinect intrinsics are needed to "
+                              "back-project the depth image")
+    if depth.ndim != 2 or depth.shape != cam.shape:
+        raise PerceptionError(
+            f"depth image shape {depth.shape} does not match the calibration "
+            f"({cam.height}, {cam.width})")
+    if rgb.ndim != 3 or rgb.shape[:2] != depth.shape or rgb.shape[2] != 3:
+        raise PerceptionError(
+            f"colour image shape {rgb.shape} does not match the depth image {depth.shape} "
+            "(expected (H, W, 3) registered to the depth)")
+    if not np.issubdtype(depth.dtype, np.floating):
+        raise PerceptionError(f"depth must be float metres, got dtype {depth.dtype}")
+    if bundle.hires is not None:
+        hc = bundle.hires_camera
+        if hc is None or bundle.hires_to_base is None:
+            raise PerceptionError("a 1394 image needs its calibration and pose")
+        if np.asarray(bundle.hires).shape[:2] != hc.shape:
+            raise PerceptionError(f"1394 image shape {np.asarray(bundle.hires).shape} does "
+                                  f"not match its calibration ({hc.height}, {hc.width})")
+
+
+def prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Rejection],
+             timings: dict[str, float], points: np.ndarray | None = None) -> Context | str:
+    t0 = time.perf_counter()
+    organised = points is None
+    if organised:
+        check_bundle(bundle)
+        depth = np.asarray(bundle.depth_m, dtype=np.float32)
+        valid = valid_depth(depth, config.min_depth_m, config.max_depth_m)
+        finite = np.isfinite(depth) & (depth > 0)
+        what = "the depth image has no valid reading (all 0 or NaN)"
+    else:
+        pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+        finite = np.all(np.isfinite(pts), axis=1) & np.any(pts != 0, axis=1)
+        depth = np.linalg.norm(np.where(finite[:, None], pts, 0), axis=1)[None, :]
+        finite = finite[None, :]
+        valid = finite & (depth >= config.min_depth_m) & (depth <= config.max_depth_m)
+        what = "the point cloud has no valid point (all NaN or zero)"
+    if not finite.any():
+        return what
+    if not valid.any():
+        med = float(np.median(depth[finite]))
+        return (f"no reading within {config.min_depth_m:g}-{config.max_depth_m:g} m of the "
+                f"sensor (median {med:.4g}: are the units or the depth scale right?)")
+    depth = np.where(valid, depth, np.float32(np.nan))
+    pose = bundle.camera_to_base
+    if organised:
+        cloud = back_project(depth, bundle.camera, pose).reshape(-1, 3)
+        shape: tuple[int, int] | None = bundle.camera.shape
+    else:
+        cloud = np.where(valid.reshape(-1, 1), pts, np.float32(np.nan))
+        if pose is not None:
+            cloud = transform_points(cloud, pose)
+        shape = None
+    t0 = tick(timings, "back_projection", t0)
+    if pose is not None:
+        res = find_table(cloud, config, up=(0.0, 0.0, 1.0),
+                         max_tilt_deg=config.plane_max_tilt_deg,
+                         height_range=config.table_height_range_m, image_shape=shape)
+    else:
+        res = find_table(cloud, config, up=(0.0, -1.0, 0.0),
+                         max_tilt_deg=config.unposed_tilt_deg, image_shape=shape)
+    rejections.extend(res.rejections)
+    if res.plane is None:
+        tick(timings, "table", t0)
+        return res.reason
+    plane = res.plane
+    if pose is None:  # the frame of the table: z up along its normal
+        pose = table_frame(plane)
+        cloud = transform_points(cloud, pose)
+        inl = cloud[res.inliers]
+        lo, hi = inl.min(axis=0), inl.max(axis=0)
+        plane = TablePlane((0.0, 0.0, 1.0), 0.0, vec3(lo), vec3(hi), plane.inliers, 0.0,
+                           hull_xy(inl))
+    tick(timings, "table", t0)
+    return Context(bundle, config, None, cloud, depth, np.asarray(pose, dtype=np.float64),
+                    plane, rejections, timings, organised=organised)
+
+
+def tick(timings: dict[str, float], stage: str, t0: float) -> float:
+    t = time.perf_counter()
+    timings[stage] = timings.get(stage, 0.0) + (t - t0)
+    return t
+
+
+def segments(ctx: Context) -> list[Segment]:
+    cfg = ctx.config
+    t0 = time.perf_counter()
+    mask, _ = above_table(ctx.points, ctx.plane, cfg)
+    idx = np.flatnonzero(mask)
+    labels, k = euclidean_clusters(ctx.points[idx], cfg.voxel_m, cfg.cluster_distance_m)
+    t0 = ctx.tick("clustering", t0)
+    order = np.argsort(labels, kind="stable")
+    counts = np.bincount(labels, minlength=k)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    small = 0
+    out: list[Segment] = []
+    for c in range(k):
+        members = idx[order[starts[c]:starts[c + 1]]]
+        if len(members) < cfg.min_cluster_points:
+            small += 1
+            continue
+        parts, np_ = (depth_edge_parts(members, ctx.depth, cfg.depth_jump_m)
+                      if ctx.organised else (members, 1))
+        pieces = [members]
+        if np_ > 1:
+            sizes = np.bincount(parts)
+            # a part is an object only when it is substantial: small islands behind a
+            # depth edge are self-occlusions of one object (a can's rim, a handle)
+            big = np.flatnonzero(sizes >= max(cfg.min_part_points,
+                                              _DEPTH_PART_FRACTION * len(members)))
+            if len(big) > 1:
+                pieces = [members[parts == b] for b in big]
+        for piece in pieces:
+            seg = Segment(piece, support_height(ctx, piece), "depth" if len(pieces) > 1 else "")
+            out.extend(layer_split(ctx, seg))
+    if small:
+        ctx.rejections.append(Rejection(
+            "clustering", f"{small} cluster{'s' if small != 1 else ''}",
+            f"fewer than {cfg.min_cluster_points} points (noise)"))
+    kept: list[Segment] = []
+    for seg in out:
+        p = ctx.points[seg.idx]
+        ext = p.max(axis=0) - p.min(axis=0)
+        ext[2] = p[:, 2].max() - seg.support_z
+        if len(seg.idx) < cfg.min_cluster_points:
+            ctx.rejections.append(Rejection("clustering", "part", f"{len(seg.idx)} points, "
+                                            f"fewer than {cfg.min_cluster_points}"))
+        elif np.all(ext < cfg.min_object_size_m):
+            ctx.rejections.append(Rejection(
+                "clustering", f"cluster at ({p[:, 0].mean():.2f}, {p[:, 1].mean():.2f})",
+                f"extent {np.round(ext, 3).tolist()} m below {cfg.min_object_size_m:g} m"))
+        else:
+            kept.append(seg)
+    ctx.tick("splitting", t0)
+    return kept
+
+
+def support_height(ctx: Context, idx: np.ndarray) -> float:
+    """The table's height under the points (what they stand on)."""
+    c = np.nanmean(ctx.points[idx], axis=0)
+    nx, ny, nz = ctx.plane.normal
+    return float(-(ctx.plane.offset + nx * c[0] + ny * c[1]) / nz)
+
+
+def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
+    p = ctx.points[seg.idx]
+    cuts = layer_heights(p, ctx.config, seg.support_z, MIN_PART_HEIGHT_M)
+    if not cuts:
+        return [seg]
+    z = float(cuts[0])
+    low, up = seg.idx[p[:, 2] < z], seg.idx[p[:, 2] >= z]
+    if min(len(low), len(up)) < ctx.config.min_part_points:
+        return [seg]
+    return [Segment(up, z, "layers"), Segment(low, seg.support_z, "layers")]
+
+
+def measured_size(ctx: Context, seg: Segment) -> tuple[float, float, float]:
+    p = ctx.points[seg.idx]
+    lo, hi = np.percentile(p, 1, axis=0), np.percentile(p, 99, axis=0)
+    return (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - seg.support_z))
+
+
+def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and extents of a segment's box, its bottom on what it stands on."""
+    p = ctx.points[seg.idx]
+    lo = np.percentile(p, 0.5, axis=0)
+    hi = np.percentile(p, 99.5, axis=0)
+    lo[2] = min(lo[2], seg.support_z)
+    return (lo + hi) / 2, hi - lo
+
+
+def splat_radius(b: SensorBundle) -> int:
+    """Pixels each Kinect point covers around its projection in the 1394 image: the
+    points are about ``f_1394 / f_kinect`` pixels apart there (at similar distances)."""
+    ratio = float(b.hires_camera.fx) / float(b.camera.fx) if b.hires_camera else 1.0
+    return max(1, int(np.ceil((ratio - 1) / 2)))
+
+
+def vec3(a: np.ndarray) -> tuple[float, float, float]:
+    return (round(float(a[0]), 6), round(float(a[1]), 6), round(float(a[2]), 6))
