@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="objects per simulated scene (default 6:12)")
     parser.add_argument("--kb", action="append", default=[], metavar="KB.json",
                         help="also describe this knowledge base (scene id: the file name "
-                             "without .json); repeatable")
+                             "without .json); repeatable (default: none)")
     parser.add_argument("--per-object", type=int, default=3, metavar="N",
                         help="descriptions per object (default 3)")
     parser.add_argument("--paraphrases", type=int, default=2, metavar="N",
@@ -50,7 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="assign no split at all (overrides --holdout)")
     parser.add_argument("--kb-dir", metavar="DIR",
                         help="write each scene's KB to DIR/<scene>.json and refer to it "
-                             "(kb_ref) instead of inlining it in every example")
+                             "(kb_ref) instead of inlining it in every example (default: "
+                             "inline)")
 
 
 def run(args: argparse.Namespace) -> int:

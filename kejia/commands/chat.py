@@ -29,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default 0: never, as in the paper)")
     parser.add_argument("--min-confidence", type=float, default=0.0, metavar="C",
                         help="ask to repeat a turn whose confidence is below C; a line "
-                             "'TEXT<TAB>CONFIDENCE' gives a turn its ASR confidence")
+                             "'TEXT<TAB>CONFIDENCE' gives a turn its ASR confidence "
+                             "(default 0: accept every turn)")
     parser.add_argument("--verbose", "-v", action="store_true",
                         help="also print each turn's logical form and candidates to stderr")
 

@@ -42,12 +42,13 @@ def run(args: argparse.Namespace) -> int:
         parses = parser.with_names(names).parse(text, k=1)
         if not parses:
             if args.json:
-                print(json.dumps({**info, "lf": None, "grounding": [], "ids": []}, indent=2))
-            print(f"no parse for {text!r}: no word of it is in the lexicon", file=sys.stderr)
+                print(json.dumps({**info, "lf": None, "ids": [], "grounding": []}, indent=2,
+                                 ensure_ascii=False))
+            print(f"no parse for {text!r} (no reading spans the sentence)", file=sys.stderr)
             return 1
         best = parses[0]
         lf = best.lf
-        info.update(lf=best.lf_text, category=best.category, act=best.act,
+        info.update(lf=best.lf_text, category=best.category, act=best.act.value,
                     skipped=list(best.skipped))
     ids = sorted(Grounder(kb).ground(lf))
     objects = [{"id": i, "name": kb.object(i).name} for i in ids]

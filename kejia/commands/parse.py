@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.language.errors import LanguageError
 
     if args.k < 1:
-        raise LanguageError("--k must be at least 1")
+        raise LanguageError(f"--k must be at least 1, got {args.k}")
     parser = load_parser(args.model)
     if args.text == ["-"]:
         # one sentence a line; JSON Lines with --json; status 1 if any line did not parse

@@ -55,6 +55,16 @@ def test_constants_numbers_and_quoted_names() -> None:
     assert format_lf(t) == 'lambda x. left_rel(x, 3) & left_rel(x, "ice tea")'
 
 
+def test_a_bare_unbound_name_is_a_free_variable_and_names_are_quoted() -> None:
+    t = parse_lf("lambda x. left_rel(x, y)")
+    assert t == Lambda("x", Pred("left_rel", (Var("x"), Var("y"))))
+    assert free_vars(t) == {"y"}
+    assert format_lf(t) == "lambda x. left_rel(x, y)"
+    named = Lambda("x", Pred("left_rel", (Var("x"), Const("pretz"))))
+    assert format_lf(named) == 'lambda x. left_rel(x, "pretz")'
+    assert parse_lf(format_lf(named)) == named
+
+
 def test_bound_name_applied_is_application() -> None:
     t = parse_lf("lambda f. lambda x. f(x)")
     assert t == Lambda("f", Lambda("x", App(Var("f"), Var("x"))))
