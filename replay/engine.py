@@ -250,7 +250,8 @@ class _Engine:
         self.seq += 1
 
     def _drain(self, until: int | None) -> None:
-        while self.events and (until is None or self.events[0][0] <= until):
+        # strictly before ``until``: messages of that very log time may still come
+        while self.events and (until is None or self.events[0][0] < until):
             key, kind, _, payload = heapq.heappop(self.events)
             if kind == _OBSERVATION:
                 self._observe(payload)

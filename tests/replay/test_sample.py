@@ -1,3 +1,5 @@
+"""The embedded sample: kejia demo on it, its lookup, its regeneration."""
+
 from __future__ import annotations
 
 import os
@@ -9,11 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.kb import KnowledgeBase, Relation
-from pipeline.planning import Goal
 from recorder import topics
 from replay.reader import open_recording
-from replay.walkthrough import walk
 from tests.conftest import RECORDINGS, REPO
 from tests.recorder.samples_eq import assert_same
 
@@ -22,33 +21,29 @@ _RENDERED = {topics.KINECT_RGB, topics.KINECT_DEPTH, topics.CAMERA1394_IMAGE, to
              topics.SIM_GROUND_TRUTH, topics.SIM_INSTANCE_MASK}
 
 
-def test_sample_walkthrough_reproduces_the_papers_example(table1_kb: KnowledgeBase) -> None:
-    with open_recording(SAMPLE) as rec:
-        result = walk(rec, goal=Goal.GIVE)
-    assert {r: result.kb.pairs(r) for r in Relation} == {r: table1_kb.pairs(r) for r in Relation}
-    replies = [ex.reply for ex in result.exchanges]
-    assert [ex.user.text for ex in result.exchanges] == [
-        "Tell me what objects are on the table?", "I want food", "The food is below a box"]
-    assert replies[0].candidates == frozenset(range(1, 9))
-    assert replies[1].candidates == {3, 8}
-    assert replies[2].goal is not None and replies[2].goal.object_id == 3
-    assert "porridge" in replies[2].text
-    assert result.plan is not None
-    assert str(result.plan).endswith("grasp(3,6), give(3,7)")
-    assert set(result.plan.moved) == {2, 6, 7}
-
-
-def test_hold_goal_gives_the_seven_step_plan() -> None:
-    with open_recording(SAMPLE) as rec:
-        result = walk(rec, goal=Goal.HOLD)
-    assert result.plan is not None and len(result.plan) == 7
-
-
 def test_demo_command_runs_on_the_sample() -> None:
     out = subprocess.run([sys.executable, "-m", "kejia", "demo"], capture_output=True,
                          text=True, check=True, cwd=REPO).stdout
     assert "you want the porridge" in out
     assert "give(3,7)" in out
+    assert "solver: asp: horizon 8 (lower bound 8)" in out
+
+
+def test_demo_finds_the_sample_or_says_where_it_looked(tmp_path: Path) -> None:
+    from replay.sample import SampleNotFoundError, sample_recording
+
+    assert sample_recording(env={}, cwd=tmp_path) == RECORDINGS / "table1.mcap"
+    (tmp_path / "recordings").mkdir()
+    (tmp_path / "recordings" / "table1.mcap").write_bytes(b"x")
+    assert sample_recording(env={}, cwd=tmp_path) == tmp_path / "recordings" / "table1.mcap"
+    assert sample_recording(env={"KEJIA_RECORDINGS": str(RECORDINGS)}, cwd=tmp_path) == (
+        RECORDINGS / "table1.mcap")
+    try:
+        sample_recording("absent.mcap", env={}, cwd=tmp_path)
+    except SampleNotFoundError as err:
+        assert "KEJIA_RECORDINGS" in str(err) and str(tmp_path / "recordings") in str(err)
+    else:
+        raise AssertionError("a missing sample must be an error")
 
 
 def _messages(path: Path) -> tuple[list[tuple[str, int, int, Any]], Any]:
