@@ -32,6 +32,7 @@ COMMANDS: dict[str, str] = {
     "chat": "kejia.commands.chat",
     "plan": "kejia.commands.plan",
     "annotate": "kejia.commands.annotate",
+    "perceive": "kejia.commands.perceive",
     "replay": "kejia.commands.replay",
     "diff": "kejia.commands.diff",
     "import": "kejia.commands.import_bag",
