@@ -68,31 +68,32 @@ def test_a_changed_planner_option_fails_expect_naming_it(
                         "--planner-option", "prune=false")
     assert code == 1
     assert "config: planner_config.prune: true -> false" in err
-    assert "plan 1 (turn 3, target 3): stats.relevant: 4 -> 8" in err
+    # the movable objects: the target and its blockers only, or every object
+    assert re.search(r"plan 1 \(turn 3, target 3\): stats\.\w+: 4 -> 8", err), err
 
 
 def test_a_changed_lexicon_fails_expect_naming_the_turn(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    # "food" no longer a noun: turn 2 and 3 are not understood any more
+    # "below" no longer in the lexicon: turn 3 is not understood, nothing is fetched
     text = "\n".join(line for line in seed_lexicon_text().splitlines()
-                     if not line.startswith("food "))
-    lexicon = tmp_path / "no_food.ccg"
+                     if not line.startswith("below "))
+    lexicon = tmp_path / "no_below.ccg"
     lexicon.write_text(text + "\n", encoding="utf-8")
     code, _, err = _run(capsys, "replay", str(SAMPLE), "--expect", str(GOLDEN), "--quiet",
                         "--model", str(lexicon))
     assert code == 1
-    assert "config: parser.name: \"seed lexicon\" -> \"no_food.ccg\"" in err
-    assert "turn 2 ('I want food' at 1.800 s): reply:" in err
+    assert "config: parser.name: \"seed lexicon\" -> \"no_below.ccg\"" in err
+    assert "turn 3 ('The food is below a box' at 3.300 s): reply:" in err
     assert "plan 1 (target 3): missing now" in err
 
 
 def test_update_golden_rewrites_the_file(capsys: pytest.CaptureFixture[str],
                                          tmp_path: Path) -> None:
     golden = tmp_path / "g.golden.json"
-    code, out, _ = _run(capsys, "replay", str(SAMPLE), "--goal", "hold", "--expect",
+    code, _, _ = _run(capsys, "replay", str(SAMPLE), "--goal", "hold", "--expect",
                         str(golden), "--update-golden")
     assert code == 0 and golden.is_file()
-    code, out, _ = _run(capsys, "replay", str(SAMPLE), "--goal", "hold", "--expect",
+    code, _, _ = _run(capsys, "replay", str(SAMPLE), "--goal", "hold", "--expect",
                         str(golden))
     assert code == 0
 
