@@ -44,6 +44,7 @@ def atomic_output(path: str | os.PathLike[str], *, overwrite: bool = True,
                                     dir=target.parent)
     tmp = Path(tmp_name)
     try:
+        os.fchmod(fd, _mode(target))  # mkstemp makes 0600: give what open() would give
         with os.fdopen(fd, "wb") as stream:
             yield stream
             stream.flush()
@@ -55,3 +56,15 @@ def atomic_output(path: str | os.PathLike[str], *, overwrite: bool = True,
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
+
+
+def _mode(target: Path) -> int:
+    """The permissions of the replaced file, or those of a new file (0666 less the umask)."""
+    with contextlib.suppress(OSError):
+        return target.stat().st_mode & 0o7777
+    umask = 0o022
+    with contextlib.suppress(OSError, ValueError), open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("Umask:"):
+                umask = int(line.split()[1], 8)
+    return 0o666 & ~umask
