@@ -176,7 +176,7 @@ def bundle_from_samples(rgb: ColorImage, depth: DepthImage, kinect_info: CameraI
             f"Kinect image sizes do not match: colour {rgb.data.shape[1]}x{rgb.data.shape[0]}, "
             f"depth {depth.data.shape[1]}x{depth.data.shape[0]}, calibration "
             f"{camera.width}x{camera.height}")
-    depth_m = depth.data.astype(np.float32) * np.float32(depth_scale_m)
+    depth_m = (depth.data.astype(np.float64) * depth_scale_m).astype(np.float32)
     pose = _pose(transforms, depth.frame_id or kinect_info.frame_id)
     hi_img = hi_cam = hi_pose = None
     if hires is not None and hires_info is not None:
@@ -537,4 +537,4 @@ def bundle_from_files(rgb_path: str | Path, depth_path: str | Path,
     except PipelineError as err:
         raise SensorError(f"{intrinsics_path}: {err}") from err
     return SensorBundle(0, np.ascontiguousarray(rgb[:, :, ::-1]),
-                        depth.astype(np.float32) * np.float32(scale), camera, None)
+                        (depth.astype(np.float64) * scale).astype(np.float32), camera, None)
