@@ -11,7 +11,8 @@ The public surface (everything below is importable from ``pipeline.language``):
 - the grammar: categories and combinators (:mod:`~pipeline.language.ccg`), the lexicon
   and its text format (:mod:`~pipeline.language.lexicon`);
 - parsing: :class:`SemanticParser` and its records (:mod:`~pipeline.language.parser`),
-  the user's dialogue act :class:`UserAct` (:mod:`~pipeline.language.acts`);
+  the user's dialogue act :class:`UserAct` (:mod:`~pipeline.language.acts`), readable
+  LF text (:func:`display_lf`, :mod:`~pipeline.language.display`);
 - learning: GENLEX and perceptron training, exact-match evaluation
   (:mod:`~pipeline.language.learn`).
 
@@ -22,6 +23,7 @@ the package's own data.
 
 from pipeline.language.acts import UserAct, act_of
 from pipeline.language.ccg import Category, format_category, parse_category
+from pipeline.language.display import display_lf
 from pipeline.language.equality import alpha_equal, alpha_normal, canonical, lf_equal
 from pipeline.language.errors import LanguageError, LexiconError, ModelError
 from pipeline.language.learn import (
@@ -44,7 +46,6 @@ from pipeline.language.parser import (
     ParserConfig,
     ParseResult,
     SemanticParser,
-    display_lf,
 )
 from pipeline.language.reduction import beta_reduce
 from pipeline.language.terms import (

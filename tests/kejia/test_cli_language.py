@@ -143,53 +143,59 @@ TABLE3 = ("Tell me what objects are on the table?\nI want food\nThe food is belo
           "I want the drínk\n我要牛奶\n")
 
 
-def _kejia(args: list[str], hash_seed: str, stdin: str = "") -> subprocess.CompletedProcess[str]:
+# One interpreter runs every command in turn (in process, stdin and stdout replaced) and
+# prints each command's exit status and output as JSON.
+_SESSION = """
+import contextlib, io, json, sys
+from kejia.cli import main
+results = []
+for argv, stdin in json.loads(sys.argv[1]):
+    sys.stdin = io.StringIO(stdin)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(argv)
+    results.append([code, out.getvalue()])
+sys.__stdout__.write(json.dumps(results))
+"""
+
+
+def _session(commands: list[tuple[list[str], str]], hash_seed: str) -> list[tuple[int, str]]:
     env = {**os.environ, "PYTHONHASHSEED": hash_seed}
-    return subprocess.run([sys.executable, "-m", "kejia", *args], input=stdin, text=True,
-                          capture_output=True, cwd=REPO, env=env, timeout=300, check=False)
-
-
-def _twice(args: list[str], stdin: str = "") -> str:
-    a = _kejia(args, "1", stdin)
-    b = _kejia(args, "2", stdin)
-    assert a.returncode == 0, a.stderr
-    assert a.stdout == b.stdout, f"kejia {' '.join(args)} --json differs between runs"
-    assert a.stdout.strip()
-    return a.stdout
+    done = subprocess.run([sys.executable, "-c", _SESSION, json.dumps(commands)], text=True,
+                          capture_output=True, cwd=REPO, env=env, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr
+    return [(code, out) for code, out in json.loads(done.stdout)]
 
 
 @pytest.mark.slow
-def test_parse_ground_and_chat_json_are_byte_identical(table1_kb_path: Path,
-                                                       tmp_path: Path) -> None:
-    out = _twice(["parse", "--json", "-"], "the drink to the right of a food\n"
-                 "I want the drink which is to the left of a food\nwhat is on the box\n")
-    rows = [json.loads(line) for line in out.splitlines()]
-    assert [len(r["parses"]) > 0 for r in rows] == [True, True, True]
-    _twice(["parse", "--json", "--k", "5", "the drink behind the can which is right of a box"])
-    _twice(["ground", "--json", "--kb", str(table1_kb_path), "I want food"])
-    _twice(["ground", "--json", "--kb", str(table1_kb_path), "--lf",
-            "lambda x. exists y. exists z. drink(x) & left_rel(x, y) & food(y) & "
-            "behind_rel(x, z) & object(z)"])
-    _twice(["chat", "--json", "--kb", str(table1_kb_path), "--list-up-to", "3"], TABLE3)
-
-
-@pytest.mark.slow
-def test_annotate_json_and_outputs_are_byte_identical(tmp_path: Path) -> None:
+def test_every_json_output_is_byte_identical_across_runs(table1_kb_path: Path,
+                                                         tmp_path: Path) -> None:
+    kb = str(table1_kb_path)
+    data, model = str(tmp_path / "weg.jsonl"), str(tmp_path / "model.json")
+    commands = [
+        (["parse", "--json", "-"], "the drink to the right of a food\n"
+         "I want the drink which is to the left of a food\nwhat is on the box\n"),
+        (["parse", "--json", "--k", "5", "the drink behind the can which is right of a box"], ""),
+        (["ground", "--json", "--kb", kb, "I want food"], ""),
+        (["ground", "--json", "--kb", kb, "--lf", "lambda x. exists y. exists z. drink(x) & "
+          "left_rel(x, y) & food(y) & behind_rel(x, z) & object(z)"], ""),
+        (["chat", "--json", "--kb", kb, "--list-up-to", "3"], TABLE3),
+        (["annotate", "generate", "--scenes", "1", "--seed", "4", "--objects", "4:5",
+          "--per-object", "1", "--paraphrases", "1", "--kb", kb, "-o", data], ""),
+        (["annotate", "train", data, "-o", model, "--epochs", "1", "--json"], ""),
+    ]
     runs = []
-    for seed in ("1", "2"):
-        data = tmp_path / f"d{seed}.jsonl"
-        model = tmp_path / f"m{seed}.json"
-        gen = _kejia(["annotate", "generate", "--scenes", "1", "--seed", "4", "--objects",
-                      "4:5", "--per-object", "1", "--paraphrases", "1", "-o", str(data)], seed)
-        assert gen.returncode == 0, gen.stderr
-        train = _kejia(["annotate", "train", str(data), "-o", str(model), "--epochs", "1",
-                        "--json"], seed)
-        assert train.returncode == 0, train.stderr
-        report = json.loads(train.stdout)
-        runs.append((data.read_bytes(), model.read_bytes(),
-                     json.dumps({k: v for k, v in report.items()
-                                 if k not in ("dataset", "model")})))
-    assert runs[0] == runs[1]
+    for hash_seed in ("1", "2"):
+        results = _session(commands, hash_seed)
+        assert [code for code, _ in results] == [0] * len(commands), results
+        runs.append((results, Path(data).read_bytes(), Path(model).read_bytes()))
+    first, second = runs
+    for (argv, _), a, b in zip(commands, first[0], second[0], strict=True):
+        assert a == b, f"kejia {' '.join(argv)} differs between runs"
+    assert first[1:] == second[1:]  # the dataset and the model files too
+    rows = [json.loads(line) for line in first[0][0][1].splitlines()]
+    assert [len(r["parses"]) > 0 for r in rows] == [True, True, True]
+    assert json.loads(first[0][6][1])["train_examples"] > 0
 
 
 @pytest.mark.parametrize("argv, needle", [
