@@ -5,6 +5,7 @@ See :mod:`pipeline.dialogue.manager` (state, transitions, :class:`DialogueManage
 """
 
 from pipeline.dialogue.manager import (
+    Answer,
     DialogueManager,
     DialogueState,
     FetchGoal,
@@ -18,6 +19,7 @@ from pipeline.dialogue.manager import (
 from pipeline.dialogue.replies import ReplyTemplates, describe
 
 __all__ = [
+    "Answer",
     "DialogueManager",
     "DialogueState",
     "FetchGoal",

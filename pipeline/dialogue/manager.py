@@ -48,6 +48,7 @@ from pipeline.language import (
 )
 
 __all__ = [
+    "Answer",
     "DialogueManager",
     "DialogueState",
     "FetchGoal",
@@ -68,6 +69,13 @@ class FetchGoal:
     """The planner's task: fetch object ``object_id`` (the grounding ``G`` of Sect. 4)."""
 
     object_id: int
+
+
+class Answer(StrEnum):
+    """A sentence that only says yes or no (:func:`yes_no`), to a "Do you want ...?"."""
+
+    YES = "yes"
+    NO = "no"
 
 
 class RobotAct(StrEnum):
@@ -157,15 +165,15 @@ def combine_queries(first: Term | None, second: Term) -> Term:
 def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: GroundFn,
          templates: ReplyTemplates | None = None, user_text: str = "",
          unknown_words: Sequence[str] = (), heard: bool = True,
-         answer: str | None = None) -> tuple[DialogueState, Reply]:
+         answer: Answer | None = None) -> tuple[DialogueState, Reply]:
     """The new state and the reply for one turn whose best parse is ``parse``.
 
     Pure: the result depends only on the arguments. ``ground`` maps an LF to the ids it
     denotes in ``kb`` (e.g. ``Grounder(kb).ground``). ``unknown_words`` are named in the
     reply when there is no parse (with a parse, its ``skipped`` words are). With ``heard``
     false (speech recognition was not confident) the robot asks to repeat and nothing
-    changes. ``answer`` is ``"yes"`` or ``"no"`` when the sentence is only that (see
-    :func:`yes_no`); it is used before ``parse``.
+    changes. ``answer`` is :attr:`Answer.YES` or :attr:`Answer.NO` when the sentence is only
+    that (see :func:`yes_no`); it is used before ``parse``.
     """
     t = templates or ReplyTemplates()
     turn = state.turns + 1
@@ -184,12 +192,12 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("repeat"))
     if answer is not None and state.is_open and state.candidates:
         prefix = ""
-        if answer == "yes" and len(state.candidates) == 1:
+        if answer is Answer.YES and len(state.candidates) == 1:
             (target,) = state.candidates
             goal = FetchGoal(target)
             return reply(DialogueState(state.candidates, state.query, turn, goal),
                          RobotAct.CONFIRM, t.render("confirm", name=_name(kb, target)))
-        if answer == "no" and len(state.candidates) == 1:
+        if answer is Answer.NO and len(state.candidates) == 1:
             return reply(DialogueState(turns=turn), RobotAct.ASK, t.render("declined"))
         return reply(kept, RobotAct.ASK, _count_text(t, "ask", state.query, state.candidates,
                                                        kb) if state.query is not None
@@ -270,16 +278,16 @@ _NO = frozenset({"no", "nope", "not", "that", "one", "it", "is", "wrong", "thank
 _NO_HEADS = frozenset({"no", "nope", "wrong"})
 
 
-def yes_no(text: str) -> str | None:
-    """``"yes"`` for "yes", "ok please", "yes, that one"; ``"no"`` for "no", "nope, not
-    that one"; ``None`` for anything else (a sentence with content)."""
+def yes_no(text: str) -> Answer | None:
+    """:attr:`Answer.YES` for "yes", "ok please", "yes, that one"; :attr:`Answer.NO` for
+    "no", "nope, not that one"; ``None`` for anything else (a sentence with content)."""
     words = tokenize(text, limit=200)
     if not words or len(words) > 6:
         return None
     if words[0] in _YES_HEADS and all(w in _YES for w in words):
-        return "yes"
+        return Answer.YES
     if words[0] in _NO_HEADS and all(w in _NO for w in words):
-        return "no"
+        return Answer.NO
     return None
 
 

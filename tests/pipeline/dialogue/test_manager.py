@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipeline.dialogue import (
+    Answer,
     DialogueManager,
     DialogueState,
     FetchGoal,
@@ -257,14 +258,17 @@ def test_yes_with_several_candidates_asks_again(manager) -> None:
     assert r.text.startswith("Ok, there are two kinds of food")
 
 
+YES, NO = Answer.YES, Answer.NO
+
+
 @pytest.mark.parametrize(("text", "answer"), [
-    ("yes", "yes"), ("Yes, please.", "yes"), ("ok", "yes"), ("yes I do", "yes"),
-    ("no", "no"), ("nope", "no"), ("No, not that one", "no"), ("no thanks", "no"),
+    ("yes", YES), ("Yes, please.", YES), ("ok", YES), ("yes I do", YES),
+    ("no", NO), ("nope", NO), ("No, not that one", NO), ("no thanks", NO),
     ("I want food", None), ("yes the food below a box", None), ("", None), ("it", None),
     ("not the porridge", None),
 ])
 def test_yes_no(text: str, answer) -> None:
-    assert yes_no(text) == answer
+    assert yes_no(text) is answer
 
 
 def test_small_candidate_sets_can_be_listed_by_name(parser, table1_kb) -> None:
