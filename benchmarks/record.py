@@ -8,7 +8,7 @@
    40 Hz; calibrations, tf and the scripted dialogue as they come) with
    ``SimSource.prerender`` and cycle them, re-stamped, over ``--duration`` seconds
    (memory stays bounded; the encoder sees real frames).
-2. Record them at real-time pace with zstd through :func:`recorder.record.record` (the
+2. Record them at real-time pace with zstd through :func:`recorder.record` (the
    same path as ``kejia record``): report drops (goal: zero) and how far the writer lags.
 3. Throughput: the bare ``mcap`` Writer (``mcap.writer.Writer``, zstd) encoding and
    writing the same messages in this process, against the :class:`Recorder` writing them
@@ -36,7 +36,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from recorder import logformat  # noqa: E402
-from recorder.record import record  # noqa: E402
+from recorder.recording import record  # noqa: E402
 from recorder.samples import Sample  # noqa: E402
 from recorder.writer import FixedLatency, Recorder, RecorderOptions  # noqa: E402
 

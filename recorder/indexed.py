@@ -37,7 +37,7 @@ from recorder.errors import RecorderError
 from recorder.mcapfile import MAGIC
 from recorder.records import ChunkError, chunk_records, parse_record
 
-__all__ = ["Summary", "iter_chunks", "read_metadata", "read_summary"]
+__all__ = ["Summary", "iter_chunks", "message_index_at", "read_metadata", "read_summary"]
 
 _FOOTER_BYTES = 9 + 20
 
@@ -127,6 +127,15 @@ def read_summary(buf: Any) -> tuple[Summary | None, Damage | None]:
     return Summary(header, schemas, channels, statistics,
                    tuple(sorted(chunks, key=lambda c: c.chunk_start_offset)), tuple(metas),
                    summary_start), None
+
+
+def message_index_at(buf: Any, offset: int) -> MessageIndex | None:
+    """The message index record at ``offset``, or ``None`` when there is none intact."""
+    try:
+        _op, record, _end = _record_at(buf, offset, len(buf))
+    except RecorderError:
+        return None
+    return record if isinstance(record, MessageIndex) else None
 
 
 def _lost(buf: Any, ci: ChunkIndex, summary: Summary) -> tuple[dict[str, int], bool]:

@@ -1,33 +1,38 @@
-"""What is in an MCAP file: ``kejia info FILE [--json]``.
+"""What is in an MCAP file: ``kejia info FILE... [--json]``.
 
-:func:`read_info` uses the file's summary when it has one (chunk and message indexes
+:func:`read_info` uses the file's summary when its CRC holds (chunk and message indexes
 give exact per-topic counts and time ranges without decompressing anything) and falls
 back to a sequential scan (:mod:`recorder.scan`) for files without one, e.g. a
-recording whose process was killed. It works on MCAP files written by any tool: schemas
-the KeJia log format does not know are listed (``known: false``), not fatal.
-Drops come from the ``recorder_stats`` metadata record the recorder writes at close.
+recording whose process was killed, or whose summary is damaged. It works on MCAP files
+written by any tool: schemas the KeJia log format does not know are listed
+(``known: false``), not fatal. Drops, the achieved real-time factor and early stops come
+from the ``recorder_stats`` metadata record the recorder writes at close.
+:func:`combine` totals the files of one split recording.
 """
 
 from __future__ import annotations
 
 import os
 import struct
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 from mcap.records import Channel, Header, Message, Metadata, Schema
 
+from recorder.damage import Damage, plural
 from recorder.errors import RecorderError
+from recorder.indexed import Summary, read_metadata, read_summary
 from recorder.logformat import MESSAGE_CLASSES
 from recorder.mcapfile import MAGIC
-from recorder.scan import ScanState, scan
-from recorder.writer import RECORDER_STATS
+from recorder.options import RECORDER_STATS
+from recorder.scan import ScanState, file_buffer, scan
 
-__all__ = ["InfoError", "RecordingInfo", "TopicInfo", "format_info", "read_info"]
+__all__ = ["InfoError", "RecordingInfo", "RecordingTotal", "TopicInfo", "combine",
+           "format_info", "format_total", "read_info"]
 
 
 class InfoError(RecorderError):
@@ -72,6 +77,7 @@ class RecordingInfo:
     uncompressed_bytes: int | None
     topics: tuple[TopicInfo, ...]
     metadata: tuple[tuple[str, Mapping[str, str]], ...]
+    damaged: tuple[Damage, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -87,6 +93,9 @@ class RecordingInfo:
         return {
             "path": str(self.path), "size": self.size, "library": self.library,
             "profile": self.profile, "has_summary": self.has_summary, "damage": self.damage,
+            "damaged": [{"offset": d.offset, "length": d.length, "what": d.what,
+                         "reason": d.reason, "lost": dict(d.lost), "fatal": d.fatal}
+                        for d in self.damaged],
             "start_ns": self.start_ns, "end_ns": self.end_ns, "duration_s": self.duration_s,
             "messages": self.messages, "chunks": self.chunks,
             "compression": dict(self.compression), "compressed_bytes": self.compressed_bytes,
@@ -110,42 +119,19 @@ def read_info(path: str | os.PathLike[str]) -> RecordingInfo:
     with stream:
         if stream.read(8) != MAGIC:
             raise InfoError(f"{p} is not an MCAP file (the magic bytes are missing)")
-        summary = _summary(stream)
-        if summary is not None:
+        buf = file_buffer(stream)
+        summary, problem = read_summary(buf)
+        if summary is not None and (summary.chunk_indexes or summary.statistics is None
+                                    or summary.statistics.message_count == 0):
             try:
-                return _from_summary(p, stream, summary)
-            except Exception:  # indexes that point nowhere: read the file instead
+                return _from_summary(p, buf, summary)
+            except (RecorderError, ValueError, struct.error):  # indexes that point nowhere
                 pass
-        return _from_scan(p, stream)
+        return _from_scan(p, buf, problem)
 
 
 # ---------------------------------------------------------------------- with a summary
-def _summary(stream: IO[bytes]) -> Any:
-    from mcap.reader import SeekingReader
-
-    stream.seek(0, 2)
-    if stream.tell() < 8 + 9 + 20 + 8:
-        return None
-    stream.seek(-8, 2)
-    if stream.read(8) != MAGIC:
-        return None
-    try:
-        stream.seek(0)
-        reader = SeekingReader(stream)
-        summary = reader.get_summary()
-        header = reader.get_header()
-        metadata = list(reader.iter_metadata())
-    except Exception:  # a damaged summary: scan instead
-        return None
-    if summary is None:
-        return None
-    return summary, header, metadata
-
-
-def _from_summary(path: Path, stream: IO[bytes], found: Any) -> RecordingInfo:
-    summary, header, metadata = found
-    stream.seek(0, 2)
-    size = stream.tell()
+def _from_summary(path: Path, buf: Any, summary: Summary) -> RecordingInfo:
     counts: dict[int, int] = {}
     first: dict[int, int] = {}
     last: dict[int, int] = {}
@@ -157,8 +143,8 @@ def _from_summary(path: Path, stream: IO[bytes], found: Any) -> RecordingInfo:
         compressed += ci.compressed_size
         uncompressed += ci.uncompressed_size
         if ci.message_index_length:
-            stream.seek(ci.chunk_start_offset + ci.chunk_length)
-            for cid, times in _message_indexes(stream.read(ci.message_index_length)):
+            start = ci.chunk_start_offset + ci.chunk_length
+            for cid, times in _message_indexes(bytes(buf[start: start + ci.message_index_length])):
                 if times.size == 0:
                     continue
                 counts[cid] = counts.get(cid, 0) + int(times.size)
@@ -168,17 +154,25 @@ def _from_summary(path: Path, stream: IO[bytes], found: Any) -> RecordingInfo:
     stats = summary.statistics
     if stats is not None and not counts:  # no message indexes: counts from statistics
         counts = dict(stats.channel_message_counts)
+    metadata: list[Metadata] = []
+    damaged: list[Damage] = []
+    for item in read_metadata(buf, summary):
+        (damaged if isinstance(item, Damage) else metadata).append(item)  # type: ignore[arg-type]
     topics = _topics(summary.schemas, summary.channels, counts, first, last, metadata)
     start = stats.message_start_time if stats is not None else (min(first.values(), default=0))
     end = stats.message_end_time if stats is not None else (max(last.values(), default=0))
     messages = stats.message_count if stats is not None else sum(counts.values())
+    header = summary.header
     return RecordingInfo(
-        path=path, size=size, library=header.library, profile=header.profile,
-        has_summary=True, damage="", start_ns=start if messages else None,
-        end_ns=end if messages else None, messages=messages,
-        chunks=len(summary.chunk_indexes), compression=MappingProxyType(compression),
-        compressed_bytes=compressed, uncompressed_bytes=uncompressed, topics=topics,
-        metadata=tuple((m.name, MappingProxyType(dict(m.metadata))) for m in metadata))
+        path=path, size=len(buf), library=header.library if header else "",
+        profile=header.profile if header else "", has_summary=True,
+        damage="; ".join(d.describe() for d in damaged),
+        start_ns=start if messages else None, end_ns=end if messages else None,
+        messages=messages, chunks=len(summary.chunk_indexes),
+        compression=MappingProxyType(compression), compressed_bytes=compressed,
+        uncompressed_bytes=uncompressed, topics=topics,
+        metadata=tuple((m.name, MappingProxyType(dict(m.metadata))) for m in metadata),
+        damaged=tuple(damaged))
 
 
 def _message_indexes(data: bytes) -> list[tuple[int, np.ndarray]]:
@@ -187,8 +181,9 @@ def _message_indexes(data: bytes) -> list[tuple[int, np.ndarray]]:
     while pos + 9 <= len(data):
         opcode, length = struct.unpack_from("<BQ", data, pos)
         body = pos + 9
-        if opcode == 0x07 and length >= 6:
+        if opcode == 0x07 and 6 <= length <= len(data) - body:
             cid, n = struct.unpack_from("<HI", data, body)
+            n = min(n, length - 6)
             entries = np.frombuffer(data, dtype="<u8", count=n // 8, offset=body + 6)
             out.append((cid, entries[0::2]))
         pos = body + length
@@ -196,7 +191,7 @@ def _message_indexes(data: bytes) -> list[tuple[int, np.ndarray]]:
 
 
 # ---------------------------------------------------------------------- without a summary
-def _from_scan(path: Path, stream: IO[bytes]) -> RecordingInfo:
+def _from_scan(path: Path, buf: Any, problem: Damage | None) -> RecordingInfo:
     state = ScanState()
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
@@ -205,25 +200,26 @@ def _from_scan(path: Path, stream: IO[bytes]) -> RecordingInfo:
     first: dict[int, int] = {}
     last: dict[int, int] = {}
     header: Header | None = None
-    for record in scan(stream, state):
+    for record in scan(buf, state):
         if isinstance(record, Message):
             cid = record.channel_id
             counts[cid] = counts.get(cid, 0) + 1
             first[cid] = min(first.get(cid, record.log_time), record.log_time)
             last[cid] = max(last.get(cid, record.log_time), record.log_time)
         elif isinstance(record, Schema):
-            schemas[record.id] = record
+            schemas.setdefault(record.id, record)
         elif isinstance(record, Channel):
-            channels[record.id] = record
+            channels.setdefault(record.id, record)
         elif isinstance(record, Metadata):
             metadata.append(record)
         elif isinstance(record, Header):
             header = record
     topics = _topics(schemas, channels, counts, first, last, metadata)
-    damage = state.reason
-    if state.truncated:
-        damage = (f"no summary: {state.reason}; {state.size - state.complete_bytes} bytes at "
-                  f"the end are incomplete (run `kejia recover {path}`)")
+    damaged = ([problem] if problem is not None else []) + list(state.damage)
+    parts = [d.describe() for d in damaged]
+    if state.truncated or any(d.fatal for d in damaged):
+        parts.append(f"run `kejia recover {path}`")
+    damage = ("no summary: " if problem is None else "") + "; ".join(parts)
     return RecordingInfo(
         path=path, size=state.size, library=header.library if header else "",
         profile=header.profile if header else "", has_summary=False, damage=damage,
@@ -231,7 +227,8 @@ def _from_scan(path: Path, stream: IO[bytes]) -> RecordingInfo:
         messages=sum(counts.values()), chunks=state.complete_chunks,
         compression=MappingProxyType(dict(state.compressions)), compressed_bytes=None,
         uncompressed_bytes=None, topics=topics,
-        metadata=tuple((m.name, MappingProxyType(dict(m.metadata))) for m in metadata))
+        metadata=tuple((m.name, MappingProxyType(dict(m.metadata))) for m in metadata),
+        damaged=tuple(damaged))
 
 
 # ---------------------------------------------------------------------- shared
@@ -262,12 +259,68 @@ def _topics(schemas: Mapping[int, Schema], channels: Mapping[int, Channel],
     return tuple(out)
 
 
+@dataclass(frozen=True, slots=True)
+class RecordingTotal:
+    """The files of one recording (e.g. the parts of a split) added up."""
+
+    files: tuple[Path, ...]
+    size: int
+    messages: int
+    chunks: int
+    dropped: int
+    start_ns: int | None
+    end_ns: int | None
+    per_topic: Mapping[str, int]
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def duration_s(self) -> float:
+        if self.start_ns is None or self.end_ns is None:
+            return 0.0
+        return (self.end_ns - self.start_ns) / 1e9
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return {"files": [str(f) for f in self.files], "size": self.size,
+                "messages": self.messages, "chunks": self.chunks, "dropped": self.dropped,
+                "start_ns": self.start_ns, "end_ns": self.end_ns,
+                "duration_s": self.duration_s, "per_topic": dict(self.per_topic),
+                "warnings": list(self.warnings)}
+
+
+def combine(infos: Sequence[RecordingInfo], warnings: Sequence[str] = ()) -> RecordingTotal:
+    """The total of ``infos`` (time span from the earliest start to the latest end)."""
+    per_topic: dict[str, int] = {}
+    for info in infos:
+        for t in info.topics:
+            per_topic[t.topic] = per_topic.get(t.topic, 0) + t.messages
+    starts = [i.start_ns for i in infos if i.start_ns is not None]
+    ends = [i.end_ns for i in infos if i.end_ns is not None]
+    return RecordingTotal(
+        files=tuple(i.path for i in infos), size=sum(i.size for i in infos),
+        messages=sum(i.messages for i in infos), chunks=sum(i.chunks for i in infos),
+        dropped=sum(i.dropped for i in infos), start_ns=min(starts, default=None),
+        end_ns=max(ends, default=None), per_topic=MappingProxyType(per_topic),
+        warnings=tuple(warnings))
+
+
 def _size(n: float) -> str:
     for unit in ("B", "KiB", "MiB", "GiB"):
         if n < 1024 or unit == "GiB":
             return f"{n:.1f} {unit}" if unit != "B" else f"{int(n)} B"
         n /= 1024
     return f"{n:.1f} GiB"
+
+
+def format_total(total: RecordingTotal) -> str:
+    """A human-readable total of several files."""
+    lines = [f"total:       {plural(len(total.files), 'file')}, {_size(total.size)}, "
+             f"{plural(total.messages, 'message')}, {plural(total.chunks, 'chunk')}, "
+             f"{total.duration_s:.3f} s, {total.dropped} dropped"]
+    width = max((len(t) for t in total.per_topic), default=5)
+    for topic, n in sorted(total.per_topic.items()):
+        lines.append(f"  {topic:<{width}}  {n:7d} msgs")
+    lines += [f"warning:     {w}" for w in total.warnings]
+    return "\n".join(lines)
 
 
 def format_info(info: RecordingInfo) -> str:
@@ -283,6 +336,14 @@ def format_info(info: RecordingInfo) -> str:
         lines.append(f"damage:      {info.damage}")
     lines.append(f"duration:    {info.duration_s:.3f} s"
                  + (f" (from {info.start_ns} ns)" if info.start_ns is not None else ""))
+    stats = dict(info.metadata).get(RECORDER_STATS, {})
+    if "realtime_factor" in stats:
+        lines.append(f"real time:   {float(stats['realtime_factor']):.2f}x (capture time "
+                     "recorded per second of wall time)")
+    if "stopped" in stats:
+        lines.append(f"stopped:     {stats['stopped']} after "
+                     f"{stats.get('recorded_duration_s', '?')} s of the requested "
+                     f"{stats.get('requested_duration_s', '?')} s")
     lines.append(f"messages:    {info.messages}")
     comp = ", ".join(f"{k}: {v}" for k, v in sorted(info.compression.items())) or "-"
     lines.append(f"chunks:      {info.chunks} ({comp})")

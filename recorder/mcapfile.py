@@ -5,7 +5,7 @@ so at low data rates a crash can lose minutes. This writer, built on the ``mcap`
 package's record types, also closes a chunk when its messages span ``chunk_duration_ns``
 of log time, writes schemas, channels and metadata to the data section as soon as they
 are registered, and flushes the stream to the OS after every chunk: a killed process
-leaves a file whose every complete chunk can be restored (:mod:`recorder.recover`).
+leaves a file whose every complete chunk can be restored (:mod:`recorder.recovery`).
 With ``background=True`` chunks are compressed and checksummed on a small thread pool
 and written in order by an I/O thread (zstd, lz4, zlib and file writes release the
 GIL), so encoding the next chunk overlaps compressing and writing the last ones; the

@@ -10,4 +10,4 @@ kejia="${KEJIA:-$here/../.venv/bin/kejia}"
 "$kejia" record --sim table1 --duration 4.4 --seed 1 \
   --rgb jpeg --depth png --compression zstd \
   --source-option rates=kinect=5,camera1394=2,laser=10,tf=1 \
-  --quiet -o "$out/table1.mcap"
+  --quiet --overwrite -o "$out/table1.mcap"

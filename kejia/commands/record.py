@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import Any
 
@@ -19,8 +20,8 @@ def _size(text: str) -> int:
         value = float(t[: len(t) - len(unit)])
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"not a size: {text!r} (e.g. 500M, 2G)") from err
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"size must be positive: {text!r}")
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"size must be positive and finite: {text!r}")
     return int(value * _SIZE_UNITS[unit])
 
 
@@ -29,8 +30,8 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from err
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive finite number: {text!r}")
     return value
 
 
@@ -46,23 +47,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=_positive, required=True, metavar="S",
                         help="seconds of capture time to record")
     parser.add_argument("-o", "--output", required=True, metavar="FILE.mcap",
-                        help="output file (with splitting: FILE_000.mcap, FILE_001.mcap, ...)")
+                        help="output file (with splitting: FILE_000.mcap, FILE_001.mcap, ...); "
+                             "missing folders are created; locked while it is written")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing output file (default: refuse)")
     parser.add_argument("--seed", type=int, default=None,
                         help="random seed of the simulator (default: the scene's)")
-    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd")
+    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+                        help="chunk compression (default zstd)")
     parser.add_argument("--zstd-level", type=int, default=1, choices=range(1, 20),
                         metavar="1-19", help="zstd level (default 1: fast)")
-    parser.add_argument("--rgb", choices=("raw", "jpeg"), default="raw",
-                        help="colour image codec (default raw)")
-    parser.add_argument("--jpeg-quality", type=int, default=90, metavar="1-100")
-    parser.add_argument("--depth", choices=("raw", "png"), default="raw",
-                        help="depth image codec; png is lossless (default raw)")
+    parser.add_argument("--rgb", choices=("raw", "jpeg"), default="jpeg",
+                        help="colour image codec (default jpeg: about 15x smaller than raw; "
+                             "raw keeps the exact pixels)")
+    parser.add_argument("--jpeg-quality", type=int, default=90, metavar="1-100",
+                        help="JPEG quality (default 90)")
+    parser.add_argument("--depth", choices=("raw", "png"), default="png",
+                        help="depth image codec; png is lossless (default png)")
     parser.add_argument("--split-size", type=_size, metavar="SIZE",
                         help="start a new file after SIZE bytes (e.g. 2G)")
     parser.add_argument("--split-duration", type=_positive, metavar="S",
                         help="start a new file every S seconds of log time")
     parser.add_argument("--chunk-duration", type=_positive, default=1.0, metavar="S",
-                        help="close a chunk at least every S seconds (bounds crash loss)")
+                        help="close a chunk at least every S seconds (bounds crash loss; "
+                             "default 1)")
     parser.add_argument("--fsync", action="store_true",
                         help="force every chunk to the disk (survives a power loss)")
     parser.add_argument("--topics", metavar="T1,T2,...",
@@ -75,10 +83,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the default for --sim) or wall (reception time; the default for "
                              "--source)")
     parser.add_argument("--realtime", action="store_true",
-                        help="pace the source to the wall clock")
+                        help="pace the source to the wall clock; the achieved real-time factor "
+                             "is reported and stored in the file")
     parser.add_argument("--queue", type=int, default=512, metavar="N",
                         help="writer queue length in messages (default 512)")
-    parser.add_argument("--quiet", action="store_true", help="no progress display")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress display and no size estimate")
 
 
 def _source_options(pairs: list[str]) -> dict[str, Any]:
@@ -104,13 +114,19 @@ class _ProgressLine:
     def __call__(self, p: Any) -> None:
         self._line = (f"recording {p.elapsed_s:7.2f} / {p.duration_s:.2f} s  "
                       f"{p.received:7d} samples  {p.dropped} dropped  "
-                      f"{p.bytes_written / 1e6:8.1f} MB")
+                      f"{p.bytes_written / 1e6:8.1f} MB"
+                      + (f"  {p.realtime_factor:.2f}x real time"
+                         if p.realtime_factor is not None else ""))
         if self._tty:
             print("\r" + self._line, end="", file=sys.stderr, flush=True)
         elif p.elapsed_s - self._printed >= 5.0:
             self._printed = p.elapsed_s
             print(self._line, file=sys.stderr, flush=True)
             self._line = ""
+
+    def note(self, text: str) -> None:
+        """A line of its own (the size estimate), above the updating line."""
+        print(("\r\033[K" if self._tty else "") + text, file=sys.stderr, flush=True)
 
     def done(self) -> None:
         if self._tty:
@@ -139,8 +155,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
+    from recorder.damage import plural
     from recorder.logformat import CodecOptions
-    from recorder.record import record
+    from recorder.recording import REALTIME_TOLERANCE, realtime_note, record
     from recorder.sources import open_source
     from recorder.topics import DIALOGUE_LOG
     from recorder.writer import FixedLatency, RecorderOptions, SystemClock
@@ -167,17 +184,27 @@ def _record(args: argparse.Namespace) -> int:
         queue_messages=args.queue, clock=clock, fsync=args.fsync)
     progress = None if args.quiet else _ProgressLine()
     meta = {"source": name, **{f"source.{k}": str(v) for k, v in sorted(options.items())}}
+
+    def estimate(e: Any) -> None:
+        if progress is not None:
+            progress.note(e.describe(rec_options))
+
     try:
         stats = record(source, args.output, args.duration, rec_options, metadata=meta,
-                       realtime=args.realtime, progress=progress)
+                       realtime=args.realtime, progress=progress, overwrite=args.overwrite,
+                       make_parents=True, on_size_estimate=None if args.quiet else estimate)
     finally:
         if progress is not None:
             progress.done()
     files = ", ".join(str(f) for f in stats.files)
-    print(f"wrote {stats.total_written} messages, {stats.bytes_written / 1e6:.1f} MB in "
-          f"{stats.chunks} chunks to {files}")
+    print(f"wrote {plural(stats.total_written, 'message')}, "
+          f"{stats.bytes_written / 1e6:.1f} MB in {plural(stats.chunks, 'chunk')} to {files}")
     if stats.total_dropped:
         per_topic = ", ".join(f"{t}: {n}" for t, n in sorted(stats.dropped.items()))
-        print(f"dropped {stats.total_dropped} samples (writer too slow): {per_topic}",
-              file=sys.stderr)
+        print(f"dropped {plural(stats.total_dropped, 'sample')} (writer too slow): "
+              f"{per_topic}", file=sys.stderr)
+    if stats.realtime_factor is not None:
+        line = realtime_note(stats.realtime_factor)
+        print(line, file=sys.stderr if stats.realtime_factor < 1 - REALTIME_TOLERANCE
+              else sys.stdout)
     return 0

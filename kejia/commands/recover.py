@@ -1,25 +1,30 @@
-"""``kejia recover``: restore the messages of a recording whose process was killed."""
+"""``kejia recover``: restore the intact messages of a crashed or damaged recording."""
 
 from __future__ import annotations
 
 import argparse
 
 NAME = "recover"
-HELP = "rebuild a valid MCAP file from a crashed recording (no summary or footer)"
+HELP = ("rebuild a valid MCAP file from a crashed or damaged recording: every intact "
+        "message is kept, every loss is reported")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="the damaged MCAP file (not modified)")
     parser.add_argument("-o", "--output", metavar="OUT",
-                        help="output file (default FILE.recovered.mcap)")
+                        help="output file (default: NAME.recovered.mcap beside FILE, whatever "
+                             "FILE's extension); written to a temporary file and renamed, so "
+                             "a failure leaves an existing OUT as it was")
     parser.add_argument("--no-salvage", action="store_true",
-                        help="keep only complete chunks, not the complete messages of the "
-                             "chunk the crash cut off")
-    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd")
+                        help="keep only intact chunks, not the complete messages at the start "
+                             "of the chunk the crash cut off (they have no CRC to check; "
+                             "default: salvage them)")
+    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+                        help="chunk compression of the output (default zstd)")
 
 
 def run(args: argparse.Namespace) -> int:
-    from recorder.recover import recover
+    from recorder.recovery import recover
 
     report = recover(args.file, args.output, salvage=not args.no_salvage,
                      compression=args.compression)

@@ -13,7 +13,7 @@ from mcap.writer import CompressionType, Writer
 from kejia.cli import main
 from recorder import topics as T
 from recorder.info import InfoError, format_info, read_info
-from recorder.record import record
+from recorder.recording import record
 from recorder.writer import FixedLatency, RecorderOptions
 
 from . import synthetic as S

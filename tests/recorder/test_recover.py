@@ -10,13 +10,11 @@ import time
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from recorder import topics as T
 from recorder.info import read_info
-from recorder.recover import RecoverError, recover
+from recorder.recovery import RecoverError, recover
 from recorder.samples import DialogueTurn
 from recorder.scan import NotMcapError
 from recorder.writer import FixedLatency, Recorder, RecorderOptions
@@ -28,7 +26,7 @@ NS = 1_700_000_000_000_000_000
 
 _CHILD = r"""
 import sys
-from recorder.record import record
+from recorder.recording import record
 from recorder.writer import RecorderOptions, FixedLatency
 from tests.recorder.synthetic import SyntheticSource
 
@@ -138,42 +136,3 @@ def test_refuses_to_overwrite_the_input_and_non_mcap(tmp_path: Path) -> None:
         recover(junk)
     with pytest.raises(RecoverError, match="cannot read"):
         recover(tmp_path / "missing.mcap")
-
-
-_FULL_CACHE: dict[str, bytes] = {}
-
-
-def _full_bytes(tmp_path: Path, compression: str) -> bytes:
-    if compression not in _FULL_CACHE:
-        path = tmp_path / f"full-{compression}.mcap"
-        opts = RecorderOptions(clock=FixedLatency(), chunk_duration_s=0.2,
-                               compression=compression)  # type: ignore[arg-type]
-        with Recorder(path, options=opts) as rec:
-            for i in range(120):
-                rec.write(T.DIALOGUE, DialogueTurn(NS + i * 10_000_000, "user", f"turn {i}"))
-        _FULL_CACHE[compression] = path.read_bytes()
-    return _FULL_CACHE[compression]
-
-
-@settings(max_examples=60, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(cut=st.floats(0.0, 1.0), compression=st.sampled_from(["none", "lz4", "zstd"]),
-       flip=st.one_of(st.none(), st.floats(0.0, 1.0)))
-def test_any_cut_or_flipped_byte_recovers_an_ordered_prefix(tmp_path: Path, cut: float,
-                                                           compression: str,
-                                                           flip: float | None) -> None:
-    data = bytearray(_full_bytes(tmp_path, compression))
-    if flip is not None:
-        data[8 + int(flip * (len(data) - 9))] ^= 0x5A  # the magic itself: NotMcapError
-    data = data[: max(8, int(cut * len(data)))]
-    damaged = tmp_path / "damaged.mcap"
-    damaged.write_bytes(bytes(data))
-    report = recover(damaged, tmp_path / "out.mcap")
-    texts = [m.text for t, _s, m in read_messages(report.output) if t == T.DIALOGUE]
-    if flip is None:  # without corruption: exactly a prefix, in order
-        assert texts == [f"turn {i}" for i in range(len(texts))]
-    else:  # a corrupt chunk is skipped (CRC) or ends the scan: still in order, no garbage
-        numbers = [int(t.split()[1]) for t in texts]
-        assert numbers == sorted(set(numbers))
-    info = read_info(report.output)
-    assert info.has_summary

@@ -16,8 +16,8 @@ from mcap.reader import make_reader
 from recorder import topics as T
 from recorder.errors import RecorderError
 from recorder.info import read_info
-from recorder.record import Progress, record
-from recorder.recover import recover
+from recorder.recording import Progress, record
+from recorder.recovery import recover
 from recorder.samples import ColorImage, DepthImage, DialogueTurn
 from recorder.topics import UnknownTopicError
 from recorder.writer import (
