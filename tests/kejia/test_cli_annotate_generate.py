@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import io
 from pathlib import Path
 
 import pytest
@@ -67,3 +68,22 @@ def test_through_the_kejia_command(tmp_path: Path, capsys) -> None:
     assert read_dataset(out)
     assert main(["annotate", "generate", "--scenes", "1", "-o", str(tmp_path / "x.csv")]) == 1
     assert "unknown dataset file type" in capsys.readouterr().err
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_on_a_terminal_only(tmp_path: Path, monkeypatch, table1_kb_path: Path,
+                                         capsys) -> None:
+    from kejia.cli import main
+
+    argv = ["annotate", "generate", "--scenes", "0", "--kb", str(table1_kb_path),
+            "--per-object", "1", "--paraphrases", "1", "-o", str(tmp_path / "d.jsonl")]
+    assert main(argv) == 0
+    assert "generating [" not in capsys.readouterr().err  # a pipe: no bar
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(argv) == 0
+    assert "generating [" in terminal.getvalue() and "1/1" in terminal.getvalue()

@@ -273,3 +273,25 @@ def test_chat_names_non_latin_objects(monkeypatch, capsys, tmp_path: Path) -> No
     assert main(["chat", "--kb", str(path), "--json"]) == 0
     turns = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [t["candidates"] for t in turns] == [[1], [2]]
+
+
+def test_train_shows_a_progress_bar_on_a_terminal(monkeypatch, tmp_path: Path) -> None:
+    import io
+
+    from annotate.dataset import Example, write_dataset
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    data = tmp_path / "d.jsonl"
+    write_dataset(data, [
+        Example.create(id="a", scene_id="s", sentence="the beverage", lf="lambda x. drink(x)",
+                       grounding=[]),
+        Example.create(id="b", scene_id="s", sentence="I want food", lf="lambda x. food(x)",
+                       grounding=[])])
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["annotate", "train", str(data), "-o", str(tmp_path / "m.json"),
+                 "--epochs", "2"]) == 0
+    assert "training [" in terminal.getvalue()
