@@ -150,3 +150,13 @@ def test_a_recording_of_another_robot_replays_its_known_topics(tmp_path: Path) -
     result = _replay(None, path)
     assert result.unknown_topics == {"/joint_states": "other.JointState"}
     assert len(result.of(DialogueOutput)) == 3 and len(result.of(PlanOutput)) == 1
+
+
+def test_the_package_exports_its_verbs_and_records() -> None:
+    import replay
+
+    for name in replay.__all__:
+        assert getattr(replay, name) is not None
+    assert replay.replay_recording is replay_recording
+    with pytest.raises(AttributeError):
+        _ = replay.no_such_name  # type: ignore[attr-defined]
