@@ -36,6 +36,7 @@ from mcap.records import Attachment, Channel, Schema
 from mcap.writer import CompressionType, Writer
 
 from recorder.atomic import atomic_output
+from recorder.damage import plural
 from recorder.errors import RecorderError
 from recorder.inputs import InputMessage, Inputs, open_inputs
 from recorder.mcapfile import Compression
@@ -87,19 +88,15 @@ class EditReport:
 
     def summary(self) -> str:
         n_topics = len(self.per_topic)
-        lines = [f"wrote {_plural(self.messages, 'message')} on {_plural(n_topics, 'topic')}, "
-                 f"{_plural(self.metadata, 'metadata record')} and "
-                 f"{_plural(self.attachments, 'attachment')} to {self.output}"]
+        lines = [f"wrote {plural(self.messages, 'message')} on {plural(n_topics, 'topic')}, "
+                 f"{plural(self.metadata, 'metadata record')} and "
+                 f"{plural(self.attachments, 'attachment')} to {self.output}"]
         if self.operation == "compress":
-            lines.append(f"re-encoded {_plural(self.reencoded, 'image')}")
+            lines.append(f"re-encoded {plural(self.reencoded, 'image')}")
         if self.kept_undecodable:
-            lines.append(f"copied {_plural(self.kept_undecodable, 'image')} as they were "
+            lines.append(f"copied {plural(self.kept_undecodable, 'image')} as they were "
                          "(their encoding cannot be decoded)")
         return "\n".join(lines)
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def filter_recording(path: _Paths, output: str | os.PathLike[str],

@@ -139,7 +139,7 @@ class Selection:
 def _check_topics(flag: str, names: Collection[str], known: list[str], where: str) -> None:
     unknown = sorted(set(names) - set(known))
     if unknown:
-        plural = "topic" if len(unknown) == 1 else "topics"
+        word = "topic" if len(unknown) == 1 else "topics"
         raise SelectionError(
-            f"{flag}: {plural} {', '.join(unknown)} not in {where} "
+            f"{flag}: {word} {', '.join(unknown)} not in {where} "
             f"(its topics: {', '.join(known) or 'none'})")
