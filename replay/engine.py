@@ -221,12 +221,13 @@ class _Dialogue:
 class _Engine:
     def __init__(self, recording: Recording, config: ReplayConfig, sinks: Iterable[OutputSink],
                  tick: Callable[[int], None] | None, rate: float | None,
-                 source: KBSource | None) -> None:
+                 source: KBSource | None, read_ahead: int = 0) -> None:
         self.recording = recording
         self.config = config
         self.sinks = list(sinks)
         self.tick = tick
         self.rate = rate
+        self.read_ahead = read_ahead
         self.outputs: list[Output] = []
         self.source = source or make_kb_source(config.kb_source,
                                                **dict(config.kb_source_options))
@@ -299,7 +300,8 @@ class _Engine:
         cfg = self.config
         wanted = self.source.topics | {DIALOGUE}
         topics = wanted if cfg.topics is None else wanted & frozenset(cfg.topics)
-        player = Player(self.recording, topics=topics, window=cfg.window, rate=self.rate)
+        player = Player(self.recording, topics=topics, window=cfg.window, rate=self.rate,
+                        read_ahead=self.read_ahead)
         horizon = cfg.sync.lookahead_ns if self.sync is not None else 0
         count = last = 0
         for msg in player:
@@ -359,12 +361,14 @@ def _other_topics(player: Player, read: frozenset[str], skipped: Mapping[str, in
 
 def run_replay(recording: Recording, config: ReplayConfig | None = None, *,
                sinks: Iterable[OutputSink] = (), tick: Callable[[int], None] | None = None,
-               rate: float | None = None, source: KBSource | None = None) -> ReplayResult:
+               rate: float | None = None, source: KBSource | None = None,
+               read_ahead: int = 0) -> ReplayResult:
     """Replay ``recording`` (see the module docstring); ``tick(n)`` reports messages read,
-    ``rate`` paces reading at that factor of real time (outputs do not depend on it);
-    ``source`` overrides the configured KB source (e.g. a perception source with a custom
-    library)."""
-    return _Engine(recording, config or ReplayConfig(), sinks, tick, rate, source).run()
+    ``rate`` paces reading at that factor of real time, ``read_ahead`` decodes that many
+    messages ahead on a second thread (outputs depend on neither); ``source`` overrides the
+    configured KB source (e.g. a perception source with a custom library)."""
+    return _Engine(recording, config or ReplayConfig(), sinks, tick, rate, source,
+                   read_ahead).run()
 
 
 def planner_config(options: Iterable[str]) -> PlannerConfig:

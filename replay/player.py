@@ -13,10 +13,14 @@ Times of a :class:`Window` and of :meth:`Player.seek` are seconds from the start
 recording (the log time of its first message). ``rate`` paces the messages at ``rate``
 times real time (``None``, the default: as fast as possible); pacing only waits, it never
 changes which messages come out or in what order, so every output is the same at any rate.
+``read_ahead`` > 0 reads and decodes up to that many messages ahead on a second thread
+(image decoding releases the GIL, so it overlaps the stages); the order is unchanged.
 """
 
 from __future__ import annotations
 
+import queue
+import threading
 import time
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
@@ -102,7 +106,7 @@ class Player:
     def __init__(self, recording: Recording, *, topics: Collection[str] | None = None,
                  window: Window | None = None, rate: float | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 sleep: Callable[[float], None] = time.sleep, read_ahead: int = 0) -> None:
         if rate is not None and not 0 < rate <= 1e6:
             raise PlayerError(f"--rate must be a factor > 0 of real time, not {rate}")
         self.recording = recording
@@ -111,6 +115,8 @@ class Player:
         self.rate = rate
         self._clock = clock
         self._sleep = sleep
+        self.read_ahead = max(0, int(read_ahead))
+        self._stop: threading.Event | None = None
         self.summary = recording_summary(recording)
         self._origin: int | None = self.summary.start_ns if self.summary else None
         self.end_ns: int | None = self.summary.end_ns if self.summary else None
@@ -145,8 +151,55 @@ class Player:
     def _messages(self) -> Iterator[LogMessage]:
         if self._iter is None:
             start, end = self._bounds()
-            self._iter = self.recording.messages(self.topics, start_ns=start, end_ns=end)
+            messages = self.recording.messages(self.topics, start_ns=start, end_ns=end)
+            self._iter = self._ahead(messages) if self.read_ahead else messages
         return self._iter
+
+    def _ahead(self, messages: Iterator[LogMessage]) -> Iterator[LogMessage]:
+        """``messages`` read on a thread, at most ``read_ahead`` in advance, in order."""
+        buffer: queue.Queue[tuple[LogMessage | None, BaseException | None]] = queue.Queue(
+            self.read_ahead)
+        stop = self._stop = threading.Event()
+
+        def put(item: tuple[LogMessage | None, BaseException | None]) -> bool:
+            while not stop.is_set():
+                try:
+                    buffer.put(item, timeout=0.1)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
+        def read() -> None:
+            try:
+                for msg in messages:
+                    if not put((msg, None)):
+                        return
+                put((None, None))
+            except BaseException as err:  # handed to the reading thread
+                put((None, err))
+
+        thread = threading.Thread(target=read, name="kejia-replay-read", daemon=True)
+        thread.start()
+        try:
+            while True:
+                msg, err = buffer.get()
+                if err is not None:
+                    raise err
+                if msg is None:
+                    return
+                yield msg
+        finally:
+            stop.set()
+            thread.join()
+
+    def close(self) -> None:
+        """Stop reading ahead (the player can go on after a :meth:`seek`)."""
+        if self._stop is not None:
+            self._stop.set()
+        if self._iter is not None and hasattr(self._iter, "close"):
+            self._iter.close()
+        self._iter = None
 
     def step(self) -> LogMessage | None:
         """The next message (paced by ``rate``), or ``None`` at the end of the window."""
@@ -165,8 +218,8 @@ class Player:
         if not 0 <= seconds < 1e9:
             raise PlayerError(f"cannot seek to {seconds} s (must be >= 0)")
         target = self._abs(seconds)
+        self.close()
         self._resume_ns = target
-        self._iter = None
         self._pace_origin = None
 
     def __iter__(self) -> Iterator[LogMessage]:

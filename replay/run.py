@@ -60,7 +60,7 @@ def _digest(derived: bytes, summary: bytes) -> str:
 
 def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None] | None,
          rate: float | None, source: KBSource | None, names: tuple[str, ...], recover: bool,
-         notes: list[str],
+         notes: list[str], read_ahead: int,
          ) -> tuple[ReplayResult, bytes, bytes, dict[str, Any], dict[str, Any], float | None]:
     derived = io.BytesIO()
     mcap_sink, summary_sink, row_sink = DerivedMcapSink(derived), SummarySink(), RowSink()
@@ -68,7 +68,7 @@ def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None
         summary = recording_summary(rec)
         try:
             result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink),
-                                tick=tick, rate=rate, source=source)
+                                tick=tick, rate=rate, source=source, read_ahead=read_ahead)
         except RecordingReadError as err:
             raise RecordingDamagedError(
                 f"{err}; with kejia replay: --recover") from err
@@ -90,8 +90,10 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
                      *, derived_path: str | os.PathLike[str] | None = None,
                      summary_path: str | os.PathLike[str] | None = None,
                      recover: bool = False, tick: Callable[[int], None] | None = None,
-                     rate: float | None = None, source: KBSource | None = None) -> ReplayRun:
-    """Replay the files of one recording (see the module docstring)."""
+                     rate: float | None = None, source: KBSource | None = None,
+                     workers: int = 1) -> ReplayRun:
+    """Replay the files of one recording (see the module docstring); ``workers`` 2 or
+    more reads and decodes ahead on a second thread (the outputs are the same)."""
     cfg = config or ReplayConfig()
     files = [Path(p) for p in paths]
     if not files:
@@ -100,7 +102,8 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
     notes: list[str] = []
     t0 = time.perf_counter()
     result, derived, summary_bytes, summary, row, span = _run(files, cfg, tick, rate, source,
-                                                             names, recover, notes)
+                                                             names, recover, notes,
+                                                             64 if workers > 1 else 0)
     elapsed = time.perf_counter() - t0
     digest = _digest(derived, summary_bytes)
     if derived_path is not None:

@@ -65,7 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="treat all files given as one recording (default: split "
                              "recordings are grouped by name, other files are separate)")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
-                        help="replay recordings on N worker processes (default 1)")
+                        help="replay recordings on N worker processes; one recording: decode "
+                             "ahead on a second thread (default 1)")
     parser.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                         help="replay recordings on a Ray cluster at ADDRESS (no address: a "
                              "local Ray)")
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         raise ReplayError("--update-golden needs --expect GOLDEN.json (the file to rewrite)")
     config = _config(args)
     groups = group_recordings(args.recording, merge=args.merge)
-    batch = len(groups) > 1 or args.jobs > 1 or args.ray is not None or args.table is not None
+    batch = len(groups) > 1 or args.ray is not None or args.table is not None
     if batch:
         return _batch(args, config, groups)
     return _single(args, config, groups[0][1])
@@ -116,7 +117,7 @@ def _single(args: argparse.Namespace, config: Any, files: tuple[Path, ...]) -> i
     with progress(None, "replay", quiet=args.quiet) as tick:
         result = replay_recording(files, config, derived_path=args.output,
                                   summary_path=args.summary, recover=args.recover, tick=tick,
-                                  rate=args.rate)
+                                  rate=args.rate, workers=args.jobs)
     for note in result.notes:
         print(f"kejia replay: recovered: {note}", file=sys.stderr)
     if not args.quiet:

@@ -41,20 +41,23 @@ def test_replay_prints_transcript_plan_and_digest_and_writes_outputs(
 def test_two_runs_and_a_run_with_two_jobs_are_byte_identical(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     digests, derived = [], []
-    for i, extra in enumerate(([], [], ["--jobs", "2"])):
-        out_dir = tmp_path / f"run{i}"
-        if extra:  # a batch: outputs go to folders
-            code, out, _ = _run(capsys, "replay", str(SAMPLE), *extra, "-o", str(out_dir),
-                                "--table", str(tmp_path / "t"))
-            derived.append((out_dir / "table1.derived.mcap").read_bytes())
-            digests.append(re.search(r"sha256:[0-9a-f]{64}", out).group(0))  # type: ignore[union-attr]
-        else:
-            out_dir.mkdir()
-            code, out, _ = _run(capsys, "replay", str(SAMPLE), "-o", str(out_dir / "d.mcap"))
-            derived.append((out_dir / "d.mcap").read_bytes())
-            digests.append(_digest(out))
+    for i, extra in enumerate(([], [], ["--jobs", "2"], ["--rate", "200"])):
+        out = tmp_path / f"d{i}.mcap"
+        code, text, _ = _run(capsys, "replay", str(SAMPLE), *extra, "-o", str(out))
         assert code == 0
+        derived.append(out.read_bytes())
+        digests.append(_digest(text))
     assert len(set(digests)) == 1 and len(set(derived)) == 1
+
+
+def test_a_batch_of_one_writes_its_table(capsys: pytest.CaptureFixture[str],
+                                         tmp_path: Path) -> None:
+    code, out, _ = _run(capsys, "replay", str(SAMPLE), "--table", str(tmp_path / "t"),
+                        "-o", str(tmp_path / "derived"))
+    assert code == 0 and "1 of 1 recording replayed" in out
+    assert (tmp_path / "t.parquet").is_file() and (tmp_path / "t.csv").is_file()
+    assert (tmp_path / "derived" / "table1.derived.mcap").is_file()
+    assert _digest("digest: " + out.split()[2]) in out
 
 
 def test_expect_passes_on_the_golden_file(capsys: pytest.CaptureFixture[str]) -> None:

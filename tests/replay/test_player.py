@@ -68,3 +68,15 @@ def test_bad_windows_are_refused(window: tuple[float, float | None]) -> None:
 def test_bad_rate_is_refused() -> None:
     with open_recording(SAMPLE) as rec, pytest.raises(PlayerError, match="--rate"):
         Player(rec, rate=0)
+
+
+def test_reading_ahead_on_a_thread_keeps_the_order_and_seeks() -> None:
+    with open_recording(SAMPLE) as rec:
+        plain = [m.sort_key for m in Player(rec)]
+        player = Player(rec, read_ahead=4)
+        ahead = [m.sort_key for m in player]
+        player.seek(2.0)
+        after = player.step()
+        player.close()
+    assert ahead == plain
+    assert after is not None and after.sort_key == next(k for k in plain if k[0] >= after.log_ns)
