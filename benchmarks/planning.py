@@ -4,7 +4,7 @@
                                             [--heuristic lmcut] [--repeat 3] [--json]
                                             [--no-symmetry]
 
-Two scene families (``pipeline.planning.synthetic``, seeded): ``random`` (a random
+Two scene families (``tests/pipeline/planning/synthetic.py``, seeded): ``random`` (a random
 blocking DAG; the target is the object with the most transitive blockers) and ``wide``
 (the target directly behind the ``n - 1`` other objects). Each scene is solved
 
@@ -48,7 +48,7 @@ from pipeline.planning import (  # noqa: E402
     PlannerConfig,
     check_plan,
 )
-from pipeline.planning.synthetic import Scene, random_scene, wide_scene  # noqa: E402
+from tests.pipeline.planning.synthetic import Scene, random_scene, wide_scene  # noqa: E402
 
 SIZES = (10, 20, 40, 80, 160)
 
@@ -165,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--families", nargs="+", default=["random", "wide"],
                         choices=["random", "wide"])
-    parser.add_argument("--goal", choices=("hold", "give"), default="hold")
+    parser.add_argument("--goal", choices=[g.value for g in Goal], default=Goal.HOLD.value)
     parser.add_argument("--cap", type=float, default=10.0,
                         help="seconds before a pyperplan run is stopped (default 10)")
     parser.add_argument("--no-skip", action="store_true",
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
         for n in sorted(args.sizes):
             for family in args.families:
-                scene = wide_scene(n) if family == "wide" else random_scene(n, args.seed + n)
+                scene = wide_scene(n) if family == "wide" else random_scene(args.seed + n, n)
                 blockers = len(BlockingGraph.from_kb(scene.kb).relevant(scene.target)) - 1
                 asp_ms, solve_ms, length, atoms = run_asp(scene, goal, args.repeat, config)
                 pp_ms: float | None = None

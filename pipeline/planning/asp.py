@@ -27,23 +27,33 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import ExitStack, contextmanager
-from dataclasses import dataclass
+from functools import partial
 from importlib import resources
+from itertools import accumulate
 from pathlib import Path
 from typing import Any
 
 from pipeline.kb import KnowledgeBase, Relation
 from pipeline.planning.blockers import BlockingGraph
+from pipeline.planning.budget import (
+    BYTES_PER_UNIT,
+    Deadline,
+    chunked,
+    ground_bounded,
+    ground_units,
+)
+from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import (
     BlockingCycleError,
     HorizonLimitError,
+    MemoryLimitError,
     PlanningError,
     PlanningTimeoutError,
     UnknownTargetError,
 )
 from pipeline.planning.plan import Action, Goal, Plan, SolverStats
 
-__all__ = ["PROGRAM_FILES", "AspPlanner", "PlannerConfig"]
+__all__ = ["PROGRAM_FILES", "AspPlanner"]
 
 # The ASP program, in load order. ``search.lp`` is optional (``PlannerConfig.search_control``).
 PROGRAM_FILES = ("theory.lp", "goal.lp", "search.lp")
@@ -51,41 +61,6 @@ PROGRAM_FILES = ("theory.lp", "goal.lp", "search.lp")
 # clingo's integers are 32-bit: object ids and the heuristic's levels must fit.
 _INT32 = 2**31
 _MAX_LEVEL = _INT32 - 1
-
-
-@dataclass(frozen=True, slots=True)
-class PlannerConfig:
-    """How the ASP planner searches.
-
-    ``max_horizon`` caps the plan length (default: ``2 * movable``, enough for any
-    solvable scene because no optimal plan grasps an object other than the target twice).
-    ``prune`` restricts the movable objects to the target and its transitive blockers;
-    ``use_lower_bound`` starts solving at the blockers' lower bound instead of horizon 0
-    and grounds no grasp of an object before its own blockers' bound;
-    ``detect_cycles`` reports a blocking cycle before solving (without it the solver
-    proves every horizon up to the cap unsatisfiable). ``search_control`` loads
-    ``search.lp`` (dominance constraint and tie-break heuristic); with it,
-    ``break_symmetry`` delays the earliest grasp of interchangeable objects so that each
-    class is taken in increasing id order (the tie-break's order anyway). ``time_limit_s`` bounds
-    each solver call (``None``: no limit; the horizon cap bounds the work anyway).
-    """
-
-    max_horizon: int | None = None
-    prune: bool = True
-    use_lower_bound: bool = True
-    detect_cycles: bool = True
-    search_control: bool = True
-    break_symmetry: bool = True
-    time_limit_s: float | None = None
-    threads: int = 1
-
-    def __post_init__(self) -> None:
-        if self.max_horizon is not None and self.max_horizon < 0:
-            raise PlanningError(f"max_horizon must be >= 0, not {self.max_horizon}")
-        if self.time_limit_s is not None and self.time_limit_s <= 0:
-            raise PlanningError(f"time_limit_s must be > 0, not {self.time_limit_s}")
-        if self.threads < 1:
-            raise PlanningError(f"threads must be >= 1, not {self.threads}")
 
 
 class AspPlanner:
@@ -100,12 +75,15 @@ class AspPlanner:
         """A shortest plan that achieves ``goal`` for ``target``.
 
         Raises :class:`UnknownTargetError`, :class:`BlockingCycleError`,
-        :class:`HorizonLimitError` or :class:`PlanningTimeoutError` when there is none.
+        :class:`HorizonLimitError`, :class:`PlanningTimeoutError` (``time_limit_s``, through
+        grounding and solving) or :class:`MemoryLimitError` (the estimated ground program
+        over ``memory_limit_mb``, found before it is grounded) when there is none.
         """
         import clingo
 
         began = time.perf_counter()  # diagnostics only (SolverStats.total_time_s)
         cfg = self.config
+        deadline = Deadline.start(cfg.time_limit_s)
         goal = Goal(goal)
         if target not in kb.ids:
             raise UnknownTargetError(target, kb.ids)
@@ -129,6 +107,20 @@ class AspPlanner:
             2 * len(movable) + (1 if goal is Goal.GIVE else 0))
         if bound > cap:
             raise HorizonLimitError(target, cap, bound)
+        # No grasp before an object's own blockers are cleared (0 everywhere without the
+        # bound: the plain theory); with search control, interchangeable objects in
+        # increasing id order (symmetry breaking, see search.lp).
+        earliest = (graph.earliest_grasps(movable) if cfg.use_lower_bound
+                    else dict.fromkeys(movable, 0))
+        if cfg.search_control and cfg.break_symmetry:
+            for x, k in graph.interchangeable_ranks(movable, target).items():
+                earliest[x] += 2 * k
+        start = bound if cfg.use_lower_bound else 0
+        n_relations = len(kb.pairs(Relation.BEHIND)) + len(kb.pairs(Relation.ABOVE))
+        units = ground_units(earliest.values(), n_relations, range(1, cap + 1),
+                             goal is Goal.GIVE)
+        total = [0, *accumulate(units)]  # total[h]: the estimate up to horizon h
+        self._check_memory(target, total[start], start)
 
         args = ["--heuristic=Domain" if cfg.search_control else "--heuristic=Berkmin",
                 f"--parallel-mode={cfg.threads}", "--stats", "--models=1", "--trans-ext=no"]
@@ -138,42 +130,44 @@ class AspPlanner:
         with _program_paths() as paths:
             for p in paths[:2] + (paths[2:] if cfg.search_control else ()):
                 ctl.load(str(p))
-        # No grasp before an object's own blockers are cleared (0 everywhere without the
-        # bound: the plain theory); with search control, interchangeable objects in
-        # increasing id order (symmetry breaking, see search.lp).
-        earliest = (graph.earliest_grasps(movable) if cfg.use_lower_bound
-                    else dict.fromkeys(movable, 0))
-        if cfg.search_control and cfg.break_symmetry:
-            for x, k in graph.interchangeable_ranks(movable, target).items():
-                earliest[x] += 2 * k
         self._add_facts(ctl, kb, target, goal, movable, earliest, cap)
         ctl.ground([("base", [])])
 
-        start = bound if cfg.use_lower_bound else 0
         grounded = 0
         calls = 0
         model: list[Any] | None = None
         horizon = start
         for horizon in range(start, cap + 1):
-            parts: list[tuple[str, Sequence[Any]]] = [
-                ("step", [clingo.Number(t)]) for t in range(grounded + 1, horizon + 1)]
-            parts.append(("check", [clingo.Number(horizon)]))
-            ctl.ground(parts)
+            self._check_memory(target, total[horizon], horizon)
+            new = range(grounded + 1, horizon + 1)
+            steps: list[tuple[str, Sequence[Any]]] = [("step", [clingo.Number(t)]) for t in new]
+            chunks = chunked(steps, units[grounded:horizon]) if steps else [[]]
+            chunks[-1].append(("check", [clingo.Number(horizon)]))
+            ground_bounded(ctl.ground, chunks, deadline, partial(
+                PlanningTimeoutError, target, cfg.time_limit_s or 0.0, horizon, "grounding"))
             grounded = max(grounded, horizon)
             query = clingo.Function("query", [clingo.Number(horizon)])
             ctl.assign_external(query, True)
             calls += 1
-            model = self._solve(ctl, target, horizon)
+            model = self._solve(ctl, target, horizon, deadline)
             if model is not None:
                 break
             ctl.release_external(query)
         if model is None:
             raise HorizonLimitError(target, cap, bound)
 
-        steps = _decode(model)
         stats = _stats(ctl.statistics, self.name, horizon, start, len(movable), calls,
                        time.perf_counter() - began)
-        return Plan.of(steps, target, goal, stats)
+        return Plan.of(_decode(model), target, goal, stats)
+
+    def _check_memory(self, target: int, units: int, horizon: int) -> None:
+        limit = self.config.memory_limit_mb
+        needed = units * BYTES_PER_UNIT / 2**20
+        if needed > limit:
+            raise MemoryLimitError(
+                target, limit, needed,
+                f"the ground program up to horizon {horizon} (about {units:,} "
+                "candidate actions and relation instances, estimated before grounding)")
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
@@ -204,20 +198,21 @@ class AspPlanner:
                 fact("levels", Number(n))
                 fact("cap", Number(cap))
 
-    def _solve(self, ctl: Any, target: int, horizon: int) -> list[Any] | None:
+    def _solve(self, ctl: Any, target: int, horizon: int,
+               deadline: Deadline) -> list[Any] | None:
         found: list[Any] = []
 
         def on_model(m: Any) -> None:
             found[:] = m.symbols(shown=True)
 
-        limit = self.config.time_limit_s
-        if limit is None:
+        left = deadline.remaining()
+        if left is None:
             result = ctl.solve(on_model=on_model)
         else:
             with ctl.solve(on_model=on_model, async_=True) as handle:
-                if not handle.wait(limit):
+                if not handle.wait(left):
                     handle.cancel()
-                    raise PlanningTimeoutError(target, limit, horizon)
+                    raise PlanningTimeoutError(target, deadline.limit_s or 0.0, horizon)
                 result = handle.get()
         return found if result.satisfiable else None
 
@@ -245,7 +240,7 @@ def _stats(stats: Any, planner: str, horizon: int, start: int, movable: int,
     solvers = accu["solving"]["solvers"]
     lp = stats["problem"]["lp"]
     return SolverStats(
-        planner=planner, horizon=horizon, lower_bound=start, relevant=movable,
+        planner=planner, horizon=horizon, lower_bound=start, movable=movable,
         solver_calls=calls, models=int(accu["models"]["enumerated"]),
         atoms=int(lp["atoms"]), rules=int(lp["rules"]),
         choices=int(solvers["choices"]), conflicts=int(solvers["conflicts"]),

@@ -13,6 +13,7 @@ __all__ = [
     "GoalUnreachableError",
     "HorizonLimitError",
     "InvalidPlanError",
+    "MemoryLimitError",
     "PlanningError",
     "PlanningTimeoutError",
     "SearchLimitError",
@@ -71,15 +72,31 @@ class HorizonLimitError(PlanningError):
 
 
 class PlanningTimeoutError(PlanningError):
-    """The solver did not finish within the time limit."""
+    """The planner did not finish within the time limit (grounding or search)."""
 
-    def __init__(self, target: int, time_limit_s: float, horizon: int) -> None:
+    def __init__(self, target: int, time_limit_s: float, horizon: int,
+                 stage: str = "solving") -> None:
         self.target = target
         self.time_limit_s = time_limit_s
         self.horizon = horizon
+        self.stage = stage
         super().__init__(
             f"no plan for {target} within the time limit of {time_limit_s:g} s "
-            f"(solving stopped at horizon {horizon}); raise the limit")
+            f"({stage} stopped at horizon {horizon}); raise the limit (--time-limit)")
+
+
+class MemoryLimitError(PlanningError):
+    """The planner's data would exceed the memory limit (ground program, stored states)."""
+
+    def __init__(self, target: int, memory_limit_mb: float, needed_mb: float,
+                 what: str) -> None:
+        self.target = target
+        self.memory_limit_mb = memory_limit_mb
+        self.needed_mb = needed_mb
+        super().__init__(
+            f"no plan for {target} within the memory limit of {memory_limit_mb:g} MiB: "
+            f"{what} would take about {needed_mb:.0f} MiB; raise the limit (--memory-limit) "
+            "or plan on fewer objects")
 
 
 class GoalUnreachableError(PlanningError):

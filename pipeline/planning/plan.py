@@ -74,10 +74,11 @@ class SolverStats:
     """How the plan was found.
 
     Counts are deterministic for a given input and configuration; the two times (seconds,
-    as measured by the solver) are diagnostics and vary from run to run.
+    as measured by the solver) are diagnostics that vary from run to run, so they take no
+    part in comparisons and appear in the JSON form and :meth:`summary` only on request.
 
     ``horizon`` is the plan length; ``lower_bound`` the horizon solving started from;
-    ``relevant`` the number of objects the planner was allowed to move (the target and
+    ``movable`` the number of objects the planner was allowed to move (the target and
     its transitive blockers, or every object without pruning); ``solver_calls`` the number
     of ``solve`` calls (one per horizon tried); ``atoms``/``rules`` the size of the ground
     program; ``choices``/``conflicts`` the search effort summed over all calls.
@@ -86,46 +87,65 @@ class SolverStats:
     planner: str
     horizon: int
     lower_bound: int
-    relevant: int
+    movable: int
     solver_calls: int = 0
     models: int = 0
     atoms: int = 0
     rules: int = 0
     choices: int = 0
     conflicts: int = 0
-    solve_time_s: float = 0.0
-    total_time_s: float = 0.0
+    solve_time_s: float = field(default=0.0, compare=False)
+    total_time_s: float = field(default=0.0, compare=False)
+
+    @property
+    def relevant(self) -> int:
+        """Former name of :attr:`movable` (kept for callers not yet renamed)."""
+        return self.movable
 
     def to_json_dict(self) -> dict[str, Any]:
+        """The counts (no timings: see :meth:`timings_json_dict`)."""
         return {
             "planner": self.planner, "horizon": self.horizon, "lower_bound": self.lower_bound,
-            "relevant": self.relevant, "solver_calls": self.solver_calls,
+            "movable": self.movable, "solver_calls": self.solver_calls,
             "models": self.models, "atoms": self.atoms, "rules": self.rules,
             "choices": self.choices, "conflicts": self.conflicts,
-            "solve_time_s": self.solve_time_s, "total_time_s": self.total_time_s,
         }
 
+    def timings_json_dict(self) -> dict[str, float]:
+        """The two times, seconds: ``{"solve_s": ..., "total_s": ...}``."""
+        return {"solve_s": self.solve_time_s, "total_s": self.total_time_s}
+
     @classmethod
-    def from_json_dict(cls, data: Mapping[str, Any]) -> SolverStats:
+    def from_json_dict(cls, data: Mapping[str, Any],
+                       timings: Mapping[str, Any] | None = None) -> SolverStats:
+        """Read :meth:`to_json_dict`'s form back (and :meth:`timings_json_dict`'s, if given)."""
         try:
+            t = timings or {}
             return cls(
                 planner=str(data["planner"]), horizon=int(data["horizon"]),
-                lower_bound=int(data["lower_bound"]), relevant=int(data["relevant"]),
+                lower_bound=int(data["lower_bound"]), movable=int(data["movable"]),
                 solver_calls=int(data.get("solver_calls", 0)), models=int(data.get("models", 0)),
                 atoms=int(data.get("atoms", 0)), rules=int(data.get("rules", 0)),
                 choices=int(data.get("choices", 0)), conflicts=int(data.get("conflicts", 0)),
-                solve_time_s=float(data.get("solve_time_s", 0.0)),
-                total_time_s=float(data.get("total_time_s", 0.0)))
+                solve_time_s=float(t.get("solve_s", 0.0)),
+                total_time_s=float(t.get("total_s", 0.0)))
         except (KeyError, TypeError, ValueError) as err:
             raise PlanningError(f"malformed solver statistics: {err!r}") from err
 
-    def summary(self) -> str:
-        """One line for people: ``asp: horizon 7 (lower bound 7), 4 movable objects, ...``."""
-        return (f"{self.planner}: horizon {self.horizon} (lower bound {self.lower_bound}), "
-                f"{_n(self.relevant, 'movable object')}, {_n(self.solver_calls, 'solver call')}, "
+    def summary(self, *, timings: bool = False) -> str:
+        """One line for people, the one formatter of solver statistics:
+        ``asp: horizon 7 (lower bound 7), 4 movable objects, 1 solver call, ...``; the
+        times (``solve 1.2 ms, total 9.8 ms``) only with ``timings=True``, so that the line
+        is the same on every run."""
+        line = (f"{self.planner}: horizon {self.horizon} (lower bound {self.lower_bound}), "
+                f"{_n(self.movable, 'movable object')}, "
+                f"{_n(self.solver_calls, 'solver call')}, "
                 f"{_n(self.atoms, 'atom')}, {_n(self.rules, 'rule')}, "
-                f"{_n(self.choices, 'choice')}, {_n(self.conflicts, 'conflict')}, "
-                f"solve {self.solve_time_s * 1e3:.1f} ms, total {self.total_time_s * 1e3:.1f} ms")
+                f"{_n(self.choices, 'choice')}, {_n(self.conflicts, 'conflict')}")
+        if timings:
+            line += (f", solve {self.solve_time_s * 1e3:.1f} ms, "
+                     f"total {self.total_time_s * 1e3:.1f} ms")
+        return line
 
 
 def _n(count: int, noun: str) -> str:
@@ -177,7 +197,9 @@ class Plan:
                      if s.action is Action.GRASP and s.object_id != self.target)
 
     # ------------------------------------------------------------------ JSON form
-    def to_json_dict(self) -> dict[str, Any]:
+    def to_json_dict(self, *, timings: bool = False) -> dict[str, Any]:
+        """The ``kejia.plan/1`` form. It holds no timings (the same plan gives the same
+        bytes on every run) unless ``timings``, which adds a separate ``timings`` field."""
         out: dict[str, Any] = {
             "format": PLAN_FORMAT, "target": self.target, "goal": self.goal.value,
             "plan": str(self),
@@ -186,6 +208,8 @@ class Plan:
         }
         if self.stats is not None:
             out["stats"] = self.stats.to_json_dict()
+            if timings:
+                out["timings"] = self.stats.timings_json_dict()
         return out
 
     @classmethod
@@ -204,4 +228,5 @@ class Plan:
             raise PlanningError(f"malformed plan: {err!r}") from err
         stats = data.get("stats")
         return cls(steps, target, goal,
-                   SolverStats.from_json_dict(stats) if stats is not None else None)
+                   None if stats is None else SolverStats.from_json_dict(stats,
+                                                                        data.get("timings")))

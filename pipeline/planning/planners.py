@@ -1,5 +1,9 @@
 """The planner Protocol and registry: ``asp`` (clingo, the default) and ``bfs`` (reference).
 
+Every registered factory takes the one :class:`~pipeline.planning.config.PlannerConfig`
+(or ``None`` for the defaults), so a caller picks a planner by name and nothing else:
+``make_planner("bfs", config=PlannerConfig(time_limit_s=5))``.
+
 >>> from pipeline.planning import plan
 >>> plan(kb, 3)                      # doctest: +SKIP
 Plan(grasp(6,0), putdown(6,1), ...)
@@ -8,11 +12,12 @@ Plan(grasp(6,0), putdown(6,1), ...)
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 from pipeline.kb import KnowledgeBase
 from pipeline.planning.asp import AspPlanner
 from pipeline.planning.bfs import BfsPlanner
+from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import PlanningError
 from pipeline.planning.plan import Goal, Plan
 
@@ -31,7 +36,7 @@ class Planner(Protocol):
     def plan(self, kb: KnowledgeBase, target: int, goal: Goal = Goal.HOLD) -> Plan: ...
 
 
-PlannerFactory = Callable[..., Planner]
+PlannerFactory = Callable[[PlannerConfig | None], Planner]
 
 PLANNERS: dict[str, PlannerFactory] = {"asp": AspPlanner, "bfs": BfsPlanner}
 
@@ -41,14 +46,14 @@ def register_planner(name: str, factory: PlannerFactory) -> None:
     PLANNERS[name] = factory
 
 
-def make_planner(name: str = "asp", /, **options: Any) -> Planner:
-    """The registered planner ``name`` built with its keyword options."""
+def make_planner(name: str = "asp", /, config: PlannerConfig | None = None) -> Planner:
+    """The registered planner ``name`` with ``config`` (default: ``PlannerConfig()``)."""
     try:
         factory = PLANNERS[name]
     except KeyError as err:
         raise PlanningError(
             f"unknown planner {name!r} (registered: {', '.join(sorted(PLANNERS))})") from err
-    return factory(**options)
+    return factory(config)
 
 
 def plan(kb: KnowledgeBase, target: int, goal: Goal | str = Goal.HOLD,

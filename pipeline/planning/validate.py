@@ -1,4 +1,4 @@
-"""The plan validator: replays a plan over the KB in plain Python, independent of ASP.
+"""The plan validator: applies a plan to the KB in plain Python, independent of ASP.
 
 :func:`find_violation` returns the first problem (a step whose precondition fails, or a
 plan that ends without reaching its goal) or ``None``; :func:`check_plan` raises
@@ -15,7 +15,7 @@ from pipeline.planning.errors import InvalidPlanError
 from pipeline.planning.model import State
 from pipeline.planning.plan import Goal, Plan, PlanStep
 
-__all__ = ["Violation", "check_plan", "find_violation", "replay"]
+__all__ = ["Violation", "apply_plan", "check_plan", "find_violation"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,8 +38,9 @@ class Violation:
         return f"{where}: {self.precondition} violated: {self.reason}"
 
 
-def replay(kb: KnowledgeBase, plan: Plan) -> tuple[State, ...]:
-    """The states before each step and after the last (``len(plan) + 1`` of them).
+def apply_plan(kb: KnowledgeBase, plan: Plan) -> tuple[State, ...]:
+    """Apply ``plan``'s steps to the KB's initial state: the states before each step and
+    after the last (``len(plan) + 1`` of them).
 
     Raises :class:`InvalidPlanError` at the first violated precondition.
     """

@@ -8,7 +8,7 @@ import pytest
 from kejia.cli import main
 from pipeline.kb import KnowledgeBase
 from pipeline.planning import Plan, check_plan
-from pipeline.planning.synthetic import kb_from_blocks
+from tests.pipeline.planning.synthetic import kb_from_blocks, random_scene, wide_scene
 
 PAPER = "grasp(6,0), putdown(6,1), grasp(7,2), putdown(7,3), grasp(2,4), putdown(2,5), grasp(3,6)"
 
@@ -92,4 +92,110 @@ def test_without_pruning_and_bound_the_solver_proves_each_horizon(
     data = json.loads(out)
     assert data["plan"] == PAPER
     stats = data["stats"]
-    assert (stats["lower_bound"], stats["solver_calls"], stats["relevant"]) == (0, 8, 8)
+    assert (stats["lower_bound"], stats["solver_calls"], stats["movable"]) == (0, 8, 8)
+
+
+@pytest.mark.parametrize("target", ["3", "the food to the left of a drink"])
+def test_json_is_byte_identical_across_runs_and_holds_no_timings(
+        capsys: pytest.CaptureFixture[str], table1_kb_path: Path, target: str) -> None:
+    outs = [_run(capsys, "--kb", str(table1_kb_path), "--target", target, "--json")
+            for _ in range(2)]
+    assert outs[0][0] == 0 and outs[0] == outs[1]
+    assert "time" not in outs[0][1]
+    texts = [_run(capsys, "--kb", str(table1_kb_path), "--target", target) for _ in range(2)]
+    assert texts[0] == texts[1] and " ms" not in texts[0][1]
+
+
+def test_timings_are_a_separate_field_on_request(capsys: pytest.CaptureFixture[str],
+                                                 table1_kb_path: Path) -> None:
+    code, out, _ = _run(capsys, "--kb", str(table1_kb_path), "--target", "3", "--json",
+                        "--timings")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data["timings"]) == {"solve_s", "total_s"} and data["timings"]["total_s"] > 0
+    assert not any("time" in k for k in data["stats"])
+    code, out, _ = _run(capsys, "--kb", str(table1_kb_path), "--target", "3", "--timings")
+    assert code == 0 and ", total " in out and " ms" in out
+
+
+@pytest.mark.parametrize(("content", "words"), [
+    (None, "an MCAP recording, not a knowledge base"),
+    (b"\x00\x01\x02binary\xff", "not a JSON text"),
+    (b"[" * 200_000, "nested far deeper than a knowledge base"),
+    (b"{\"format\": \"kejia.kb/1\", \"objects\": " + b"[" * 40 + b"]" * 40 + b"}",
+     "nested deeper than a knowledge base may be"),
+    (b"\xff\xfe{}", "not UTF-8"),
+    (b'{"format": "kejia.kb/1", "objects": [{"id": 1, "name": "a", "relations": '
+     b'{"behind": "23"}}]}', "objects[0].relations.behind: must be a list of object ids"),
+    (b'{"objects": []}', "missing field 'format'"),
+])
+def test_bad_kb_files_are_one_line_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                          content: bytes | None, words: str) -> None:
+    path = tmp_path / "kb.json"
+    if content is None:
+        sample = Path(__file__).resolve().parents[2] / "recordings" / "table1.mcap"
+        path.write_bytes(sample.read_bytes()[:4096])
+    else:
+        path.write_bytes(content)
+    code, out, err = _run(capsys, "--kb", str(path), "--target", "1")
+    assert code == 1 and out == ""
+    assert err.startswith(f"kejia plan: error: {path}: ") and words in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    code, _, err = _run(capsys, "--kb", str(tmp_path), "--target", "1")
+    assert code == 1 and "cannot read knowledge base" in err and "Errno" not in err
+
+
+@pytest.mark.parametrize(("option", "value", "words"), [
+    ("--time-limit", "inf", "finite number of seconds in (0, 86400]"),
+    ("--time-limit", "nan", "finite number of seconds"),
+    ("--time-limit", "0", "finite number of seconds"),
+    ("--time-limit", "-5", "finite number of seconds"),
+    ("--time-limit", "1e6", "finite number of seconds in (0, 86400], not 1000000.0"),
+    ("--time-limit", "soon", "not a number: 'soon'"),
+    ("--memory-limit", "inf", "finite number of MiB in (0, 1048576]"),
+    ("--memory-limit", "0", "finite number of MiB"),
+    ("--max-horizon", "-1", "from 0 to 100000"),
+    ("--max-horizon", "2.5", "not a whole number of steps"),
+])
+def test_limits_are_validated_finite_positive_numbers(
+        capsys: pytest.CaptureFixture[str], table1_kb_path: Path, option: str, value: str,
+        words: str) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "--kb", str(table1_kb_path), "--target", "3", option, value])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {option}: " in err and words in err, err
+
+
+def test_bfs_honours_the_time_limit_on_a_large_scene(capsys: pytest.CaptureFixture[str],
+                                                      tmp_path: Path) -> None:
+    # issue 7.7: --planner bfs on a 200-object KB ran for minutes and out of memory
+    scene = random_scene(1, 200)
+    path = tmp_path / "kb200.json"
+    path.write_text(scene.kb.dumps())
+    code, out, err = _run(capsys, "--kb", str(path), "--target", str(scene.target),
+                          "--planner", "bfs", "--time-limit", "0.3")
+    assert code == 1 and out == ""
+    assert "within the time limit of 0.3 s (breadth-first search stopped at horizon" in err
+
+
+def test_bfs_honours_the_memory_limit(capsys: pytest.CaptureFixture[str],
+                                      tmp_path: Path) -> None:
+    scene = random_scene(1, 200)
+    path = tmp_path / "kb200.json"
+    path.write_text(scene.kb.dumps())
+    code, _, err = _run(capsys, "--kb", str(path), "--target", str(scene.target),
+                        "--planner", "bfs", "--memory-limit", "2")
+    assert code == 1
+    assert "within the memory limit of 2 MiB: breadth-first search over 200 objects" in err
+
+
+def test_asp_refuses_a_ground_program_over_the_memory_limit(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "wide.json"
+    path.write_text(wide_scene(60).kb.dumps())
+    code, _, err = _run(capsys, "--kb", str(path), "--target", "1", "--memory-limit", "1")
+    assert code == 1
+    assert "within the memory limit of 1 MiB: the ground program up to horizon 119" in err
+    code, out, _ = _run(capsys, "--kb", str(path), "--target", "1", "--memory-limit", "64")
+    assert code == 0 and "119 steps" in out

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import strategies as st
 
 from pipeline.kb import KnowledgeBase
-from pipeline.planning.synthetic import kb_from_blocks
+from tests.pipeline.planning.synthetic import kb_from_blocks
 
 
 @st.composite

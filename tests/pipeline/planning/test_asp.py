@@ -15,7 +15,7 @@ from pipeline.planning import (
     make_planner,
     plan,
 )
-from pipeline.planning.synthetic import kb_from_blocks, random_scene, wide_scene
+from tests.pipeline.planning.synthetic import kb_from_blocks, random_scene, wide_scene
 
 PAPER = "grasp(6,0), putdown(6,1), grasp(7,2), putdown(7,3), grasp(2,4), putdown(2,5), grasp(3,6)"
 
@@ -29,7 +29,7 @@ def test_table1_target_3_is_the_papers_seven_steps(table1_kb: KnowledgeBase) -> 
     check_plan(table1_kb, result)
     stats = result.stats
     assert stats is not None
-    assert (stats.planner, stats.horizon, stats.lower_bound, stats.relevant) == ("asp", 7, 7, 4)
+    assert (stats.planner, stats.horizon, stats.lower_bound, stats.movable) == ("asp", 7, 7, 4)
     assert stats.solver_calls == 1 and stats.models == 1
     assert stats.atoms > 0 and stats.rules > 0
 
@@ -160,12 +160,12 @@ def test_every_configuration_finds_the_same_length(table1_kb: KnowledgeBase,
         # the solver proved horizons 0..6 unsatisfiable itself
         assert stats.solver_calls == 8 and stats.lower_bound == 0
     if not config.prune:
-        assert stats.relevant == 8
+        assert stats.movable == 8
 
 
 def test_random_scenes_solve_at_the_bound_with_one_call() -> None:
     for n in (10, 25):
-        scene = random_scene(n, seed=n)
+        scene = random_scene(seed=n, n=n)
         result = plan(scene.kb, scene.target)
         check_plan(scene.kb, result)
         assert result.stats is not None and result.stats.solver_calls == 1

@@ -7,11 +7,15 @@ from pipeline.planning import (
     BfsPlanner,
     Goal,
     GoalUnreachableError,
+    HorizonLimitError,
+    MemoryLimitError,
+    PlannerConfig,
+    PlanningTimeoutError,
     SearchLimitError,
     UnknownTargetError,
     check_plan,
 )
-from pipeline.planning.synthetic import kb_from_blocks, wide_scene
+from tests.pipeline.planning.synthetic import kb_from_blocks, random_scene, wide_scene
 
 
 def test_bfs_finds_the_papers_length(table1_kb: KnowledgeBase) -> None:
@@ -38,3 +42,23 @@ def test_bfs_gives_up_beyond_its_budget() -> None:
 def test_bfs_unknown_target(table1_kb: KnowledgeBase) -> None:
     with pytest.raises(UnknownTargetError):
         BfsPlanner().plan(table1_kb, 0)
+
+
+def test_bfs_honours_the_time_limit() -> None:
+    # issue 7.7: on a 200-object KB the search ran for minutes, into a MemoryError
+    scene = random_scene(1, 200)
+    with pytest.raises(PlanningTimeoutError, match="breadth-first search stopped at horizon"):
+        BfsPlanner(PlannerConfig(time_limit_s=0.05)).plan(scene.kb, scene.target)
+
+
+def test_bfs_honours_the_memory_limit() -> None:
+    scene = random_scene(1, 200)
+    with pytest.raises(MemoryLimitError, match="memory limit of 1 MiB") as info:
+        BfsPlanner(PlannerConfig(memory_limit_mb=1)).plan(scene.kb, scene.target)
+    assert 1 < info.value.needed_mb < 1.1
+
+
+def test_bfs_honours_the_horizon_limit(table1_kb: KnowledgeBase) -> None:
+    with pytest.raises(HorizonLimitError, match="horizon limit of 6 steps"):
+        BfsPlanner(PlannerConfig(max_horizon=6)).plan(table1_kb, 3)
+    assert len(BfsPlanner(PlannerConfig(max_horizon=7)).plan(table1_kb, 3)) == 7

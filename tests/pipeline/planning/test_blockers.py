@@ -2,7 +2,7 @@ from __future__ import annotations
 
 from pipeline.kb import KnowledgeBase
 from pipeline.planning import BlockingGraph, Goal
-from pipeline.planning.synthetic import kb_from_blocks, wide_scene
+from tests.pipeline.planning.synthetic import kb_from_blocks, wide_scene
 
 
 def test_table1_blockers_of_3(table1_kb: KnowledgeBase) -> None:

@@ -55,6 +55,30 @@ def test_json_round_trip_keeps_steps_goal_and_stats(goal: Goal) -> None:
     assert back.goal is goal
 
 
+def test_json_holds_timings_only_on_request() -> None:
+    stats = SolverStats("asp", 7, 7, 4, solver_calls=1, atoms=10, solve_time_s=0.001,
+                        total_time_s=0.01)
+    plan = _paper_plan(stats)
+    plain = plan.to_json_dict()
+    assert "timings" not in plain and not any("time" in k for k in plain["stats"])
+    assert plain["stats"]["movable"] == 4
+    timed = plan.to_json_dict(timings=True)
+    assert timed["timings"] == {"solve_s": 0.001, "total_s": 0.01}
+    back = Plan.from_json_dict(json.loads(json.dumps(timed)))
+    assert back.stats is not None and back.stats.total_time_s == 0.01
+    assert Plan.from_json_dict(plain).stats == stats  # times take no part in equality
+
+
+def test_summary_is_deterministic_unless_timings_are_asked_for() -> None:
+    a = SolverStats("asp", 7, 7, 4, solver_calls=1, atoms=1, rules=2, solve_time_s=0.1)
+    b = SolverStats("asp", 7, 7, 4, solver_calls=1, atoms=1, rules=2, solve_time_s=0.2)
+    assert a.summary() == b.summary() == (
+        "asp: horizon 7 (lower bound 7), 4 movable objects, 1 solver call, 1 atom, 2 rules, "
+        "0 choices, 0 conflicts")
+    assert a.summary(timings=True).endswith(", solve 100.0 ms, total 0.0 ms")
+    assert a.relevant == a.movable == 4
+
+
 def test_stats_do_not_take_part_in_equality() -> None:
     a = _paper_plan(SolverStats("asp", 7, 7, 4, solve_time_s=0.1))
     b = _paper_plan(SolverStats("asp", 7, 7, 4, solve_time_s=0.2))

@@ -3,7 +3,14 @@ from __future__ import annotations
 import pytest
 
 from pipeline.kb import KnowledgeBase
-from pipeline.planning import Goal, InvalidPlanError, Plan, check_plan, find_violation, replay
+from pipeline.planning import (
+    Goal,
+    InvalidPlanError,
+    Plan,
+    apply_plan,
+    check_plan,
+    find_violation,
+)
 
 
 def _plan(pairs: list[tuple[str, int]], target: int = 3, goal: Goal = Goal.HOLD) -> Plan:
@@ -18,7 +25,7 @@ def test_the_papers_plan_is_valid(table1_kb: KnowledgeBase) -> None:
     plan = _plan(PAPER)
     assert find_violation(table1_kb, plan) is None
     check_plan(table1_kb, plan)
-    states = replay(table1_kb, plan)
+    states = apply_plan(table1_kb, plan)
     assert len(states) == 8
     final = states[-1]
     assert final.holding == 3

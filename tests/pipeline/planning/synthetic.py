@@ -1,5 +1,9 @@
 """Synthetic planning scenes for tests and benchmarks (seeded, deterministic).
 
+A test fixture, not part of the shipped package: the tests import it as
+``tests.pipeline.planning.synthetic`` and ``benchmarks/planning.py`` the same way (the
+benchmarks put the repository root on ``sys.path``).
+
 - :func:`wide_scene`: the target directly behind every other object (``k = n - 1``
   blockers, all independent): the case where relevance pruning and the lower bound
   matter most.
@@ -53,9 +57,10 @@ def wide_scene(n: int) -> Scene:
     return Scene(kb_from_blocks(ids, in_front=[(y, 1) for y in ids if y != 1]), 1, "wide")
 
 
-def random_scene(n: int, seed: int, degree: float = 1.5, stack_share: float = 0.25,
+def random_scene(seed: int, n: int, degree: float = 1.5, stack_share: float = 0.25,
                  reach: int = 8) -> Scene:
-    """A random blocking DAG on ids ``1..n``.
+    """A random blocking DAG on ids ``1..n`` (arguments in the order of
+    ``sim.generate.random_scene(seed, n_objects)``).
 
     Each object is blocked by about ``degree`` of the ``reach`` objects that follow it in
     a random order (so the blocking chains stay local, as on a real table);
