@@ -118,8 +118,9 @@ class ReplayConfig:
     def make_parser(self) -> SemanticParser:
         return self.parser if self.parser is not None else SemanticParser.default()
 
-    def to_json_dict(self) -> dict[str, Any]:
-        parser = self.make_parser()
+    def to_json_dict(self, parser: SemanticParser | None = None) -> dict[str, Any]:
+        """The JSON form; ``parser`` is :meth:`make_parser`'s result when already built."""
+        parser = parser or self.make_parser()
         model = json.dumps(parser.to_json_dict(), sort_keys=True, ensure_ascii=False)
         planner_cfg = {k: getattr(self.planner_config, k)
                        for k in self.planner_config.__dataclass_fields__}
@@ -148,6 +149,7 @@ class ReplayResult:
     unknown_topics: dict[str, str]
     metadata: Mapping[str, str]
     start_ns: int | None = None
+    config: Mapping[str, Any] = field(default_factory=dict)
 
     def of(self, kind: type) -> list[Any]:
         return [o for o in self.outputs if isinstance(o, kind)]
@@ -233,7 +235,9 @@ class _Engine:
                                                **dict(config.kb_source_options))
         self.schedule = make_schedule(config.schedule, config.every_n)
         self.sync = Synchroniser(config.sync) if self.source.synchronised else None
-        self.dialogue = _Dialogue(config, self._emit, config.make_parser())
+        parser = config.make_parser()
+        self.config_json = config.to_json_dict(parser)
+        self.dialogue = _Dialogue(config, self._emit, parser)
         self.events: list[tuple[int, int, int, Any]] = []
         self.seq = 0
         self.index = 0
@@ -333,7 +337,7 @@ class _Engine:
         unused, unknown = _other_topics(player, topics, self.recording.skipped)
         meta = self.recording.metadata.get("recording", {})
         return ReplayResult(self.outputs, self.sync.stats if self.sync else None, count,
-                            unused, unknown, dict(meta), player.start_ns)
+                            unused, unknown, dict(meta), player.start_ns, self.config_json)
 
     def _push_frame(self, frame: SyncedFrame) -> None:
         self._push(frame.log_ns, _OBSERVATION, Observation(frame.log_ns, frame.stamp_ns, frame))

@@ -74,7 +74,7 @@ def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None
                 f"{err}; with kejia replay: --recover") from err
         notes.extend(rec.warnings)
         notes.extend(rec.report.lines())
-    context = SinkContext(names, config.to_json_dict(), result, result.start_ns)
+    context = SinkContext(names, result.config, result, result.start_ns)
     mcap_sink.close(context)
     summary_bytes = summary_sink.close(context)
     row_sink.close(context)
