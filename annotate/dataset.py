@@ -21,6 +21,7 @@ line (or row) and the field, and saying what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -308,15 +309,25 @@ def by_split(examples: Iterable[Example]) -> dict[str | None, list[Example]]:
 
 # ---------------------------------------------------------------------- JSON Lines
 def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
-    """Write to a temporary file beside ``path`` (umask permissions), then rename it."""
+    """Write to a temporary file beside ``path`` (umask permissions), then rename it.
+
+    Missing parent folders are created; a failure to write is a :class:`DatasetError`
+    naming ``path`` and leaves an existing file as it was.
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as fh:
             write(fh)
         os.replace(tmp, path)
+    except OSError as err:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise DatasetError(f"{path}: cannot write the dataset: {err.strerror or err}") from err
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
         raise
 
 

@@ -76,7 +76,11 @@ def externalise_kbs(examples: Iterable[Example], directory: str | Path,
     different inline KBs are an error.
     """
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise DatasetError(f"{directory}: cannot create the KB folder: "
+                           f"{err.strerror or err}") from err
     written: dict[str, str] = {}
     out: list[Example] = []
     for ex in examples:
@@ -93,7 +97,11 @@ def externalise_kbs(examples: Iterable[Example], directory: str | Path,
                 raise DatasetError(f"example {ex.id!r}: scene {ex.scene_id!r} has two "
                                    f"different inline knowledge bases")
         else:
-            target.write_text(text, encoding="utf-8")
+            try:
+                target.write_text(text, encoding="utf-8")
+            except OSError as err:
+                raise DatasetError(f"{target}: cannot write the KB: "
+                                   f"{err.strerror or err}") from err
             written[ex.scene_id] = text
         ref = os.path.relpath(target, Path(base_dir))
         out.append(replace(ex, kb=None, kb_ref=Path(ref).as_posix()))

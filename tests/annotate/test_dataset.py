@@ -288,3 +288,18 @@ def test_written_files_have_ordinary_permissions(tmp_path: Path, examples) -> No
         os.umask(mask)
     for name in ("p.jsonl", "p.parquet"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644
+
+
+def test_writing_makes_parent_folders_and_names_the_file_on_failure(tmp_path: Path,
+                                                                   examples) -> None:
+    deep = tmp_path / "a" / "b" / "d.jsonl"
+    assert write_dataset(deep, examples) == len(examples)
+    assert read_dataset(deep) == examples
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    with pytest.raises(DatasetError, match=r"file/d\.jsonl: cannot write the dataset"):
+        write_dataset(blocker / "d.jsonl", examples)
+    (tmp_path / "folder.jsonl").mkdir()
+    with pytest.raises(DatasetError, match=r"folder\.jsonl: cannot write the dataset"):
+        write_dataset(tmp_path / "folder.jsonl", examples)  # a folder is not a dataset file
+    assert not list(tmp_path.glob(".*.tmp"))  # no temporary file left behind
