@@ -155,11 +155,14 @@ class PerceptionConfig:
     max_height_m: float = 0.6
     """Points higher than this above the table are not table-top objects."""
     table_margin_m: float = 0.0
-    """Points must lie inside the table's extent (its inliers' hull) grown by this."""
+    """Points must lie inside the table's extent (the smallest rectangle around its
+    inliers, seen from above) grown by this."""
     voxel_m: float = 0.005
     """Voxel size of the cloud for clustering (metres)."""
-    cluster_distance_m: float = 0.012
-    """Two points (voxels) closer than this belong to one cluster."""
+    cluster_distance_m: float = 0.0075
+    """Two occupied voxels whose centres are at most this far apart are connected (with
+    5 mm voxels: face and edge neighbours), so objects more than about a centimetre apart
+    are separate clusters; a Kinect's points are < 5 mm apart up to 2 m."""
     min_cluster_points: int = 60
     """Clusters with fewer points are noise (count of points, before voxelisation)."""
     min_object_size_m: float = 0.02
@@ -224,7 +227,8 @@ class TablePlane:
     inliers: int
     tilt_deg: float
     hull: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    """Convex hull of the inliers projected on the base_link x-y plane, ``(K, 2)``."""
+    """The table's outline on the base_link x-y plane, ``(K, 2)``: the smallest rectangle
+    around the inliers."""
 
     @property
     def height(self) -> float:

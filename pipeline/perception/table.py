@@ -33,6 +33,9 @@ __all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy
 
 _RANSAC_SAMPLE = 5000
 """At most this many points (a regular subsample) go into RANSAC."""
+_MIN_REGION = 0.01
+"""Table regions (connected in the image) smaller than this fraction of the largest are
+not part of the table's extent."""
 _REFINE_SAMPLE = 80000
 """At most this many points of an unorganised cloud go into the plane's refinement."""
 
@@ -221,7 +224,9 @@ def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: 
 
 
 def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.ndarray:
-    """The inliers in the image regions at least a tenth the size of the largest one."""
+    """The inliers in the image regions at least ``_MIN_REGION`` the size of the largest
+    one (objects standing in front cut the table's image into regions; specks of
+    coplanar clutter are dropped)."""
     if image_shape is None or mask.size != image_shape[0] * image_shape[1]:
         return mask
     img = cv2.morphologyEx(mask.reshape(image_shape).astype(np.uint8), cv2.MORPH_CLOSE,
@@ -231,17 +236,20 @@ def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.n
         return mask
     areas = stats[1:, cv2.CC_STAT_AREA]
     keep = np.zeros(n, dtype=bool)
-    keep[1:] = areas >= 0.1 * areas.max()
+    keep[1:] = areas >= _MIN_REGION * areas.max()
     return mask & keep[lab.reshape(-1)]
 
 
 def hull_xy(points: np.ndarray) -> np.ndarray:
-    """Convex hull (K, 2) of the points' x-y coordinates."""
+    """The table's outline (K, 2) from its inliers' x-y coordinates: the smallest
+    rectangle around them (``cv2.minAreaRect``). Objects on the table hide its far corners
+    from the sensor, so the inliers' own convex hull cuts the corners off; table tops are
+    rectangles far more often than not (a round one gains its bounding square's corners)."""
     xy = np.ascontiguousarray(points[:, :2], dtype=np.float32)
     if len(xy) < 3:
         return xy.astype(np.float64)
-    hull = cv2.convexHull(xy.reshape(-1, 1, 2)).reshape(-1, 2)
-    return hull.astype(np.float64)
+    rect = cv2.minAreaRect(xy.reshape(-1, 1, 2))
+    return cv2.boxPoints(rect).astype(np.float64)
 
 
 def above_table(points: np.ndarray, plane: TablePlane, config: PerceptionConfig,
