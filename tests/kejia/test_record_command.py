@@ -50,16 +50,91 @@ def test_record_with_options(tmp_path: Path, synthetic_source: str,
 
 def test_record_errors_are_one_line(tmp_path: Path, synthetic_source: str,
                                     capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
     code = main(["record", "--source", synthetic_source, "--duration", "1",
-                 "-o", str(tmp_path / "missing" / "x.mcap"), "--quiet"])
+                 "-o", str(blocker / "x.mcap"), "--quiet"])
     assert code == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "missing" in err[0] and "Traceback" not in err[0]
+    assert len(err) == 1 and "a-file" in err[0] and "Traceback" not in err[0]
     assert main(["record", "--source", "no-such-source", "--duration", "1",
                  "-o", str(tmp_path / "x.mcap")]) == 1
     assert "unknown source" in capsys.readouterr().err
     assert main(["record", "--source", synthetic_source, "--duration", "1", "--quiet",
                  "-o", str(tmp_path / "x.mcap"), "--topics", "/nope"]) == 1
+    assert not (tmp_path / "x.mcap").exists()
+
+
+def test_record_creates_missing_folders(tmp_path: Path, synthetic_source: str) -> None:
+    out = tmp_path / "new" / "deeper" / "x.mcap"
+    assert main(["record", "--source", synthetic_source, "--duration", "0.5", "--quiet",
+                 "-o", str(out)]) == 0
+    assert out.exists()
+
+
+def test_record_refuses_an_existing_file_unless_overwrite(
+        tmp_path: Path, synthetic_source: str, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "existing.mcap"
+    out.write_bytes(b"precious")
+    assert main(["record", "--source", synthetic_source, "--duration", "0.5", "--quiet",
+                 "-o", str(out)]) == 1
+    assert "exists (pass --overwrite" in capsys.readouterr().err
+    assert out.read_bytes() == b"precious"
+    assert main(["record", "--source", synthetic_source, "--duration", "0.5", "--quiet",
+                 "--overwrite", "-o", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89MCAP0\r\n"
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "-1", "0", "x"])
+def test_invalid_duration_touches_nothing(tmp_path: Path, synthetic_source: str, bad: str
+                                          ) -> None:
+    # issue 7, case 3: `--duration nan -o existing.mcap` truncated the file first
+    out = tmp_path / "existing.mcap"
+    out.write_bytes(b"precious")
+    with pytest.raises(SystemExit) as exc:
+        main(["record", "--source", synthetic_source, "--duration", bad, "--overwrite",
+              "-o", str(out)])
+    assert exc.value.code == 2
+    assert out.read_bytes() == b"precious"
+
+
+def test_invalid_options_touch_nothing(tmp_path: Path, synthetic_source: str) -> None:
+    out = tmp_path / "existing.mcap"
+    out.write_bytes(b"precious")
+    for extra in (["--queue", "0"], ["--topics", "/nope"], ["--mirror", "/tf"]):
+        assert main(["record", "--source", synthetic_source, "--duration", "1", "--quiet",
+                     "--overwrite", "-o", str(out), *extra]) == 1, extra
+        assert out.read_bytes() == b"precious", extra
+
+
+def test_a_second_writer_gets_a_clear_error(tmp_path: Path, synthetic_source: str,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 7, case 4: two recordings on one path both reported success
+    from recorder.info import read_info
+    from recorder.samples import DialogueTurn
+    from recorder.writer import FixedLatency, Recorder, RecorderOptions
+
+    out = tmp_path / "shared.mcap"
+    with Recorder(out, options=RecorderOptions(clock=FixedLatency())) as first:
+        first.write(T.DIALOGUE, DialogueTurn(10**18, "user", "hello", 1.0))
+        assert main(["record", "--source", synthetic_source, "--duration", "0.5", "--quiet",
+                     "--overwrite", "-o", str(out)]) == 1
+        err = capsys.readouterr().err
+        assert "being written by another recording" in err and str(out) in err
+        first.write(T.DIALOGUE, DialogueTurn(10**18 + 1, "user", "still here", 1.0))
+    info = read_info(out)
+    assert info.has_summary and info.messages == 4  # two turns and their mirrors
+
+
+def test_size_estimate_and_plurals(tmp_path: Path, synthetic_source: str,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["record", "--source", synthetic_source, "--duration", "1.5",
+                 "-o", str(tmp_path / "s.mcap")]) == 0
+    captured = capsys.readouterr()
+    assert "expected size: about" in captured.err and "MB/s" in captured.err
+    assert "rgb jpeg, depth png, zstd" in captured.err  # the defaults
+    assert " chunks to " in captured.out or " 1 chunk to " in captured.out
+    assert "1 chunks" not in captured.out
 
 
 def test_recover_command(tmp_path: Path, synthetic_source: str,
