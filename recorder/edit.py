@@ -25,7 +25,7 @@ it was, and an output that is one of the inputs is refused before anything is re
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +40,7 @@ from recorder.damage import plural
 from recorder.errors import RecorderError
 from recorder.inputs import InputMessage, Inputs, open_inputs
 from recorder.mcapfile import Compression
-from recorder.reencode import ReencodeOptions, Reencoder, SchemaKey
+from recorder.reencode import Outcome, ReencodeOptions, Reencoder, SchemaKey
 from recorder.selection import ResolvedSelection, Selection
 
 __all__ = [
@@ -125,12 +125,13 @@ def compress_recording(path: _Paths, output: str | os.PathLike[str],
                        options: ReencodeOptions | None = None, *,
                        selection: Selection | None = None,
                        compression: Compression = Compression.ZSTD,
-                       skip_damaged: bool = False,
+                       skip_damaged: bool = False, threads: int | None = None,
                        progress: Progress | None = None) -> EditReport:
     """Write ``path`` (one file, or several read as one) to ``output`` with the image
-    codecs of ``options`` and ``compression``."""
+    codecs of ``options`` and ``compression``. Images are re-encoded on ``threads``
+    threads (default: the CPUs, at most 4); the output does not depend on them."""
     return _edit("compress", path, output, selection, options or ReencodeOptions(),
-                 compression, skip_damaged, progress)
+                 compression, skip_damaged, progress, threads)
 
 
 # ---------------------------------------------------------------------- the copy
@@ -163,6 +164,8 @@ class _Output:
         self._channels: dict[tuple[object, ...], int] = {}
         self._by_input: dict[tuple[int, int, SchemaKey | None], int] = {}
         self.per_topic: dict[str, int] = {}
+        self.converted = 0
+        self.undecodable = 0
 
     def _schema_id(self, key: SchemaKey | None) -> int:
         if key is None:
@@ -189,16 +192,34 @@ class _Output:
     def has_channel(self, index: int, channel: Channel) -> bool:
         return any(k[0] == index and k[1] == channel.id for k in self._by_input)
 
-    def message(self, m: InputMessage) -> None:
-        schema = _key(m.schema)
-        data = m.message.data
-        if self._reencoder is not None and schema is not None:
-            schema, data = self._reencoder.apply(m.channel.topic, schema, data,
-                                                 m.channel.metadata)
+    def write(self, messages: Iterable[InputMessage], tick: Callable[[int], None] | None,
+              threads: int) -> None:
+        """Write ``messages`` in order, re-encoded when a re-encoder is given."""
+        if self._reencoder is None:
+            for m in messages:
+                self._add(m, _key(m.schema), m.message.data)
+                if tick is not None:
+                    tick(1)
+            return
+        for m, result in self._reencoder.map(messages, _reencode_args, threads):
+            if result.outcome is Outcome.CONVERTED:
+                self.converted += 1
+            elif result.outcome is Outcome.UNDECODABLE:
+                self.undecodable += 1
+            self._add(m, result.schema, result.data)
+            if tick is not None:
+                tick(1)
+
+    def _add(self, m: InputMessage, schema: SchemaKey | None, data: bytes) -> None:
         cid = self.channel_id(m.index, m.channel, schema)
         self._writer.add_message(cid, m.message.log_time, data, m.message.publish_time,
                                  m.message.sequence)
         self.per_topic[m.channel.topic] = self.per_topic.get(m.channel.topic, 0) + 1
+
+
+def _reencode_args(m: InputMessage) -> tuple[str, SchemaKey, bytes, Mapping[str, str]]:
+    schema = _key(m.schema) or ("", "", b"")  # schemaless: never an image
+    return m.channel.topic, schema, m.message.data, m.channel.metadata
 
 
 def _key(schema: Schema | None) -> SchemaKey | None:
@@ -255,6 +276,7 @@ class _Job:
     resolved: ResolvedSelection
     reencode: ReencodeOptions | None
     compression: Compression
+    threads: int
 
     def total(self) -> int | None:
         """Messages to copy (``None`` when a time window makes it unknown in advance)."""
@@ -266,8 +288,8 @@ class _Job:
 
 def _edit(operation: str, paths: _Paths, output: str | os.PathLike[str],
           selection: Selection | None, reencode: ReencodeOptions | None,
-          compression: Compression, skip_damaged: bool, progress: Progress | None
-          ) -> EditReport:
+          compression: Compression, skip_damaged: bool, progress: Progress | None,
+          threads: int | None = None) -> EditReport:
     named = [paths] if isinstance(paths, str | os.PathLike) else list(paths)
     target = Path(output)
     _check_output([Path(p) for p in named], target)
@@ -279,7 +301,8 @@ def _edit(operation: str, paths: _Paths, output: str | os.PathLike[str],
         _check_output(sources, target)
         selection = selection or Selection()
         job = _Job(operation, target, inputs, selection, inputs.resolve(selection),
-                   reencode, Compression(compression))
+                   reencode, Compression(compression),
+                   min(4, os.cpu_count() or 1) if threads is None else threads)
         metadata = [(m.name, m.metadata) for m in inputs.metadata()]
         attachments = inputs.attachments()
         try:
@@ -292,8 +315,7 @@ def _edit(operation: str, paths: _Paths, output: str | os.PathLike[str],
         operation=operation, inputs=tuple(sources), output=target,
         messages=sum(out.per_topic.values()), per_topic=MappingProxyType(dict(out.per_topic)),
         metadata=len(metadata) + 1, attachments=len(attachments),
-        reencoded=reencoder.converted if reencoder else 0,
-        kept_undecodable=reencoder.kept_undecodable if reencoder else 0, warnings=warnings)
+        reencoded=out.converted, kept_undecodable=out.undecodable, warnings=warnings)
 
 
 def _write(job: _Job, stream: IO[bytes], reencoder: Reencoder | None,
@@ -310,10 +332,7 @@ def _write(job: _Job, stream: IO[bytes], reencoder: Reencoder | None,
         writer.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
     display = progress(job.total()) if progress is not None else nullcontext(None)
     with display as tick:
-        for message in job.inputs.messages(job.resolved):
-            out.message(message)
-            if tick is not None:
-                tick(1)
+        out.write(job.inputs.messages(job.resolved), tick, job.threads)
     for index, f in enumerate(job.inputs.files):  # channels with no message in the window
         for schema, channel in f.channels():
             if job.resolved.takes(channel.topic) and not out.has_channel(index, channel):

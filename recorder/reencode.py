@@ -9,15 +9,18 @@ KeJia topic table, the codecs the table allows (mirror topics such as
 ``/sim/instance_mask`` are never re-encoded); for other topics, the type of the decoded
 sample (a 3-channel image is colour, a 16-bit one depth). A message already in the
 target codec is copied byte for byte (no second JPEG generation), and so is every
-message that is not an image or whose image cannot be decoded (counted in
-:attr:`Reencoder.kept_undecodable`).
+message that is not an image or whose image cannot be decoded (its outcome says so).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import concurrent.futures
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from functools import cache
+from typing import TypeVar
 
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
@@ -29,7 +32,9 @@ from recorder.logformat import MESSAGE_CLASSES, CodecOptions, decode, encode, pa
 from recorder.samples import ColorImage, DepthImage
 from recorder.topics import TOPICS, ImageCodec
 
-__all__ = ["ReencodeOptions", "Reencoder", "SchemaKey"]
+__all__ = ["Outcome", "ReencodeOptions", "Reencoded", "Reencoder", "SchemaKey"]
+
+_T = TypeVar("_T")
 
 SchemaKey = tuple[str, str, bytes]
 """A schema as (name, encoding, data): equal keys are one schema in the output."""
@@ -82,18 +87,34 @@ def _current_codec(msg: Message) -> ImageCodec | None:
     return None
 
 
-@dataclass(slots=True)
+class Outcome(StrEnum):
+    """What :meth:`Reencoder.apply` did to a message."""
+
+    KEPT = "kept"  # copied as it was (not an image, or already in the target codec)
+    CONVERTED = "converted"
+    UNDECODABLE = "undecodable"  # an image whose encoding cannot be decoded: copied
+
+
+@dataclass(frozen=True, slots=True)
+class Reencoded:
+    """A message's schema and bytes after :meth:`Reencoder.apply`."""
+
+    schema: SchemaKey
+    data: bytes
+    outcome: Outcome
+
+
+@dataclass(frozen=True, slots=True)
 class Reencoder:
-    """Applies :class:`ReencodeOptions` to one message at a time."""
+    """Applies :class:`ReencodeOptions` to one message at a time; it holds no state, so
+    :meth:`map` can run it on several threads (OpenCV's codecs release the GIL)."""
 
     options: ReencodeOptions
-    converted: int = 0
-    kept_undecodable: int = 0
     _codecs: CodecOptions = field(init=False)
 
     def __post_init__(self) -> None:
         try:
-            self._codecs = self.options.codec_options()
+            object.__setattr__(self, "_codecs", self.options.codec_options())
         except RecorderError as err:
             raise RecorderError(f"cannot re-encode: {err}") from err
 
@@ -105,26 +126,48 @@ class Reencoder:
         return None
 
     def apply(self, topic: str, schema: SchemaKey, data: bytes,
-              channel_metadata: Mapping[str, str]) -> tuple[SchemaKey, bytes]:
+              channel_metadata: Mapping[str, str]) -> Reencoded:
         """The schema and bytes of the message as the options want it."""
+        kept = Reencoded(schema, data, Outcome.KEPT)
         name, encoding, _ = schema
         kind = _topic_kind(topic)
         if kind is None or encoding != "protobuf" or name not in (_RAW, _COMPRESSED):
-            return schema, data
+            return kept
         if self.options.rgb is None and self.options.depth is None:
-            return schema, data
+            return kept
         try:
             msg = parse_message(name, data)
             current = _current_codec(msg)
             sample = decode(msg, channel_metadata)
         except RecorderError:
-            self.kept_undecodable += 1
-            return schema, data
+            return Reencoded(schema, data, Outcome.UNDECODABLE)
         if kind is not object and not isinstance(sample, kind):
-            return schema, data
+            return kept
         target = self._target(sample)
         if target is None or target is current:
-            return schema, data
+            return kept
         new = encode(sample, self._codecs)
-        self.converted += 1
-        return _schema_key(new.DESCRIPTOR.full_name), new.SerializeToString()
+        return Reencoded(_schema_key(new.DESCRIPTOR.full_name), new.SerializeToString(),
+                         Outcome.CONVERTED)
+
+    def map(self, items: Iterable[_T], args: Callable[[_T], tuple[str, SchemaKey, bytes,
+                                                                  Mapping[str, str]]],
+            threads: int = 1) -> Iterator[tuple[_T, Reencoded]]:
+        """``(item, apply(*args(item)))`` for each item, in order; ``threads`` > 1 works
+        ahead on a pool (at most ``2 * threads`` items in flight). The results do not
+        depend on the threads."""
+        if threads <= 1:
+            for item in items:
+                yield item, self.apply(*args(item))
+            return
+        with concurrent.futures.ThreadPoolExecutor(
+                max_workers=threads, thread_name_prefix="kejia-reencode") as pool:
+            window: deque[tuple[_T, concurrent.futures.Future[Reencoded]]] = deque()
+            for item in items:
+                window.append((item, pool.submit(self.apply, *args(item))))
+                if len(window) >= 2 * threads:
+                    done, future = window.popleft()
+                    yield done, future.result()
+            while window:
+                done, future = window.popleft()
+                yield done, future.result()

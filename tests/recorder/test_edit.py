@@ -317,3 +317,12 @@ def test_a_folder_of_a_split_recording_is_read_as_one(tmp_path: Path, small: Pat
     (parts / "long_001.mcap").unlink()
     report = merge_recordings([parts], out)
     assert report.warnings and "1 part missing (long_001.mcap)" in report.warnings[0]
+
+
+def test_compress_does_not_depend_on_the_threads(tmp_path: Path, small: Path) -> None:
+    one, three = tmp_path / "one.mcap", tmp_path / "three.mcap"
+    options = ReencodeOptions(rgb=ImageCodec.RAW, depth=ImageCodec.RAW)
+    compress_recording(small, one, options, threads=1)
+    report = compress_recording(small, three, options, threads=3)
+    assert report.reencoded == 8
+    assert one.read_bytes() == three.read_bytes()
