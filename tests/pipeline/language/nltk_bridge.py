@@ -18,15 +18,17 @@ from pipeline.language import (
     Const,
     Exists,
     Lambda,
+    LexEntry,
+    Lexicon,
     Pred,
     Term,
     Var,
     beta_reduce,
     canonical,
     parse_lf,
+    tokenize,
 )
 from pipeline.language.ccg import Category, Functor, Primitive, format_category
-from pipeline.language.lexicon import LexEntry, Lexicon, tokenize
 
 __all__ = ["NltkParser", "nltk_lexicon_text", "nltk_tokens", "to_nltk_semantics"]
 

@@ -6,10 +6,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipeline.language import parse_lf, predicate_name
+from pipeline.language import Lexicon, parse_lf, predicate_name, seed_lexicon, tokenize
 from pipeline.language.ccg import parse_category
 from pipeline.language.errors import LexiconError
-from pipeline.language.lexicon import Lexicon, parse_entry, seed_lexicon, tokenize
+from pipeline.language.lexicon import parse_entry
 
 
 def test_entry_line_with_alternatives() -> None:

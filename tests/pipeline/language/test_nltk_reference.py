@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.language import ParserConfig, SemanticParser
-from pipeline.language.lexicon import seed_lexicon
+from pipeline.language import ParserConfig, SemanticParser, seed_lexicon
 
 pytest.importorskip("nltk.ccg")
 
