@@ -42,10 +42,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="descriptions per object (default 3)")
     parser.add_argument("--paraphrases", type=int, default=2, metavar="N",
                         help="sentences per description (default 2)")
+    from annotate.phrasings import DEFAULT_HOLDOUT
+
     parser.add_argument("--holdout", action="append", default=None, metavar="PATTERN",
                         help="tag pattern (fnmatch, e.g. 'family=relative-verb', "
                              "'frame=pass-me') whose examples get split 'test'; repeatable; "
-                             "default: the generator's DEFAULT_HOLDOUT")
+                             f"default: {' '.join(DEFAULT_HOLDOUT)}")
     parser.add_argument("--no-split", action="store_true",
                         help="assign no split at all (overrides --holdout)")
     parser.add_argument("--kb-dir", metavar="DIR",
