@@ -334,6 +334,9 @@ class _Engine:
                 reason = (f"{self.source.name} skipped: the recording has no {KINECT_DEPTH} "
                           "messages (RGB-D frames are needed)")
             self._emit(SkipOutput(last, last, self.source.name, reason))
+        note = getattr(self.source, "library_note", None)
+        if note:
+            self._emit(SkipOutput(last, last, "recognition", note))
         unused, unknown = _other_topics(player, topics, self.recording.skipped)
         meta = self.recording.metadata.get("recording", {})
         return ReplayResult(self.outputs, self.sync.stats if self.sync else None, count,

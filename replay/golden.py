@@ -18,7 +18,7 @@ from typing import Any
 from replay.errors import ReplayError
 
 __all__ = ["GOLDEN_SUFFIX", "GoldenCase", "GoldenError", "check_golden", "compare_summaries",
-           "flat_differences", "golden_cases", "load_golden"]
+           "flat_differences", "golden_cases", "kb_differences", "load_golden"]
 
 _MAX_LINES = 200
 
@@ -98,7 +98,17 @@ def _kb_rows(kb: Mapping[str, Any]) -> dict[int, Mapping[str, Any]]:
     return {int(o["id"]): o for o in kb.get("objects", [])}
 
 
-def _kbs(want: list[Any], got: list[Any], start: int | None) -> Iterator[str]:
+def kb_differences(want: Any, got: Any, *, geometry: bool = False) -> list[str]:
+    """Differences between two :class:`~pipeline.kb.KnowledgeBase` values, row by row
+    (objects by id: name, categories, relations; positions and sizes with ``geometry``)."""
+    keys = None if geometry else {"name", "categories", "relations"}
+    return [line.removeprefix("kb 1: ").removeprefix("kb 1, ")
+            for line in _kbs([{"kb": want.to_json_dict()}], [{"kb": got.to_json_dict()}],
+                             None, keys)]
+
+
+def _kbs(want: list[Any], got: list[Any], start: int | None,
+         keys: set[str] | None = None) -> Iterator[str]:
     for i in range(max(len(want), len(got))):
         if i >= len(got):
             yield f"kb {i + 1}{_at(want[i], start)}: missing now"
@@ -123,6 +133,8 @@ def _kbs(want: list[Any], got: list[Any], start: int | None) -> Iterator[str]:
                     if wr.get(rel, []) != gr.get(rel, []):
                         yield f"{row}: {rel}: {_show(wr.get(rel, []))} -> {_show(gr.get(rel, []))}"
                 for key in sorted(set(w[oid]) | set(g[oid]) - {"relations"}):
+                    if keys is not None and key not in keys:
+                        continue
                     if key != "relations" and w[oid].get(key) != g[oid].get(key):
                         yield (f"{row}: {key}: {_show(w[oid].get(key))} -> "
                                f"{_show(g[oid].get(key))}")

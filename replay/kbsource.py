@@ -119,6 +119,17 @@ class GroundTruthSource:
     def changed(self, before: Observation, after: Observation) -> bool:
         return bool(before.data.objects != after.data.objects)
 
+    def kb_at(self, recording: Any, stamp_ns: int) -> KnowledgeBase | None:
+        """The ground-truth KB of the frame nearest ``stamp_ns`` (capture time), or None
+        when the recording has no ground truth (the reference perception is compared to)."""
+        best: Observation | None = None
+        for msg in recording.messages([SIM_GROUND_TRUTH]):
+            obs = self.observation(msg.topic, msg.sample, msg.log_ns)
+            if obs is not None and (best is None or abs(obs.stamp_ns - stamp_ns)
+                                    < abs(best.stamp_ns - stamp_ns)):
+                best = obs
+        return None if best is None else self.compute(best)
+
     def missing(self, topic_counts: dict[str, int]) -> str | None:
         if topic_counts.get(SIM_GROUND_TRUTH):
             return None
@@ -129,7 +140,9 @@ class GroundTruthSource:
 class PerceptionSource:
     """The KB perception builds from the synchronised Kinect frames.
 
-    ``change_depth_m`` and ``change_fraction`` define a changed scene for the ``change``
+    ``library`` ``None`` is the shipped object library
+    (:func:`pipeline.perception.recognition.default_library`). ``change_depth_m`` and
+    ``change_fraction`` define a changed scene for the ``change``
     schedule: more than ``change_fraction`` of the pixels valid in both frames moved by
     more than ``change_depth_m`` (defaults 0.02 m, 1 %: an object of a few centimetres
     moved, far above the Kinect's depth noise at table distance).
@@ -148,9 +161,24 @@ class PerceptionSource:
                                 "(pipeline.perception.perceiver is missing)") from err
         from pipeline.perception.frame import PerceptionConfig
 
+        self.library_note: str | None = None
+        if library is None:
+            library = self._shipped_library()
         self._perceiver: Any = Perceiver(config or PerceptionConfig(), library)
         self.change_depth_m = change_depth_m
         self.change_fraction = change_fraction
+
+    def _shipped_library(self) -> Any:
+        """The shipped object library, or None (objects stay unknown) when it is missing."""
+        from pipeline.errors import PipelineError
+
+        try:
+            from pipeline.perception.recognition import default_library
+
+            return default_library()
+        except (ImportError, PipelineError) as err:
+            self.library_note = f"no object library ({err}): objects stay unknown"
+            return None
 
     def observation(self, topic: str, sample: Any, log_ns: int) -> Observation | None:
         return None

@@ -75,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
             rows = "; ".join(f"{r.value}: {{{', '.join(map(str, sorted(kb.related(o.id, r))))}}}"
                              for r in Relation if kb.related(o.id, r))
             print(f"  {o.id} ({o.name}) {', '.join(o.categories)}  {rows}")
+    if kb is not None and args.kb != "ground-truth":
+        _compare_with_ground_truth(paths, kbs[-1].stamp_ns, kb)
     print("\ndialogue (U: recorded user turn, R: reply now, rec: recorded reply):")
     for t in s["turns"]:
         print(f"  U: {t['user']}")
@@ -95,6 +97,26 @@ def run(args: argparse.Namespace) -> int:
     if plan.plan.stats is not None:
         print(f"  solver: {plan.plan.stats.summary()}")
     return 0
+
+
+def _compare_with_ground_truth(paths: list[Path], stamp_ns: int, kb: Any) -> None:
+    from replay.golden import kb_differences
+    from replay.kbsource import GroundTruthSource
+    from replay.reader import open_recording
+
+    with open_recording(*paths) as rec:
+        truth = GroundTruthSource().kb_at(rec, stamp_ns)
+    if truth is None:
+        return
+    differences = kb_differences(truth, kb)
+    if not differences:
+        print("  (the same objects and relations as the ground truth's KB)")
+        return
+    n = len(differences)
+    print(f"  where it differs from the ground truth's KB ({n} difference{'s' if n != 1 else ''},"
+          " ground truth -> perception):")
+    for line in differences:
+        print(f"    {line}")
 
 
 def _turn_json(t: dict[str, Any]) -> dict[str, Any]:

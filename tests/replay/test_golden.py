@@ -44,3 +44,16 @@ def test_a_missing_or_foreign_golden_file_is_named(tmp_path: Path) -> None:
     other.write_text(json.dumps({"format": "kejia.kb/1"}))
     with pytest.raises(GoldenError, match="not a replay summary"):
         load_golden(other)
+
+
+def test_kb_differences_name_object_and_relation(table1_kb) -> None:  # type: ignore[no-untyped-def]
+    from pipeline.kb import KBObject, KnowledgeBase, Relation
+    from replay.golden import kb_differences
+
+    assert kb_differences(table1_kb, table1_kb) == []
+    objects = [o if o.id != 8 else KBObject(8, "unknown", ()) for o in table1_kb.objects]
+    relations = {r: [p for p in table1_kb.pairs(r) if 2 not in p] for r in Relation}
+    changed = KnowledgeBase.create(objects, relations)
+    lines = kb_differences(table1_kb, changed)
+    assert "object 3 (porridge): below: [2] -> []" in lines
+    assert 'object 8 (mushroom sauce): name: "mushroom sauce" -> "unknown"' in lines
