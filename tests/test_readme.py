@@ -132,8 +132,14 @@ def test_readme_examples_run_as_written(tmp_path: Path) -> None:
             command = scaled(example.text.removeprefix(_SETUP))
         else:
             continue  # the setup, the test suite, benchmarks, the activation itself
-        result = _run(root, activation, command)
         ran += 1
+        try:
+            result = _run(root, activation, command)
+        except subprocess.TimeoutExpired:
+            failures.append(f"{example.source}:{example.line}: timed out after {TIMEOUT_S} s: "
+                            f"{command}")
+            continue
+        print(f"{example.source}:{example.line}: exit {result.returncode}: {command}")
         if result.returncode != 0:
             failures.append(_failure(example, command, result))
     assert ran >= 10
