@@ -29,6 +29,7 @@ import fnmatch
 import random
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from types import MappingProxyType
 
 from annotate.dataset import Example
@@ -41,6 +42,7 @@ from annotate.phrasings import (
     NP_FAMILIES,
     RELATION_PHRASES,
     VERBS,
+    Family,
     article,
     plural_form,
 )
@@ -66,10 +68,12 @@ __all__ = [
     "RELATION_PHRASES",
     "Constraint",
     "Description",
+    "Family",
     "GeneratorConfig",
     "GeneratorError",
     "GroundInKB",
     "Noun",
+    "Shape",
     "denotation",
     "description_lf",
     "generate_examples",
@@ -85,6 +89,15 @@ class GeneratorError(AnnotateError):
 
 
 # ---------------------------------------------------------------------- descriptions
+class Shape(StrEnum):
+    """The shape of a description (tag ``shape=``)."""
+
+    BARE = "bare"  # a head noun alone: "the drinks"
+    ONE = "one"  # one relation: "the drink to the left of a food"
+    CONJ = "conj"  # several relations: "the water right of a snack and in front of a drink"
+    NESTED = "nested"  # a landmark with its own relation
+
+
 @dataclass(frozen=True, slots=True)
 class Noun:
     """A head noun: a KB category (``drink``), ``object`` (every object) or an object name."""
@@ -118,13 +131,13 @@ class Description:
     constraints: tuple[Constraint, ...] = ()
 
     @property
-    def shape(self) -> str:
-        """``bare``, ``one`` (one relation), ``conj`` (several) or ``nested``."""
+    def shape(self) -> Shape:
+        """:class:`Shape`: bare, one relation, conjoined relations or nested."""
         if not self.constraints:
-            return "bare"
+            return Shape.BARE
         if any(c.landmark.constraints for c in self.constraints):
-            return "nested"
-        return "one" if len(self.constraints) == 1 else "conj"
+            return Shape.NESTED
+        return Shape.ONE if len(self.constraints) == 1 else Shape.CONJ
 
     def relations(self) -> Iterator[Relation]:
         for c in self.constraints:
@@ -193,10 +206,10 @@ class GeneratorConfig:
     descriptions_per_object: int = 3
     paraphrases: int = 2
     shapes: Mapping[str, float] = field(default_factory=lambda: MappingProxyType(
-        {"bare": 1.0, "one": 5.0, "conj": 1.0, "nested": 1.0}))
+        {Shape.BARE: 1.0, Shape.ONE: 5.0, Shape.CONJ: 1.0, Shape.NESTED: 1.0}))
     unique_bias: float = 0.7
     synonym_rate: float = 0.2
-    families: tuple[str, ...] = FAMILIES
+    families: tuple[str, ...] = FAMILIES  # Family values (plain strings are accepted)
     holdout: tuple[str, ...] | None = DEFAULT_HOLDOUT
     annotator: str = f"generator:{GENERATOR_ID}"
 
@@ -205,10 +218,10 @@ class GeneratorConfig:
             raise GeneratorError("descriptions_per_object and paraphrases must be at least 1")
         if not 0.0 <= self.synonym_rate <= 1.0 or not 0.0 <= self.unique_bias <= 1.0:
             raise GeneratorError("synonym_rate and unique_bias must be in [0, 1]")
-        unknown = sorted(set(self.shapes) - {"bare", "one", "conj", "nested"})
+        unknown = sorted(set(self.shapes) - set(Shape))
         if unknown:
-            raise GeneratorError(f"unknown description shape(s) {unknown} (known: bare, "
-                                 f"one, conj, nested)")
+            raise GeneratorError(f"unknown description shape(s) {unknown} (known: "
+                                 f"{', '.join(Shape)})")
         if any(w < 0 for w in self.shapes.values()) or not any(self.shapes.values()):
             raise GeneratorError("shape weights must be >= 0 and not all 0")
         bad = sorted(set(self.families) - set(FAMILIES))
@@ -274,12 +287,12 @@ def _pick(rng: random.Random, items: Sequence[tuple[Description, frozenset[int]]
 
 def _choose(scene: _Scene, object_id: int, shape: str, rng: random.Random,
             unique_bias: float) -> Description | None:
-    if shape == "bare":
+    if shape == Shape.BARE:
         heads = scene.heads_of(object_id)
         return Description(rng.choice(heads)) if heads else None
-    if shape == "one":
+    if shape == Shape.ONE:
         return _pick(rng, scene.one[object_id], object_id, unique_bias)
-    if shape == "conj":
+    if shape == Shape.CONJ:
         items = [(d, den) for d, den in scene.one[object_id] if d.head != scene.object_noun]
         if not items:
             return None
@@ -359,15 +372,16 @@ def _landmark(d: Description, w: _Words) -> str:
     return f"{np} {rel} {_modifiers(d, w)}"
 
 
-def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str, UserAct]:
+def _realise(d: Description, family: Family, plural: bool, w: _Words
+             ) -> tuple[str, UserAct]:
     """Sentence text and dialogue act for ``d`` in ``family``."""
     be = "are" if plural else "is"
-    if family == "bare":
+    if family is Family.BARE:
         np = _noun_phrase(d.head, plural, w, landmark=False)
         return w.choose(FRAMES, "frame").format(np=np), UserAct.REQUEST
-    if family == "inform":
+    if family is Family.INFORM:
         return f"the {w.noun(d.head, plural)} {be} {_modifiers(d, w)}", UserAct.INFORM
-    if family == "query":
+    if family is Family.QUERY:
         if d.head.word in _OBJECT_WORDS and not plural:
             return f"what is {_modifiers(d, w)}", UserAct.QUERY
         head = w.noun(d.head, plural)
@@ -375,9 +389,9 @@ def _realise(d: Description, family: str, plural: bool, w: _Words) -> tuple[str,
                         "query")
         return f"{form.format(h=head, be=be)} {_modifiers(d, w)}", UserAct.QUERY
     np = _noun_phrase(d.head, plural, w, landmark=False)
-    if family == "reduced":
+    if family is Family.REDUCED:
         clause = f"{np} {_modifiers(d, w)}"
-    elif family in ("relative-which", "relative-that"):
+    elif family in (Family.RELATIVE_WHICH, Family.RELATIVE_THAT):
         clause = f"{np} {family.removeprefix('relative-')} {be} {_modifiers(d, w)}"
     else:  # relative-verb
         verb = w.rng.choice(VERBS)
@@ -395,13 +409,13 @@ def _surface(text: str, act: UserAct, w: _Words) -> str:
     return text + w.rng.choice(end)
 
 
-def _families_for(d: Description, allowed: Sequence[str]) -> list[str]:
-    if d.shape == "bare":
-        fams = ["bare"]
+def _families_for(d: Description, allowed: Sequence[str]) -> list[Family]:
+    if d.shape is Shape.BARE:
+        fams = [Family.BARE]
     else:
-        fams = [*NP_FAMILIES, "inform"]
+        fams = [*NP_FAMILIES, Family.INFORM]
         if not d.head.is_name:  # "which porridge is ..." is not English
-            fams.append("query")
+            fams.append(Family.QUERY)
     return [f for f in fams if f in allowed]
 
 
@@ -480,7 +494,7 @@ def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
                 id=f"{scene_id}-{len(examples):04d}", scene_id=scene_id, sentence=text,
                 lf=lf_text, grounding=gold, kb=kb if inline_kb else None,
                 annotator=config.annotator, split=_split(tags, config.holdout),
-                family=family,
+                family=family.value,
                 template="|".join(t for t in tags if t.split("=")[0] in
                                   ("family", "frame", "rel", "verb", "query", "det", "noun")),
                 act=act, tags=tuple(tags)))

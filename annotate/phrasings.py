@@ -8,6 +8,7 @@ hold out whole phrasings.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from enum import StrEnum
 from types import MappingProxyType
 
 from pipeline.kb import Relation
@@ -20,6 +21,7 @@ __all__ = [
     "NP_FAMILIES",
     "RELATION_PHRASES",
     "VERBS",
+    "Family",
     "article",
     "plural_form",
 ]
@@ -81,11 +83,23 @@ NOUN_SYNONYMS: Mapping[str, tuple[tuple[str, str], ...]] = MappingProxyType({
 })
 """Other words for some KB categories: (singular, plural); used at ``synonym_rate``."""
 
-FAMILIES: tuple[str, ...] = ("bare", "reduced", "relative-which", "relative-that",
-                             "relative-verb", "inform", "query")
-"""The template families (clause structures)."""
+class Family(StrEnum):
+    """A template family: the clause structure of a sentence (an example's ``family``)."""
 
-NP_FAMILIES: tuple[str, ...] = ("reduced", "relative-which", "relative-that", "relative-verb")
+    BARE = "bare"  # "bring me the drinks"
+    REDUCED = "reduced"  # "I want the drink to the left of a food"
+    RELATIVE_WHICH = "relative-which"  # "give me the drink which is left of a food"
+    RELATIVE_THAT = "relative-that"  # "fetch the drinks that are behind the pretz"
+    RELATIVE_VERB = "relative-verb"  # "the can standing beneath the ice tea"
+    INFORM = "inform"  # "The food is below a box."
+    QUERY = "query"  # "which drink is on the right of a food?"
+
+
+FAMILIES: tuple[Family, ...] = tuple(Family)
+"""The template families (clause structures), in the order of :class:`Family`."""
+
+NP_FAMILIES: tuple[Family, ...] = (Family.REDUCED, Family.RELATIVE_WHICH,
+                                   Family.RELATIVE_THAT, Family.RELATIVE_VERB)
 """The families that write a noun phrase inside a request frame."""
 VERBS: tuple[tuple[str, str, str], ...] = (
     ("stands", "which stands", "which stand"), ("sits", "that sits", "that sit"),
