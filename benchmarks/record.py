@@ -16,6 +16,10 @@
    two throughputs (goal: at least 0.9), best of ``--repeat`` interleaved runs each, at
    the recorder's default zstd level (1) and at the bare Writer's (3).
 
+``--sizes`` prints instead the table of docs/log-format.md: the bytes per message and
+per second of each image topic, for every codec and chunk compression, on the
+simulated frames and on the real Kinect frames of ``../shared/data`` (when present).
+
 Falls back to the synthetic test source (``--source synthetic``) when the simulator is
 not available. Output files go to a temporary directory and are deleted.
 """
@@ -126,6 +130,62 @@ def kejia_recorder(samples: list[tuple[str, Sample]], path: Path, options: Recor
     return time.perf_counter() - start, rec.stats
 
 
+def _message_bytes(sample: Sample, options: RecorderOptions) -> int:
+    from recorder.sizes import SizeProbe
+
+    return SizeProbe(options)._size("", sample)
+
+
+def sizes(scene: str, seed: int, frames: int) -> dict[str, Any]:
+    """Mean bytes per message per image topic for every codec and compression."""
+    from recorder.logformat import CodecOptions
+    from recorder.sources import open_source
+
+    sim: Any = open_source("sim", scene=scene, seed=seed)
+    block = sim.prerender(frames)
+    rates = {"/kinect/rgb": 30.0, "/kinect/depth": 30.0, "/camera1394/image": 15.0,
+             "/sim/ground_truth": 30.0, "/laser/scan": 40.0}
+    samples: dict[str, list[Sample]] = {
+        "/kinect/rgb": [k[0] for k in block.kinect], "/kinect/depth": [k[1] for k in block.kinect],
+        "/sim/ground_truth": [k[2] for k in block.kinect],
+        "/camera1394/image": list(block.camera1394), "/laser/scan": list(block.laser)}
+    real = _real_kinect()
+    if real:
+        samples["real /kinect/rgb"] = [r[0] for r in real]
+        samples["real /kinect/depth"] = [r[1] for r in real]
+        rates["real /kinect/rgb"] = rates["real /kinect/depth"] = 30.0
+    table: dict[str, Any] = {}
+    for compression in ("none", "zstd"):
+        for rgb, depth in (("raw", "raw"), ("jpeg", "png")):
+            opts = RecorderOptions(compression=compression,  # type: ignore[arg-type]
+                                   codecs=CodecOptions(rgb=rgb, depth=depth), mirrors=frozenset())
+            key = f"rgb {rgb}, depth {depth}, {compression}"
+            table[key] = {}
+            for topic, items in samples.items():
+                mean = sum(_message_bytes(x, opts) for x in items) / len(items)
+                table[key][topic] = {"bytes_per_message": round(mean),
+                                     "MB_per_s": round(mean * rates[topic] / 1e6, 2)}
+            total = sum(v["MB_per_s"] for t, v in table[key].items() if not t.startswith("real"))
+            table[key]["sim total"] = {"MB_per_s": round(total, 1),
+                                       "GB_per_minute": round(total * 60 / 1e3, 2)}
+    return table
+
+
+def _real_kinect() -> list[tuple[Sample, Sample]]:
+    import cv2
+
+    from recorder.samples import ColorImage, DepthImage
+
+    folder = REPO.parent / "shared" / "data" / "pcl" / "kinect_frames"
+    out: list[tuple[Sample, Sample]] = []
+    for depth_path in sorted(folder.glob("*_depth.tiff")):
+        rgb_path = Path(str(depth_path).replace("_depth.tiff", "_rgb.tiff"))
+        depth = cv2.imread(str(depth_path), cv2.IMREAD_UNCHANGED)
+        rgb = cv2.cvtColor(cv2.imread(str(rgb_path), cv2.IMREAD_UNCHANGED), cv2.COLOR_BGR2RGB)
+        out.append((ColorImage(1, "kinect_rgb", rgb), DepthImage(1, "kinect_rgb", depth)))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0)
@@ -141,7 +201,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="repetitions of the throughput comparison (best of each)")
     parser.add_argument("--skip-realtime", action="store_true")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON")
+    parser.add_argument("--sizes", action="store_true",
+                        help="print the size table per codec and compression, then stop")
     args = parser.parse_args(argv)
+    if args.sizes:
+        table = sizes(args.scene, args.seed, min(args.frames, 4))
+        for key, rows in table.items():
+            print(key)
+            for topic, row in rows.items():
+                print(f"  {topic:<22} " + ", ".join(f"{k} {v}" for k, v in row.items()))
+        if args.json:
+            args.json.write_text(json.dumps(table, indent=2) + "\n")
+        return 0
 
     source = args.source
     if source == "sim":

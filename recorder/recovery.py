@@ -94,11 +94,15 @@ class RecoveryReport:
         for d in self.damage:
             lines.append(("lost: " if d.fatal else "note: ") + d.describe())
         if fatal:
-            total = (f"lost in all: {format_counts(self.lost)}" if self.lost
-                     else "lost in all: no counted messages")
-            if self.lost_uncounted:
-                total += ", and messages no index counts (the cut-off chunk and what was "\
-                         "still in the writer's memory)"
+            unknown = ("an unknown number of messages (a cut-off chunk has no index; "
+                       "samples still in the writer's memory never reached the file)")
+            if self.lost:
+                total = f"lost in all: {format_counts(self.lost)}"
+                if self.lost_uncounted:
+                    total += ", and " + unknown.replace("an unknown number of", "an "
+                                                        "unknown number more")
+            else:
+                total = "lost in all: " + unknown
             lines.append(total + f"; {plural(self.bytes_lost, 'byte')} of "
                          f"{self.bytes_total} damaged")
         if self.lost_span is not None:

@@ -62,8 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "raw keeps the exact pixels)")
     parser.add_argument("--jpeg-quality", type=int, default=90, metavar="1-100",
                         help="JPEG quality (default 90)")
-    parser.add_argument("--depth", choices=("raw", "png"), default="png",
-                        help="depth image codec; png is lossless (default png)")
+    parser.add_argument("--depth", choices=("raw", "png"), default="raw",
+                        help="depth image codec, both lossless (default raw: in zstd chunks "
+                             "smaller than png and cheaper to encode)")
     parser.add_argument("--split-size", type=_size, metavar="SIZE",
                         help="start a new file after SIZE bytes (e.g. 2G)")
     parser.add_argument("--split-duration", type=_positive, metavar="S",

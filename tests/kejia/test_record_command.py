@@ -132,7 +132,7 @@ def test_size_estimate_and_plurals(tmp_path: Path, synthetic_source: str,
                  "-o", str(tmp_path / "s.mcap")]) == 0
     captured = capsys.readouterr()
     assert "expected size: about" in captured.err and "MB/s" in captured.err
-    assert "rgb jpeg, depth png, zstd" in captured.err  # the defaults
+    assert "rgb jpeg, depth raw, zstd" in captured.err  # the defaults
     assert " chunks to " in captured.out or " 1 chunk to " in captured.out
     assert "1 chunks" not in captured.out
 
