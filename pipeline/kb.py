@@ -157,15 +157,19 @@ class KnowledgeBase:
         closed: dict[Relation, set[tuple[int, int]]] = {r: set() for r in Relation}
         for rel, pairs in (relations or {}).items():
             rel = Relation(rel)
-            for x, y in pairs:
-                x, y = int(x), int(y)
-                for end in (x, y):
-                    if end not in known:
-                        raise KBError(f"relation {rel.value}({x}, {y}) names unknown object {end}")
-                if x == y:
-                    raise KBError(f"relation {rel.value}({x}, {y}) relates an object to itself")
-                closed[rel].add((x, y))
-                closed[rel.inverse].add((y, x))
+            given = [(int(x), int(y)) for x, y in pairs]
+            ends = {x for x, _ in given} | {y for _, y in given}
+            if not ends <= known or any(x == y for x, y in given):
+                for x, y in given:  # the first bad pair, in the order given
+                    for end in (x, y):
+                        if end not in known:
+                            raise KBError(
+                                f"relation {rel.value}({x}, {y}) names unknown object {end}")
+                    if x == y:
+                        raise KBError(
+                            f"relation {rel.value}({x}, {y}) relates an object to itself")
+            closed[rel].update(given)
+            closed[rel.inverse].update((y, x) for x, y in given)
         for a, b in _CONTRADICTORY:
             clash = closed[a] & closed[b]
             if clash:

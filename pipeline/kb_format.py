@@ -19,7 +19,8 @@ object itself, duplicate object ids, a probability for a pair that is not relate
 (by :meth:`KnowledgeBase.create <pipeline.kb.KnowledgeBase.create>`) contradictions.
 
 Limits (documented in ``docs/knowledge-base.md``): at most :data:`MAX_KB_CHARS` characters
-of text, :data:`MAX_OBJECTS` objects, ids in ``0..MAX_ID`` (clingo's 32-bit integers),
+of text holding at most :data:`MAX_CONTAINERS` brackets, :data:`MAX_OBJECTS` objects,
+:data:`MAX_RELATION_PAIRS` relation pairs, ids in ``0..MAX_ID`` (clingo's 32-bit integers),
 names of at most :data:`MAX_NAME_CHARS` characters, :data:`MAX_CATEGORIES` categories of
 at most :data:`MAX_CATEGORY_CHARS`, coordinates within :data:`MAX_COORDINATE_M` metres,
 and JSON nested at most :data:`MAX_DEPTH` levels (the form's own depth).
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -38,20 +40,23 @@ from pipeline.kb import KB_FORMAT, KB_FRAME, KBObject, KnowledgeBase, Relation
 __all__ = [
     "MAX_CATEGORIES",
     "MAX_CATEGORY_CHARS",
+    "MAX_CONTAINERS",
     "MAX_COORDINATE_M",
     "MAX_DEPTH",
     "MAX_ID",
     "MAX_KB_CHARS",
     "MAX_NAME_CHARS",
     "MAX_OBJECTS",
+    "MAX_RELATION_PAIRS",
     "OBJECT_FIELDS",
     "ROOT_FIELDS",
     "kb_from_json_dict",
     "kb_loads",
 ]
 
-MAX_KB_CHARS = 64 * 2**20
+MAX_KB_CHARS = 16 * 2**20
 MAX_OBJECTS = 10_000
+MAX_RELATION_PAIRS = 200_000
 MAX_ID = 2**31 - 1
 MAX_NAME_CHARS = 256
 MAX_CATEGORIES = 32
@@ -59,6 +64,9 @@ MAX_CATEGORY_CHARS = 64
 MAX_COORDINATE_M = 1000.0
 # root {  objects [  entry {  relation_probabilities {  left {  (5 containers)
 MAX_DEPTH = 5
+# JSON objects and lists: an entry has at most 17 (itself, categories, position, size,
+# relations and 6 rows, relation_probabilities and 6 maps), plus the root and its list.
+MAX_CONTAINERS = 17 * MAX_OBJECTS + 2
 
 ROOT_FIELDS = ("format", "frame", "objects")
 OBJECT_FIELDS = ("id", "name", "categories", "position", "size", "confidence", "relations",
@@ -83,6 +91,13 @@ def kb_loads(text: str | bytes) -> KnowledgeBase:
         raise KBFormatError("", _too_long(len(text), "characters"))
     if "\x00" in text:
         raise KBFormatError("", "not a JSON text: it holds NUL characters (a binary file?)")
+    # Bound what parsing allocates: every JSON object or list opens with a bracket (an
+    # upper bound: brackets inside strings count too).
+    brackets = text.count("{") + text.count("[")
+    if brackets > MAX_CONTAINERS:
+        raise KBFormatError("", f"{brackets} brackets: more JSON objects and lists than a "
+                                f"knowledge base of {MAX_OBJECTS} objects has "
+                                f"(at most {MAX_CONTAINERS})")
     try:
         data = json.loads(text, object_pairs_hook=_no_duplicate_keys,
                           parse_constant=_no_constant)
@@ -147,22 +162,30 @@ def kb_from_json_dict(data: Any) -> KnowledgeBase:
                           f"(also objects[{first[o.id]}].id)")
         first[o.id] = i
     relations: dict[Relation, list[tuple[int, int]]] = {r: [] for r in Relation}
+    pairs = 0
     for o, (where, rel) in zip(objects, rows, strict=True):
         for name, ids in rel.items():
-            for j, y in enumerate(ids):
-                _known(y, o.id, first, f"{where}.relations.{name}[{j}]")
-                relations[Relation(name)].append((o.id, y))
+            pairs += len(ids)
+            if pairs > MAX_RELATION_PAIRS:
+                raise KBError(f"{where}.relations.{name}: more than {MAX_RELATION_PAIRS} "
+                              "relation pairs in the knowledge base (the limit)")
+            bad = next((j for j, y in enumerate(ids) if y not in first or y == o.id), None)
+            if bad is not None:
+                _known(ids[bad], o.id, first, f"{where}.relations.{name}[{bad}]")
+            relations[Relation(name)].extend((o.id, y) for y in ids)
     probabilities: dict[Relation, dict[tuple[int, int], float]] = {r: {} for r in Relation}
     for o, (where, rel), (_, probs) in zip(objects, rows, prob_rows, strict=True):
         for name, values in probs.items():
+            row = set(rel.get(name, ()))
+            out = probabilities[Relation(name)]
             for key, p in values.items():
                 y = int(key)
-                at = f"{where}.relation_probabilities.{name}[\"{key}\"]"
-                _known(y, o.id, first, at)
-                if y not in rel.get(name, ()):
+                if y not in row:  # the row holds known ids other than o.id only
+                    at = f"{where}.relation_probabilities.{name}[\"{key}\"]"
+                    _known(y, o.id, first, at)
                     raise KBError(f"{at}: a probability for {name}({o.id}, {y}), but {y} is "
                                   f"not in {where}.relations.{name}")
-                probabilities[Relation(name)][(o.id, y)] = p
+                out[(o.id, y)] = p
     return KnowledgeBase.create(objects, relations, probabilities)
 
 
@@ -195,9 +218,13 @@ def _object(entry: Any, where: str) -> tuple[
     rel: dict[str, list[int]] = {}
     for rel_name, ids in rel_map.items():
         at = f"{where}.relations.{rel_name}"
-        row = [_id(y, f"{at}[{j}]") for j, y in enumerate(
-            _list(ids, at, MAX_OBJECTS, "a list of object ids"))]
-        _unique(row, at)
+        raw = _list(ids, at, MAX_OBJECTS, "a list of object ids")
+        if all(type(y) is int for y in raw) and (not raw or 0 <= min(raw) <= max(raw) <= MAX_ID):
+            row = raw  # the common case, checked in bulk
+        else:
+            row = [_id(y, f"{at}[{j}]") for j, y in enumerate(raw)]
+        if len(set(row)) != len(row):
+            _unique(row, at)
         rel[rel_name] = row
     prob_map = _mapping(e.get("relation_probabilities", {}),
                         f"{where}.relation_probabilities", _RELATIONS,
@@ -210,18 +237,21 @@ def _object(entry: Any, where: str) -> tuple[
                                     f"{_show(values)}")
         if len(values) > MAX_OBJECTS:
             raise KBFormatError(at, f"{len(values)} entries, more than {MAX_OBJECTS}")
-        probs[rel_name] = {}
         for key, p in values.items():
             if not _id_key(key):
                 raise KBFormatError(at, f"key {key!r} is not an object id (a decimal integer "
                                         f"0..{MAX_ID} without sign or leading zeros)")
-            probs[rel_name][key] = _unit(p, f"{at}[\"{key}\"]")
+            if type(p) is not float or not 0.0 <= p <= 1.0:
+                _unit(p, f"{at}[\"{key}\"]")
+        probs[rel_name] = {k: float(v) for k, v in values.items()}
     return KBObject(oid, name, categories, position, size, confidence), rel, probs
 
 
+_ID_KEY = re.compile(r"0|[1-9][0-9]{0,9}")
+
+
 def _id_key(key: str) -> bool:
-    return (key.isascii() and key.isdigit() and (key == "0" or not key.startswith("0"))
-            and len(key) <= 10 and int(key) <= MAX_ID)
+    return _ID_KEY.fullmatch(key) is not None and (len(key) < 10 or int(key) <= MAX_ID)
 
 
 # ---------------------------------------------------------------------- values

@@ -292,3 +292,70 @@ def test_too_many_objects(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(kb_format, "MAX_OBJECTS", 3)
     with pytest.raises(KBFormatError, match="objects: 4 entries, more than the limit of 3"):
         kb_from_json_dict(_doc(*({"id": i, "name": "x"} for i in range(4))))
+
+
+_CHILD = r"""
+import json, resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+from pipeline.errors import KBError
+from pipeline.kb import KnowledgeBase
+out = []
+for path in sys.argv[1:]:
+    try:
+        KnowledgeBase.loads(open(path, "rb").read())
+        out.append("ok")
+    except KBError as err:
+        out.append(type(err).__name__ + ": " + str(err))
+out.append(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.slow
+def test_hostile_kb_files_stay_under_the_memory_bound(tmp_path: Path) -> None:
+    """Files built to exhaust memory get a one-line error within 1 GiB of address space,
+    peaking under the documented 512 MiB."""
+    import subprocess
+    import sys
+
+    big = kb_format.MAX_KB_CHARS
+    head = '{"format": "kejia.kb/1", "objects": ['
+    files = {
+        "containers": head + ",".join(["{}"] * (big // 3 - 20)) + "]}",
+        "row": head + '{"id": 1, "name": "a", "relations": {"left": ['
+               + ",".join(["1234567"] * (big // 8 - 20)) + "]}}]}",
+        "strings": head + '{"id": 1, "name": "a", "categories": ['
+                   + ",".join(['"a"'] * (big // 4 - 20)) + "]}]}",
+        "nesting": "[" * (big // 2) + "]" * (big // 2),
+        "too large": " " * (big + 1),
+        "valid": json.dumps(_doc(*({"id": i, "name": f"o{i}", "relations": {
+            "left": list(range(i + 1, min(2000, i + 40)))}} for i in range(2000)))),
+    }
+    paths = []
+    for name, text in files.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.json"
+        path.write_text(text)
+        paths.append(str(path))
+    repo = Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, "-c", _CHILD, *paths], capture_output=True,
+                          text=True, cwd=repo, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    *results, peak_kib = json.loads(done.stdout)
+    verdicts = dict(zip(files, results, strict=True))
+    assert verdicts["valid"] == "ok"
+    for name in ("containers", "row", "strings", "nesting", "too large"):
+        assert verdicts[name].startswith("KBFormatError: "), (name, verdicts[name])
+        assert "\n" not in verdicts[name]
+    assert peak_kib < 512 * 1024, peak_kib
+
+
+def test_too_many_relation_pairs_and_brackets(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(kb_format, "MAX_RELATION_PAIRS", 3)
+    doc = _doc({"id": 1, "name": "a", "relations": {"left": [2, 3]}},
+               {"id": 2, "name": "b", "relations": {"left": [3]}},
+               {"id": 3, "name": "c", "relations": {"above": [1]}})
+    with pytest.raises(KBError, match=r"^objects\[2\]\.relations\.above: more than 3 relation"):
+        kb_from_json_dict(doc)
+    monkeypatch.setattr(kb_format, "MAX_CONTAINERS", 5)
+    with pytest.raises(KBFormatError, match="7 brackets: more JSON objects and lists"):
+        KnowledgeBase.loads(json.dumps(_pair()))
