@@ -357,5 +357,5 @@ def test_too_many_relation_pairs_and_brackets(monkeypatch: pytest.MonkeyPatch) -
     with pytest.raises(KBError, match=r"^objects\[2\]\.relations\.above: more than 3 relation"):
         kb_from_json_dict(doc)
     monkeypatch.setattr(kb_format, "MAX_CONTAINERS", 5)
-    with pytest.raises(KBFormatError, match="7 brackets: more JSON objects and lists"):
+    with pytest.raises(KBFormatError, match="6 brackets: more JSON objects and lists"):
         KnowledgeBase.loads(json.dumps(_pair()))
