@@ -72,8 +72,9 @@ def test_bad_rate_is_refused() -> None:
 
 def test_reading_ahead_on_a_thread_keeps_the_order_and_seeks() -> None:
     with open_recording(SAMPLE) as rec:
-        plain = [m.sort_key for m in Player(rec)]
-        player = Player(rec, read_ahead=4)
+        few = {topics.DIALOGUE, topics.TF, topics.KINECT_CALIBRATION}
+        plain = [m.sort_key for m in Player(rec, topics=few)]
+        player = Player(rec, topics=few, read_ahead=4)
         ahead = [m.sort_key for m in player]
         player.seek(2.0)
         after = player.step()

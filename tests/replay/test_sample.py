@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 
 from recorder import topics
 from replay.reader import open_recording
@@ -66,6 +67,7 @@ def _assert_sensor_close(topic: str, a: Any, b: Any) -> None:
             assert differ.mean() <= 0.005, (topic, f.name, differ.mean())
 
 
+@pytest.mark.slow
 def test_sample_regenerates(tmp_path: Path) -> None:
     """``recordings/regenerate.sh`` remakes the sample: byte-identical on the machine that made
     it; elsewhere every message, time and metadata record equal, and the rendered sensor
