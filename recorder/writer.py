@@ -37,7 +37,6 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import errno
-import fcntl
 import os
 import threading
 import time
@@ -63,6 +62,7 @@ from recorder.errors import (
     RecorderClosedError,
     RecorderError,
 )
+from recorder.lock import open_locked
 from recorder.mcapfile import ChunkedMcapWriter
 from recorder.options import (
     RECORDER_STATS,
@@ -103,36 +103,6 @@ def _software_version() -> str:
         return f"kejia {version('kejia')}"
     except Exception:  # not installed (running from a checkout)
         return "kejia (unknown version)"
-
-
-def open_locked(path: Path, *, overwrite: bool) -> IO[bytes]:
-    """``path`` opened for writing under an exclusive ``flock``, then emptied.
-
-    The file is locked *before* it is truncated, so a second writer on a path that is
-    being written fails with :class:`OutputLockedError` and destroys nothing;
-    ``overwrite=False`` refuses an existing file (:class:`OutputExistsError`).
-    """
-    flags = os.O_WRONLY | os.O_CREAT | (0 if overwrite else os.O_EXCL)
-    try:
-        fd = os.open(path, flags, 0o666)
-    except FileExistsError as err:
-        raise OutputExistsError(f"{path} exists (pass --overwrite to replace it)") from err
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as err:
-        os.close(fd)
-        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise OutputLockedError(
-                f"{path} is being written by another recording (it holds the file's lock); "
-                "choose another output or stop that recording") from err
-        raise
-    try:
-        os.ftruncate(fd, 0)
-    except OSError as err:  # e.g. /dev/full: a device is not truncated
-        if err.errno not in (errno.EINVAL, errno.ENOTTY):
-            os.close(fd)
-            raise
-    return os.fdopen(fd, "wb")
 
 
 # ---------------------------------------------------------------------- the queue items
@@ -281,6 +251,27 @@ class _Writer:
             self.finish_file()
             self.open_file(len(self.files))
             self._file_start_ns = log_ns
+
+    def check_parts(self) -> None:
+        """Without ``overwrite``, refuse before anything is written when a part of a split
+        recording of the same name exists."""
+        if self._overwrite or self._path is None:
+            return
+        for index in range(1000):
+            part = split_path(self._path, index)
+            if part.exists():
+                raise OutputExistsError(f"{part} exists (a part of an earlier split "
+                                        "recording; pass --overwrite to replace it)")
+
+    def remove_stale_parts(self) -> None:
+        """With ``overwrite``, the parts of the replaced recording numbered after the last
+        new one (they would read as parts of this recording)."""
+        if not (self._overwrite and self.split and self._path is not None):
+            return
+        index = len(self.files)
+        while (stale := split_path(self._path, index)).exists():
+            stale.unlink()
+            index += 1
 
     def open_file(self, index: int) -> None:
         opts = self.options
@@ -448,6 +439,8 @@ class Recorder:
                 path.parent.mkdir(parents=True, exist_ok=True)
             except OSError as err:
                 raise self._writer.output_error(err, path.parent) from err
+        if path is not None and self._writer.split:
+            self._writer.check_parts()
         self._writer.open_file(0)
         self._opened = True
         self._thread = threading.Thread(target=self._writer.run, args=(self._take, self._fail),
@@ -469,6 +462,7 @@ class Recorder:
         if self._error is None:
             try:
                 self._writer.finish_file()
+                self._writer.remove_stale_parts()
             except OSError as err:
                 self._error = self._writer.output_error(err)
         else:

@@ -108,3 +108,18 @@ def test_the_size_estimate_is_close_to_the_file(tmp_mcap: Path, rgb: str, depth:
     actual = stats.bytes_written / 2.0
     assert 0.7 * actual < seen[0].bytes_per_s < 1.5 * actual
     assert set(seen[0].per_topic) >= {T.KINECT_RGB, T.KINECT_DEPTH, T.LASER_SCAN}
+
+
+def test_split_parts_are_refused_or_replaced_whole(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    split = replace(SIM, split_duration_s=0.5)
+    source = S.SyntheticSource(kinect_hz=2, camera1394=False)
+    base = tmp_path / "long.mcap"
+    first = record(source, base, 1.4, split)
+    assert [f.name for f in first.files] == ["long_000.mcap", "long_001.mcap", "long_002.mcap"]
+    with pytest.raises(RecorderError, match="long_000.mcap exists"):
+        record(source, base, 0.4, split, overwrite=False)
+    again = record(source, base, 0.4, split, overwrite=True)
+    assert [f.name for f in again.files] == ["long_000.mcap"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long_000.mcap"]  # no stale parts
