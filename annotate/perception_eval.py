@@ -9,7 +9,7 @@ another object's name, ``total`` all instances (an unknown result is neither);
 
 :func:`loocv` does this on any labelled views (``sim.learning.learning_instances`` for the
 simulated RCO set). Features are extracted once per instance; instance ``i`` is matched
-against the library without view ``i`` (:meth:`ObjectLibrary.without_views`). The size
+against the library without view ``i`` (``recognize_features(..., exclude_view=i)``). The size
 filter gets the object's true catalogue size as the "measured" size (a learning instance
 has no point cloud), so it only ever removes wrong names.
 """
@@ -107,11 +107,11 @@ def loocv(views: Sequence[LabelledView], config: RecognitionConfig | None = None
     mistakes = []
     total = Counts()
     for i, (v, f) in enumerate(zip(views, query_feats, strict=True)):
-        lib = full.without_views([i])
         rows, cols = np.flatnonzero(v.mask.any(axis=1)), np.flatnonzero(v.mask.any(axis=0))
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)) if len(rows) \
             else 0.0
-        r = recognize_features(lib, f, diag, tuple(v.size_m), cfg)  # type: ignore[arg-type]
+        r = recognize_features(full, f, diag, tuple(v.size_m), cfg,  # type: ignore[arg-type]
+                               exclude_view=i)
         c = Counts(int(r.name == v.name), int(r.name is not None and r.name != v.name), 1)
         per[v.name] = per.get(v.name, Counts()) + c
         total = total + c

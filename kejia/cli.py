@@ -37,6 +37,8 @@ COMMANDS: dict[str, str] = {
     "diff": "kejia.commands.diff",
     "import": "kejia.commands.import_bag",
     "demo": "kejia.commands.demo",
+    "objects": "kejia.commands.objects",
+    "eval": "kejia.commands.eval",
 }
 
 # The root exception of each package (module -> class). A root is looked up only once its

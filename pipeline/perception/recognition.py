@@ -1,0 +1,310 @@
+"""Object recognition: an object's image region against the object library (Sect. 3.2).
+
+The paper applies SURF matching against the stored features to each segmented piece, takes
+the object with the highest match above a threshold, and then drops recognitions whose size
+differs too much from the object's. Here (SIFT stands in for SURF):
+
+1. **Features**: SIFT keypoints inside the object's mask
+   (:func:`~pipeline.perception.features.extract_features`).
+2. **Matching**: every query descriptor against every library descriptor at once (one
+   float32 matrix product, exact on SIFT's integer descriptors, so bit-reproducible); per
+   query descriptor, the nearest descriptor of each library object.
+3. **Ratio test** (Lowe): a query descriptor votes for the object of its nearest
+   neighbour when that distance is below ``ratio`` times the distance to the nearest
+   descriptor of any *other* object. (A plain second-nearest test would reject most good
+   matches: the library holds many views of each object, so the second-nearest descriptor
+   is usually the same feature in a neighbouring view.)
+4. **Geometric verification**: for the ``candidates`` objects with the most votes, the
+   votes are grouped by library view and, for the ``views_per_candidate`` views with the
+   most, a RANSAC homography (OpenCV, deterministic) maps the view's keypoints onto the
+   query's; the object's score is the largest number of inliers (counted once per query
+   keypoint and per library keypoint). Mirrored homographies are refused (print is never
+   seen mirrored).
+5. **Decision**: the object with the highest score names the region when the score is at
+   least ``min_inliers``; otherwise the region stays unknown (``name is None``).
+6. **Size filter** (the paper's false-positive filter): with the measured box of the region
+   (``measured_size_m``, metres, from the point cloud), the recognition is dropped (name
+   ``None``, ``rejected`` says why) when the box's largest extent is outside
+   ``[(1 - size_tolerance) L - size_slack_m, (1 + size_tolerance) L + size_slack_m]``,
+   ``L`` the library object's largest extent. Only the largest extent is compared: it does
+   not depend on the object's orientation (upright, lying, turned) more than the body
+   diagonal allows, and an object up to half hidden still passes.
+
+:class:`Recognition` also reports the runner-up and its score, the votes, and why a
+candidate was refused. ``docs/recognition.md`` gives the figures.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.resources
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from pipeline.perception.features import FeatureConfig, Features, extract_features
+from pipeline.perception.library import LibraryEntry, LibraryError, ObjectLibrary
+
+__all__ = [
+    "LIBRARY_RESOURCE",
+    "Recognition",
+    "RecognitionConfig",
+    "default_library",
+    "recognize",
+    "recognize_features",
+    "size_check",
+]
+
+LIBRARY_RESOURCE = "objects.lib"
+"""The shipped library of the 25 catalogue objects (package data of this package)."""
+
+_CHUNK = 256  # query descriptors per matrix product (bounds the memory of the distances)
+
+
+@dataclass(frozen=True, slots=True)
+class RecognitionConfig:
+    """Parameters of recognition (counts, unitless ratios, metres, pixels as stated).
+
+    - ``ratio``: Lowe's ratio test on distances (0.8, Lowe 2004);
+    - ``candidates``: objects (most votes first) that go to geometric verification;
+    - ``views_per_candidate``: library views per candidate that get a RANSAC homography;
+    - ``min_view_matches``: votes a view needs before a homography is fitted (>= 4);
+    - ``ransac_fraction`` / ``ransac_min_px``: the RANSAC reprojection threshold, this
+      fraction of the diagonal of the region's bounding box, at least ``ransac_min_px``
+      pixels (3 % of the object's size in the image tolerates the bending of a cylinder's
+      label between two views);
+    - ``ransac_iterations``: RANSAC's iteration cap;
+    - ``min_inliers``: verified matches an object needs to name the region (10: OpenCV's
+      feature-homography tutorial's MIN_MATCH_COUNT);
+    - ``size_tolerance`` / ``size_slack_m``: the size filter (see the module docstring);
+    - ``features``: SIFT on the query region (all keypoints).
+    """
+
+    ratio: float = 0.8
+    candidates: int = 3
+    views_per_candidate: int = 3
+    min_view_matches: int = 6
+    ransac_fraction: float = 0.03
+    ransac_min_px: float = 3.0
+    ransac_iterations: int = 2000
+    min_inliers: int = 10
+    size_tolerance: float = 0.5
+    size_slack_m: float = 0.02
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+
+    def __post_init__(self) -> None:
+        if not 0 < self.ratio <= 1:
+            raise LibraryError(f"RecognitionConfig.ratio must be in (0, 1], got {self.ratio}")
+        if self.candidates < 1 or self.views_per_candidate < 1 or self.min_view_matches < 4:
+            raise LibraryError("RecognitionConfig: candidates >= 1, views_per_candidate >= 1 "
+                               "and min_view_matches >= 4 are required")
+        if self.min_inliers < 4 or self.ransac_iterations < 1:
+            raise LibraryError("RecognitionConfig: min_inliers >= 4 and ransac_iterations "
+                               ">= 1 are required")
+        if not 0 <= self.size_tolerance < 1 or self.size_slack_m < 0:
+            raise LibraryError("RecognitionConfig: size_tolerance must be in [0, 1) and "
+                               "size_slack_m >= 0")
+        if self.ransac_fraction <= 0 or self.ransac_min_px <= 0:
+            raise LibraryError("RecognitionConfig: the RANSAC threshold must be positive")
+
+
+@dataclass(frozen=True, slots=True)
+class Recognition:
+    """What recognition made of one region.
+
+    ``name`` is the recognised object (``None``: unknown) with its ``categories``;
+    ``score`` the verified matches (homography inliers) of the best candidate, named or
+    not, ``candidate`` its name; ``runner_up`` / ``runner_up_score`` the next best;
+    ``rejected`` why the best candidate did not name the region (``None`` when it did);
+    ``votes`` the query descriptors that passed the ratio test for the best candidate, of
+    ``features`` keypoints in the region.
+    """
+
+    name: str | None
+    categories: tuple[str, ...]
+    score: float
+    runner_up: str | None
+    runner_up_score: float
+    rejected: str | None
+    candidate: str | None = None
+    votes: int = 0
+    features: int = 0
+
+    @property
+    def known(self) -> bool:
+        return self.name is not None
+
+
+@dataclass(frozen=True, slots=True)
+class _Candidate:
+    entry: int
+    votes: int
+    score: int
+
+
+def recognize(library: ObjectLibrary, image: np.ndarray, mask: np.ndarray,
+              measured_size_m: tuple[float, float, float] | None = None,
+              config: RecognitionConfig | None = None) -> Recognition:
+    """Recognise the object in ``mask`` (``(H, W)`` bool) of ``image`` (``(H, W, 3)`` uint8
+    RGB, e.g. the 1394 image or a crop of it) against ``library``; ``measured_size_m`` is
+    the region's measured box (metres, any axis order) for the size filter, ``None`` to
+    skip it."""
+    cfg = config or RecognitionConfig()
+    feats = extract_features(image, mask, cfg.features)
+    m = np.asarray(mask, dtype=bool)
+    rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+    diag = math.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1) if len(rows) else 0.0
+    return recognize_features(library, feats, diag, measured_size_m, cfg)
+
+
+def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_px: float,
+                       measured_size_m: tuple[float, float, float] | None = None,
+                       config: RecognitionConfig | None = None, *,
+                       exclude_view: int | None = None) -> Recognition:
+    """:func:`recognize` on features already extracted (``region_diagonal_px``: the
+    diagonal of the region's bounding box, for the RANSAC threshold). ``exclude_view``
+    leaves one library view out (leave-one-out evaluation without copying the library)."""
+    cfg = config or RecognitionConfig()
+    n = len(feats)
+    if n == 0 or len(library) == 0:
+        why = "no features in the region" if n == 0 else "the library is empty"
+        return Recognition(None, (), 0.0, None, 0.0, why, features=n)
+    excluded = None if exclude_view is None else library.view_of == exclude_view
+    best_entry, passed, per_entry = _match(library, feats.descriptors, cfg.ratio, excluded)
+    votes = np.bincount(best_entry[passed], minlength=len(library.entries))
+    if not votes.any():
+        return Recognition(None, (), 0.0, None, 0.0,
+                           f"no match passed the ratio test ({cfg.ratio})", features=n)
+    order = sorted(np.flatnonzero(votes), key=lambda k: (-int(votes[k]), int(k)))
+    threshold = max(cfg.ransac_min_px, cfg.ransac_fraction * region_diagonal_px)
+    cands = []
+    for k in order[: cfg.candidates]:
+        sel = np.flatnonzero(passed & (best_entry == k))
+        cands.append(_Candidate(int(k), int(votes[k]),
+                                _verify(library, feats, int(k), sel, per_entry, threshold,
+                                        cfg, excluded)))
+    cands.sort(key=lambda c: (-c.score, -c.votes, c.entry))
+    best = cands[0]
+    entry = library.entries[best.entry]
+    second = cands[1] if len(cands) > 1 else None
+    ru_name = library.entries[second.entry].name if second else None
+    ru_score = float(second.score) if second else 0.0
+
+    def result(name: str | None, rejected: str | None) -> Recognition:
+        cats = entry.categories if name is not None else ()
+        return Recognition(name, cats, float(best.score), ru_name, ru_score, rejected,
+                           candidate=entry.name, votes=best.votes, features=n)
+
+    if best.score < cfg.min_inliers:
+        return result(None, f"geometry: the best candidate {entry.name!r} has {best.score} "
+                            f"verified match{'es' if best.score != 1 else ''} (fewer than "
+                            f"{cfg.min_inliers})")
+    if measured_size_m is not None:
+        misfit = size_check(entry, measured_size_m, cfg)
+        if misfit is not None:
+            return result(None, misfit)
+    return result(entry.name, None)
+
+
+def size_check(entry: LibraryEntry, measured_size_m: tuple[float, float, float],
+               config: RecognitionConfig | None = None) -> str | None:
+    """Why ``measured_size_m`` does not fit ``entry`` (the size filter), ``None`` if it does."""
+    cfg = config or RecognitionConfig()
+    values = [float(v) for v in measured_size_m]
+    measured = max(values) if all(math.isfinite(v) for v in values) else math.nan
+    known = max(entry.size_m)
+    lo = (1 - cfg.size_tolerance) * known - cfg.size_slack_m
+    hi = (1 + cfg.size_tolerance) * known + cfg.size_slack_m
+    if not math.isfinite(measured) or not lo <= measured <= hi:
+        return (f"size: the measured largest extent {measured:.3f} m is outside "
+                f"[{lo:.3f}, {hi:.3f}] m for {entry.name!r} (largest extent {known:.3f} m)")
+    return None
+
+
+# ---------------------------------------------------------------------------- matching
+
+def _match(library: ObjectLibrary, query: np.ndarray, ratio: float,
+           excluded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per query descriptor: the entry of its nearest library descriptor, whether it passes
+    the object-wise ratio test, and its squared distance to the nearest descriptor of every
+    entry (``(Q, E)``, inf for entries without descriptors)."""
+    mat = library.matching_arrays()
+    q = query.astype(np.float32)
+    qn = np.einsum("ij,ij->i", q, q)
+    per_entry = np.full((len(q), len(library.entries)), np.inf, np.float32)
+    for s in range(0, len(q), _CHUNK):
+        # library-major (N, chunk): |l|^2 - 2 l.q, then the minimum per entry, then + |q|^2
+        g = mat.descriptors @ q[s:s + _CHUNK].T
+        g *= np.float32(-2.0)
+        g += mat.norms[:, None]
+        if excluded is not None:
+            g[excluded] = np.inf
+        per_entry[s:s + _CHUNK, mat.entries] = (np.minimum.reduceat(g, mat.starts, axis=0).T
+                                                + qn[s:s + _CHUNK, None])
+    best = np.argmin(per_entry, axis=1)
+    if per_entry.shape[1] > 1:
+        two = np.partition(per_entry, 1, axis=1)
+        passed = two[:, 0] < np.float32(ratio * ratio) * two[:, 1]
+    else:  # one object: nothing to tell apart
+        passed = np.ones(len(q), bool)
+    return best, passed, per_entry
+
+
+def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndarray,
+            per_entry: np.ndarray, threshold: float, cfg: RecognitionConfig,
+            excluded: np.ndarray | None = None) -> int:
+    """The most homography inliers between the query and one of ``entry``'s views.
+
+    The views tried are those holding the nearest descriptors of the most ``voters``; every
+    query descriptor is matched anew against each such view, and kept when it is nearer
+    than ``ratio`` times its distance to every other object.
+    """
+    mat = library.matching_arrays()
+    lo, hi = int(library.entry_start[entry]), int(library.entry_start[entry + 1])
+    q = feats.descriptors.astype(np.float32)
+    qn = np.einsum("ij,ij->i", q, q)
+    sub = mat.descriptors[lo:hi]
+    d2 = qn[voters, None] + mat.norms[None, lo:hi] - 2 * (q[voters] @ sub.T)
+    if excluded is not None:
+        d2[:, excluded[lo:hi]] = np.inf
+    views = library.view_of[lo + np.argmin(d2, axis=1)]
+    uniq, counts = np.unique(views, return_counts=True)
+    order = sorted(range(len(uniq)), key=lambda i: (-int(counts[i]), int(uniq[i])))
+    others = np.delete(per_entry, entry, axis=1)
+    d_other = others.min(axis=1) if others.shape[1] else np.full(len(q), np.inf, np.float32)
+    limit = np.float32(cfg.ratio * cfg.ratio) * d_other
+    best = 0
+    for i in order[: cfg.views_per_candidate]:
+        cols = np.flatnonzero(library.view_of[lo:hi] == uniq[i]) + lo
+        dv = qn[:, None] + mat.norms[None, cols] - 2 * (q @ mat.descriptors[cols].T)
+        nn = np.argmin(dv, axis=1)
+        ok = dv[np.arange(len(q)), nn] < limit
+        if ok.sum() < max(cfg.min_view_matches, best + 1):
+            continue
+        qi = np.flatnonzero(ok)
+        li = cols[nn[qi]]
+        h, inl = cv2.findHomography(library.points[li].astype(np.float64),
+                                    feats.points[qi].astype(np.float64), cv2.RANSAC,
+                                    threshold, maxIters=cfg.ransac_iterations,
+                                    confidence=0.995)
+        if h is None or inl is None or np.linalg.det(h[:2, :2]) * h[2, 2] <= 0:
+            continue  # no fit, or a mirrored / degenerate one
+        good = inl.ravel().astype(bool)
+        best = max(best, min(len(np.unique(li[good])), len(np.unique(qi[good]))))
+    return best
+
+
+@functools.cache
+def default_library() -> ObjectLibrary:
+    """The shipped library of the 25 catalogue objects (``objects.lib``, built by
+    ``kejia objects learn`` with its defaults), read once."""
+    try:
+        data = importlib.resources.files("pipeline.perception").joinpath(
+            LIBRARY_RESOURCE).read_bytes()
+    except OSError as err:
+        raise LibraryError(f"the shipped object library {LIBRARY_RESOURCE} is missing "
+                           f"(rebuild it: kejia objects learn -o "
+                           f"pipeline/perception/{LIBRARY_RESOURCE})") from err
+    return ObjectLibrary.loads(data)
