@@ -33,7 +33,7 @@ from typing import IO, Any
 from annotate.errors import AnnotateError
 from pipeline.errors import PipelineError
 from pipeline.kb import KnowledgeBase
-from pipeline.language import UserAct, parse_lf
+from pipeline.language import UserAct, free_vars, parse_lf
 
 __all__ = [
     "ACTS",
@@ -245,9 +245,13 @@ def _act(text: str, where: str) -> UserAct:
 
 def _check_lf(text: str, where: str) -> None:
     try:
-        parse_lf(text)
+        term = parse_lf(text)
     except PipelineError as err:
         raise DatasetError(f"{where}: field 'lf' is not a logical form: {err}") from err
+    free = sorted(free_vars(term))
+    if free:
+        raise DatasetError(f"{where}: field 'lf' has free variable(s) {', '.join(free)}: bind "
+                           f"them (exists y.) or quote object names (\"amsa\"), got {text!r}")
 
 
 def check_grounding_in_kb(grounding: Sequence[int], kb: KnowledgeBase, where: str) -> None:

@@ -137,6 +137,7 @@ _DROP = object()
     (_line(grounding=[3, True]), "field 'grounding' must be a list of integer"),
     (_line(grounding=[3, 3]), "repeats an object id"),
     (_line(lf="lambda x. food(x"), "field 'lf' is not a logical form"),
+    (_line(lf="lambda x. left_rel(x, amsa)"), "field 'lf' has free variable(s) amsa"),
     (_line(sentence="  "), "field 'sentence' must be a non-empty string"),
     (_line(scene_id=7), "field 'scene_id' must be a string"),
     (_line(act="command"), "field 'act' must be one of"),
