@@ -9,8 +9,8 @@ horizon) every planner honours. :func:`resolve_target` turns an id or a sentence
 object to plan for. See ``docs/planning.md``.
 
 >>> from pipeline.planning import plan, resolve_target
->>> str(plan(kb, resolve_target("the food to the left of a drink", kb).require()))
-...                                                     # doctest: +SKIP
+>>> target = resolve_target("the food to the left of a drink", kb).require()  # doctest: +SKIP
+>>> str(plan(kb, target))                                                    # doctest: +SKIP
 'grasp(6,0), putdown(6,1), grasp(7,2), putdown(7,3), grasp(2,4), putdown(2,5), grasp(3,6)'
 """
 

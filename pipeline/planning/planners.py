@@ -58,5 +58,6 @@ def make_planner(name: str = "asp", /, config: PlannerConfig | None = None) -> P
 
 def plan(kb: KnowledgeBase, target: int, goal: Goal | str = Goal.HOLD,
          planner: Planner | None = None) -> Plan:
-    """A shortest plan for ``target`` (default planner: :class:`AspPlanner`)."""
-    return (planner or AspPlanner()).plan(kb, target, Goal(goal))
+    """A shortest plan for ``target`` (default: the registry's ``asp`` with the default
+    :class:`PlannerConfig`)."""
+    return (planner or make_planner("asp")).plan(kb, target, Goal(goal))
