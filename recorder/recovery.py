@@ -257,44 +257,48 @@ def _recover(src: Path, dst: Path, buf: Any, salvage: bool, compression: Compres
                        if isinstance(r, Schema | Channel | Header))
         header = next((r for r in records if isinstance(r, Header)), None)
     with atomic_output(dst, overwrite=overwrite) as out:
-        writer = ChunkedMcapWriter(out, compression=compression,
+        writer = ChunkedMcapWriter(out, compression=compression, zstd_level=1, background=True,
                                    profile=header.profile if header else "",
                                    library=header.library if header else "kejia recover")
-        copy = _Copy(writer)
-        if usable:
-            assert summary is not None
-            damage, good, bad = _from_summary(buf, summary, copy)
-            lost = _lost_from_statistics(summary, copy) or total_lost(damage)
-            uncounted = any(not d.counted for d in damage) and summary.statistics is None
-            was_complete, reason, span = True, "complete", None
-        else:
-            copy.known([r for r in records if isinstance(r, Schema)],
-                       [r for r in records if isinstance(r, Channel)])
-            for record in scan(buf, state, salvage=salvage):
-                copy.record(record)
-            damage = ([summary_damage] if summary_damage else []) + list(state.damage)
-            good, bad = state.complete_chunks, state.bad_chunks
-            lost = total_lost(damage)
-            uncounted = any(d.fatal and not d.counted for d in damage)
-            was_complete, reason = state.footer, state.reason or "complete"
-            span = state.incomplete_chunk
-        for topic in sorted(copy.schemaless):
-            damage.append(Damage(0, 0, "schema", f"the schema of {topic} was lost: its "
-                                 "messages are kept without a schema", fatal=False))
-        messages = sum(copy.per_topic.values())
-        fatal = [d for d in damage if d.fatal]
-        if messages == 0 and fatal:
-            raise NothingRecoveredError(
-                f"{src}: nothing could be recovered: " + "; ".join(d.describe() for d in fatal))
-        bytes_lost = sum(d.length for d in fatal)
-        writer.add_metadata("recovery", {
-            "source": src.name, "complete_chunks": str(good),
-            "salvaged_messages": str(sum(d.salvaged for d in damage)),
-            "bad_chunks": str(bad), "bytes_lost": str(bytes_lost),
-            "damaged_regions": str(len(fatal)),
-            "lost_messages": str(sum(lost.values())),
-            **{f"damage:{i}": d.describe() for i, d in enumerate(damage)}})
-        writer.finish()
+        try:
+            copy = _Copy(writer)
+            if usable:
+                assert summary is not None
+                damage, good, bad = _from_summary(buf, summary, copy)
+                lost = _lost_from_statistics(summary, copy) or total_lost(damage)
+                uncounted = any(not d.counted for d in damage) and summary.statistics is None
+                was_complete, reason, span = True, "complete", None
+            else:
+                copy.known([r for r in records if isinstance(r, Schema)],
+                           [r for r in records if isinstance(r, Channel)])
+                for record in scan(buf, state, salvage=salvage):
+                    copy.record(record)
+                damage = ([summary_damage] if summary_damage else []) + list(state.damage)
+                good, bad = state.complete_chunks, state.bad_chunks
+                lost = total_lost(damage)
+                uncounted = any(d.fatal and not d.counted for d in damage)
+                was_complete, reason = state.footer, state.reason or "complete"
+                span = state.incomplete_chunk
+            for topic in sorted(copy.schemaless):
+                damage.append(Damage(0, 0, "schema", f"the schema of {topic} was lost: its "
+                                     "messages are kept without a schema", fatal=False))
+            messages = sum(copy.per_topic.values())
+            fatal = [d for d in damage if d.fatal]
+            if messages == 0 and fatal:
+                raise NothingRecoveredError(
+                    f"{src}: nothing could be recovered: " + "; ".join(d.describe() for d in fatal))
+            bytes_lost = sum(d.length for d in fatal)
+            writer.add_metadata("recovery", {
+                "source": src.name, "complete_chunks": str(good),
+                "salvaged_messages": str(sum(d.salvaged for d in damage)),
+                "bad_chunks": str(bad), "bytes_lost": str(bytes_lost),
+                "damaged_regions": str(len(fatal)),
+                "lost_messages": str(sum(lost.values())),
+                **{f"damage:{i}": d.describe() for i, d in enumerate(damage)}})
+            writer.finish()
+        except BaseException:
+            writer.abort()  # the output is discarded: stop the writer's threads
+            raise
     return RecoveryReport(
         source=src, output=dst, was_complete=was_complete, used_summary=bool(usable),
         messages=messages, per_topic=MappingProxyType(dict(copy.per_topic)), chunks=good,
