@@ -359,3 +359,28 @@ def test_too_many_relation_pairs_and_brackets(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.setattr(kb_format, "MAX_CONTAINERS", 5)
     with pytest.raises(KBFormatError, match="6 brackets: more JSON objects and lists"):
         KnowledgeBase.loads(json.dumps(_pair()))
+
+
+@settings(max_examples=200, deadline=None)
+@given(data=st.data())
+def test_damaged_texts_load_or_fail_cleanly(data: st.DataObject) -> None:
+    """Byte flips, cuts and insertions in the Table 1 file: a KB or a one-line KBError."""
+    text = bytearray((Path(__file__).resolve().parents[2] / "recordings"
+                      / "table1_kb.json").read_bytes())
+    for _ in range(data.draw(st.integers(1, 3))):
+        at = data.draw(st.integers(0, len(text) - 1))
+        how = data.draw(st.sampled_from(["flip", "cut", "insert"]))
+        if how == "flip":
+            text[at] ^= 1 << data.draw(st.integers(0, 7))
+        elif how == "cut":
+            del text[at:]
+        else:
+            text[at:at] = data.draw(st.binary(min_size=1, max_size=4))
+        if not text:
+            text = bytearray(b" ")
+    try:
+        kb = KnowledgeBase.loads(bytes(text))
+    except KBError as err:
+        assert "\n" not in str(err)
+    else:
+        assert KnowledgeBase.loads(kb.dumps()) == kb
