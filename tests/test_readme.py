@@ -1,15 +1,16 @@
 """Every example of the READMEs runs as written after the README's setup.
 
-The shell blocks of ``README.md`` are extracted and every line that runs ``kejia`` (and
-every Python block) is run in order, in a temporary copy of a clone's root (the sources
-linked, ``recordings/`` copied, ``.venv`` the one the setup made), through ``bash -o
-pipefail`` after the activation line the README itself gives (none: bare ``kejia`` is
-not on the PATH and those lines fail). Only durations are changed, scaled down to keep
-it quick (``--duration``, ``--split-duration``, ``duration_s=``); ``bash
-scripts/setup.sh &&`` is left out (the venv is its result); ``rerun FILE`` opens a viewer,
-so only that ``rerun`` is on the PATH is checked. A line whose command is not in this
-build fails like any other. ``recordings/README.md``'s regeneration example is run as
-written, into a temporary folder instead of ``/tmp/x``.
+The shell blocks of ``README.md`` are extracted and every line (the ``kejia`` lines, the
+lines that prepare their inputs, and every Python block) is run in order, in a temporary
+copy of a clone's root (the sources linked, ``recordings/`` copied, ``.venv`` the one the
+setup made), through ``bash -o pipefail`` after the activation line the README itself
+gives (none: bare ``kejia`` is not on the PATH and those lines fail). Only durations are
+changed, scaled down to keep it quick (``--duration``, ``--split-duration``,
+``duration_s=``); ``bash scripts/setup.sh &&`` is left out (the venv is its result), and
+so are the test suite and the benchmarks; ``rerun FILE`` opens a viewer, so only that
+``rerun`` is on the PATH is checked. A line whose command is not in this build fails like
+any other. ``recordings/README.md``'s regeneration example is run as written, into a
+temporary folder instead of ``/tmp/x``.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ _DURATION = re.compile(r"(--(?:split-)?duration[ =]|duration_s=)(\d+(?:\.\d+)?)"
 _KEJIA = re.compile(r"(?:^|[|&;(]\s*|\.venv/bin/)kejia\b")
 _ACTIVATE = re.compile(r"^(?:\.|source) \.venv/bin/activate\b")
 _SETUP = "bash scripts/setup.sh && "
+_SKIP = re.compile(r"-m pytest|benchmarks/|^\.ci/")  # the test suite and benchmarks: not examples
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,7 +59,7 @@ def examples(path: Path) -> list[Example]:
         if lang == "python":
             out.append(Example(path.name, first, lang, body))
             continue
-        if lang not in ("sh", "bash", "shell", ""):
+        if lang not in ("sh", "bash", "shell"):
             continue
         pending, start = "", 0
         for i, raw in enumerate(body.splitlines()):
@@ -128,10 +130,11 @@ def test_readme_examples_run_as_written(tmp_path: Path) -> None:
             command = f"python - <<'PYTHON'\n{scaled(example.text)}PYTHON"
         elif example.text.startswith("rerun "):
             command = "command -v rerun"  # it opens a viewer: check only that it is there
-        elif _KEJIA.search(example.text):
-            command = scaled(example.text.removeprefix(_SETUP))
-        else:
+        elif _SKIP.search(example.text) or example.text == activation or (
+                example.text.startswith(_SETUP) and not _KEJIA.search(example.text)):
             continue  # the setup, the test suite, benchmarks, the activation itself
+        else:  # kejia, and the lines that prepare its inputs (e.g. head -c ... > cut.mcap)
+            command = scaled(example.text.removeprefix(_SETUP))
         ran += 1
         try:
             result = _run(root, activation, command)
