@@ -330,7 +330,9 @@ def format_info(info: RecordingInfo) -> str:
         f"size:        {_size(info.size)}",
         f"library:     {info.library or '-'}" + (f" (profile {info.profile})"
                                                  if info.profile else ""),
-        f"summary:     {'yes' if info.has_summary else 'no (scanned)'}",
+        f"summary:     {'yes' if info.has_summary else 'no (scanned)'}"
+        + (" (chunk CRCs not checked: --check verifies every record and CRC)"
+           if info.has_summary else ""),
     ]
     if info.damage:
         lines.append(f"damage:      {info.damage}")
