@@ -8,7 +8,7 @@ The main verbs and records::
   :func:`write_dataset`; the KB of an example (:mod:`annotate.kb_lookup`):
   :class:`KBResolver`;
 - the generator (:mod:`annotate.generate`): :func:`generate_examples`,
-  :class:`GeneratorConfig`;
+  :class:`GeneratorConfig`, the description :class:`Shape` and template :class:`Family`;
 - training and evaluation (:mod:`annotate.evaluation`): :func:`train_on_dataset`,
   :func:`grounding_accuracy`, :class:`TrainingSummary`.
 """
@@ -26,9 +26,11 @@ if TYPE_CHECKING:
     from annotate.generate import (
         GeneratorConfig,
         GeneratorError,
+        Shape,
         generate_examples,
         generate_scene_examples,
     )
+    from annotate.phrasings import Family
     from annotate.kb_lookup import KBResolver, externalise_kbs
 
 # Public name -> the module that defines it (imported on first access, so that
@@ -45,6 +47,8 @@ _LAZY: dict[str, str] = {
     "GeneratorError": "annotate.generate",
     "generate_examples": "annotate.generate",
     "generate_scene_examples": "annotate.generate",
+    "Shape": "annotate.generate",
+    "Family": "annotate.phrasings",
     "KBResolver": "annotate.kb_lookup",
     "externalise_kbs": "annotate.kb_lookup",
 }
@@ -53,9 +57,11 @@ __all__ = [
     "AnnotateError",
     "DatasetError",
     "Example",
+    "Family",
     "GeneratorConfig",
     "GeneratorError",
     "KBResolver",
+    "Shape",
     "TrainingSummary",
     "externalise_kbs",
     "generate_examples",
