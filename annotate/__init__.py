@@ -30,8 +30,8 @@ if TYPE_CHECKING:
         generate_examples,
         generate_scene_examples,
     )
-    from annotate.phrasings import Family
     from annotate.kb_lookup import KBResolver, externalise_kbs
+    from annotate.phrasings import Family
 
 # Public name -> the module that defines it (imported on first access, so that
 # ``import annotate.errors`` stays cheap for the command line).
