@@ -285,8 +285,10 @@ class _Engine:
         if turn.speaker != "user":
             self._emit(RecordedTurn(log_ns, turn.capture_ns, turn.speaker, turn.text))
             return
-        if self.schedule.at_turn() and self.latest is not None and self.latest is not self.used:
-            self._compute(self.latest)
+        latest = self.latest
+        if latest is not None and latest is not self.used and self.schedule.at_turn(
+                latest, self.used, self.source):
+            self._compute(latest)
         self.dialogue.user_turn(log_ns, turn, self._no_kb_reason())
 
     def _no_kb_reason(self) -> str:

@@ -141,11 +141,13 @@ class PerceptionSource:
     """The KB perception builds from the synchronised Kinect frames.
 
     ``library`` ``None`` is the shipped object library
-    (:func:`pipeline.perception.recognition.default_library`). ``change_depth_m`` and
-    ``change_fraction`` define a changed scene for the ``change``
-    schedule: more than ``change_fraction`` of the pixels valid in both frames moved by
-    more than ``change_depth_m`` (defaults 0.02 m, 1 %: an object of a few centimetres
-    moved, far above the Kinect's depth noise at table distance).
+    (:func:`pipeline.perception.recognition.default_library`). A scene has changed
+    (schedules ``turn`` and ``change``) when more than ``change_fraction`` of the pixels
+    valid in both depth images moved by more than ``change_depth_m`` plus three times the
+    Kinect's axial noise at that depth (sigma(z) = 1.2 mm + 1.9 mm (z - 0.4 m)^2, Nguyen et
+    al. 2012), counting only solid regions (a 3x3 erosion drops the one-pixel flicker at
+    depth edges). Defaults 0.02 m and 0.001 (0.1 % of the image: an object of about 4.5 cm
+    at 1.4 m that moved).
     """
 
     name = "perception"
@@ -153,7 +155,7 @@ class PerceptionSource:
     synchronised = True
 
     def __init__(self, config: Any = None, library: Any = None, *,
-                 change_depth_m: float = 0.02, change_fraction: float = 0.01) -> None:
+                 change_depth_m: float = 0.02, change_fraction: float = 0.001) -> None:
         try:
             from pipeline.perception.perceiver import Perceiver
         except ImportError as err:
@@ -188,16 +190,21 @@ class PerceptionSource:
         return self._perceiver.step(frame.bundle()).kb  # type: ignore[no-any-return]
 
     def changed(self, before: Observation, after: Observation) -> bool:
-        a = before.data.depth.data.astype(np.int32)
-        b = after.data.depth.data.astype(np.int32)
+        import cv2
+
+        a = before.data.depth.data.astype(np.float32) / np.float32(1000.0)
+        b = after.data.depth.data.astype(np.float32) / np.float32(1000.0)
         if a.shape != b.shape:
             return True
         valid = (a > 0) & (b > 0)
         n = int(valid.sum())
         if n == 0:
             return True
-        moved = np.abs(a - b)[valid] > self.change_depth_m * 1000.0
-        return bool(moved.sum() > self.change_fraction * n)
+        sigma = 0.0012 + 0.0019 * (a - 0.4) ** 2  # Kinect axial noise (Nguyen et al. 2012)
+        moved = (np.abs(a - b) > self.change_depth_m + 3.0 * sigma) & valid
+        # one-pixel flicker at depth edges is not a change: keep solid regions only
+        solid = cv2.erode(moved.astype(np.uint8), np.ones((3, 3), np.uint8))
+        return bool(int(solid.sum()) > self.change_fraction * n)
 
     def missing(self, topic_counts: dict[str, int]) -> str | None:
         for topic in (KINECT_DEPTH, KINECT_RGB):
@@ -233,14 +240,18 @@ class Schedule(Protocol):
         """Compute the KB of ``obs`` now? (``index`` counts observations from 0)."""
         ...
 
-    def at_turn(self) -> bool:
-        """Compute the KB of the latest observation (if not done yet) at a user turn?"""
+    def at_turn(self, latest: Observation, last_used: Observation | None,
+                source: KBSource) -> bool:
+        """Compute the KB of ``latest`` (not used yet) at a user turn?"""
         ...
 
 
 @dataclass(frozen=True, slots=True)
 class TurnSchedule:
-    """The latest observation before each user turn (the default; see the module doc)."""
+    """The latest observation before each user turn (the default; see the module doc),
+    unless the scene has not changed since the observation last used (``source.changed``):
+    then the KB of that one still holds, and the noise of a new perception of the same
+    scene does not make it a new KB."""
 
     name = "turn"
 
@@ -248,8 +259,9 @@ class TurnSchedule:
                        source: KBSource) -> bool:
         return False
 
-    def at_turn(self) -> bool:
-        return True
+    def at_turn(self, latest: Observation, last_used: Observation | None,
+                source: KBSource) -> bool:
+        return last_used is None or source.changed(last_used, latest)
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,7 +279,8 @@ class EverySchedule:
                        source: KBSource) -> bool:
         return index % self.n == 0
 
-    def at_turn(self) -> bool:
+    def at_turn(self, latest: Observation, last_used: Observation | None,
+                source: KBSource) -> bool:
         return False
 
 
@@ -281,7 +294,8 @@ class ChangeSchedule:
                        source: KBSource) -> bool:
         return last_used is None or source.changed(last_used, obs)
 
-    def at_turn(self) -> bool:
+    def at_turn(self, latest: Observation, last_used: Observation | None,
+                source: KBSource) -> bool:
         return False
 
 

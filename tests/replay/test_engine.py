@@ -62,8 +62,11 @@ def test_every_output_carries_the_log_time_of_its_input() -> None:
             assert gt_times[out.log_ns] == out.stamp_ns
         elif isinstance(out, ParseOutput | DialogueOutput | PlanOutput):
             assert turn_times[out.log_ns] == out.stamp_ns
-    for d in result.of(DialogueOutput):  # the KB of a turn is the latest before it
-        assert d.kb_log_ns == max(t for t in gt_times if t <= d.log_ns)
+    # the KB of the first turn is of the latest frame before it; the scene does not change,
+    # so the later turns keep it (the 'turn' schedule perceives only a changed scene)
+    turns = result.of(DialogueOutput)
+    first = max(t for t in gt_times if t <= turns[0].log_ns)
+    assert [d.kb_log_ns for d in turns] == [first] * 3
 
 
 def test_schedules_choose_which_observations_become_kbs() -> None:
