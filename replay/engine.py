@@ -91,6 +91,20 @@ class ReplayConfig:
     parser_name: str = "seed lexicon"
     kb_source_options: tuple[tuple[str, Any], ...] = ()
 
+    def __post_init__(self) -> None:
+        from pipeline.planning import PLANNERS
+        from replay.kbsource import KB_SOURCES, SCHEDULES
+
+        for what, value, known in (("KB source", self.kb_source, KB_SOURCES),
+                                   ("schedule", self.schedule, SCHEDULES),
+                                   ("planner", self.planner, PLANNERS)):
+            if value not in known:
+                raise ReplayError(f"unknown {what} {value!r} (known: {', '.join(known)})")
+        if self.every_n < 1:
+            raise ReplayError(f"--every must be >= 1, not {self.every_n}")
+        if not 0 <= self.min_confidence <= 1:
+            raise ReplayError(f"min_confidence must be in 0..1, not {self.min_confidence}")
+
     @classmethod
     def from_json_dict(cls, data: Mapping[str, Any], parser: SemanticParser | None = None
                        ) -> ReplayConfig:

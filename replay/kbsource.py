@@ -30,6 +30,7 @@ from pipeline.kb import KnowledgeBase
 from recorder.samples import GroundTruth
 from recorder.topics import KINECT_DEPTH, KINECT_RGB, SIM_GROUND_TRUTH
 from replay.errors import ReplayError
+from replay.names import DEFAULT_KB_SOURCE, DEFAULT_SCHEDULE
 from replay.sync import SYNC_TOPICS, SyncedFrame
 
 __all__ = [
@@ -50,8 +51,6 @@ __all__ = [
     "make_schedule",
 ]
 
-DEFAULT_KB_SOURCE = "ground-truth"
-DEFAULT_SCHEDULE = "turn"
 
 
 class KBSourceError(ReplayError):

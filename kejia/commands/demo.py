@@ -18,7 +18,7 @@ HELP = ("the paper's worked example on a recording: knowledge base, the recorded
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from replay.kbsource import DEFAULT_KB_SOURCE, KB_SOURCES
+    from replay.names import DEFAULT_KB_SOURCE, KB_SOURCE_NAMES
 
     parser.add_argument("recording", nargs="*", type=Path,
                         help="MCAP file(s) of one recording (default: the sample table1.mcap, "
@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "checkout's recordings/)")
     parser.add_argument("--goal", choices=("hold", "give"), default="give",
                         help="what the plan achieves with the fetched object (default give)")
-    parser.add_argument("--kb", choices=tuple(KB_SOURCES), default=DEFAULT_KB_SOURCE,
+    parser.add_argument("--kb", choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
                         help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
     parser.add_argument("--ground-truth", dest="kb", action="store_const",
                         const="ground-truth", help="the same as --kb ground-truth")

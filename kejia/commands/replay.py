@@ -20,8 +20,7 @@ HELP = ("replay recordings through perception or ground truth, language, dialogu
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from pipeline.planning import PLANNERS
-    from replay.kbsource import DEFAULT_KB_SOURCE, DEFAULT_SCHEDULE, KB_SOURCES, SCHEDULES
+    from replay.names import DEFAULT_KB_SOURCE, DEFAULT_SCHEDULE, KB_SOURCE_NAMES, SCHEDULE_NAMES
 
     parser.add_argument("recording", nargs="+", type=Path, metavar="REC",
                         help="MCAP files or folders; the files NAME_000.mcap, NAME_001.mcap, "
@@ -39,17 +38,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, metavar="K",
                         help="pace the replay at K times real time (default: as fast as "
                              "possible; outputs are the same at any rate)")
-    parser.add_argument("--kb", choices=tuple(KB_SOURCES), default=DEFAULT_KB_SOURCE,
+    parser.add_argument("--kb", choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
                         help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
-    parser.add_argument("--schedule", choices=tuple(SCHEDULES), default=DEFAULT_SCHEDULE,
+    parser.add_argument("--schedule", choices=SCHEDULE_NAMES, default=DEFAULT_SCHEDULE,
                         help="when the KB is computed: at each user turn (default), every N "
                              "frames, or when the scene changes")
     parser.add_argument("--every", type=int, default=1, metavar="N",
                         help="N of --schedule every (default 1: every frame)")
     parser.add_argument("--goal", choices=("hold", "give"), default="give",
                         help="what the plan achieves with the fetched object (default give)")
-    parser.add_argument("--planner", choices=tuple(PLANNERS), default="asp",
-                        help="planner of the fetch goal (default asp)")
+    parser.add_argument("--planner", default="asp", metavar="NAME",
+                        help="registered planner of the fetch goal: asp (clingo) or bfs "
+                             "(exhaustive reference) (default asp)")
     parser.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
                         help="an ASP planner option, e.g. prune=false (repeatable; default: "
                              "the planner's defaults)")

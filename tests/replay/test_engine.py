@@ -78,8 +78,10 @@ def test_schedules_choose_which_observations_become_kbs() -> None:
     assert {d.kb_log_ns for d in change} == {first_gt}
     assert [d.kb_log_ns for d in turn] != [d.kb_log_ns for d in every]
     assert [d.reply.text for d in every] == [d.reply.text for d in turn]
-    with pytest.raises(ReplayError, match="unknown schedule"):
-        _replay(ReplayConfig(schedule="sometimes"))
+    with pytest.raises(ReplayError, match="unknown schedule 'sometimes'"):
+        ReplayConfig(schedule="sometimes")
+    with pytest.raises(ReplayError, match=r"unknown planner 'nope' \(known: asp, bfs"):
+        ReplayConfig(planner="nope")
 
 
 def _gt_log_times() -> list[int]:

@@ -57,3 +57,11 @@ def test_registries_name_what_they_know() -> None:
         make_kb_source("oracle")
     with pytest.raises(KBSourceError, match="n >= 1"):
         make_schedule("every", 0)
+
+
+def test_the_light_names_are_the_registries() -> None:
+    from replay import names
+
+    assert tuple(KB_SOURCES) == names.KB_SOURCE_NAMES
+    assert tuple(SCHEDULES) == names.SCHEDULE_NAMES
+    assert names.DEFAULT_KB_SOURCE in KB_SOURCES and names.DEFAULT_SCHEDULE in SCHEDULES
