@@ -51,6 +51,7 @@ from pipeline.perception.stages import (
     Context,
     Segment,
     empty_frame,
+    fill_dropouts,
     measured_size,
     object_box,
     prepare,
@@ -179,11 +180,13 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         elif rec is not None and rec.name is not None and lib is not None and size_consistent(
                 measured_size(ctx, seg), lib.entry(rec.name).size_m, ctx.config.size_tolerance):
             name, cats, conf = rec.name, tuple(rec.categories), confidence(rec)
-        labels[seg.idx] = ids[i]
         c, s = boxes[i]
         pts = ctx.points[seg.idx]
         mask = np.zeros(h * w, dtype=bool)
         mask[seg.idx] = True
+        if ctx.organised:
+            mask = fill_dropouts(mask.reshape(h, w), ctx.depth).reshape(-1)
+        labels[mask & (labels == 0)] = ids[i]
         hmask = None if hires_lab is None else hires_lab == ids[i]
         objs.append(PerceivedObject(
             ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(pts.mean(axis=0)), len(seg.idx),

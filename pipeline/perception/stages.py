@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+import cv2
 import numpy as np
 
 from pipeline.kb import KnowledgeBase
@@ -26,11 +27,16 @@ from pipeline.perception.frame import (
     TablePlane,
 )
 from pipeline.perception.geometry import back_project, transform_points, valid_depth
-from pipeline.perception.segment import depth_edge_parts, euclidean_clusters
+from pipeline.perception.segment import (
+    connected_components,
+    depth_edge_parts,
+    euclidean_clusters,
+)
 from pipeline.perception.split import PartGuess, layer_heights
 from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
 
 __all__ = ["MIN_PART_HEIGHT_M", "Context", "Segment", "check_bundle", "empty_frame",
+           "fill_dropouts",
            "measured_size", "object_box", "prepare", "segments", "splat_radius",
            "support_height", "tick", "vec3"]
 
@@ -185,11 +191,14 @@ def segments(ctx: Context) -> list[Segment]:
     starts = np.concatenate([[0], np.cumsum(counts)])
     small = 0
     out: list[Segment] = []
+    clusters = []
     for c in range(k):
         members = idx[order[starts[c]:starts[c + 1]]]
         if len(members) < cfg.min_cluster_points:
             small += 1
             continue
+        clusters.append(members)
+    for members in _merge_nested(ctx.points, clusters):
         parts, np_ = (depth_edge_parts(members, ctx.depth, cfg.depth_jump_m)
                       if ctx.organised else (members, 1))
         pieces = [members]
@@ -200,7 +209,11 @@ def segments(ctx: Context) -> list[Segment]:
             big = np.flatnonzero(sizes >= max(cfg.min_part_points,
                                               _DEPTH_PART_FRACTION * len(members)))
             if len(big) > 1:
-                pieces = [members[parts == b] for b in big]
+                cand = [members[parts == b] for b in big]
+                # the inside of a bowl or cup is behind its rim but within its footprint:
+                # parts whose footprints mostly overlap are one object
+                if not _footprints_overlap(ctx.points, cand):
+                    pieces = cand
         for piece in pieces:
             seg = Segment(piece, support_height(ctx, piece), "depth" if len(pieces) > 1 else "")
             out.extend(layer_split(ctx, seg))
@@ -224,6 +237,48 @@ def segments(ctx: Context) -> list[Segment]:
             kept.append(seg)
     ctx.tick("splitting", t0)
     return kept
+
+
+def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.ndarray]:
+    """Clusters that occupy one footprint at the same heights are one object: the inside
+    of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
+    objects cannot share a footprint at the same height; a stack's parts are at different
+    heights and stay apart.)"""
+    n = len(clusters)
+    if n < 2:
+        return clusters
+    lo = np.array([np.percentile(points[c], 5, axis=0) for c in clusters])
+    hi = np.array([np.percentile(points[c], 95, axis=0) for c in clusters])
+    iu, ju = np.triu_indices(n, 1)
+    inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
+    ext = hi - lo
+    area = ext[:, 0] * ext[:, 1]
+    flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
+    level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
+    both = flat & level
+    if not both.any():
+        return clusters
+    lab = connected_components(n, iu[both], ju[both])
+    return [np.concatenate([clusters[i] for i in np.flatnonzero(lab == r)])
+            for r in np.unique(lab)]
+
+
+def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
+                        fraction: float = 0.5) -> bool:
+    """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
+    the smaller one's area."""
+    boxes = []
+    for idx in parts:
+        p = points[idx, :2]
+        boxes.append((np.percentile(p, 5, axis=0), np.percentile(p, 95, axis=0)))
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            (alo, ahi), (blo, bhi) = boxes[i], boxes[j]
+            inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
+            small = min(np.prod(ahi - alo), np.prod(bhi - blo))
+            if small > 0 and inter > fraction * small:
+                return True
+    return False
 
 
 def support_height(ctx: Context, idx: np.ndarray) -> float:
@@ -265,6 +320,24 @@ def splat_radius(b: SensorBundle) -> int:
     points are about ``f_1394 / f_kinect`` pixels apart there (at similar distances)."""
     ratio = float(b.hires_camera.fx) / float(b.camera.fx) if b.hires_camera else 1.0
     return max(1, int(np.ceil((ratio - 1) / 2)))
+
+
+def fill_dropouts(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """An object's pixel mask with the holes of its depth filled: the pixels inside the
+    convex hull of its pixels that have no depth reading (dark, shiny or grazing surfaces
+    return none) join it; pixels with a reading keep the object they belong to."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if len(rows) == 0:
+        return mask
+    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    sub = mask[y0:y1, x0:x1]
+    ys, xs = np.nonzero(sub)
+    hull = cv2.convexHull(np.stack([xs, ys], axis=1).astype(np.int32).reshape(-1, 1, 2))
+    filled = np.zeros(sub.shape, np.uint8)
+    cv2.fillConvexPoly(filled, hull, 1)
+    out = mask.copy()
+    out[y0:y1, x0:x1] |= filled.astype(bool) & ~np.isfinite(depth[y0:y1, x0:x1])
+    return out
 
 
 def vec3(a: np.ndarray) -> tuple[float, float, float]:

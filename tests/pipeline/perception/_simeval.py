@@ -35,8 +35,9 @@ class SceneScore:
     perceived: int
 
 
-def scene_bundle(scene_seed: int, n_objects: int):
-    """``(bundle, ground truth)`` of ``sim.random_scene(scene_seed, n_objects)``."""
+def scene_bundle(scene_seed: int, n_objects: int, hires: bool = True):
+    """``(bundle, ground truth)`` of ``sim.random_scene(scene_seed, n_objects)`` (without
+    the 1394 image unless ``hires``: its render is the slow part)."""
     from replay.sensors import bundle_from_samples
     from sim import random_scene
     from sim.source import SimSource
@@ -44,7 +45,8 @@ def scene_bundle(scene_seed: int, n_objects: int):
     src = SimSource(random_scene(scene_seed, n_objects))
     rgb, depth, gt = src.kinect_frame(0)
     bundle = bundle_from_samples(rgb, depth, src.kinect_calibration(0), src.transforms(0),
-                                 src.camera1394_frame(0), src.camera1394_calibration(0))
+                                 src.camera1394_frame(0) if hires else None,
+                                 src.camera1394_calibration(0) if hires else None)
     return bundle, gt
 
 

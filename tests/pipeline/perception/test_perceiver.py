@@ -47,7 +47,8 @@ def test_sample_geometry_without_recognition(table1_bundles, table1_kb) -> None:
     # the rows: 1-3 behind, 4-7 in front (the paper's 5..8)
     assert frame.kb.related(1, Relation.BEHIND) and not frame.kb.related(4, Relation.BEHIND)
     for o in frame.objects:
-        assert (frame.labels == o.id).sum() == o.points == o.mask.sum()
+        mine = frame.labels == o.id  # its points, and the depth holes it encloses
+        assert o.mask[mine].all() and o.points <= mine.sum() <= o.mask.sum()
         assert o.hires_mask is not None and o.hires_mask.any()
         # boxes reach down to the table
         assert abs(o.center[2] - o.size[2] / 2 - 0.75) < 0.01

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from pipeline.perception.frame import PerceptionConfig
 from pipeline.perception.geometry import back_project
@@ -48,6 +49,7 @@ def test_unposed_frame_from_the_plane() -> None:
     assert ax[0] > 0.5 and abs(ax[1]) < 1e-6
 
 
+@pytest.mark.slow
 def test_ransac_backends_agree() -> None:
     bundle, _ = render([])
     cloud = _cloud(bundle)
