@@ -16,7 +16,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.errors import SceneError
-from sim.limits import check_finite, check_positive
+from sim.limits import (
+    MAX_CAMERA_RATE_HZ,
+    MAX_DEPTH_M,
+    MAX_EDGE_WIDTH_PX,
+    MAX_IMAGE_PIXELS,
+    MAX_IMAGE_SIDE_PX,
+    MAX_LASER_BEAMS,
+    MAX_LASER_RATE_HZ,
+    MAX_NAME_CHARS,
+    MAX_TF_RATE_HZ,
+    MIN_RATE_HZ,
+    check_finite,
+    check_int,
+    check_number,
+    check_positive,
+    check_text,
+)
 from sim.poses import Pose, Vec2
 
 __all__ = ["CameraSpec", "LaserSpec", "NoiseSpec", "SensorRig", "beam_geometry"]
@@ -43,12 +59,16 @@ class CameraSpec:
     def __post_init__(self) -> None:
         if not self.frame_id:
             raise SceneError("frame_id must not be empty")
+        check_text(self.frame_id, "frame_id", MAX_NAME_CHARS)
         for name in ("width", "height"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-                raise SceneError(f"{name} must be a positive integer, got {v!r}")
+            check_int(getattr(self, name), name, 1, MAX_IMAGE_SIDE_PX)
+        if self.width * self.height > MAX_IMAGE_PIXELS:
+            raise SceneError(f"width x height: {self.width} x {self.height} = "
+                             f"{self.width * self.height} pixels, above the limit of "
+                             f"{MAX_IMAGE_PIXELS}")
         for name in ("fx", "fy", "rate_hz"):
             check_positive((getattr(self, name),), 1, name)
+        check_number(self.rate_hz, "rate_hz", MIN_RATE_HZ, MAX_CAMERA_RATE_HZ, "Hz")
         for name in ("cx", "cy"):
             check_finite((getattr(self, name),), 1, name)
         if len(self.distortion) != 5:
@@ -58,6 +78,7 @@ class CameraSpec:
             check_positive(self.depth_range, 2, "depth_range")
             if self.depth_range[0] >= self.depth_range[1]:
                 raise SceneError("depth_range must be (near, far) with near < far")
+            check_number(self.depth_range[1], "depth_range[1]", 0.0, MAX_DEPTH_M, "m")
 
     @property
     def k(self) -> tuple[float, ...]:
@@ -92,10 +113,11 @@ class LaserSpec:
             raise SceneError("laser.frame_id must not be empty")
         if not 0 < self.fov_deg <= 360:
             raise SceneError(f"laser.fov_deg must be in (0, 360], got {self.fov_deg}")
-        if isinstance(self.beams, bool) or not isinstance(self.beams, int) or self.beams < 2:
-            raise SceneError(f"laser.beams must be an integer >= 2, got {self.beams!r}")
+        check_text(self.frame_id, "laser.frame_id", MAX_NAME_CHARS)
+        check_int(self.beams, "laser.beams", 2, MAX_LASER_BEAMS)
         for name in ("rate_hz", "range_min", "range_max"):
             check_positive((getattr(self, name),), 1, f"laser.{name}")
+        check_number(self.rate_hz, "laser.rate_hz", MIN_RATE_HZ, MAX_LASER_RATE_HZ, "Hz")
         if self.range_min >= self.range_max:
             raise SceneError("laser.range_min must be smaller than laser.range_max")
 
@@ -134,7 +156,7 @@ class SensorRig:
     def __post_init__(self) -> None:
         if self.kinect.depth_range is None:
             raise SceneError("sensors.kinect.depth_range is required (the Kinect is RGB-D)")
-        check_positive((self.tf_rate_hz,), 1, "sensors.tf_rate_hz")
+        check_number(self.tf_rate_hz, "sensors.tf_rate_hz", MIN_RATE_HZ, MAX_TF_RATE_HZ, "Hz")
         frames = [self.kinect.frame_id, self.camera_1394.frame_id, self.laser.frame_id]
         if len(set(frames)) != 3 or "base_link" in frames:
             raise SceneError(f"sensor frame ids must be distinct and not base_link: {frames}")
@@ -194,9 +216,7 @@ class NoiseSpec:
                 raise SceneError(f"noise.{name} is a probability in [0, 1], got {v!r}")
         if not 0.0 < self.grazing_angle_deg <= 90.0:
             raise SceneError("noise.grazing_angle_deg must be in (0, 90]")
-        if isinstance(self.edge_width_px, bool) or not isinstance(self.edge_width_px, int) \
-                or self.edge_width_px < 0:
-            raise SceneError("noise.edge_width_px must be an integer >= 0")
+        check_int(self.edge_width_px, "noise.edge_width_px", 0, MAX_EDGE_WIDTH_PX)
 
     def depth_sigma(self, z: np.ndarray | float) -> np.ndarray | float:
         """Axial standard deviation (metres) at depth ``z`` (metres)."""

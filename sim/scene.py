@@ -21,7 +21,6 @@ built-in name, a file or text.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
@@ -29,6 +28,7 @@ from typing import Any
 
 from recorder.samples import GroundTruthObject
 from sim.errors import SceneError
+from sim.limits import MAX_DIALOGUE_TIME_S, MAX_TEXT_CHARS, check_number, check_text
 from sim.objects import ObjectModel
 from sim.poses import Pose
 from sim.rig import NoiseSpec, SensorRig
@@ -58,15 +58,13 @@ class DialogueLine:
     confidence: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.time_s) and self.time_s >= 0):
-            raise SceneError(f"time_s must be >= 0 seconds, got {self.time_s!r}")
+        check_number(self.time_s, "time_s", 0.0, MAX_DIALOGUE_TIME_S, "s")
         try:
             object.__setattr__(self, "speaker", Speaker(self.speaker))
         except ValueError as err:
             raise SceneError(
                 f"speaker must be 'user' or 'robot', got {self.speaker!r}") from err
-        if not isinstance(self.text, str) or not self.text.strip():
-            raise SceneError("text must be a non-empty string")
+        check_text(self.text, "text", MAX_TEXT_CHARS)
         if not 0.0 <= self.confidence <= 1.0:
             raise SceneError(f"confidence must be in [0, 1], got {self.confidence!r}")
 

@@ -16,7 +16,15 @@ from pathlib import Path
 from typing import Any
 
 from sim.errors import SceneError
-from sim.limits import check_color
+from sim.limits import (
+    MAX_CATEGORIES,
+    MAX_COLORS,
+    MAX_DIALOGUE_LINES,
+    MAX_OBJECTS,
+    MAX_SCENE_FILE_BYTES,
+    check_color,
+    check_count,
+)
 from sim.objects import CATALOGUE, RGB, ObjectModel, Shape, find_model
 from sim.poses import Pose, Vec2, Vec3
 from sim.rig import CameraSpec, LaserSpec, NoiseSpec, SensorRig
@@ -64,7 +72,7 @@ class _Fields:
             raise SceneError(f"{self._path(key)} is required")
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise SceneError(f"{self._path(key)} must be a number, got {v!r}")
-        return float(v)
+        return _float(v, self._path(key))
 
     def int_(self, key: str, default: int | None = None) -> int:
         v = self.raw(key, default)
@@ -95,20 +103,29 @@ class _Fields:
         if not isinstance(v, list | tuple) or len(v) != n or any(
                 isinstance(e, bool) or not isinstance(e, int | float) for e in v):
             raise SceneError(f"{self._path(key)} must be a list of {n} numbers, got {v!r}")
-        return tuple(float(e) for e in v)
+        return tuple(_float(e, self._path(key)) for e in v)
 
     def color(self, key: str, default: RGB) -> RGB:
         return check_color(self.raw(key, list(default)), self._path(key))
 
     def sub(self, key: str) -> _Fields:
-        return _Fields(self.raw(key, {}) or {}, self._path(key))
+        v = self.raw(key)
+        return _Fields({} if v is None else v, self._path(key))
 
     def done(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
+        unknown = sorted(set(self.data) - self.used, key=repr)  # YAML keys need not be str
         if unknown:
             raise SceneError(
                 f"{self.where or 'scene'}: unknown field(s) {', '.join(map(repr, unknown))} "
                 f"(expected: {', '.join(sorted(self.used))})")
+
+
+def _float(v: int | float, where: str) -> float:
+    try:
+        return float(v)
+    except OverflowError as err:  # an integer beyond the floats
+        raise SceneError(f"{where} must be a finite number, got an integer of "
+                         f"{len(str(abs(v)))} digits") from err
 
 
 def _parse_pose(f: _Fields, optical: bool, default: Pose | None = None) -> Pose:
@@ -178,6 +195,7 @@ def _parse_object(raw: Any, where: str, catalogue: Mapping[str, ObjectModel]) ->
                              "object with 'object: NAME')")
         if not isinstance(cats_raw, list) or not all(isinstance(c, str) for c in cats_raw):
             raise SceneError(f"{where}.categories must be a list of strings")
+        check_count(len(cats_raw), f"{where}.categories", MAX_CATEGORIES)
         shape_raw = f.str_("shape", model.shape.value if model else None)
         try:
             shape = Shape(shape_raw)
@@ -189,6 +207,7 @@ def _parse_object(raw: Any, where: str, catalogue: Mapping[str, ObjectModel]) ->
                            [[200, 200, 200]])
         if not isinstance(colors_raw, list) or not colors_raw:
             raise SceneError(f"{where}.colors must be a non-empty list of [r, g, b]")
+        check_count(len(colors_raw), f"{where}.colors", MAX_COLORS)
         colors = tuple(check_color(c, f"{where}.colors[{k}]") for k, c in enumerate(colors_raw))
         if f.has("yaw") and f.has("yaw_deg"):
             raise SceneError(f"{where}: give yaw (radians) or yaw_deg, not both")
@@ -283,11 +302,13 @@ def from_json_dict(data: Mapping[str, Any],
     raw_objects = f.raw("objects", [])
     if not isinstance(raw_objects, list):
         raise SceneError("objects must be a list")
+    check_count(len(raw_objects), "objects", MAX_OBJECTS)
     objects = tuple(_parse_object(o, f"objects[{i}]", cat) for i, o in enumerate(raw_objects))
 
     raw_dialogue = f.raw("dialogue", [])
     if not isinstance(raw_dialogue, list):
         raise SceneError("dialogue must be a list")
+    check_count(len(raw_dialogue), "dialogue", MAX_DIALOGUE_LINES)
     lines = []
     for i, raw in enumerate(raw_dialogue):
         lf = _Fields(raw, f"dialogue[{i}]")
@@ -454,8 +475,13 @@ def load_scene(source: str | Path,
         text, origin = source, "scene text"
     else:
         path = Path(source)
-        if not path.exists():
-            raise SceneError(f"no scene file {source!r} and no built-in scene of that name "
+        try:
+            exists = path.exists()
+        except OSError:  # e.g. a name too long for the file system
+            exists = False
+        if not exists:
+            shown = source if len(source) <= 200 else source[:200] + "..."
+            raise SceneError(f"no scene file {shown!r} and no built-in scene of that name "
                              f"(built-in: {', '.join(builtin_scene_names()) or 'none'})")
         text, origin = _read(path), str(path)
     return loads(text, catalogue, origin=origin)
@@ -466,19 +492,25 @@ def loads(text: str, catalogue: Mapping[str, ObjectModel] | None = None, *,
     """A scene from its YAML or JSON text; errors start with ``origin``."""
     import yaml
 
+    if len(text) > MAX_SCENE_FILE_BYTES:
+        raise SceneError(f"{origin}: {len(text)} characters, above the limit of "
+                         f"{MAX_SCENE_FILE_BYTES} for a scene")
     data: Any = None
     if text.lstrip().startswith("{"):  # JSON (YAML 1.1 readers reject some JSON strings)
         import json
 
         try:
             data = json.loads(text)
-        except json.JSONDecodeError:
+        except (ValueError, RecursionError):  # JSONDecodeError is a ValueError
             data = None  # a YAML flow mapping, perhaps
     if data is None:
         try:
             data = yaml.load(text, Loader=_loader())  # a SafeLoader subclass
-        except yaml.YAMLError as err:
-            raise SceneError(f"{origin}: not valid YAML/JSON: {err}") from err
+        except (yaml.YAMLError, ValueError) as err:  # ValueError: an int of 4,300+ digits
+            detail = " ".join(str(err).split())  # one line
+            raise SceneError(f"{origin}: not valid YAML/JSON: {detail}") from err
+        except RecursionError as err:
+            raise SceneError(f"{origin}: not a scene: nested too deeply") from err
     if not isinstance(data, Mapping):
         raise SceneError(f"{origin}: a scene must be a mapping with at least 'objects'")
     try:
@@ -510,6 +542,14 @@ def _loader() -> Any:
 
 def _read(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            data = f.read(MAX_SCENE_FILE_BYTES + 1)
     except OSError as err:
         raise SceneError(f"cannot read scene file {str(path)!r}: {err.strerror}") from err
+    if len(data) > MAX_SCENE_FILE_BYTES:
+        raise SceneError(f"scene file {str(path)!r} is larger than the limit of "
+                         f"{MAX_SCENE_FILE_BYTES} bytes")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SceneError(f"scene file {str(path)!r} is not UTF-8 text: {err}") from err

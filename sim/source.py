@@ -64,6 +64,7 @@ from sim.sensors import (
     sensor_transforms,
 )
 from sim.stage import lighting_from_spec, scene_primitives
+from sim.validate import check_render_memory
 
 __all__ = [
     "CALIBRATION_RATE_HZ",
@@ -161,6 +162,7 @@ class SimSource:
                          ("camera1394_supersample", camera1394_supersample)):
             if isinstance(ss, bool) or not isinstance(ss, int) or not 1 <= ss <= 4:
                 raise SourceError(f"{name} must be an integer from 1 to 4, got {ss!r}")
+        check_render_memory(scene, kinect_supersample, camera1394_supersample)
         self.scene = scene
         self.seed = scene.seed if seed is None else seed
         if topics is None:

@@ -16,7 +16,20 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sim.errors import SceneError
+from sim.limits import (
+    MAX_DIALOGUE_LINES,
+    MAX_NAME_CHARS,
+    MAX_OBJECTS,
+    MAX_RENDER_BYTES,
+    MAX_SEED,
+    MAX_START_NS,
+    MAX_TEXT_CHARS,
+    check_count,
+    check_int,
+    check_text,
+)
 from sim.objects import Shape
+from sim.textures import texture_size
 from sim.world import (
     TOUCH_M,
     ObjectSpec,
@@ -30,7 +43,17 @@ from sim.world import (
 if TYPE_CHECKING:
     from sim.scene import SceneSpec
 
-__all__ = ["validate_scene"]
+__all__ = [
+    "CAMERA_BYTES_PER_PIXEL",
+    "KINECT_BYTES_PER_PIXEL",
+    "LASER_BYTES_PER_BEAM",
+    "RENDER_BASE_BYTES",
+    "SUPERSAMPLE_BYTES_PER_RAY",
+    "TEXTURE_BYTES_PER_TEXEL",
+    "check_render_memory",
+    "render_memory_bytes",
+    "validate_scene",
+]
 
 
 def _label(i: int, o: ObjectSpec) -> str:
@@ -39,14 +62,18 @@ def _label(i: int, o: ObjectSpec) -> str:
 
 def validate_scene(scene: SceneSpec) -> None:
     """Raise :class:`SceneError` for the first inconsistency of ``scene``."""
-    where = f"scene {scene.name!r}"
     if not isinstance(scene.name, str) or not scene.name.strip():
         raise SceneError("scene name must be a non-empty string")
-    if isinstance(scene.seed, bool) or not isinstance(scene.seed, int) or scene.seed < 0:
-        raise SceneError(f"{where}: seed must be an integer >= 0, got {scene.seed!r}")
-    if isinstance(scene.start_ns, bool) or not isinstance(scene.start_ns, int) \
-            or scene.start_ns < 0:
-        raise SceneError(f"{where}: start_ns must be an integer >= 0 (ns since the epoch)")
+    check_text(scene.name, "name", MAX_NAME_CHARS)
+    where = f"scene {scene.name!r}"
+    try:
+        check_int(scene.seed, "seed", 0, MAX_SEED)
+        check_int(scene.start_ns, "start_ns (ns since the epoch)", 0, MAX_START_NS)
+        check_text(scene.description, "description", MAX_TEXT_CHARS, empty=True)
+        check_count(len(scene.objects), "objects", MAX_OBJECTS)
+        check_count(len(scene.dialogue), "dialogue", MAX_DIALOGUE_LINES)
+    except SceneError as err:
+        raise SceneError(f"{where}: {err}") from err
     objs = scene.objects
     index: dict[int, int] = {}
     for i, o in enumerate(objs):
@@ -75,8 +102,78 @@ def validate_scene(scene: SceneSpec) -> None:
     _check_dialogue(scene, where)
     _check_world(scene, where)
     resolved = resolve_objects(objs, scene.table.height)
+    _check_extents(scene, resolved, where)
     _check_support(scene, resolved, index, where)
     _check_overlaps(resolved, where)
+    check_render_memory(scene)
+
+
+def _check_extents(scene: SceneSpec, resolved: tuple[ResolvedObject, ...], where: str) -> None:
+    """Every object fits on the table top (footprint after yaw) and under the ceiling."""
+    t, ceiling = scene.table, scene.room.height
+    for i, ro in enumerate(resolved):
+        o = ro.spec
+        ex, ey = o.footprint_extent()
+        if ex > t.size[0] + TOUCH_M or ey > t.size[1] + TOUCH_M:
+            raise SceneError(
+                f"{where}: {_label(i, o)}.size: {list(o.size)} gives a footprint of "
+                f"{ex:.3f} x {ey:.3f} m, larger than the table top ({t.size[0]:g} x "
+                f"{t.size[1]:g} m)")
+        if ro.top_z > ceiling + TOUCH_M:
+            raise SceneError(
+                f"{where}: {_label(i, o)}.size: its top at z = {ro.top_z:.3f} m (height "
+                f"{o.size[2]:g} m) is above the ceiling (room.height {ceiling:g} m)")
+
+
+# Memory per unit of a session's renders (bytes), measured as the peak resident memory of
+# whole sessions (tests/sim/test_limits.py checks that the estimate bounds it). The Kinect
+# keeps its noise-free render (colour, depth, normals, reflectances, hit points) and the
+# static parts of its depth and colour noise; the 1394 camera its colour noise base; a
+# supersampled image casts ss * ss rays per pixel; a label texture is kept as uint8 and as
+# the float32 mip pyramid of the texture atlas.
+RENDER_BASE_BYTES = 320 * 2**20
+"""The interpreter, numpy, OpenCV, open3d and the room's textures."""
+KINECT_BYTES_PER_PIXEL = 240
+CAMERA_BYTES_PER_PIXEL = 140
+SUPERSAMPLE_BYTES_PER_RAY = 40
+TEXTURE_BYTES_PER_TEXEL = 72
+LASER_BYTES_PER_BEAM = 256
+
+
+def render_memory_bytes(scene: SceneSpec, kinect_supersample: int = 1,
+                        camera1394_supersample: int = 1) -> int:
+    """An upper estimate of the memory (bytes) a simulated session of ``scene`` takes:
+    its renders, noise bases, one frame of each sensor and the objects' label textures."""
+    rig = scene.sensors
+    total = RENDER_BASE_BYTES
+    for cam, per_pixel, ss in ((rig.kinect, KINECT_BYTES_PER_PIXEL, kinect_supersample),
+                               (rig.camera_1394, CAMERA_BYTES_PER_PIXEL,
+                                camera1394_supersample)):
+        pixels = cam.width * cam.height
+        total += pixels * per_pixel
+        if ss > 1:
+            total += pixels * ss * ss * SUPERSAMPLE_BYTES_PER_RAY
+    total += rig.laser.beams * LASER_BYTES_PER_BEAM
+    for o in scene.objects:
+        w, h = texture_size(o.shape, o.size)
+        total += w * h * TEXTURE_BYTES_PER_TEXEL
+    return total
+
+
+def check_render_memory(scene: SceneSpec, kinect_supersample: int = 1,
+                        camera1394_supersample: int = 1) -> int:
+    """:func:`render_memory_bytes`, or :class:`SceneError` above :data:`MAX_RENDER_BYTES`."""
+    need = render_memory_bytes(scene, kinect_supersample, camera1394_supersample)
+    if need > MAX_RENDER_BYTES:
+        rig, n = scene.sensors, len(scene.objects)
+        raise SceneError(
+            f"scene {scene.name!r}: rendering would take about {need / 2**30:.1f} GiB, above "
+            f"the limit of {MAX_RENDER_BYTES / 2**30:g} GiB (Kinect {rig.kinect.width} x "
+            f"{rig.kinect.height}, 1394 camera {rig.camera_1394.width} x "
+            f"{rig.camera_1394.height} px, supersampling {kinect_supersample} and "
+            f"{camera1394_supersample}, {n} object texture{'' if n == 1 else 's'}); use "
+            "smaller images or objects")
+    return need
 
 
 def _check_dialogue(scene: SceneSpec, where: str) -> None:

@@ -23,7 +23,24 @@ import numpy as np
 
 from recorder.samples import GroundTruthObject
 from sim.errors import SceneError
-from sim.limits import check_color, check_finite, check_positive
+from sim.limits import (
+    MAX_CATEGORIES,
+    MAX_COLORS,
+    MAX_NAME_CHARS,
+    MAX_OBJECT_ID,
+    MAX_ROOM_HEIGHT_M,
+    MAX_ROOM_SIZE_M,
+    MAX_TEXTURE_SEED,
+    MAX_WALL_THICKNESS_M,
+    MIN_OBJECT_SIZE_M,
+    check_color,
+    check_count,
+    check_finite,
+    check_int,
+    check_number,
+    check_positive,
+    check_text,
+)
 from sim.objects import RGB, ObjectModel, Shape, find_model
 from sim.poses import Pose, Quat, Vec2, Vec3
 
@@ -63,6 +80,9 @@ class TableSpec:
         check_positive(self.size, 2, "table.size")
         for name in ("height", "thickness", "leg_size"):
             check_positive((getattr(self, name),), 1, f"table.{name}")
+        for k, v in enumerate(self.size):
+            check_number(v, f"table.size[{k}]", 0.0, MAX_ROOM_SIZE_M, "m")
+        check_number(self.height, "table.height", 0.0, MAX_ROOM_HEIGHT_M, "m")
         if self.thickness >= self.height:
             raise SceneError("table.thickness must be smaller than table.height")
         if self.leg_inset < 0 or 2 * (self.leg_inset + self.leg_size) > min(self.size):
@@ -101,6 +121,10 @@ class RoomSpec:
         check_positive(self.size, 2, "room.size")
         for name in ("height", "wall_thickness"):
             check_positive((getattr(self, name),), 1, f"room.{name}")
+        for k, v in enumerate(self.size):
+            check_number(v, f"room.size[{k}]", 0.0, MAX_ROOM_SIZE_M, "m")
+        check_number(self.height, "room.height", 0.0, MAX_ROOM_HEIGHT_M, "m")
+        check_number(self.wall_thickness, "room.wall_thickness", 0.0, MAX_WALL_THICKNESS_M, "m")
         check_color(self.wall_color, "room.wall_color")
         check_color(self.floor_color, "room.floor_color")
 
@@ -163,13 +187,15 @@ class ObjectSpec:
     specular: bool = False
 
     def __post_init__(self) -> None:
-        if isinstance(self.id, bool) or not isinstance(self.id, int) or self.id <= 0:
-            raise SceneError(f"id must be a positive integer, got {self.id!r}")
-        if not isinstance(self.name, str) or not self.name.strip():
-            raise SceneError("name must be a non-empty string")
+        # the instance mask is uint16 and 0 means "no object"
+        check_int(self.id, "id", 1, MAX_OBJECT_ID)
+        check_text(self.name, "name", MAX_NAME_CHARS)
         if isinstance(self.categories, str) or not all(
                 isinstance(c, str) and c for c in self.categories):
             raise SceneError(f"categories must be non-empty strings, got {self.categories!r}")
+        check_count(len(self.categories), "categories", MAX_CATEGORIES)
+        for k, category in enumerate(self.categories):
+            check_text(category, f"categories[{k}]", MAX_NAME_CHARS)
         # Lists from code or files become tuples, so that equal specs compare equal.
         object.__setattr__(self, "categories", tuple(self.categories))
         for name, n in (("size", 3), ("position", 2)):
@@ -186,6 +212,8 @@ class ObjectSpec:
                 f"shape: unknown shape {self.shape!r} (expected one of "
                 f"{', '.join(s.value for s in Shape)})") from err
         check_positive(self.size, 3, "size")
+        for k, v in enumerate(self.size):
+            check_number(v, f"size[{k}]", MIN_OBJECT_SIZE_M, MAX_ROOM_SIZE_M, "m")
         if self.shape is not Shape.BOX and abs(self.size[0] - self.size[1]) > 1e-9:
             raise SceneError(f"size: a {self.shape} needs size (diameter, diameter, height)")
         if self.on is not None and (isinstance(self.on, bool) or not isinstance(self.on, int)):
@@ -194,10 +222,10 @@ class ObjectSpec:
             raise SceneError("on: an object cannot stand on itself")
         if not self.colors:
             raise SceneError("colors: at least one base colour is needed")
+        check_count(len(self.colors), "colors", MAX_COLORS)
         for c in self.colors:
             check_color(c, "colors")
-        if isinstance(self.texture_seed, bool) or not isinstance(self.texture_seed, int):
-            raise SceneError(f"texture_seed must be an integer, got {self.texture_seed!r}")
+        check_int(self.texture_seed, "texture_seed", 0, MAX_TEXTURE_SEED)
 
     @classmethod
     def from_model(cls, model: ObjectModel | str, id: int, position: Iterable[float],
