@@ -195,6 +195,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", default="table1")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--zstd-level", type=int, default=1)
+    parser.add_argument("--rgb", choices=("raw", "jpeg"), default="raw",
+                        help="colour codec (default raw; `kejia record` defaults to jpeg)")
+    parser.add_argument("--depth", choices=("raw", "png"), default="raw",
+                        help="depth codec (default raw)")
     parser.add_argument("--throughput-s", type=float, default=10.0,
                         help="seconds of data for the throughput comparison")
     parser.add_argument("--repeat", type=int, default=3,
@@ -230,10 +234,14 @@ def main(argv: list[str] | None = None) -> int:
         counts[topic] = counts.get(topic, 0) + 1
     print(f"source {source}: pre-rendered {args.frames} frames per sensor in {render_s:.1f} s;"
           " per second: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
-    options = RecorderOptions(zstd_level=args.zstd_level, clock=FixedLatency())
+    from recorder.logformat import CodecOptions
+
+    options = RecorderOptions(zstd_level=args.zstd_level, clock=FixedLatency(),
+                              codecs=CodecOptions(rgb=args.rgb, depth=args.depth))
     figures: dict[str, Any] = {"source": source, "scene": args.scene,
                                "duration_s": args.duration, "frames": args.frames,
-                               "zstd_level": args.zstd_level,
+                               "zstd_level": args.zstd_level, "rgb": args.rgb,
+                               "depth": args.depth,
                                "samples_per_second": len(one_second)}
     with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
         tmpdir = Path(tmp)
