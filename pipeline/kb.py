@@ -234,6 +234,14 @@ class KnowledgeBase:
     def to_json_dict(self) -> dict[str, Any]:
         """The documented JSON form: one entry per object with its relation rows (and its
         rows of probabilities, when the KB has any)."""
+        # One pass over the pairs (not one per object): rows[id][relation] = sorted ids.
+        rows: dict[int, dict[str, list[int]]] = {o.id: {} for o in self.objects}
+        probs: dict[int, dict[str, dict[str, float]]] = {o.id: {} for o in self.objects}
+        for r in Relation:
+            for x, y in sorted(self.relations[r]):
+                rows[x].setdefault(r.value, []).append(y)
+            for (x, y), p in sorted(self.probabilities[r].items()):
+                probs[x].setdefault(r.value, {})[str(y)] = p
         out_objects = []
         for o in self.objects:
             entry: dict[str, Any] = {"id": o.id, "name": o.name, "categories": list(o.categories)}
@@ -242,12 +250,9 @@ class KnowledgeBase:
             if o.size is not None:
                 entry["size"] = [float(v) for v in o.size]
             entry["confidence"] = float(o.confidence)
-            rows = {r.value: sorted(self.related(o.id, r)) for r in Relation}
-            entry["relations"] = {k: v for k, v in rows.items() if v}
-            probs = {r.value: {str(y): p for (x, y), p in self.probabilities[r].items()
-                               if x == o.id} for r in Relation}
-            if any(probs.values()):
-                entry["relation_probabilities"] = {k: v for k, v in probs.items() if v}
+            entry["relations"] = rows[o.id]
+            if probs[o.id]:
+                entry["relation_probabilities"] = probs[o.id]
             out_objects.append(entry)
         return {"format": KB_FORMAT, "frame": KB_FRAME, "objects": out_objects}
 

@@ -19,8 +19,10 @@ object itself, duplicate object ids, a probability for a pair that is not relate
 (by :meth:`KnowledgeBase.create <pipeline.kb.KnowledgeBase.create>`) contradictions.
 
 Limits (documented in ``docs/knowledge-base.md``): at most :data:`MAX_KB_CHARS` characters
-of text holding at most :data:`MAX_CONTAINERS` brackets, :data:`MAX_OBJECTS` objects,
-:data:`MAX_RELATION_PAIRS` relation pairs, ids in ``0..MAX_ID`` (clingo's 32-bit integers),
+of text holding at most :data:`MAX_CONTAINERS` brackets, :data:`MAX_COMMAS` commas and
+:data:`MAX_QUOTES` quotes (bounds on what parsing allocates), :data:`MAX_OBJECTS` objects,
+:data:`MAX_RELATION_PAIRS` relation pairs (with their inverses: what the KB's own JSON form
+lists), ids in ``0..MAX_ID`` (clingo's 32-bit integers),
 names of at most :data:`MAX_NAME_CHARS` characters, :data:`MAX_CATEGORIES` categories of
 at most :data:`MAX_CATEGORY_CHARS`, coordinates within :data:`MAX_COORDINATE_M` metres,
 and JSON nested at most :data:`MAX_DEPTH` levels (the form's own depth).
@@ -40,6 +42,7 @@ from pipeline.kb import KB_FORMAT, KB_FRAME, KBObject, KnowledgeBase, Relation
 __all__ = [
     "MAX_CATEGORIES",
     "MAX_CATEGORY_CHARS",
+    "MAX_COMMAS",
     "MAX_CONTAINERS",
     "MAX_COORDINATE_M",
     "MAX_DEPTH",
@@ -47,6 +50,7 @@ __all__ = [
     "MAX_KB_CHARS",
     "MAX_NAME_CHARS",
     "MAX_OBJECTS",
+    "MAX_QUOTES",
     "MAX_RELATION_PAIRS",
     "OBJECT_FIELDS",
     "ROOT_FIELDS",
@@ -54,19 +58,25 @@ __all__ = [
     "kb_loads",
 ]
 
-MAX_KB_CHARS = 16 * 2**20
-MAX_OBJECTS = 10_000
-MAX_RELATION_PAIRS = 200_000
+MAX_KB_CHARS = 32 * 2**20
+MAX_OBJECTS = 4096
+MAX_RELATION_PAIRS = 200_000  # both directions counted: x left of y and y right of x are two
 MAX_ID = 2**31 - 1
-MAX_NAME_CHARS = 256
-MAX_CATEGORIES = 32
-MAX_CATEGORY_CHARS = 64
+MAX_NAME_CHARS = 128
+MAX_CATEGORIES = 16
+MAX_CATEGORY_CHARS = 32
 MAX_COORDINATE_M = 1000.0
 # root {  objects [  entry {  relation_probabilities {  left {  (5 containers)
 MAX_DEPTH = 5
 # JSON objects and lists: an entry has at most 17 (itself, categories, position, size,
 # relations and 6 rows, relation_probabilities and 6 maps), plus the root and its list.
 MAX_CONTAINERS = 17 * MAX_OBJECTS + 2
+# Commas: an entry has at most 37 of its own (between its 8 fields, 16 categories, 3 + 3
+# coordinates, 6 rows, 6 maps, and after it); the ids and probabilities add one each.
+MAX_COMMAS = 48 * MAX_OBJECTS + 2 * MAX_RELATION_PAIRS
+# Quotes: an entry has at most 37 strings of its own (8 keys, its name, 16 categories, 6 + 6
+# relation names), each probability one key; the root 5.
+MAX_QUOTES = 2 * (40 * MAX_OBJECTS + MAX_RELATION_PAIRS + 8)
 
 ROOT_FIELDS = ("format", "frame", "objects")
 OBJECT_FIELDS = ("id", "name", "categories", "position", "size", "confidence", "relations",
@@ -91,13 +101,16 @@ def kb_loads(text: str | bytes) -> KnowledgeBase:
         raise KBFormatError("", _too_long(len(text), "characters"))
     if "\x00" in text:
         raise KBFormatError("", "not a JSON text: it holds NUL characters (a binary file?)")
-    # Bound what parsing allocates: every JSON object or list opens with a bracket (an
-    # upper bound: brackets inside strings count too).
-    brackets = text.count("{") + text.count("[")
-    if brackets > MAX_CONTAINERS:
-        raise KBFormatError("", f"{brackets} brackets: more JSON objects and lists than a "
-                                f"knowledge base of {MAX_OBJECTS} objects has "
-                                f"(at most {MAX_CONTAINERS})")
+    # Bound what parsing allocates, before parsing: every JSON object or list opens with a
+    # bracket, values are separated by commas, strings are quoted (upper bounds: the same
+    # characters inside strings count too). A KB within the limits never exceeds these.
+    for what, count, limit in (("brackets", text.count("{") + text.count("["), MAX_CONTAINERS),
+                               ("commas", text.count(","), MAX_COMMAS),
+                               ("quotes", text.count('"'), MAX_QUOTES)):
+        if count > limit:
+            raise KBFormatError("", f"{count} {what}: more than a knowledge base within the "
+                                    f"limits has (at most {limit}; {MAX_OBJECTS} objects, "
+                                    f"{MAX_RELATION_PAIRS} relation pairs)")
     try:
         data = json.loads(text, object_pairs_hook=_no_duplicate_keys,
                           parse_constant=_no_constant)
@@ -186,7 +199,13 @@ def kb_from_json_dict(data: Any) -> KnowledgeBase:
                     raise KBError(f"{at}: a probability for {name}({o.id}, {y}), but {y} is "
                                   f"not in {where}.relations.{name}")
                 out[(o.id, y)] = p
-    return KnowledgeBase.create(objects, relations, probabilities)
+    kb = KnowledgeBase.create(objects, relations, probabilities)
+    closed = sum(len(kb.pairs(r)) for r in Relation)
+    if closed > MAX_RELATION_PAIRS:  # what its own JSON form would list
+        raise KBError(f"objects: {closed} relation pairs with their inverses, more than the "
+                      f"limit of {MAX_RELATION_PAIRS} (x left of y and y right of x count as "
+                      "two)")
+    return kb
 
 
 def _known(y: int, x: int, first: Mapping[int, int], where: str) -> None:

@@ -121,8 +121,8 @@ def test_timings_are_a_separate_field_on_request(capsys: pytest.CaptureFixture[s
 @pytest.mark.parametrize(("content", "words"), [
     (None, "an MCAP recording, not a knowledge base"),
     (b"\x00\x01\x02binary\xff", "not a JSON text"),
-    (b"[" * 100_000, "nested far deeper than a knowledge base"),
-    (b"[" * 200_000, "200000 brackets: more JSON objects and lists than a knowledge base"),
+    (b"[" * 5000, "nested far deeper than a knowledge base"),
+    (b"[" * 200_000, "200000 brackets: more than a knowledge base within the limits has"),
     (b"{\"format\": \"kejia.kb/1\", \"objects\": " + b"[" * 40 + b"]" * 40 + b"}",
      "nested deeper than a knowledge base may be"),
     (b"\xff\xfe{}", "not UTF-8"),

@@ -265,7 +265,7 @@ def test_kb_with_probabilities_round_trips() -> None:
      "duplicate key 'id'"),
     ('{"format": "kejia.kb/1", "objects": [{"id": 1' + "0" * 5000 + ', "name": "a"}]}',
      "not valid JSON"),
-    ("[" * 100_000 + "]" * 100_000, "nested far deeper"),
+    ("[" * 5000 + "]" * 5000, "nested far deeper"),
     ('{"format": "kejia.kb/1", "objects": ' + "[" * 50 + "]" * 50 + "}",
      "nested deeper than a knowledge base may be (5 levels)"),
     ("not json", "not valid JSON"),
@@ -349,16 +349,22 @@ def test_hostile_kb_files_stay_under_the_memory_bound(tmp_path: Path) -> None:
     assert peak_kib < 512 * 1024, peak_kib
 
 
-def test_too_many_relation_pairs_and_brackets(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_too_many_relation_pairs_and_characters(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(kb_format, "MAX_RELATION_PAIRS", 3)
     doc = _doc({"id": 1, "name": "a", "relations": {"left": [2, 3]}},
                {"id": 2, "name": "b", "relations": {"left": [3]}},
                {"id": 3, "name": "c", "relations": {"above": [1]}})
     with pytest.raises(KBError, match=r"^objects\[2\]\.relations\.above: more than 3 relation"):
         kb_from_json_dict(doc)
-    monkeypatch.setattr(kb_format, "MAX_CONTAINERS", 5)
-    with pytest.raises(KBFormatError, match="6 brackets: more JSON objects and lists"):
-        KnowledgeBase.loads(json.dumps(_pair()))
+    text = json.dumps(_pair(categories=["a", "b"]))
+    assert KnowledgeBase.loads(text)
+    for name, count, what in (("MAX_CONTAINERS", 7, "brackets"), ("MAX_COMMAS", 7, "commas"),
+                              ("MAX_QUOTES", 28, "quotes")):
+        with monkeypatch.context() as m:
+            m.setattr(kb_format, name, count - 1)
+            with pytest.raises(KBFormatError, match=f"^{count} {what}: more than a knowledge "
+                                                    "base within the limits has"):
+                KnowledgeBase.loads(text)
 
 
 @settings(max_examples=200, deadline=None)
@@ -384,3 +390,38 @@ def test_damaged_texts_load_or_fail_cleanly(data: st.DataObject) -> None:
         assert "\n" not in str(err)
     else:
         assert KnowledgeBase.loads(kb.dumps()) == kb
+
+
+def test_the_schema_states_the_same_limits() -> None:
+    obj = SCHEMA["$defs"]["object"]["properties"]
+    assert SCHEMA["properties"]["objects"]["maxItems"] == kb_format.MAX_OBJECTS
+    assert SCHEMA["$defs"]["id"]["maximum"] == MAX_ID
+    assert obj["name"]["maxLength"] == kb_format.MAX_NAME_CHARS
+    assert obj["categories"]["maxItems"] == kb_format.MAX_CATEGORIES
+    assert obj["categories"]["items"]["maxLength"] == kb_format.MAX_CATEGORY_CHARS
+    assert obj["position"]["items"]["maximum"] == kb_format.MAX_COORDINATE_M
+    for rel in Relation:
+        assert obj["relations"]["properties"][rel.value]["maxItems"] == kb_format.MAX_OBJECTS
+        probs = obj["relation_probabilities"]["properties"][rel.value]
+        assert probs["maxProperties"] == kb_format.MAX_OBJECTS
+
+
+@pytest.mark.slow
+def test_a_kb_at_every_limit_round_trips() -> None:
+    """The largest KB the limits allow (longest names, most categories, 10-digit ids,
+    the most relation pairs, each with a probability) writes a text that reads back."""
+    n = kb_format.MAX_OBJECTS
+    per = kb_format.MAX_RELATION_PAIRS // (2 * n)  # one-way pairs per object
+    ids = [MAX_ID - i for i in range(n)]
+    objects = [KBObject(oid, ("n" * (kb_format.MAX_NAME_CHARS - 5)) + f"{k:05d}",
+                        tuple(f"{c:02d}" + "c" * (kb_format.MAX_CATEGORY_CHARS - 2)
+                              for c in range(kb_format.MAX_CATEGORIES)),
+                        (-999.1234567890123, 0.1234567890123456, 999.1234567890123),
+                        (0.1234567890123456,) * 3, 0.12345678901234568)
+               for k, oid in enumerate(ids)]
+    left = [(ids[k], ids[j]) for k in range(n) for j in range(k + 1, min(n, k + 1 + per))]
+    kb = KnowledgeBase.create(objects, {Relation.LEFT: left},
+                              {Relation.LEFT: dict.fromkeys(left, 0.12345678901234568)})
+    text = kb.dumps()
+    assert len(text) <= kb_format.MAX_KB_CHARS
+    assert KnowledgeBase.loads(text) == kb
