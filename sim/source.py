@@ -92,6 +92,8 @@ TOPIC_ORDER: tuple[str, ...] = (TF, KINECT_CALIBRATION, CAMERA1394_CALIBRATION, 
                                 DIALOGUE)
 """The order of samples captured at the same instant."""
 
+_LAST_NS = 2**63 - 1  # the last capture time an int64 holds
+
 _RANK = MappingProxyType({t: i for i, t in enumerate(TOPIC_ORDER)})
 
 
@@ -223,7 +225,13 @@ class SimSource:
         if not (isinstance(duration_s, int | float) and not isinstance(duration_s, bool)) \
                 or math.isnan(duration_s) or duration_s < 0:
             raise SourceError(f"duration must be a number of seconds >= 0, got {duration_s!r}")
-        return None if math.isinf(duration_s) else self.scene.start_ns + round(duration_s * 1e9)
+        if math.isinf(duration_s):
+            return None  # until the consumer stops
+        limit_s = (_LAST_NS - self.scene.start_ns) / 1e9
+        if duration_s > limit_s:
+            raise SourceError(f"duration {duration_s:g} s is beyond the limit of {limit_s:.0f} s "
+                              "(capture times are int64 nanoseconds)")
+        return self.scene.start_ns + round(duration_s * 1e9)
 
     def schedule(self, duration_s: float) -> Iterator[tuple[int, str, int]]:
         """``(capture_ns, topic, index)`` of every sample, in the order :meth:`samples` yields
@@ -474,17 +482,20 @@ def with_rates(scene: SceneSpec, rates: Mapping[str, float]) -> SceneSpec:
         if not float(hz) > 0:
             raise SourceError(f"sim source: the rate of {key} must be positive, got {hz}")
     s = scene.sensors
+    key = ""
     try:
-        sensors = replace(
-            s,
-            kinect=replace(s.kinect, rate_hz=float(rates.get("kinect", s.kinect.rate_hz))),
-            camera_1394=replace(s.camera_1394, rate_hz=float(
-                rates.get("camera1394", s.camera_1394.rate_hz))),
-            laser=replace(s.laser, rate_hz=float(rates.get("laser", s.laser.rate_hz))),
-            tf_rate_hz=float(rates.get("tf", s.tf_rate_hz)))
+        key = "kinect"
+        kinect = replace(s.kinect, rate_hz=float(rates.get(key, s.kinect.rate_hz)))
+        key = "camera1394"
+        camera = replace(s.camera_1394, rate_hz=float(rates.get(key, s.camera_1394.rate_hz)))
+        key = "laser"
+        laser = replace(s.laser, rate_hz=float(rates.get(key, s.laser.rate_hz)))
+        key = "tf"
+        sensors = replace(s, kinect=kinect, camera_1394=camera, laser=laser,
+                          tf_rate_hz=float(rates.get(key, s.tf_rate_hz)))
         return replace(scene, sensors=sensors)
     except SceneError as err:
-        raise SourceError(f"sim source: {err}") from err
+        raise SourceError(f"sim source: rates: {key}: {err}") from err
 
 
 def _parse_rates(text: str) -> dict[str, float]:

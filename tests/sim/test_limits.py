@@ -227,6 +227,28 @@ def test_supersampling_beyond_the_memory_bound_is_refused_before_rendering() -> 
         open_sim_source(scene, camera1394_supersample=2)
 
 
+@pytest.mark.parametrize(("rates", "message"), [
+    ("kinect=1000", r"rates: kinect: rate_hz must be from 0\.01 to 120 Hz, got 1000"),
+    ("laser=500", r"rates: laser: laser\.rate_hz must be from 0\.01 to 100 Hz"),
+    ("tf=0.0001", r"rates: tf: sensors\.tf_rate_hz must be from 0\.01 to 1000 Hz"),
+])
+def test_source_rates_are_held_to_the_same_limits(rates: str, message: str) -> None:
+    from recorder.errors import SourceError
+
+    with pytest.raises(SourceError, match=message):
+        open_sim_source("table1", rates=rates)
+
+
+def test_a_duration_beyond_the_int64_capture_times_is_refused() -> None:
+    from recorder.errors import SourceError
+
+    source = open_sim_source("table1")
+    assert source.end_ns(math.inf) is None
+    with pytest.raises(SourceError, match=r"duration 1e\+12 s is beyond the limit of "
+                                          r"\d+ s"):
+        source.end_ns(1e12)
+
+
 _SESSION_SCRIPT = """
 import json, resource, sys
 from dataclasses import replace
