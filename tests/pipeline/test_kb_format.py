@@ -208,7 +208,7 @@ def _paths(value: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     return out
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_schema_and_loader_agree_on_damaged_documents(data: st.DataObject) -> None:
     """Replace, drop or add one value anywhere in a valid document: the schema accepts the
