@@ -12,8 +12,9 @@
    time to ours (goal: at least 0.8), best of ``--repeat`` interleaved runs.
 2. The full pipeline on the sample (:func:`replay.replay_recording`: KB source, parser,
    grounding, dialogue, planner, the three sinks) as times real time, with the
-   ground-truth KB and with perception (default schedule: at each user turn), best of
-   ``--repeat`` (goal: at least 5x).
+   ground-truth KB and with perception (default schedule: at each user turn, perceiving a
+   changed scene), with 1 worker and with 2 (decoding ahead), best of ``--repeat`` (goal:
+   at least 5x).
 3. ``--full-rate S``: a full-rate recording of S seconds of the simulated KeJia (Kinect
    30 Hz, 1394 camera 15 Hz, laser 40 Hz; recorded first into a temporary folder, or
    ``--full-rate-file``) replayed with perception on every Kinect frame
@@ -150,11 +151,12 @@ def main() -> int:
           f"bare mcap reader decoding them: {r['bare_mcap_s'] * 1e3:.0f} ms; ratio "
           f"{r['ratio']:.2f} (goal >= 0.8)")
     out["pipeline"] = []
-    for kb in ("ground-truth", "perception"):
-        p = _pipeline(args.recording, kb, args.repeat)
+    for kb, workers in (("ground-truth", 1), ("perception", 1), ("perception", 2)):
+        p = _pipeline(args.recording, kb, args.repeat, workers=workers)
         out["pipeline"].append(p)
-        print(f"2. full pipeline, KB from {kb}: {p['recording_s']:.1f} s in {p['wall_s']:.2f} s "
-              f"= {p['x_real_time']:.1f}x real time (goal >= 5x)")
+        print(f"2. full pipeline, KB from {kb}, {workers} worker{'s' if workers > 1 else ''}: "
+              f"{p['recording_s']:.1f} s in {p['wall_s']:.2f} s = {p['x_real_time']:.1f}x real "
+              "time (goal >= 5x)")
     if args.full_rate is not None or args.full_rate_file is not None:
         out["full_rate"] = f = part3(args.full_rate, args.full_rate_file)
         for key, label in (("one_worker", "1 worker"), ("two_workers", "2 workers")):
