@@ -1,0 +1,121 @@
+"""Recognition of rendered learning instances against a small library built in the test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.perception.features import FeatureConfig, extract_features
+from pipeline.perception.library import LibraryEntry, LibraryError, ObjectLibrary
+from pipeline.perception.recognition import (
+    Recognition,
+    RecognitionConfig,
+    recognize,
+    size_check,
+)
+from sim.learning import LearningParams, learning_instances
+
+KNOWN = ("ice tea", "porridge", "pretz", "amsa")
+UNKNOWN = ("cereal", "coke")
+
+
+# views somewhat smaller than the defaults' (quicker to render)
+VIEW = dict(focal_px=(600.0, 750.0), distance_m=(0.6, 0.9))
+
+
+@pytest.fixture(scope="module")
+def library() -> ObjectLibrary:
+    views = learning_instances(KNOWN, LearningParams(instances_per_object=8, seed=0,
+                                                     **VIEW))  # type: ignore[arg-type]
+    return ObjectLibrary.build(views)
+
+
+@pytest.fixture(scope="module")
+def queries() -> list:  # type: ignore[type-arg]
+    # other poses, lights and noise than the library's (another seed)
+    params = LearningParams(instances_per_object=3, seed=11, **VIEW)  # type: ignore[arg-type]
+    return list(learning_instances(KNOWN + UNKNOWN, params))
+
+
+@pytest.mark.slow
+def test_library_holds_the_objects(library: ObjectLibrary) -> None:
+    assert library.names == KNOWN
+    assert library.view_count == 32
+    assert library.entry("porridge").categories == ("food", "can")
+    assert library.entry("pretz").size_m == (0.05, 0.10, 0.16)
+    with pytest.raises(LibraryError, match="no object 'water'"):
+        library.entry("water")
+
+
+@pytest.mark.slow
+def test_rendered_instances_are_recognised(library: ObjectLibrary, queries: list) -> None:  # type: ignore[type-arg]
+    known = [q for q in queries if q.name in KNOWN]
+    results = [recognize(library, q.image, q.mask, q.size_m) for q in known]
+    wrong = [(q.name, r.name) for q, r in zip(known, results, strict=True)
+             if r.name is not None and r.name != q.name]
+    right = sum(r.name == q.name for q, r in zip(known, results, strict=True))
+    assert not wrong
+    assert right >= len(known) - 1, [(q.name, r.rejected) for q, r in
+                                     zip(known, results, strict=True) if r.name != q.name]
+    for q, r in zip(known, results, strict=True):
+        if r.name == q.name:
+            assert r.score >= RecognitionConfig().min_inliers
+            assert r.categories == library.entry(q.name).categories
+            assert r.rejected is None and r.score > r.runner_up_score
+
+
+@pytest.mark.slow
+def test_unknown_objects_stay_unknown(library: ObjectLibrary, queries: list) -> None:  # type: ignore[type-arg]
+    for q in (q for q in queries if q.name in UNKNOWN):
+        r = recognize(library, q.image, q.mask, None)
+        assert r.name is None, (q.name, r)
+        assert r.categories == ()
+        assert r.rejected
+
+
+@pytest.mark.slow
+def test_size_filter_drops_a_wrong_size_match(library: ObjectLibrary, queries: list) -> None:  # type: ignore[type-arg]
+    q = next(q for q in queries if q.name == "ice tea")
+    assert recognize(library, q.image, q.mask, (0.075, 0.08, 0.12)).name == "ice tea"
+    r = recognize(library, q.image, q.mask, (0.07, 0.19, 0.27))  # a cereal box's size
+    assert r.name is None and r.candidate == "ice tea"
+    assert r.rejected is not None and r.rejected.startswith("size:")
+    assert r.score >= RecognitionConfig().min_inliers
+
+
+@pytest.mark.slow
+def test_an_empty_region_is_unknown(library: ObjectLibrary, queries: list) -> None:  # type: ignore[type-arg]
+    q = queries[0]
+    r = recognize(library, q.image, np.zeros(q.mask.shape, bool))
+    assert r == Recognition(None, (), 0.0, None, 0.0, "no features in the region")
+
+
+def test_size_check_bounds() -> None:
+    e = LibraryEntry("box", ("thing",), (0.05, 0.10, 0.20), "box")
+    cfg = RecognitionConfig(size_tolerance=0.5, size_slack_m=0.02)
+    assert size_check(e, (0.05, 0.1, 0.2), cfg) is None
+    assert size_check(e, (0.2, 0.1, 0.05), cfg) is None  # lying down: same largest extent
+    assert size_check(e, (0.09, 0.09, 0.09), cfg) is None  # half hidden: 0.09 >= 0.08
+    assert size_check(e, (0.05, 0.05, 0.07), cfg) is not None  # too small
+    assert size_check(e, (0.1, 0.1, 0.33), cfg) is not None  # too large: > 0.32
+    assert "outside" in (size_check(e, (0.1, 0.1, float("nan")), cfg) or "")
+
+
+@pytest.mark.slow
+def test_features_are_deterministic_and_inside_the_mask(queries: list) -> None:  # type: ignore[type-arg]
+    q = queries[1]
+    a, b = extract_features(q.image, q.mask), extract_features(q.image, q.mask)
+    assert np.array_equal(a.descriptors, b.descriptors) and np.array_equal(a.points, b.points)
+    assert a.descriptors.dtype == np.uint8 and a.descriptors.shape[1] == 128
+    xy = np.rint(a.points).astype(int)
+    assert q.mask[xy[:, 1], xy[:, 0]].all()
+    assert np.all(np.diff(a.responses) <= 0)  # strongest first
+    top = extract_features(q.image, q.mask, FeatureConfig(max_features=10))
+    assert np.array_equal(top.descriptors, a.descriptors[:10])
+
+
+def test_config_is_validated() -> None:
+    with pytest.raises(LibraryError):
+        RecognitionConfig(ratio=1.5)
+    with pytest.raises(LibraryError):
+        RecognitionConfig(min_inliers=2)
