@@ -63,7 +63,7 @@ def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.
     return ctx.view
 
 
-def _cropobject_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+def _crop_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if len(rows) == 0:
         return None
@@ -83,7 +83,7 @@ class RegionRecognizer:
 
         self.library = library
         self.config = RecognitionConfig()
-        self.box = _cropobject_box(mask, margin)
+        self.box = _crop_box(mask, margin)
         self.feats = None
         if self.box is not None:
             self.mask = mask[self.box]

@@ -41,6 +41,8 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
         return []
+    if len(pts) > _PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
+        pts = pts[::len(pts) // _PROFILE_POINTS + 1]
     z = pts[:, 2]
     top = float(np.percentile(z, 99.5))
     bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
@@ -71,6 +73,10 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
         if all(abs(h - c) > 2 * config.layer_bin_m for c in chosen):
             chosen.append(h)
     return chosen
+
+
+_PROFILE_POINTS = 4000
+"""At most this many of a cluster's points (a regular subsample) make its height profile."""
 
 
 def _grouped_range(group: np.ndarray, values: np.ndarray, count: np.ndarray,

@@ -57,6 +57,7 @@ class Segment:
     support_z: float
     split_by: str = ""
     guess: PartGuess | None = None
+    box: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(slots=True)
@@ -307,12 +308,15 @@ def measured_size(ctx: Context, seg: Segment) -> tuple[float, float, float]:
 
 
 def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
-    """Centre and extents of a segment's box, its bottom on what it stands on."""
-    p = ctx.points[seg.idx]
-    lo = np.percentile(p, 0.5, axis=0)
-    hi = np.percentile(p, 99.5, axis=0)
-    lo[2] = min(lo[2], seg.support_z)
-    return (lo + hi) / 2, hi - lo
+    """Centre and extents of a segment's box (its points' 0.5 and 99.5 percentiles, so a
+    few flying pixels at depth edges do not stretch it), its bottom on what it stands
+    on. Computed once per segment."""
+    if seg.box is None:
+        p = ctx.points[seg.idx]
+        lo, hi = np.percentile(p, (0.5, 99.5), axis=0)
+        lo[2] = min(lo[2], seg.support_z)
+        seg.box = ((lo + hi) / 2, hi - lo)
+    return seg.box
 
 
 def splat_radius(b: SensorBundle) -> int:

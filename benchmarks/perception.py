@@ -1,0 +1,164 @@
+"""Benchmark: perception per 640x480 Kinect frame, on one core.
+
+    .venv/bin/python benchmarks/perception.py [--frames 10] [--repeat 3]
+                                              [--library FILE] [--json]
+
+Frames are the Kinect frames of ``recordings/table1.mcap`` (read once through the replay,
+then timed in memory). The process is pinned to one thread (``OMP_NUM_THREADS``,
+``OPENBLAS_NUM_THREADS`` and OpenCV's threads set to 1 before numpy, OpenCV and open3d
+load), so the figures are those of one core.
+
+- **segmentation + relations**: :func:`pipeline.perception.perceiver.perceive` without a
+  library (back-projection, table plane, clustering, splits, boxes, ids, masks in both
+  images, relations with their probabilities), each frame ``--repeat`` times; median and
+  p95 of wall time and of process CPU time per frame, and the median of every stage
+  (``PerceptionFrame.timings``);
+- **recognition of a new object**: for every object of the first frame, its region of
+  the 1394 view recognised against the library (SIFT extraction once per region and
+  matching with verification: what a new or changed object costs; tracked objects cost
+  nothing), median and p95 per object.
+
+The machine is shared (the development machine has two cores and runs other jobs), so
+wall times vary with its load; CPU times vary much less.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+cv2.setNumThreads(1)
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values) * 1000
+    return {"median_ms": round(float(np.median(a)), 1),
+            "p95_ms": round(float(np.percentile(a, 95)), 1), "n": len(values)}
+
+
+def _bundles(n: int) -> list[Any]:
+    from replay.reader import open_recording
+    from replay.sensors import recording_bundles
+
+    out = []
+    with open_recording(REPO / "recordings" / "table1.mcap") as rec:
+        for b in recording_bundles(rec):
+            out.append(b)
+            if len(out) == n:
+                break
+    return out
+
+
+def _library(path: Path | None) -> Any:
+    from pipeline.perception.library import LibraryError, ObjectLibrary
+    from pipeline.perception.recognition import default_library
+
+    if path is not None:
+        return ObjectLibrary.loads(path.read_bytes())
+    try:
+        return default_library()
+    except LibraryError as err:
+        print(f"no library ({err}): recognition not timed", file=sys.stderr)
+        return None
+
+
+def bench_segmentation(bundles: list[Any], repeat: int) -> dict[str, Any]:
+    from pipeline.perception.perceiver import perceive
+
+    perceive(bundles[0])  # warm-up: imports, caches
+    wall, cpu = [], []
+    stages: dict[str, list[float]] = {}
+    for b in bundles:
+        for _ in range(repeat):
+            t0, c0 = time.perf_counter(), time.process_time()
+            frame = perceive(b)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+            for k, v in frame.timings.items():
+                stages.setdefault(k, []).append(v)
+    return {"wall": _stats(wall), "cpu": _stats(cpu),
+            "stages_median_ms": {k: round(float(np.median(v)) * 1000, 1)
+                                 for k, v in stages.items()},
+            "objects": len(frame.objects)}
+
+
+def bench_recognition(bundle: Any, library: Any, repeat: int) -> dict[str, Any]:
+    from pipeline.perception import stages
+    from pipeline.perception.frame import PerceptionConfig
+    from pipeline.perception.naming import RegionRecognizer, recognition_view
+
+    cfg = PerceptionConfig()
+    ctx = stages.prepare(bundle, cfg, [], {})
+    assert not isinstance(ctx, str), ctx
+    ctx.library = library
+    segs = stages.segments(ctx)
+    lab, _, image = recognition_view(ctx, segs)
+    wall, cpu, extract = [], [], []
+    names = []
+    for _ in range(repeat):
+        for k in range(len(segs)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            run = RegionRecognizer(library, image, lab == k + 1, cfg.crop_margin_px)
+            t1 = time.perf_counter()
+            rec = run()
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+            extract.append(t1 - t0)
+            names.append(rec.name if rec is not None else None)
+    return {"wall": _stats(wall), "cpu": _stats(cpu), "features_median_ms":
+            round(float(np.median(extract)) * 1000, 1), "regions": len(segs),
+            "names": names[:len(segs)]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--frames", type=int, default=10, help="Kinect frames (default 10)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per frame (default 3)")
+    ap.add_argument("--library", type=Path, default=None,
+                    help="object library (default: the shipped one)")
+    ap.add_argument("--json", action="store_true", help="print JSON")
+    args = ap.parse_args(argv)
+    bundles = _bundles(args.frames)
+    out: dict[str, Any] = {"frames": len(bundles),
+                           "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}",
+                           "segmentation_relations": bench_segmentation(bundles, args.repeat)}
+    lib = _library(args.library)
+    if lib is not None:
+        out["recognition_per_new_object"] = bench_recognition(bundles[0], lib, args.repeat)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    s = out["segmentation_relations"]
+    print(f"{out['frames']} frames of {out['size']}, one thread")
+    print(f"segmentation + relations per frame: wall median {s['wall']['median_ms']} ms, "
+          f"p95 {s['wall']['p95_ms']} ms; CPU median {s['cpu']['median_ms']} ms, "
+          f"p95 {s['cpu']['p95_ms']} ms ({s['objects']} objects)")
+    print("  stages (median ms): " + ", ".join(f"{k} {v}"
+                                              for k, v in s["stages_median_ms"].items()))
+    if "recognition_per_new_object" in out:
+        r = out["recognition_per_new_object"]
+        print(f"recognition of a new object: wall median {r['wall']['median_ms']} ms, p95 "
+              f"{r['wall']['p95_ms']} ms; CPU median {r['cpu']['median_ms']} ms, p95 "
+              f"{r['cpu']['p95_ms']} ms (SIFT extraction {r['features_median_ms']} ms; "
+              f"{r['regions']} regions)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
