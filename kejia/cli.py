@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "demo": "kejia.commands.demo",
     "objects": "kejia.commands.objects",
     "eval": "kejia.commands.eval",
+    "view": "kejia.commands.view",
 }
 
 # The root exception of each package (module -> class). A root is looked up only once its
