@@ -54,8 +54,9 @@ class GoldenItem(pytest.Item):
 class GoldenMismatch(AssertionError):
     def __init__(self, case: GoldenCase, differences: list[str]) -> None:
         lines = "\n".join(f"  {d}" for d in differences)
-        super().__init__(f"{case.golden}: {len(differences)} difference(s) (golden -> now):\n"
-                         f"{lines}")
+        n = len(differences)
+        super().__init__(f"{case.golden}: {n} difference{'s' if n != 1 else ''} (golden -> "
+                         f"now):\n{lines}")
 
 
 class GoldenFile(pytest.File):
