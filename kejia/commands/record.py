@@ -114,7 +114,8 @@ class _ProgressLine:
 
     def __call__(self, p: Any) -> None:
         self._line = (f"recording {p.elapsed_s:7.2f} / {p.duration_s:.2f} s  "
-                      f"{p.received:7d} samples  {p.dropped} dropped  "
+                      f"{p.received:7d} sample{'s' if p.received != 1 else ' '}  "
+                      f"{p.dropped} dropped  "
                       f"{p.bytes_written / 1e6:8.1f} MB"
                       + (f"  {p.realtime_factor:.2f}x real time"
                          if p.realtime_factor is not None else ""))
