@@ -14,7 +14,7 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from kejia.commands._inputs import load_kb
+from kejia.commands._inputs import load_kb, load_parser
 
 NAME = "plan"
 HELP = "plan the grasps and put-downs that free an object (ASP on clingo)"
@@ -37,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--target", required=True, metavar="ID|SENTENCE",
                         help='object id, or a description such as "the food to the left of '
                              'a drink" (parsed and grounded in the KB)')
+    parser.add_argument("--model", metavar="FILE",
+                        help="parser model (.json) or lexicon (.ccg) for a sentence target; "
+                             "default: the seed lexicon")
     parser.add_argument("--goal", choices=[g.value for g in Goal], default=Goal.HOLD.value,
                         help="hold the target (default) or give it: hand it over to the user")
     parser.add_argument("--max-horizon", type=_horizon, default=None, metavar="N",
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.planning import Goal, PlannerConfig, check_plan, make_planner, resolve_target
 
     kb = load_kb(args.kb)
-    resolution = resolve_target(args.target, kb)
+    resolution = resolve_target(args.target, kb,
+                                load_parser(args.model) if args.model else None)
     target = resolution.require()
     goal = Goal(args.goal)
     config = PlannerConfig(max_horizon=args.max_horizon, prune=not args.no_prune,

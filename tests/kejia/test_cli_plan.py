@@ -200,3 +200,17 @@ def test_asp_refuses_a_ground_program_over_the_memory_limit(
     assert "within the memory limit of 1 MiB: the ground program up to horizon 119" in err
     code, out, _ = _run(capsys, "--kb", str(path), "--target", "1", "--memory-limit", "64")
     assert code == 0 and "119 steps" in out
+
+
+def test_a_sentence_target_with_a_lexicon_file(capsys: pytest.CaptureFixture[str],
+                                               table1_kb_path: Path, tmp_path: Path) -> None:
+    from pipeline.language import seed_lexicon
+
+    lexicon = tmp_path / "seed.ccg"
+    lexicon.write_text(seed_lexicon().dumps())
+    code, out, _ = _run(capsys, "--kb", str(table1_kb_path), "--target",
+                        "the food to the left of a drink", "--model", str(lexicon), "--json")
+    assert code == 0 and json.loads(out)["target"] == 3
+    code, _, err = _run(capsys, "--kb", str(table1_kb_path), "--target", "the food",
+                        "--model", str(tmp_path / "missing.ccg"))
+    assert code == 1 and "missing.ccg" in err and err.count("\n") == 1
