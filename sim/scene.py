@@ -13,7 +13,8 @@ overlapping objects, nothing off the table, no stacking cycles); a bad scene rai
 stands on) into full poses; the renderer, the ground-truth topic and the spatial-relation
 tests all use this one computation.
 
-The file form (YAML or JSON, ``docs/scene-spec.md``) is :mod:`sim.scenefile`:
+The file form (YAML or JSON, ``docs/scene-spec.md``) is :mod:`sim.scenefile` (reading)
+and :mod:`sim.scenewrite` (writing):
 :meth:`SceneSpec.to_json_dict` / :meth:`SceneSpec.from_json_dict` for plain data,
 :meth:`SceneSpec.dumps` / :meth:`SceneSpec.loads` for text, :func:`sim.load_scene` for a
 built-in name, a file or text.
@@ -148,7 +149,7 @@ class SceneSpec:
 
     def to_json_dict(self) -> dict[str, Any]:
         """The complete, explicit file form (plain data; catalogue references expanded)."""
-        from sim.scenefile import to_json_dict
+        from sim.scenewrite import to_json_dict
 
         return to_json_dict(self)
 
@@ -165,7 +166,7 @@ class SceneSpec:
         """The file form as YAML (default) or JSON text, which :meth:`loads` reads back to
         an equal scene; ``compact`` leaves out defaults and refers to catalogue objects by
         name (the form to write by hand)."""
-        from sim.scenefile import dumps
+        from sim.scenewrite import dumps
 
         return dumps(self, fmt, compact=compact, catalogue=catalogue)
 
