@@ -3,8 +3,8 @@
 Each verb reads MCAP files (:mod:`recorder.inputs`: indexed reader, chunk CRCs checked),
 takes the messages a :class:`~recorder.selection.Selection` selects (topics, a log-time
 window), optionally re-encodes images (:mod:`recorder.reencode`), and writes one new,
-indexed MCAP file with the ``mcap`` package's :class:`~mcap.writer.Writer` (chunks of
-at most ``chunk_size`` bytes, compressed zstd, lz4 or not at all, CRCs on):
+indexed MCAP file (:mod:`recorder.sink`: the recorder's chunked writer, or the ``mcap``
+package's when attachments must be kept; chunks compressed zstd, lz4 or not at all):
 
 - :func:`filter_recording`: the selected messages of one file;
 - :func:`merge_recordings`: the messages of several files in log-time order (ties in
@@ -33,7 +33,6 @@ from types import MappingProxyType
 from typing import IO
 
 from mcap.records import Attachment, Channel, Schema
-from mcap.writer import CompressionType, Writer
 
 from recorder.atomic import atomic_output
 from recorder.damage import plural
@@ -42,6 +41,7 @@ from recorder.inputs import InputMessage, Inputs, open_inputs
 from recorder.mcapfile import Compression
 from recorder.reencode import Outcome, ReencodeOptions, Reencoder, SchemaKey
 from recorder.selection import ResolvedSelection, Selection
+from recorder.sink import Sink, open_sink
 
 __all__ = [
     "EDIT_METADATA",
@@ -56,10 +56,6 @@ __all__ = [
 EDIT_METADATA = "edit"
 """Name of the metadata record an edited file gets."""
 _RECORDING_METADATA = "recording"  # recorder.writer.RECORDING_METADATA
-_CHUNK_SIZE = 8 * 1024 * 1024
-_COMPRESSION_TYPES = {Compression.NONE: CompressionType.NONE,
-                      Compression.LZ4: CompressionType.LZ4,
-                      Compression.ZSTD: CompressionType.ZSTD}
 
 _Paths = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
@@ -157,7 +153,7 @@ def _library() -> str:
 class _Output:
     """The output writer with schema and channel deduplication."""
 
-    def __init__(self, writer: Writer, reencoder: Reencoder | None) -> None:
+    def __init__(self, writer: Sink, reencoder: Reencoder | None) -> None:
         self._writer = writer
         self._reencoder = reencoder
         self._schemas: dict[SchemaKey, int] = {}
@@ -212,8 +208,8 @@ class _Output:
 
     def _add(self, m: InputMessage, schema: SchemaKey | None, data: bytes) -> None:
         cid = self.channel_id(m.index, m.channel, schema)
-        self._writer.add_message(cid, m.message.log_time, data, m.message.publish_time,
-                                 m.message.sequence)
+        self._writer.add_message(cid, m.message.log_time, m.message.publish_time,
+                                 m.message.sequence, data)
         self.per_topic[m.channel.topic] = self.per_topic.get(m.channel.topic, 0) + 1
 
 
@@ -322,21 +318,21 @@ def _write(job: _Job, stream: IO[bytes], reencoder: Reencoder | None,
            metadata: Sequence[tuple[str, Mapping[str, str]]],
            attachments: Sequence[Attachment], progress: Progress | None) -> _Output:
     header = job.inputs.files[0].header
-    writer = Writer(stream, chunk_size=_CHUNK_SIZE,
-                    compression=_COMPRESSION_TYPES[job.compression])
-    writer.start(profile=header.profile if header else "", library=_library())
-    out = _Output(writer, reencoder)
-    for name, data in metadata:
-        writer.add_metadata(name, _metadata(name, data, job.compression, job.reencode))
-    for a in attachments:
-        writer.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-    display = progress(job.total()) if progress is not None else nullcontext(None)
-    with display as tick:
-        out.write(job.inputs.messages(job.resolved), tick, job.threads)
-    for index, f in enumerate(job.inputs.files):  # channels with no message in the window
-        for schema, channel in f.channels():
-            if job.resolved.takes(channel.topic) and not out.has_channel(index, channel):
-                out.channel_id(index, channel, _key(schema))
-    writer.add_metadata(EDIT_METADATA, _edit_record(job))
-    writer.finish()
+    with open_sink(stream, compression=job.compression,
+                   profile=header.profile if header else "", library=_library(),
+                   attachments=bool(attachments)) as writer:
+        out = _Output(writer, reencoder)
+        for name, data in metadata:
+            writer.add_metadata(name, _metadata(name, data, job.compression, job.reencode))
+        for a in attachments:
+            writer.add_attachment(a)
+        display = progress(job.total()) if progress is not None else nullcontext(None)
+        with display as tick:
+            out.write(job.inputs.messages(job.resolved), tick, job.threads)
+        for index, f in enumerate(job.inputs.files):  # channels with no message in the window
+            for schema, channel in f.channels():
+                if job.resolved.takes(channel.topic) and not out.has_channel(index, channel):
+                    out.channel_id(index, channel, _key(schema))
+        writer.add_metadata(EDIT_METADATA, _edit_record(job))
+        writer.finish()
     return out

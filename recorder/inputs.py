@@ -95,9 +95,13 @@ class Inputs:
             f.buf, f.path, skip_damaged=self.skip_damaged, report=self.report)]
 
     def attachments(self) -> list[Attachment]:
-        """Every attachment, file after file (a scan of the top-level records)."""
+        """Every attachment, file after file (a scan of the top-level records, unless the
+        summary's statistics say there are none)."""
         out: list[Attachment] = []
         for f in self.files:
+            stats = f.summary.statistics if f.summary is not None else None
+            if stats is not None and stats.attachment_count == 0:
+                continue  # the summary says there are none: no need to read the file
             state = ScanState()
             out.extend(r for r in scan(f.buf, state, salvage=False, expand_chunks=False)
                        if isinstance(r, Attachment))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -79,6 +80,17 @@ def test_filter_of_everything_is_the_input(tmp_path: Path,
     assert meta[-1] == (EDIT_METADATA, {"operation": "filter", "inputs": "table1.mcap",
                                         "compression": "zstd"})
     assert chunk_compressions(out) == {"zstd"}
+
+
+def test_edited_files_are_chunked_like_recordings(tmp_path: Path) -> None:
+    out = tmp_path / "all.mcap"
+    filter_recording(SAMPLE, out, compression=Compression.LZ4)
+    with open(out, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and len(summary.chunk_indexes) >= 5  # 4.3 s: 1 s chunks
+    for c in summary.chunk_indexes:
+        assert c.message_end_time - c.message_start_time < 1_000_000_000
+        assert c.compression == "lz4"
 
 
 def test_filter_output_is_deterministic(tmp_path: Path) -> None:
@@ -268,6 +280,7 @@ def test_a_failed_filter_leaves_the_existing_output(tmp_path: Path, small: Path)
         filter_recording(damaged, out)
     assert out.read_bytes() == b"the previous output"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["damaged.mcap", "out.mcap"]
+    assert not [t for t in threading.enumerate() if t.name.startswith("kejia-mcap")]
     # read around the damage when asked: the rest is copied, what was skipped is reported
     report = filter_recording(damaged, out, skip_damaged=True)
     lost = [r for r in messages(small) if r[LOG] >= last.message_start_time]
