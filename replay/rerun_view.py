@@ -26,10 +26,11 @@ runs give files that ``rerun rrd compare`` finds equal but not equal bytes
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -74,8 +75,8 @@ from replay.rerun_sink import (
 )
 from replay.sensors import transform_matrix
 
-__all__ = ["SensorLogger", "ViewPerceptionSource", "ViewRun", "blueprint", "view_recording",
-           "write_rrd"]
+__all__ = ["IMAGE_TOPICS", "LIVE_MODES", "SensorLogger", "ViewPerceptionSource", "ViewRun",
+           "blueprint", "live_view", "rec_topics", "rerun_log", "view_recording", "write_rrd"]
 
 WORLD = "world"
 IMAGE_TOPICS = (KINECT_RGB, KINECT_DEPTH, CAMERA1394_IMAGE)
@@ -325,8 +326,10 @@ def _stable_ids(part: Any, counter: list[int]) -> None:
     UUIDs, so that the blueprint is the same in every run."""
     counter[0] += 1
     part.id = uuid.uuid5(uuid.NAMESPACE_URL, f"kejia-view/{counter[0]}")
-    for child in getattr(part, "contents", None) or ():
-        _stable_ids(child, counter)
+    if isinstance(part, rrb.Container):
+        for child in part.contents:
+            if isinstance(child, rrb.Container | rrb.View):
+                _stable_ids(child, counter)
 
 
 @dataclass(slots=True)
@@ -432,3 +435,41 @@ def live_view(paths: Sequence[str | os.PathLike[str]], mode: str,
     run = view_recording(paths, stream, cfg, **kwargs)
     stream.flush()
     return run, where
+
+
+@contextlib.contextmanager
+def rerun_log(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str],
+              config: ReplayConfig | None = None, *, timings: bool = True
+              ) -> Iterator[tuple[RerunSink, KBSource | None]]:
+    """For ``kejia replay --rerun OUT.rrd``: the sensors are logged on entry, the block
+    runs the replay with the yielded sink (and, for ``perception``, the yielded KB source,
+    which logs its frames; ``None`` otherwise); ``out`` is written when the block succeeds
+    (to a temporary file beside it, renamed)."""
+    from recorder.atomic import atomic_output
+
+    cfg = config or ReplayConfig()
+    stream = new_stream(recording_id([str(p) for p in paths], cfg.to_json_dict()))
+    target = Path(out)
+    fd, tmp = tempfile.mkstemp(suffix=".rrd", dir=target.parent or Path("."))
+    os.close(fd)
+    try:
+        stream.save(tmp)
+        sensors = SensorLogger(stream, FrameIndex(), timings=timings)
+        files = [Path(p) for p in paths]
+        with open_recording(*files) as rec:
+            sensors.prepare(rec)
+            for m in rec.messages([t for t in rec_topics(rec) if t not in IMAGE_TOPICS]):
+                sensors.log(m.topic, m.sample, m.log_ns)
+        for path in files:
+            sensors.log_images(path)
+        stream.send_blueprint(blueprint(sensors))
+        sink = RerunSink(stream, sensors.frames, list(sensors.cameras.values()))
+        source = (ViewPerceptionSource(sensors, **dict(cfg.kb_source_options))
+                  if cfg.kb_source == "perception" else None)
+        yield sink, source
+        stream.flush()
+        stream.disconnect()
+        with atomic_output(target) as f, open(tmp, "rb") as src:
+            f.write(src.read())
+    finally:
+        Path(tmp).unlink(missing_ok=True)

@@ -60,14 +60,15 @@ def _digest(derived: bytes, summary: bytes) -> str:
 
 def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None] | None,
          rate: float | None, source: KBSource | None, names: tuple[str, ...], recover: bool,
-         notes: list[str], read_ahead: int,
+         notes: list[str], read_ahead: int, extra_sinks: Sequence[Any] = (),
          ) -> tuple[ReplayResult, bytes, bytes, dict[str, Any], dict[str, Any], float | None]:
     derived = io.BytesIO()
     mcap_sink, summary_sink, row_sink = DerivedMcapSink(derived), SummarySink(), RowSink()
     with open_recording(*paths, skip_damaged=recover) as rec:
         summary = recording_summary(rec)
         try:
-            result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink),
+            result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink,
+                                                    *extra_sinks),
                                 tick=tick, rate=rate, source=source, read_ahead=read_ahead)
         except RecordingReadError as err:
             raise RecordingDamagedError(
@@ -91,9 +92,10 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
                      summary_path: str | os.PathLike[str] | None = None,
                      recover: bool = False, tick: Callable[[int], None] | None = None,
                      rate: float | None = None, source: KBSource | None = None,
-                     workers: int = 1) -> ReplayRun:
+                     workers: int = 1, sinks: Sequence[Any] = ()) -> ReplayRun:
     """Replay the files of one recording (see the module docstring); ``workers`` 2 or
-    more reads and decodes ahead on a second thread (the outputs are the same)."""
+    more reads and decodes ahead on a second thread (the outputs are the same); ``sinks``
+    also receive every output (e.g. :class:`replay.rerun_sink.RerunSink`)."""
     cfg = config or ReplayConfig()
     files = [Path(p) for p in paths]
     if not files:
@@ -103,7 +105,8 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
     t0 = time.perf_counter()
     result, derived, summary_bytes, summary, row, span = _run(files, cfg, tick, rate, source,
                                                              names, recover, notes,
-                                                             64 if workers > 1 else 0)
+                                                             64 if workers > 1 else 0,
+                                                             sinks)
     elapsed = time.perf_counter() - t0
     digest = _digest(derived, summary_bytes)
     if derived_path is not None:

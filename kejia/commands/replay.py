@@ -10,6 +10,7 @@ as Parquet and CSV.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -73,6 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--table", type=Path, metavar="STEM",
                         help="batch results as STEM.parquet and STEM.csv (default in a "
                              "batch: replay-results in the current folder)")
+    parser.add_argument("--rerun", type=Path, metavar="OUT.rrd",
+                        help="also log the sensors and every stage to a rerun file (one "
+                             "recording; docs/viewing.md; default: none)")
     parser.add_argument("--quiet", action="store_true", help="print only the digest")
 
 
@@ -114,10 +118,19 @@ def _single(args: argparse.Namespace, config: Any, files: tuple[Path, ...]) -> i
     from replay.run import replay_recording
     from replay.sinks import dumps_summary
 
-    with progress(None, "replay", quiet=args.quiet) as tick:
-        result = replay_recording(files, config, derived_path=args.output,
-                                  summary_path=args.summary, recover=args.recover, tick=tick,
-                                  rate=args.rate, workers=args.jobs)
+    with contextlib.ExitStack() as stack:
+        sinks: tuple[Any, ...] = ()
+        source = None
+        if args.rerun is not None:
+            from replay.rerun_view import rerun_log
+
+            sink, source = stack.enter_context(rerun_log(files, args.rerun, config))
+            sinks = (sink,)
+        with progress(None, "replay", quiet=args.quiet) as tick:
+            result = replay_recording(files, config, derived_path=args.output,
+                                      summary_path=args.summary, recover=args.recover,
+                                      tick=tick, rate=args.rate, workers=args.jobs,
+                                      sinks=sinks, source=source)
     for note in result.notes:
         print(f"kejia replay: recovered: {note}", file=sys.stderr)
     if not args.quiet:
