@@ -20,8 +20,10 @@ from recorder.errors import RecorderError, SourceError
 
 if TYPE_CHECKING:
     from recorder.atomic import atomic_output
+    from recorder.cat import CatMessage, cat_messages
     from recorder.check import CheckReport, check_file
     from recorder.damage import Damage, DamagedRecordingError
+    from recorder.edit import EditReport, compress_recording, filter_recording, merge_recordings
     from recorder.info import RecordingInfo, read_info
     from recorder.logformat import CodecOptions
     from recorder.mcapfile import Compression
@@ -29,17 +31,21 @@ if TYPE_CHECKING:
     from recorder.reading import ReadReport, read_messages
     from recorder.recording import Progress, record
     from recorder.recovery import RecoveryReport, recover
+    from recorder.reencode import ReencodeOptions
+    from recorder.selection import Selection, TimeBound
     from recorder.sizes import SizeEstimate
     from recorder.sources import Source, open_source, register_source, source_names
     from recorder.split import resolve_inputs, split_path
     from recorder.writer import Recorder
 
 __all__ = [
+    "CatMessage",
     "CheckReport",
     "CodecOptions",
     "Compression",
     "Damage",
     "DamagedRecordingError",
+    "EditReport",
     "FixedLatency",
     "Progress",
     "ReadReport",
@@ -49,12 +55,19 @@ __all__ = [
     "RecordingInfo",
     "RecordingStats",
     "RecoveryReport",
+    "ReencodeOptions",
+    "Selection",
     "SizeEstimate",
     "Source",
     "SourceError",
     "SystemClock",
+    "TimeBound",
     "atomic_output",
+    "cat_messages",
     "check_file",
+    "compress_recording",
+    "filter_recording",
+    "merge_recordings",
     "open_source",
     "read_info",
     "read_messages",
@@ -67,6 +80,11 @@ __all__ = [
 ]
 
 _LAZY = {
+    "CatMessage": "recorder.cat", "cat_messages": "recorder.cat",
+    "EditReport": "recorder.edit", "compress_recording": "recorder.edit",
+    "filter_recording": "recorder.edit", "merge_recordings": "recorder.edit",
+    "ReencodeOptions": "recorder.reencode", "Selection": "recorder.selection",
+    "TimeBound": "recorder.selection",
     "atomic_output": "recorder.atomic", "CheckReport": "recorder.check",
     "check_file": "recorder.check", "Damage": "recorder.damage",
     "DamagedRecordingError": "recorder.damage", "RecordingInfo": "recorder.info",
