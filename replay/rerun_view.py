@@ -389,7 +389,8 @@ def write_rrd(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
     cfg = config or ReplayConfig()
     stream = new_stream(recording_id([str(p) for p in paths], cfg.to_json_dict()))
     target = Path(out)
-    fd, tmp = tempfile.mkstemp(suffix=".rrd", dir=target.parent or Path("."))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".rrd.part", dir=target.parent)
     os.close(fd)
     try:
         stream.save(tmp)
@@ -450,7 +451,8 @@ def rerun_log(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
     cfg = config or ReplayConfig()
     stream = new_stream(recording_id([str(p) for p in paths], cfg.to_json_dict()))
     target = Path(out)
-    fd, tmp = tempfile.mkstemp(suffix=".rrd", dir=target.parent or Path("."))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".rrd.part", dir=target.parent)
     os.close(fd)
     try:
         stream.save(tmp)
