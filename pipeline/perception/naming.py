@@ -26,6 +26,7 @@ from pipeline.perception.stages import (
     Context,
     Segment,
     measured_size,
+    object_box,
     splat_radius,
 )
 
@@ -33,6 +34,29 @@ __all__ = ["RegionRecognizer", "confidence", "name_segment", "recognition_view"]
 
 _MAX_SPLIT_CANDIDATES = 6
 """Cut heights a recognition split tries at most (the likeliest first)."""
+
+def _close_holes(labels: np.ndarray, zimg: np.ndarray | None, n: int, size: int,
+                 ) -> np.ndarray:
+    """Each region's holes in the view (pixels where the Kinect had no reading: dark
+    print, shiny metal) closed morphologically, where no other region claims the pixel;
+    the height image takes the nearest painted height (a dilation)."""
+    import cv2
+
+    kernel = np.ones((size, size), np.uint8)
+    out = labels.copy()
+    for k in range(1, n + 1):
+        m = (labels == k).astype(np.uint8)
+        rows = np.flatnonzero(m.any(axis=1))
+        if len(rows) == 0:
+            continue
+        closed = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kernel).astype(bool)
+        new = closed & (out == 0)
+        out[new] = k
+        if zimg is not None and new.any():
+            zk = np.where(m.astype(bool), zimg, -np.inf).astype(np.float32)
+            zimg[new] = cv2.dilate(zk, kernel)[new]
+    return out
+
 
 def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.ndarray | None,
                                                           np.ndarray]:
@@ -51,7 +75,8 @@ def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.
         img, zimg = splat_mask(ctx.points[above], lab[above], b.hires_camera,
                                np.asarray(b.hires_to_base), radius_px=radius,
                                values=ctx.points[above, 2])
-        ctx.view = (img, zimg, np.asarray(b.hires))
+        ctx.view = (_close_holes(img, zimg, len(segs), 2 * radius + 3), zimg,
+                    np.asarray(b.hires))
     else:
         h, w = b.camera.shape
         img = np.zeros(h * w, dtype=np.uint16)
@@ -154,8 +179,9 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
         if cut is not None:
             z, up, low = cut
             pz = ctx.points[seg.idx, 2]
-            a = Segment(seg.idx[pz >= z], z, "recognition", up)
-            b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low)
+            whole = object_box(ctx, seg)
+            a = Segment(seg.idx[pz >= z], z, "recognition", up, parent=whole)
+            b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
             return [a, b], [None, None]
     if rec is not None and rec.name is not None:
         ctx.rejections.append(Rejection(

@@ -114,8 +114,21 @@ def _perceive(bundle: SensorBundle, config: PerceptionConfig, library: Any,
                                    if tracker is not None and boxes else [None] * len(segs))
     final: list[tuple[Segment, Any, Track | None]] = []
     for k, seg in enumerate(segs):
-        if matched[k] is not None:
-            final.append((seg, matched[k].recognition, matched[k]))  # type: ignore[union-attr]
+        track = matched[k]
+        stack = (tracker.match_parent(*boxes[k]) if tracker is not None and track is None
+                 else [])
+        if track is not None:
+            final.append((seg, track.recognition, track))
+        elif len(stack) >= 2:  # a stack split before: cut it where it was cut, no recognition
+            rest = seg.idx
+            for t in stack[:-1]:
+                pz = ctx.points[rest, 2]
+                final.append((Segment(rest[pz >= t.support_z], t.support_z, "tracking",
+                                      parent=t.parent), t.recognition, t))
+                rest = rest[pz < t.support_z]
+            last = stack[-1]
+            final.append((Segment(rest, seg.support_z, "tracking", parent=last.parent),
+                          last.recognition, last))
         elif library is None:
             final.append((seg, None, None))
         else:
@@ -191,7 +204,8 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         objs.append(PerceivedObject(
             ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(pts.mean(axis=0)), len(seg.idx),
             mask.reshape(h, w), hmask, rec, conf, seg.split_by))
-        seen.append(Track(ids[i], c, s, name, tuple(cats), conf, rec))
+        seen.append(Track(ids[i], c, s, name, tuple(cats), conf, rec, parent=seg.parent,
+                          support_z=seg.support_z))
     if tracker is not None:
         tracker.update(seen)
     objs.sort(key=lambda o: o.id)

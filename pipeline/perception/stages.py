@@ -58,6 +58,7 @@ class Segment:
     split_by: str = ""
     guess: PartGuess | None = None
     box: tuple[np.ndarray, np.ndarray] | None = None
+    parent: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(slots=True)

@@ -60,6 +60,10 @@ class Track:
     confidence: float
     recognition: object = None
     missed: int = 0
+    parent: tuple[np.ndarray, np.ndarray] | None = None
+    """The box of the cluster it was split from (a stack), or ``None``."""
+    support_z: float = 0.0
+    """The height it stands on (for a stack's upper part: where the stack was cut)."""
 
 
 @dataclass(slots=True)
@@ -95,6 +99,20 @@ class Tracker:
             used_old.add(int(j))
             out[int(i)] = self.tracks[int(j)]
         return out
+
+    def match_parent(self, center: np.ndarray, size: np.ndarray) -> list[Track]:
+        """The tracks split from a cluster whose box matches this one (a stack seen again
+        whole), highest first; empty when there are none."""
+        out = []
+        for t in self.tracks:
+            if t.parent is None:
+                continue
+            pc, ps = t.parent
+            change = np.max(np.abs(np.asarray(size) - ps) / np.maximum(ps, 1e-3))
+            if (np.linalg.norm(np.asarray(center) - pc) <= self.distance_m
+                    and change <= self.size_change):
+                out.append(t)
+        return sorted(out, key=lambda t: -t.support_z)
 
     def next_ids(self, count: int) -> list[int]:
         start = max((t.id for t in self.tracks), default=0) + 1
