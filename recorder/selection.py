@@ -113,6 +113,10 @@ class Selection:
         known = sorted(set(known_topics))
         for flag, names in (("--topics", self.topics or ()), ("--exclude", self.exclude)):
             _check_topics(flag, names, known, where)
+        left = set(known if self.topics is None else self.topics) - set(self.exclude)
+        if known and not left:
+            raise SelectionError(f"--exclude {','.join(sorted(self.exclude))} leaves no topic "
+                                 f"of {where} to take")
         start_ns = end_ns = None
         if self.start is not None or self.end is not None:
             if first_ns is None or last_ns is None:

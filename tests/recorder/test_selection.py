@@ -63,6 +63,14 @@ def test_resolve_checks_the_window_against_the_recording() -> None:
         Selection(topics=frozenset({"/c"})).resolve(topics, T0, last, where="x.mcap")
 
 
+def test_a_selection_that_leaves_no_topic_is_refused() -> None:
+    with pytest.raises(SelectionError, match=r"--exclude /a leaves no topic of x\.mcap"):
+        Selection(topics=frozenset({"/a"}), exclude=frozenset({"/a"})).resolve(
+            ["/a", "/b"], T0, T0, where="x.mcap")
+    with pytest.raises(SelectionError, match="leaves no topic"):
+        Selection(exclude=frozenset({"/a", "/b"})).resolve(["/a", "/b"], T0, T0)
+
+
 def test_parse_topics() -> None:
     assert parse_topics(None) is None
     assert parse_topics(" , ") is None
