@@ -133,7 +133,7 @@ def kejia_recorder(samples: list[tuple[str, Sample]], path: Path, options: Recor
 def _message_bytes(sample: Sample, options: RecorderOptions) -> int:
     from recorder.sizes import SizeProbe
 
-    return SizeProbe(options)._size("", sample)
+    return SizeProbe(options).message_bytes(sample)
 
 
 def sizes(scene: str, seed: int, frames: int) -> dict[str, Any]:

@@ -68,7 +68,8 @@ class SizeProbe:
         self._sizes: dict[str, int] = {}
         self.estimate: SizeEstimate | None = None
 
-    def _size(self, topic: str, sample: Any) -> int:
+    def message_bytes(self, sample: Any) -> int:
+        """Bytes ``sample`` takes in the file (its messages and mirrors, compressed alone)."""
         opts = self.options
         _cls, parts = logformat.serialize(sample, opts.codecs)
         data = b"".join(bytes(p) for p in parts)
@@ -90,7 +91,7 @@ class SizeProbe:
             return None
         self._counts[topic] = self._counts.get(topic, 0) + 1
         if topic not in self._sizes:
-            self._sizes[topic] = self._size(topic, sample)
+            self._sizes[topic] = self.message_bytes(sample)
         return None
 
     def finish(self) -> SizeEstimate | None:
