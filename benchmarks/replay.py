@@ -20,6 +20,11 @@
    ``--full-rate-file``) replayed with perception on every Kinect frame
    (``--schedule every``), times real time with 1 worker and with 2 (decoding ahead on a
    second thread); both runs must give the same digest.
+4. ``--rerun``: the cost of ``kejia replay --rerun OUT.rrd`` on the sample (the sensors,
+   the replay's outputs and, with perception, its frames logged to a rerun file:
+   :func:`replay.rerun_view.rerun_log`) against the same replay without it, for both KB
+   sources: wall and CPU time (all threads), best of ``--repeat`` interleaved runs (goal:
+   at most 30 % more).
 """
 
 from __future__ import annotations
@@ -132,6 +137,33 @@ def part3(seconds: float | None, file: Path | None) -> dict[str, Any]:
                 "same_digest": one["digest"] == two["digest"]}
 
 
+def part4(path: Path, repeat: int) -> list[dict[str, Any]]:
+    from replay import ReplayConfig, replay_recording
+    from replay.rerun_view import rerun_log
+
+    out = []
+    with tempfile.TemporaryDirectory(prefix="kejia-bench-") as tmp:
+        for kb in ("ground-truth", "perception"):
+            cfg = ReplayConfig(kb_source=kb)
+            wall = {"plain": float("inf"), "rerun": float("inf")}
+            cpu = dict(wall)
+            for _ in range(repeat):
+                for mode in ("plain", "rerun"):
+                    w0, c0 = time.perf_counter(), time.process_time()
+                    if mode == "plain":
+                        replay_recording([path], cfg)
+                    else:
+                        with rerun_log([path], Path(tmp) / "out.rrd", cfg) as (sink, source):
+                            replay_recording([path], cfg, sinks=(sink,), source=source)
+                    wall[mode] = min(wall[mode], time.perf_counter() - w0)
+                    cpu[mode] = min(cpu[mode], time.process_time() - c0)
+            out.append({"kb": kb, "wall_s": wall, "cpu_s": cpu,
+                        "wall_ratio": wall["rerun"] / wall["plain"],
+                        "cpu_ratio": cpu["rerun"] / cpu["plain"],
+                        "rrd_bytes": (Path(tmp) / "out.rrd").stat().st_size})
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--recording", type=Path, default=SAMPLE,
@@ -141,6 +173,8 @@ def main() -> int:
                         help="part 3 on S seconds recorded at full rate (default: skipped)")
     parser.add_argument("--full-rate-file", type=Path, default=None,
                         help="part 3 on this recording instead of recording one")
+    parser.add_argument("--rerun", action="store_true",
+                        help="part 4: the cost of logging to rerun (default: skipped)")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = parser.parse_args()
 
@@ -164,6 +198,13 @@ def main() -> int:
             print(f"3. perception on every Kinect frame, {label}: {p['recording_s']:.1f} s in "
                   f"{p['wall_s']:.1f} s = {p['x_real_time']:.2f}x real time")
         print(f"   same digest with 1 and 2 workers: {f['same_digest']}")
+    if args.rerun:
+        out["rerun"] = rows = part4(args.recording, args.repeat)
+        for r in rows:
+            print(f"4. replay --rerun, KB from {r['kb']}: wall {r['wall_s']['plain']:.2f} s -> "
+                  f"{r['wall_s']['rerun']:.2f} s (x{r['wall_ratio']:.2f}), CPU "
+                  f"{r['cpu_s']['plain']:.2f} s -> {r['cpu_s']['rerun']:.2f} s "
+                  f"(x{r['cpu_ratio']:.2f}; goal <= x1.30), {r['rrd_bytes'] / 2**20:.1f} MiB")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2) + "\n")
     return 0

@@ -65,6 +65,7 @@ from replay.engine import ReplayConfig, ReplayResult, run_replay
 from replay.kbsource import KBSource, PerceptionSource, make_kb_source
 from replay.reader import Recording, open_recording
 from replay.rerun_sink import (
+    LOG_TIMELINE,
     CameraView,
     FrameIndex,
     RerunSink,
@@ -318,7 +319,9 @@ def blueprint(sensors: SensorLogger) -> rrb.Blueprint:
             rrb.TimeSeriesView(name="timings (s)", origin="timings")),
         column_shares=[3, 2])
     _stable_ids(root, [0])
-    return rrb.Blueprint(root, collapse_panels=False)
+    return rrb.Blueprint(root, rrb.BlueprintPanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"),
+                         rrb.TimePanel(state="collapsed", timeline=LOG_TIMELINE))
 
 
 def _stable_ids(part: Any, counter: list[int]) -> None:

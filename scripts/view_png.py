@@ -1,0 +1,64 @@
+"""Render a picture of a rerun file with a headless viewer: ``docs/view.png``.
+
+    .venv/bin/kejia view recordings/table1.mcap --save /tmp/table1.rrd --no-timings
+    .venv/bin/python scripts/view_png.py /tmp/table1.rrd docs/view.png --frame 20
+
+Needs a Vulkan driver (Debian: ``mesa-vulkan-drivers``, the software rasteriser lavapipe:
+slow, a minute or more). The viewer is started on 127.0.0.1 at ``--port``, opens the file,
+moves the time cursor to Kinect frame ``--frame`` and saves the whole window.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("rrd", type=Path)
+    parser.add_argument("png", type=Path)
+    parser.add_argument("--frame", type=int, default=20, help="Kinect frame (default 20)")
+    parser.add_argument("--port", type=int, default=9877, help="viewer port (default 9877)")
+    parser.add_argument("--size", default="1280x800", help="window size (default 1280x800)")
+    parser.add_argument("--wait", type=float, default=60.0,
+                        help="seconds to let the viewer load and draw (default 60)")
+    args = parser.parse_args()
+    from rerun.experimental import ViewerClient
+
+    rerun = Path(sys.executable).parent / "rerun"
+    viewer = subprocess.Popen([str(rerun), "--headless", "--renderer", "vulkan", "--bind",
+                               "127.0.0.1", "--port", str(args.port), "--window-size",
+                               args.size, "--hide-welcome-screen"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        client = None
+        for _ in range(60):
+            try:
+                candidate = ViewerClient.connect(f"rerun+http://127.0.0.1:{args.port}/proxy")
+                candidate.get_state()
+            except Exception:  # the viewer is not up yet
+                time.sleep(1)
+            else:
+                client = candidate
+                break
+        if client is None:
+            raise SystemExit("the viewer did not start within 60 s")
+        client.open(str(args.rrd.resolve()))
+        time.sleep(args.wait / 2)
+        client.set_time("frame", sequence=args.frame, play_state="paused")
+        time.sleep(args.wait / 2)
+        args.png.parent.mkdir(parents=True, exist_ok=True)
+        client.save_screenshot(str(args.png.resolve()))
+        print(f"wrote {args.png}")
+    finally:
+        viewer.terminate()
+        viewer.wait(timeout=30)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
