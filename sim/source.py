@@ -53,6 +53,7 @@ from recorder.topics import (
 )
 from sim import noise as nz
 from sim.errors import SceneError
+from sim.limits import MAX_RENDER_BYTES
 from sim.render import CameraRender, LaserRender, Renderer
 from sim.scene import SceneSpec
 from sim.scenefile import load_scene
@@ -392,6 +393,13 @@ class SimSource:
         """``frames`` distinct noisy frames of every camera and the laser, kept in memory."""
         if frames < 1:
             raise SourceError(f"prerender needs at least one frame, got {frames}")
+        rig = self.scene.sensors
+        # colour, depth (uint16) and the shared mask; the 1394 colour; ranges and intensities
+        per_frame = (rig.kinect.width * rig.kinect.height * 5
+                     + rig.camera_1394.width * rig.camera_1394.height * 3 + rig.laser.beams * 8)
+        if frames * per_frame > MAX_RENDER_BYTES:
+            raise SourceError(f"prerender: {frames} frames take {frames * per_frame / 2**30:.1f} "
+                              f"GiB, above the limit of {MAX_RENDER_BYTES / 2**30:g} GiB")
         return PrerenderedFrames(
             self,
             tuple(self.kinect_frame(i) for i in range(frames)),

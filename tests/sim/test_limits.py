@@ -239,6 +239,14 @@ def test_source_rates_are_held_to_the_same_limits(rates: str, message: str) -> N
         open_sim_source("table1", rates=rates)
 
 
+def test_prerendering_is_bounded_before_rendering() -> None:
+    from recorder.errors import SourceError
+
+    with pytest.raises(SourceError, match=r"prerender: 1000 frames take 4\.9 GiB, above the "
+                                          r"limit of 3 GiB"):
+        open_sim_source("table1").prerender(1000)
+
+
 def test_a_duration_beyond_the_int64_capture_times_is_refused() -> None:
     from recorder.errors import SourceError
 
