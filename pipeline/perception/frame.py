@@ -166,7 +166,8 @@ class PerceptionConfig:
     min_cluster_points: int = 60
     """Clusters with fewer points are noise (count of points, before voxelisation)."""
     min_object_size_m: float = 0.02
-    """Clusters whose box is smaller than this along every axis are noise."""
+    """Clusters whose footprint is narrower than this along both horizontal axes are noise
+    (slivers of flying pixels at depth edges, which reach up the side of an object)."""
     # --- splitting stacks and touching objects
     layer_bin_m: float = 0.005
     """Bin width of a cluster's height profile (metres)."""

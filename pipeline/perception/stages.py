@@ -231,10 +231,11 @@ def segments(ctx: Context) -> list[Segment]:
         if len(seg.idx) < cfg.min_cluster_points:
             ctx.rejections.append(Rejection("clustering", "part", f"{len(seg.idx)} points, "
                                             f"fewer than {cfg.min_cluster_points}"))
-        elif np.all(ext < cfg.min_object_size_m):
+        elif np.all(ext[:2] < cfg.min_object_size_m):
             ctx.rejections.append(Rejection(
                 "clustering", f"cluster at ({p[:, 0].mean():.2f}, {p[:, 1].mean():.2f})",
-                f"extent {np.round(ext, 3).tolist()} m below {cfg.min_object_size_m:g} m"))
+                f"footprint {np.round(ext[:2], 3).tolist()} m, below "
+                f"{cfg.min_object_size_m:g} m both ways (a sliver of edge noise)"))
         else:
             kept.append(seg)
     ctx.tick("splitting", t0)
