@@ -7,7 +7,9 @@ sequential scan when the file has no usable summary (an interrupted recording). 
 is an error naming the file and the byte offset (:class:`DamagedRecordingError`)
 unless ``skip_damaged`` is true; then it is skipped and listed in the
 :class:`ReadReport`, as are the non-fatal problems (a damaged summary whose data is
-intact). :func:`read_file_metadata` does the same for the metadata records.
+intact). :func:`read_file_metadata` does the same for the metadata records; for a file
+without a summary it scans the whole file, so that a cut-off or damaged file fails when
+it is opened rather than after its messages.
 """
 
 from __future__ import annotations
@@ -72,14 +74,11 @@ def read_file_metadata(buf: Any, path: Path, *, skip_damaged: bool = False,
                 out.append(item)
         return out
     state = ScanState()
-    seen = 0
     for record in scan(buf, state, salvage=False, expand_chunks=False):
-        for d in state.damage[seen:]:
-            if d.what == "metadata record":  # the messages' reader reports the rest
-                _meet(path, d, skip_damaged, report)
-        seen = len(state.regions)
         if isinstance(record, Metadata):
             out.append(record)
+    for d in state.damage:  # a damaged or cut-off file fails here, before any message
+        _meet(path, d, skip_damaged, report)
     return out
 
 
