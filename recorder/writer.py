@@ -77,21 +77,9 @@ from recorder.split import split_path
 from recorder.topics import TopicSpec, topic_spec
 
 __all__ = [
-    "RECORDER_STATS",
-    "RECORDING_METADATA",
-    "BadSampleError",
-    "ClockError",
-    "DiskFullError",
-    "FixedLatency",
-    "LogClock",
-    "OutputError",
-    "OutputLockedError",
-    "Recorder",
-    "RecorderClosedError",
-    "RecorderOptions",
-    "RecordingStats",
-    "SystemClock",
-    "open_locked",
+    "RECORDER_STATS", "RECORDING_METADATA", "BadSampleError", "ClockError", "DiskFullError",
+    "FixedLatency", "LogClock", "OutputError", "OutputLockedError", "Recorder",
+    "RecorderClosedError", "RecorderOptions", "RecordingStats", "SystemClock", "open_locked",
     "split_path",
 ]
 
