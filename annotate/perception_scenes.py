@@ -125,8 +125,8 @@ def _isolated(objects: Sequence, touch_m: float) -> set[int]:  # type: ignore[ty
     for o in objects:
         c, s = np.asarray(o.position, float), np.asarray(aabb_size(o), float)
         boxes[o.id] = (c - s / 2, c + s / 2)
-    stacked = {o.id for o in objects if o.on is not None} | {
-        o.on for o in objects if o.on is not None}
+    stacked = {o.id for o in objects if o.supported_by is not None} | {
+        o.supported_by for o in objects if o.supported_by is not None}
     out = set()
     for a, (lo, hi) in boxes.items():
         if a in stacked:

@@ -76,8 +76,8 @@ class RecognitionConfig:
       pixels (3 % of the object's size in the image tolerates the bending of a cylinder's
       label between two views);
     - ``ransac_iterations``: RANSAC's iteration cap;
-    - ``min_inliers``: verified matches an object needs to name the region (10: OpenCV's
-      feature-homography tutorial's MIN_MATCH_COUNT);
+    - ``min_inliers``: verified matches an object needs to name the region (8: twice the
+      four correspondences a homography is fitted from);
     - ``size_tolerance`` / ``size_slack_m``: the size filter (see the module docstring);
     - ``features``: SIFT on the query region (all keypoints).
     """
@@ -89,7 +89,7 @@ class RecognitionConfig:
     ransac_fraction: float = 0.03
     ransac_min_px: float = 3.0
     ransac_iterations: int = 2000
-    min_inliers: int = 10
+    min_inliers: int = 8
     size_tolerance: float = 0.5
     size_slack_m: float = 0.02
     features: FeatureConfig = field(default_factory=FeatureConfig)
