@@ -13,6 +13,7 @@ from sim.objects import CATALOGUE
 FAST = dict(focal_px=(300.0, 400.0), distance_m=(0.8, 1.0))
 
 
+@pytest.mark.slow
 def test_instances_are_deterministic_and_independent() -> None:
     p = LearningParams(instances_per_object=3, seed=4, **FAST)  # type: ignore[arg-type]
     a = list(learning_instances(["coke", "pretz"], p))
@@ -26,6 +27,7 @@ def test_instances_are_deterministic_and_independent() -> None:
     assert not np.array_equal(other[0].image, b[0].image)
 
 
+@pytest.mark.slow
 def test_instances_show_the_object() -> None:
     p = LearningParams(instances_per_object=4, seed=0, **FAST)  # type: ignore[arg-type]
     views = list(learning_instances(["mushroom sauce"], p))
