@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from recorder.damage import DamagedRecordingError
 from recorder.errors import RecorderError
 from recorder.logformat import DECODERS, decode, parse_message
 from recorder.reading import ReadReport, read_file_metadata, read_messages
@@ -136,6 +137,8 @@ def open_recording(*paths: str | Path, skip_damaged: bool = False) -> Iterator[R
                 for record in read_file_metadata(file_buffer(stream), p,
                                                  skip_damaged=skip_damaged, report=report):
                     metadata.setdefault(record.name, dict(record.metadata))
+            except DamagedRecordingError as err:  # names the file, the offset, the way out
+                raise RecordingReadError(str(err)) from err
             except RecorderError as err:
                 raise RecordingReadError(
                     f"{p} is not a readable MCAP file ({err}); if the recording was "
