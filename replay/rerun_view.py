@@ -59,6 +59,7 @@ from recorder.topics import (
     KINECT_DEPTH,
     KINECT_FRAME,
     KINECT_RGB,
+    SIM_GROUND_TRUTH,
     TF,
 )
 from replay.engine import ReplayConfig, ReplayResult, run_replay
@@ -76,11 +77,23 @@ from replay.rerun_sink import (
 )
 from replay.sensors import transform_matrix
 
-__all__ = ["IMAGE_TOPICS", "LIVE_MODES", "SensorLogger", "ViewPerceptionSource", "ViewRun",
-           "blueprint", "live_view", "rec_topics", "rerun_log", "view_recording", "write_rrd"]
+__all__ = [
+    "LIVE_MODES",
+    "RAW_TOPICS",
+    "SensorLogger",
+    "ViewPerceptionSource",
+    "ViewRun",
+    "blueprint",
+    "live_view",
+    "rec_topics",
+    "rerun_log",
+    "view_recording",
+    "write_rrd",
+]
 
 WORLD = "world"
-IMAGE_TOPICS = (KINECT_RGB, KINECT_DEPTH, CAMERA1394_IMAGE)
+RAW_TOPICS = (KINECT_RGB, KINECT_DEPTH, CAMERA1394_IMAGE, SIM_GROUND_TRUTH)
+"""Topics logged from their parsed messages, without decoding the images."""
 CLOUD_STEP = 4
 """Every this-many-th pixel (in both directions) of the Kinect depth goes into the logged
 cloud (count; 4: 1/16 of the pixels, ~19,000 points at 640x480)."""
@@ -107,16 +120,27 @@ class SensorLogger:
             parts.append(self.parents[parts[-1]])
         return "/".join([WORLD, *reversed(parts)])
 
-    def prepare(self, recording: Recording) -> None:
-        """The transform tree and the Kinect frame times (read before logging)."""
-        for m in recording.messages([TF, KINECT_DEPTH]):
+    def log_recording(self, recording: Recording, tick: Any = None) -> None:
+        """Every sensor message of ``recording``: the images and ground truth as recorded
+        (:meth:`_raw`), the rest decoded; the transform tree and the Kinect frame times
+        are read first."""
+        for m in recording.messages([TF]):
             if isinstance(m.sample, Transforms):
                 for t in m.sample.transforms:
                     self.parents.setdefault(t.child_frame_id, t.parent_frame_id)
                     self.poses.setdefault(t.child_frame_id, transform_matrix(t))
-            elif isinstance(m.sample, DepthImage):
-                self.frames.times.append(m.log_ns)
+        raw = [item for path in recording.paths for item in self._raw(path)]
+        self.frames.times.extend(sorted(t for topic, t, _, _ in raw if topic == KINECT_DEPTH))
         self.stream.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        light = [t for t in rec_topics(recording) if t not in RAW_TOPICS]
+        for m in recording.messages(light):
+            self.log(m.topic, m.sample, m.log_ns)
+            if tick is not None:
+                tick(1)
+        for topic, log_ns, msg, metadata in raw:
+            self._log_raw(topic, log_ns, msg, metadata)
+            if tick is not None:
+                tick(1)
 
     def _log(self, path: str, item: Any) -> None:
         self.stream.log(path, item)
@@ -158,32 +182,38 @@ class SensorLogger:
                 labels=[f"{o.id} {o.name}" for o in obj], colors=(160, 160, 160),
                 show_labels=False))
 
-    def log_images(self, path: Path, tick: Any = None) -> None:
-        """The images of one file as they were recorded: JPEG colour and PNG depth are
-        logged encoded (rerun decodes them; nothing is decoded or re-encoded here), other
-        encodings decoded."""
+    @staticmethod
+    def _raw(path: Path) -> list[tuple[str, int, Any, Any]]:
+        """The image and ground-truth messages of one file, parsed but not decoded."""
+        out = []
         with open(path, "rb") as f:
             for schema, channel, message in read_messages(file_buffer(f), path,
-                                                          topics=IMAGE_TOPICS):
+                                                          topics=RAW_TOPICS):
                 name = schema.name if schema is not None else ""
-                if name not in DECODERS:
-                    continue
-                msg = parse_message(name, message.data)
-                fmt = getattr(msg, "format", "")
-                if tick is not None:
-                    tick(1)
-                if fmt not in ("jpeg", "png"):
-                    self.log(channel.topic, decode(msg, channel.metadata), message.log_time)
-                    continue
-                set_times(self.stream, message.log_time, self.frames.at(message.log_time))
-                media = f"image/{fmt}"
-                if channel.topic == KINECT_DEPTH:
-                    self._log(f"{self.path(msg.frame_id)}/depth", rr.EncodedDepthImage(
-                        blob=msg.data, media_type=media, meter=1000.0))
-                else:
-                    leaf = "rgb" if channel.topic == KINECT_RGB else "image"
-                    self._log(f"{self.path(msg.frame_id)}/{leaf}",
-                              rr.EncodedImage(contents=msg.data, media_type=media))
+                if name in DECODERS:
+                    out.append((channel.topic, message.log_time,
+                                parse_message(name, message.data), channel.metadata))
+        return out
+
+    def _log_raw(self, topic: str, log_ns: int, msg: Any, metadata: Any) -> None:
+        """JPEG colour and PNG depth logged encoded (rerun decodes them; nothing is decoded
+        or re-encoded here), other encodings decoded; ground truth without its instance
+        mask (only the boxes are shown)."""
+        fmt = getattr(msg, "format", "")
+        if topic == SIM_GROUND_TRUTH:
+            msg.instance_mask_png = b""
+        if topic == SIM_GROUND_TRUTH or fmt not in ("jpeg", "png"):
+            self.log(topic, decode(msg, metadata), log_ns)
+            return
+        set_times(self.stream, log_ns, self.frames.at(log_ns))
+        media = f"image/{fmt}"
+        if topic == KINECT_DEPTH:
+            self._log(f"{self.path(msg.frame_id)}/depth", rr.EncodedDepthImage(
+                blob=msg.data, media_type=media, meter=1000.0))
+        else:
+            leaf = "rgb" if topic == KINECT_RGB else "image"
+            self._log(f"{self.path(msg.frame_id)}/{leaf}",
+                      rr.EncodedImage(contents=msg.data, media_type=media))
 
     def _pinhole(self, info: CameraInfo) -> None:
         k = np.asarray(info.k, np.float64).reshape(3, 3)
@@ -278,8 +308,7 @@ def _log_perception(s: SensorLogger, bundle: Any, frame: Any) -> None:
             ys, xs = np.nonzero(mask)
             rects.append((xs.min(), ys.min(), xs.max() + 1, ys.max() + 1))
             rec = o.recognition
-            score = "" if rec is None else f" ({rec.score:.0f} inliers)"
-            labels.append(f"{o.id} {o.name}{score}")
+            labels.append(f"{o.id} {o.name}" + ("" if rec is None else f" {rec.score:.0f}"))
         s._log(f"{view.image_path}/recognition", rr.Boxes2D(
             array=np.asarray(rects, np.float32).reshape(-1, 4),
             array_format=rr.Box2DFormat.XYXY, labels=labels))
@@ -299,7 +328,9 @@ def blueprint(sensors: SensorLogger) -> rrb.Blueprint:
     hires = sensors.path(CAMERA1394_FRAME)
     root = rrb.Horizontal(
         rrb.Vertical(
-            rrb.Spatial3DView(name="scene (base_link)", origin=WORLD),
+            rrb.Spatial3DView(name="scene (base_link)", origin=WORLD,
+                              contents=["+ $origin/**", f"- {kinect}/depth"],
+                              eye_controls=_eye(sensors)),
             rrb.Horizontal(
                 rrb.Spatial2DView(name="Kinect RGB", origin=kinect,
                                   contents=["$origin/rgb/**"]),
@@ -322,6 +353,19 @@ def blueprint(sensors: SensorLogger) -> rrb.Blueprint:
     return rrb.Blueprint(root, rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"),
                          rrb.TimePanel(state="collapsed", timeline=LOG_TIMELINE))
+
+
+def _eye(sensors: SensorLogger) -> rrb.EyeControls3D | None:
+    """The 3D view's eye: behind and above the Kinect, looking 1 m along its optical axis
+    (the depth image is left out of the 3D view: the cloud of perception shows it)."""
+    view = sensors.cameras.get(KINECT_FRAME)
+    if view is None:
+        return None
+    pos, axis = view.camera_to_base[:3, 3], view.camera_to_base[:3, 2]
+    side = np.cross(axis, (0.0, 0.0, 1.0))
+    eye = pos - 0.7 * axis + 0.4 * side + np.array([0.0, 0.0, 0.5])
+    return rrb.EyeControls3D(position=eye.tolist(), look_target=(pos + axis).tolist(),
+                             eye_up=(0.0, 0.0, 1.0))
 
 
 def _stable_ids(part: Any, counter: list[int]) -> None:
@@ -357,13 +401,7 @@ def view_recording(paths: Sequence[str | os.PathLike[str]], stream: rr.Recording
     sensors = SensorLogger(stream, frames, timings=timings)
     files = [Path(p) for p in paths]
     with open_recording(*files) as rec:
-        sensors.prepare(rec)
-        for m in rec.messages([t for t in rec_topics(rec) if t not in IMAGE_TOPICS]):
-            sensors.log(m.topic, m.sample, m.log_ns)
-            if tick is not None:
-                tick(1)
-        for path in files:
-            sensors.log_images(path, tick)
+        sensors.log_recording(rec, tick)
         stream.send_blueprint(blueprint(sensors))
         sink = RerunSink(stream, frames, list(sensors.cameras.values()))
         if source is None:
@@ -462,11 +500,7 @@ def rerun_log(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
         sensors = SensorLogger(stream, FrameIndex(), timings=timings)
         files = [Path(p) for p in paths]
         with open_recording(*files) as rec:
-            sensors.prepare(rec)
-            for m in rec.messages([t for t in rec_topics(rec) if t not in IMAGE_TOPICS]):
-                sensors.log(m.topic, m.sample, m.log_ns)
-        for path in files:
-            sensors.log_images(path)
+            sensors.log_recording(rec)
         stream.send_blueprint(blueprint(sensors))
         sink = RerunSink(stream, sensors.frames, list(sensors.cameras.values()))
         source = (ViewPerceptionSource(sensors, **dict(cfg.kb_source_options))

@@ -11,8 +11,11 @@ moves the time cursor to Kinect frame ``--frame`` and saves the whole window.
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -30,10 +33,14 @@ def main() -> int:
     from rerun.experimental import ViewerClient
 
     rerun = Path(sys.executable).parent / "rerun"
+    # a fresh state folder: no blueprint or recording remembered from an earlier session
+    state = tempfile.mkdtemp(prefix="kejia-viewer-")
+    env = {**os.environ, "XDG_DATA_HOME": state, "XDG_CONFIG_HOME": state,
+           "XDG_CACHE_HOME": state}
     viewer = subprocess.Popen([str(rerun), "--headless", "--renderer", "vulkan", "--bind",
                                "127.0.0.1", "--port", str(args.port), "--window-size",
                                args.size, "--hide-welcome-screen"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     try:
         client = None
         for _ in range(60):
@@ -52,11 +59,22 @@ def main() -> int:
         client.set_time("frame", sequence=args.frame, play_state="paused")
         time.sleep(args.wait / 2)
         args.png.parent.mkdir(parents=True, exist_ok=True)
-        client.save_screenshot(str(args.png.resolve()))
+        target = args.png.resolve()
+        target.unlink(missing_ok=True)
+        try:
+            client.save_screenshot(str(target))
+        except TimeoutError:  # a software rasteriser on a loaded machine: wait for it
+            for _ in range(int(args.wait * 5)):
+                if target.exists():
+                    break
+                time.sleep(1)
+        if not target.exists():
+            raise SystemExit(f"the viewer wrote no screenshot to {target}")
         print(f"wrote {args.png}")
     finally:
         viewer.terminate()
         viewer.wait(timeout=30)
+        shutil.rmtree(state, ignore_errors=True)
     return 0
 
 
