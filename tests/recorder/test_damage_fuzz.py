@@ -18,6 +18,7 @@ import io
 import os
 import struct
 from collections import Counter
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +124,8 @@ def _intact(compression: str, changed: set[int], size: int) -> Counter[Key]:
 
 
 @pytest.mark.slow
-@settings(max_examples=int(os.environ.get("KEJIA_FUZZ_EXAMPLES", "80")), deadline=None,
+@settings(max_examples=int(os.environ.get("KEJIA_FUZZ_EXAMPLES", "80")),
+          deadline=timedelta(seconds=10),  # ~0.1 s each; a slow resync would show
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(compression=st.sampled_from(["none", "lz4", "zstd"]),
        kind=st.sampled_from(["truncate", "flip", "length"]),
