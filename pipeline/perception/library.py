@@ -70,6 +70,8 @@ class MatchingArrays:
     norms: np.ndarray
     starts: np.ndarray
     entries: np.ndarray
+    transposed: np.ndarray
+    """``descriptors.T``, contiguous ``(128, N)`` (the fast layout of the matrix product)."""
 
 
 class LibraryError(PipelineError):
@@ -160,7 +162,8 @@ class ObjectLibrary:
             starts = self.entry_start[:-1]
             nonempty = np.flatnonzero(self.entry_start[1:] > starts)
             self._matching = MatchingArrays(d, np.einsum("ij,ij->i", d, d),
-                                            starts[nonempty].astype(np.intp), nonempty)
+                                            starts[nonempty].astype(np.intp), nonempty,
+                                            np.ascontiguousarray(d.T))
         return self._matching
 
     # ----------------------------------------------------------------- queries

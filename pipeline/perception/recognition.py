@@ -235,13 +235,13 @@ def _match(library: ObjectLibrary, query: np.ndarray, ratio: float,
     qn = np.einsum("ij,ij->i", q, q)
     per_entry = np.full((len(q), len(library.entries)), np.inf, np.float32)
     for s in range(0, len(q), _CHUNK):
-        # library-major (N, chunk): |l|^2 - 2 l.q, then the minimum per entry, then + |q|^2
-        g = mat.descriptors @ q[s:s + _CHUNK].T
+        # query-major (chunk, N): |l|^2 - 2 q.l, the minimum per entry, then + |q|^2
+        g = q[s:s + _CHUNK] @ mat.transposed
         g *= np.float32(-2.0)
-        g += mat.norms[:, None]
+        g += mat.norms[None, :]
         if excluded is not None:
-            g[excluded] = np.inf
-        per_entry[s:s + _CHUNK, mat.entries] = (np.minimum.reduceat(g, mat.starts, axis=0).T
+            g[:, excluded] = np.inf
+        per_entry[s:s + _CHUNK, mat.entries] = (np.minimum.reduceat(g, mat.starts, axis=1)
                                                 + qn[s:s + _CHUNK, None])
     best = np.argmin(per_entry, axis=1)
     if per_entry.shape[1] > 1:
