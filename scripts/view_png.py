@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -40,7 +41,8 @@ def main() -> int:
     viewer = subprocess.Popen([str(rerun), "--headless", "--renderer", "vulkan", "--bind",
                                "127.0.0.1", "--port", str(args.port), "--window-size",
                                args.size, "--hide-welcome-screen"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                              start_new_session=True)
     try:
         client = None
         for _ in range(60):
@@ -72,7 +74,8 @@ def main() -> int:
             raise SystemExit(f"the viewer wrote no screenshot to {target}")
         print(f"wrote {args.png}")
     finally:
-        viewer.terminate()
+        # the rerun script starts the viewer binary as a child: stop the whole group
+        os.killpg(viewer.pid, signal.SIGTERM)
         viewer.wait(timeout=30)
         shutil.rmtree(state, ignore_errors=True)
     return 0
