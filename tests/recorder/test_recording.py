@@ -118,7 +118,7 @@ def test_split_parts_are_refused_or_replaced_whole(tmp_path: Path) -> None:
     base = tmp_path / "long.mcap"
     first = record(source, base, 1.4, split)
     assert [f.name for f in first.files] == ["long_000.mcap", "long_001.mcap", "long_002.mcap"]
-    with pytest.raises(RecorderError, match="long_000.mcap exists"):
+    with pytest.raises(RecorderError, match=r"long_000\.mcap exists"):
         record(source, base, 0.4, split, overwrite=False)
     again = record(source, base, 0.4, split, overwrite=True)
     assert [f.name for f in again.files] == ["long_000.mcap"]
