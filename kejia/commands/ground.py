@@ -7,7 +7,11 @@ import argparse
 from kejia.commands._inputs import load_kb, load_parser
 
 NAME = "ground"
-HELP = "ground a sentence or logical form in a knowledge base: the ids of its referents"
+HELP = ("ground a sentence or logical form in a knowledge base: the ids of its referents; "
+        "exit status 1: no parse, 3: the reading skipped content words")
+
+INCOMPLETE_STATUS = 3
+"""Exit status when the reading is incomplete (it skipped a content word)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,30 +39,38 @@ def run(args: argparse.Namespace) -> int:
     info: dict[str, object] = {"text": text}
     if args.lf:
         lf = canonical(parse_lf(text))
-        info.update(lf=format_lf(lf), category=None, act=None, skipped=[])
+        info.update(lf=format_lf(lf), category=None, act=None, skipped=[], complete=True,
+                    skipped_content=[])
     else:
         parser = load_parser(args.model)
         names = [o.name for o in kb.objects] + sorted(kb.categories)
         parses = parser.with_names(names).parse(text, k=1)
         if not parses:
             if args.json:
-                print(json.dumps({**info, "lf": None, "ids": [], "grounding": []}, indent=2,
-                                 ensure_ascii=False))
+                print(json.dumps({**info, "lf": None, "complete": False, "skipped_content": [],
+                                  "ids": [], "grounding": []}, indent=2, ensure_ascii=False))
             print(f"no parse for {text!r} (no reading spans the sentence)", file=sys.stderr)
             return 1
         best = parses[0]
         lf = best.lf
         info.update(lf=best.lf_text, category=best.category, act=best.act.value,
-                    skipped=list(best.skipped))
+                    skipped=list(best.skipped), complete=best.complete,
+                    skipped_content=list(best.skipped_content))
     ids = sorted(Grounder(kb).ground(lf))
     objects = [{"id": i, "name": kb.object(i).name} for i in ids]
+    status = 0 if info["complete"] else INCOMPLETE_STATUS
     if args.json:
         print(json.dumps({**info, "ids": ids, "grounding": objects}, indent=2,
                          ensure_ascii=False))
-        return 0
+        return status
     print(f"logical form: {info['lf']}")
     if info.get("skipped"):
         print(f"skipped: {' '.join(info['skipped'])}")  # type: ignore[arg-type]
+    content = [str(w) for w in info["skipped_content"]]  # type: ignore[attr-defined]
+    if content:
+        print(f"incomplete: the reading skipped the content word"
+              f"{'s' if len(content) > 1 else ''} {', '.join(repr(w) for w in content)}: "
+              "the grounding below is not what the sentence says")
     listing = ", ".join(f"{o['id']} {o['name']}" for o in objects)
     print(f"grounding: {{{listing}}}" if objects else "grounding: {} (no object fits)")
-    return 0
+    return status

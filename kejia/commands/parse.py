@@ -11,7 +11,11 @@ if TYPE_CHECKING:
     from pipeline.language import SemanticParser
 
 NAME = "parse"
-HELP = "parse a sentence into ranked logical forms (CCG semantic parser)"
+HELP = ("parse a sentence into ranked logical forms (CCG semantic parser); exit status 1: "
+        "no parse, 3: the best reading skipped content words")
+
+INCOMPLETE_STATUS = 3
+"""Exit status when the best reading is incomplete (it skipped a content word)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,14 +42,15 @@ def run(args: argparse.Namespace) -> int:
         raise LanguageError(f"--k must be at least 1, got {args.k}")
     parser = load_parser(args.model)
     if args.text == ["-"]:
-        # one sentence a line; JSON Lines with --json; status 1 if any line did not parse
-        status = 0
+        # one sentence a line; JSON Lines with --json; status 1 if any line did not parse,
+        # else 3 if any best reading was incomplete
+        statuses = set()
         for line in sys.stdin:
             text = line.rstrip("\n")
             if not text.strip():
                 continue
-            status = max(status, _show(parser, text, args, json_lines=True))
-        return status
+            statuses.add(_show(parser, text, args, json_lines=True))
+        return 1 if 1 in statuses else max(statuses, default=0)
     return _show(parser, " ".join(args.text), args, json_lines=False)
 
 
@@ -54,23 +59,34 @@ def _show(parser: SemanticParser, text: str, args: argparse.Namespace, json_line
     import sys
 
     result = parser.parse_chart(text, k=args.k)
+    best = result.parses[0] if result.parses else None
+    status = 1 if best is None else 0 if best.complete else INCOMPLETE_STATUS
     if args.json:
         data = {"text": text, "tokens": list(result.tokens),
+                "complete": best is not None and best.complete,
+                "skipped_content": list(best.skipped_content) if best else [],
                 "parses": [p.to_json_dict() for p in result.parses]}
         print(json.dumps(data, ensure_ascii=False) if json_lines else
               json.dumps(data, indent=2, ensure_ascii=False))
-        return 0 if result.parses else 1
-    if not result.parses:
+        return status
+    if best is None:
         print(f"no parse for {text!r}", file=sys.stderr)
         return 1
     if json_lines:
         print(f"# {text}")
+    if not best.complete:
+        print(f"incomplete: the best reading skipped the content "
+              f"word{'s' if len(best.skipped_content) > 1 else ''} "
+              f"{', '.join(repr(w) for w in best.skipped_content)}", file=sys.stderr)
     for rank, p in enumerate(result.parses, 1):
         print(f"{rank}. {p.lf_text}")
-        print(f"   category {p.category}, act {p.act}, score {p.score:.3f}")
+        print(f"   category {p.category}, act {p.act}, score {p.score:.3f}, "
+              f"{'complete' if p.complete else 'incomplete'}")
         if p.skipped:
             print(f"   skipped: {' '.join(p.skipped)}")
+        if p.skipped_content:
+            print(f"   skipped content words: {' '.join(p.skipped_content)}")
         if not args.no_derivation:
             for line in p.derivation.lines("     "):
                 print(line)
-    return 0
+    return status

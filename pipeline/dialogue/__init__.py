@@ -1,9 +1,11 @@
 """The dialogue manager: candidate sets across turns, clarifying questions, fetch goals.
 
 See :mod:`pipeline.dialogue.manager` (state, transitions, :class:`DialogueManager`) and
-:mod:`pipeline.dialogue.replies` (reply templates, numbers, plurals, LF descriptions).
+:mod:`pipeline.dialogue.replies` (reply templates, numbers, plurals, LF descriptions) and
+:mod:`pipeline.dialogue.clarify` (asking about unknown words and learning them).
 """
 
+from pipeline.dialogue.clarify import LearnedWord, PendingWord, category_options
 from pipeline.dialogue.manager import (
     Answer,
     DialogueManager,
@@ -24,9 +26,12 @@ __all__ = [
     "DialogueState",
     "FetchGoal",
     "GroundFn",
+    "LearnedWord",
+    "PendingWord",
     "Reply",
     "ReplyTemplates",
     "RobotAct",
+    "category_options",
     "combine_queries",
     "describe",
     "step",

@@ -14,10 +14,16 @@ KB) gives the new state and the robot's reply:
   becomes the candidate set;
 - a new request (one that does not overlap the candidates, or any request after a goal
   was confirmed) starts afresh;
-- words the parser skipped are named in the reply; when such a partly understood
-  sentence leaves one candidate, the robot asks "Do you want the ...?" instead of
-  fetching at once; a sentence with no parse at all is not understood and changes
-  nothing;
+- a reading that skipped a content word (:attr:`Parse.complete` false: "not",
+  "beverage", "leftmost") is never grounded: for a word no entry knows the robot asks
+  what it is ("I don't know 'beverage'. Is it a drink, a food or a snack?",
+  :mod:`pipeline.dialogue.clarify`), learns the answer for the rest of the session and
+  then acts on the sentence; for a construction it cannot use it asks to rephrase;
+  the state is kept;
+- skipped function words are named in the reply; when such a sentence leaves one
+  candidate, the robot asks "Do you want the ...?" instead of fetching at once; a
+  sentence with no parse at all, or one too long for the parser, is not understood and
+  changes nothing;
 - "yes" confirms a single open candidate (after "Do you want it?"); "no" drops it.
 
 :class:`DialogueManager` wraps :func:`step` for a parser and a KB: ``.turn(text)``.
@@ -30,6 +36,14 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
 
+from pipeline.dialogue.clarify import (
+    LearnedWord,
+    PendingWord,
+    category_options,
+    learned_word,
+    or_list,
+    with_example,
+)
 from pipeline.dialogue.replies import Phrase, ReplyTemplates, describe, quote_words
 from pipeline.errors import PipelineError
 from pipeline.grounding import Grounder
@@ -39,12 +53,14 @@ from pipeline.language import (
     Lambda,
     Parse,
     SemanticParser,
+    SentenceTooLongError,
     Term,
     UserAct,
     Var,
     beta_reduce,
     conj,
     tokenize,
+    word_kind,
 )
 
 __all__ = [
@@ -87,6 +103,7 @@ class RobotAct(StrEnum):
     CHECK = "check"  # one candidate from a partly understood sentence: asks to confirm
     NO_MATCH = "no_match"  # nothing matches: says so, keeps the state
     NOT_UNDERSTOOD = "not_understood"  # no parse: keeps the state
+    CLARIFY = "clarify"  # an incomplete reading: asks about a word, or to rephrase
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,13 +112,15 @@ class DialogueState:
 
     ``candidates`` is ``None`` when nothing is under discussion; ``query`` is the logical
     form that selects them (the request and its further constraints, conjoined); ``goal``
-    is set once one object was confirmed (the next request then starts afresh).
+    is set once one object was confirmed (the next request then starts afresh);
+    ``pending`` is the word the robot just asked about (the next turn may answer it).
     """
 
     candidates: frozenset[int] | None = None
     query: Term | None = None
     turns: int = 0
     goal: FetchGoal | None = None
+    pending: PendingWord | None = None
 
     @property
     def is_open(self) -> bool:
@@ -122,6 +141,7 @@ class Reply:
     lf_text: str | None = None
     turn: int = 0
     user_text: str = ""
+    learned: LearnedWord | None = None
 
     def to_json_dict(self, kb: KnowledgeBase | None = None) -> dict[str, Any]:
         """The JSON form of ``kejia chat --json`` (``docs/dialogue.md``); with ``kb`` it
@@ -143,6 +163,8 @@ class Reply:
                 goal["name"] = _name(kb, self.goal.object_id)
         out["goal"] = goal
         out["not_understood"] = list(self.not_understood)
+        if self.learned is not None:
+            out["learned"] = self.learned.to_json_dict()
         return out
 
 
@@ -165,7 +187,8 @@ def combine_queries(first: Term | None, second: Term) -> Term:
 def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: GroundFn,
          templates: ReplyTemplates | None = None, user_text: str = "",
          unknown_words: Sequence[str] = (), heard: bool = True,
-         answer: Answer | None = None) -> tuple[DialogueState, Reply]:
+         answer: Answer | None = None, open_words: Sequence[str] = ()
+         ) -> tuple[DialogueState, Reply]:
     """The new state and the reply for one turn whose best parse is ``parse``.
 
     Pure: the result depends only on the arguments. ``ground`` maps an LF to the ids it
@@ -173,11 +196,13 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
     reply when there is no parse (with a parse, its ``skipped`` words are). With ``heard``
     false (speech recognition was not confident) the robot asks to repeat and nothing
     changes. ``answer`` is :attr:`Answer.YES` or :attr:`Answer.NO` when the sentence is only
-    that (see :func:`yes_no`); it is used before ``parse``.
+    that (see :func:`yes_no`); it is used before ``parse``. ``open_words`` are the skipped
+    content words of ``parse`` that no lexical entry knows: an incomplete parse asks what
+    the first of them is (else, with none, asks to rephrase).
     """
     t = templates or ReplyTemplates()
     turn = state.turns + 1
-    kept = replace(state, turns=turn)
+    kept = replace(state, turns=turn, pending=None)
     skipped = tuple(parse.skipped) if parse is not None else tuple(unknown_words)
     prefix = t.render("unknown_words", words=quote_words(skipped)) + " " if skipped else ""
 
@@ -208,6 +233,18 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
             return reply(kept, RobotAct.NOT_UNDERSTOOD,
                          t.render("not_understood_words", words=quote_words(skipped)))
         return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("not_understood"))
+    if not parse.complete:
+        # never ground a partial reading as if it were the whole sentence
+        prefix = ""
+        if open_words:
+            word = open_words[0]
+            options = category_options(kb, t.options_up_to)
+            pending = PendingWord(user_text, word, options)
+            text = t.render("ask_word" if options else "ask_word_open", word=word,
+                            options=or_list(options))
+            return reply(replace(kept, pending=pending), RobotAct.CLARIFY, text)
+        return reply(kept, RobotAct.CLARIFY,
+                     t.render("rephrase", words=quote_words(parse.skipped_content)))
     try:
         grounding = frozenset(ground(parse.lf))
     except PipelineError:
@@ -302,7 +339,9 @@ class DialogueManager:
     The parser is extended with the KB's object names and categories
     (:meth:`SemanticParser.with_names`) so that objects the lexicon lacks can be named.
     The state is replaced, never mutated: :attr:`state` is the value after the last turn
-    and :attr:`history` the replies so far.
+    and :attr:`history` the replies so far. Words learned from the user's answers
+    (:mod:`pipeline.dialogue.clarify`) extend :attr:`parser` for the rest of the session
+    and are kept in :attr:`learned` (entries and examples for the training dataset).
     """
 
     parser: SemanticParser
@@ -311,6 +350,7 @@ class DialogueManager:
     state: DialogueState = field(default_factory=DialogueState)
     history: list[Reply] = field(default_factory=list)
     min_confidence: float = 0.0
+    learned: list[LearnedWord] = field(default_factory=list)
     _ground: GroundFn | None = None
 
     def __post_init__(self) -> None:
@@ -334,16 +374,51 @@ class DialogueManager:
         return tuple(w for w in tokenize(text, limit=limit)
                      if not self.parser.lexicon.known_word(w))
 
+    def open_words(self, parse: Parse | None) -> tuple[str, ...]:
+        """The skipped content words of ``parse`` no entry knows (asked about)."""
+        if parse is None:
+            return ()
+        return tuple(w for w in parse.skipped_content
+                     if word_kind(w, self.parser.lexicon) == "open")
+
     def turn(self, text: str, confidence: float | None = None) -> Reply:
         """The robot's reply to one user sentence; advances :attr:`state`."""
         assert self._ground is not None
         heard = confidence is None or confidence >= self.min_confidence
         answer = yes_no(text) if heard else None
-        parse = self.best_parse(text) if heard and answer is None else None
-        unknown = self.unknown_words(text) if heard and answer is None and parse is None else ()
+        try:
+            parse = self.best_parse(text) if heard and answer is None else None
+        except SentenceTooLongError:
+            return self._too_long(text)
+        learned: LearnedWord | None = None
+        pending = self.state.pending
+        said = text
+        if pending is not None and parse is not None:
+            learned = learned_word(pending, parse)
+            if learned is not None:
+                meaning = describe(parse.lf, self.kb) or Phrase("object")
+                self.parser = self.parser.with_lexicon(
+                    self.parser.lexicon.with_entries([learned.entry]))
+                said = pending.sentence
+                parse = self.best_parse(said)
+                learned = with_example(learned, parse)
+                self.learned.append(learned)
+        unknown = self.unknown_words(said) if heard and answer is None and parse is None else ()
         self.state, out = step(self.state, parse, self.kb, self._ground, self.templates,
                                user_text=text, unknown_words=unknown, heard=heard,
-                               answer=answer)
+                               answer=answer, open_words=self.open_words(parse))
+        if learned is not None:
+            head = self.templates.render("learned", word=learned.word,
+                                         meaning=meaning.singular())
+            out = replace(out, text=f"{head} {out.text}", learned=learned)
+        self.history.append(out)
+        return out
+
+    def _too_long(self, text: str) -> Reply:
+        self.state = replace(self.state, turns=self.state.turns + 1, pending=None)
+        out = Reply(self.templates.render("too_long"), RobotAct.NOT_UNDERSTOOD, None,
+                    self.state.candidates or frozenset(), turn=self.state.turns,
+                    user_text=text)
         self.history.append(out)
         return out
 

@@ -239,7 +239,10 @@ class ReplyTemplates:
     kinds of food"), ``{be}`` ("is"/"are"), ``{description}`` (singular, with an
     article: "a drink to the left of a food"), ``{name}`` (an object's KB name),
     ``{bare}`` (singular, no article: "drink to the left of a food"), ``{names}`` ("the
-    porridge and the mushroom sauce"), ``{words}`` (quoted words not understood).
+    porridge and the mushroom sauce"), ``{words}`` (quoted words not understood),
+    ``{word}`` (the word asked about), ``{options}`` ("a drink, a food or a snack": the
+    KB's primary categories, at most ``options_up_to``), ``{meaning}`` (what a learned
+    word means: "a drink").
 
     With ``list_up_to`` > 1, sets of at most that many candidates are named
     (``ask_listed``, ``count_listed``); the default 0 never lists (the paper's replies).
@@ -262,6 +265,13 @@ class ReplyTemplates:
     check: str = "Do you want the {name}?"
     declined: str = "Ok. Which object do you want?"
     which: str = "Which one do you want?"
+    ask_word: str = "I don't know '{word}'. Is it {options}?"
+    ask_word_open: str = "I don't know '{word}'. What is it?"
+    rephrase: str = ("Sorry, I did not understand {words}, and I will not guess what you "
+                     "meant. Could you say it another way?")
+    learned: str = "Ok, '{word}' is {meaning}."
+    too_long: str = "Sorry, that is too long for me. Could you say it in shorter sentences?"
+    options_up_to: int = 3
 
     def render(self, which: str, **values: str) -> str:
         text: str = getattr(self, which).format(**values)

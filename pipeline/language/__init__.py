@@ -7,7 +7,8 @@ The public surface (everything below is importable from ``pipeline.language``):
   (:mod:`~pipeline.language.reduction`), alpha and canonical equality
   (:mod:`~pipeline.language.equality`), types (:mod:`~pipeline.language.lf_types`) and
   the text form (:mod:`~pipeline.language.lf_text`: ``parse_lf``, ``format_lf``);
-- words: :func:`tokenize` (:mod:`~pipeline.language.tokens`);
+- words: :func:`tokenize` (:mod:`~pipeline.language.tokens`); content and function
+  words, when a reading is complete (:mod:`~pipeline.language.content`);
 - the grammar: categories and combinators (:mod:`~pipeline.language.ccg`), the lexicon
   and its text format (:mod:`~pipeline.language.lexicon`);
 - parsing: :class:`SemanticParser` and its records (:mod:`~pipeline.language.parser`),
@@ -23,9 +24,22 @@ the package's own data.
 
 from pipeline.language.acts import UserAct, act_of
 from pipeline.language.ccg import Category, format_category, parse_category
+from pipeline.language.content import (
+    ALWAYS_CONTENT,
+    FUNCTION_WORDS,
+    WordKind,
+    content_words,
+    is_content_word,
+    word_kind,
+)
 from pipeline.language.display import display_lf
 from pipeline.language.equality import alpha_equal, alpha_normal, canonical, lf_equal
-from pipeline.language.errors import LanguageError, LexiconError, ModelError
+from pipeline.language.errors import (
+    LanguageError,
+    LexiconError,
+    ModelError,
+    SentenceTooLongError,
+)
 from pipeline.language.learn import (
     Evaluation,
     SentenceLF,
@@ -66,6 +80,8 @@ from pipeline.language.tokens import tokenize
 from pipeline.language.variables import free_vars, substitute
 
 __all__ = [
+    "ALWAYS_CONTENT",
+    "FUNCTION_WORDS",
     "MODEL_FORMAT",
     "And",
     "App",
@@ -88,12 +104,14 @@ __all__ = [
     "Pred",
     "SemanticParser",
     "SentenceLF",
+    "SentenceTooLongError",
     "Term",
     "TrainConfig",
     "TrainReport",
     "Type",
     "UserAct",
     "Var",
+    "WordKind",
     "act_of",
     "alpha_equal",
     "alpha_normal",
@@ -102,12 +120,14 @@ __all__ = [
     "canonical",
     "children",
     "conj",
+    "content_words",
     "display_lf",
     "evaluate",
     "format_category",
     "format_lf",
     "free_vars",
     "genlex",
+    "is_content_word",
     "lf_equal",
     "parse_category",
     "parse_lf",
@@ -119,4 +139,5 @@ __all__ = [
     "tokenize",
     "train",
     "type_of",
+    "word_kind",
 ]

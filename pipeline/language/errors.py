@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pipeline.errors import PipelineError
 
-__all__ = ["LanguageError", "LexiconError", "ModelError"]
+__all__ = ["LanguageError", "LexiconError", "ModelError", "SentenceTooLongError"]
 
 
 class LanguageError(PipelineError):
@@ -17,3 +17,8 @@ class LexiconError(LanguageError):
 
 class ModelError(LanguageError):
     """A parser model file (lexicon + weights) cannot be read or has the wrong format."""
+
+
+class SentenceTooLongError(LanguageError):
+    """A sentence beyond the parser's bounds (characters or known words): it is rejected,
+    never cut (names the length and the limit)."""

@@ -46,7 +46,7 @@ from pipeline.language.ccg import (
 from pipeline.language.errors import LanguageError, LexiconError
 from pipeline.language.lf_text import format_lf, parse_lf
 from pipeline.language.lf_types import type_of
-from pipeline.language.terms import Term
+from pipeline.language.terms import Term, predicates
 from pipeline.language.tokens import tokenize
 from pipeline.language.variables import free_vars
 
@@ -144,6 +144,7 @@ class Lexicon:
         default_factory=dict, compare=False, repr=False)
     _max_len: list[int] = field(default_factory=lambda: [1], compare=False, repr=False)
     _vocab: set[str] = field(default_factory=set, compare=False, repr=False)
+    _content: set[str] = field(default_factory=set, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         index: dict[tuple[str, ...], list[LexEntry]] = {}
@@ -157,6 +158,8 @@ class Lexicon:
         self._index.update({k: tuple(v) for k, v in index.items()})
         self._max_len[0] = max((len(k) for k in index), default=1)
         self._vocab.update(w for k in index for w in k)
+        self._content.update(w for k, es in index.items() for w in k
+                             if any(_has_content(e.semantics) for e in es))
 
     # ----------------------------------------------------------- building
     @classmethod
@@ -224,8 +227,21 @@ class Lexicon:
         """Whether ``word`` occurs in some entry (for the unknown-word penalty)."""
         return word in self._vocab or any(w in self._vocab for w in _singulars(word))
 
+    def content_word(self, word: str) -> bool:
+        """Whether some entry containing ``word`` (or its singular) means something: its
+        semantics has a predicate other than the generic ``object`` (see
+        :mod:`pipeline.language.content`)."""
+        return word in self._content or any(w in self._content for w in _singulars(word))
+
     def categories_of(self, words: tuple[str, ...]) -> tuple[Category, ...]:
         return tuple(e.category for e, _ in self.lookup(words))
+
+
+_GENERIC = frozenset({"object", "thing", "entity"})
+
+
+def _has_content(sem: Term) -> bool:
+    return any(p.name not in _GENERIC for p in predicates(sem))
 
 
 def _singulars(word: str) -> list[str]:

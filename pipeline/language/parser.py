@@ -8,7 +8,9 @@ How it works
 ------------
 1. :func:`~pipeline.language.tokens.tokenize` the text (at most
    ``ParserConfig.max_chars`` characters). Words no entry knows are skipped up front
-   (each adds the feature ``skip:unknown``); tokens beyond ``max_tokens`` are skipped too.
+   (each adds the feature ``skip:unknown``). A text longer than ``max_chars``, or with
+   more than ``max_tokens`` known words, is rejected (:class:`SentenceTooLongError`),
+   never cut.
 2. CKY over the remaining tokens: lexical entries (multi-word ones included) fill the
    cells, the binary combinators of :mod:`pipeline.language.ccg` and the lexicon's unary
    rules combine them. Only when no item spans the whole sentence, a second pass lets a
@@ -17,7 +19,9 @@ How it works
    and at most ``beam`` items.
 3. Items over the whole sentence with a root category (``N NP PP S[...]``) are parses;
    parses with equal canonical LFs (:func:`~pipeline.language.logic.canonical`) are merged,
-   the best derivation kept.
+   the best derivation kept. Each parse names its skipped words and, among them, the
+   content words (:mod:`pipeline.language.content`); :attr:`Parse.complete` is true when
+   there are none.
 
 The score of a parse is ``w . phi``: ``phi`` counts the lexical entries used
 (``lex:<entry>``), the rules (``rule:>``, ``rule:bare_noun``, ...), skipped words, plural
@@ -50,9 +54,10 @@ from pipeline.language.ccg import (
     Primitive,
     format_category,
 )
+from pipeline.language.content import content_words
 from pipeline.language.display import display_lf
 from pipeline.language.equality import alpha_normal, canonical
-from pipeline.language.errors import LanguageError, ModelError
+from pipeline.language.errors import LanguageError, ModelError, SentenceTooLongError
 from pipeline.language.lexicon import LexEntry, Lexicon, seed_lexicon
 from pipeline.language.lf_text import format_lf
 from pipeline.language.terms import (
@@ -161,11 +166,19 @@ class Parse:
     derivation: Derivation
     skipped: tuple[str, ...]
     features: tuple[tuple[str, int], ...] = ()
+    skipped_content: tuple[str, ...] = ()
+
+    @property
+    def complete(self) -> bool:
+        """No content word was skipped (:mod:`pipeline.language.content`): the reading
+        uses every noun, adjective, preposition, negation and quantifier of the text."""
+        return not self.skipped_content
 
     def to_json_dict(self) -> dict[str, Any]:
         """The JSON form of ``kejia parse --json`` (``docs/language.md``)."""
         return {"lf": self.lf_text, "score": round(self.score, 6), "category": self.category,
                 "act": self.act.value, "skipped": list(self.skipped),
+                "complete": self.complete, "skipped_content": list(self.skipped_content),
                 "derivation": self.derivation.to_json_dict()}
 
 
@@ -334,6 +347,10 @@ class SemanticParser:
         if beam is not None:
             cfg = ParserConfig(cfg.max_chars, cfg.max_tokens, beam, cfg.composition,
                                cfg.skipping)
+        if len(text) > cfg.max_chars:
+            raise SentenceTooLongError(
+                f"the sentence has {len(text)} characters; the parser reads at most "
+                f"{cfg.max_chars} (ParserConfig.max_chars): say it in shorter sentences")
         all_tokens = tokenize(text, limit=cfg.max_chars)
         base_skipped: list[str] = []
         base_feats: list[str] = []
@@ -344,12 +361,13 @@ class SemanticParser:
             else:
                 base_skipped.append(tok)
                 base_feats.append("skip:unknown")
-        truncated = len(chart_tokens) > cfg.max_tokens
-        if truncated:
-            for tok in chart_tokens[cfg.max_tokens:]:
-                base_skipped.append(tok)
-                base_feats.append("skip:truncated")
-            chart_tokens = chart_tokens[: cfg.max_tokens]
+        if len(chart_tokens) > cfg.max_tokens:
+            # never cut silently: a reading of the first words would ground as if complete
+            raise SentenceTooLongError(
+                f"the sentence has {len(chart_tokens)} words the lexicon knows; the parser "
+                f"reads at most {cfg.max_tokens} (ParserConfig.max_tokens, which bounds the "
+                "chart's work): say it in shorter sentences")
+        truncated = False
         n = len(chart_tokens)
         counters = {"lex": 0, "comb": 0, "items": 0}
         if n == 0:
@@ -382,7 +400,7 @@ class SemanticParser:
             cat = format_category(it.cat)
             feats = _count((*it.feats, *base_feats, root_feat))
             parses.append(Parse(lf, text, score, cat, act_of(cat), it.derivation(), skipped,
-                                feats))
+                                feats, content_words(skipped, self.lexicon)))
         stats = ChartStats(len(all_tokens), n, counters["lex"], counters["comb"],
                            counters["items"], truncated)
         return ParseResult(tuple(parses), tuple(all_tokens), stats)

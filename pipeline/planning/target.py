@@ -66,7 +66,8 @@ def resolve_target(text: str, kb: KnowledgeBase,
                    parser: SemanticParser | None = None) -> TargetResolution:
     """The object ``text`` names in ``kb``: an id (``"3"``), or a description (``"the food
     to the left of a drink"``) parsed with ``parser`` (default: the seed-lexicon parser)
-    and grounded in ``kb``; its best parse must denote exactly one object."""
+    and grounded in ``kb``; its best parse must be complete (skip no content word) and
+    denote exactly one object."""
     raw = text.strip()
     if _ID.fullmatch(raw):
         oid = int(raw)
@@ -82,6 +83,13 @@ def resolve_target(text: str, kb: KnowledgeBase,
             text, None, reason=f"could not parse the target description {text!r}; give an "
                                "object id or a phrase such as 'the food to the left of a drink'")
     best = parses[0]
+    if not best.complete:
+        words = ", ".join(repr(w) for w in best.skipped_content)
+        return TargetResolution(
+            text, None, (), best.lf_text,
+            f"did not understand {words} in {text!r} (the reading {best.lf_text} leaves "
+            f"{'them' if len(best.skipped_content) > 1 else 'it'} out); not planning for a "
+            "partial reading: rephrase, or give an object id")
     ids = tuple(sorted(ground(best.lf, kb)))
     if len(ids) == 1:
         return TargetResolution(text, ids[0], ids, best.lf_text)

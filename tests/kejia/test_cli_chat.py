@@ -54,7 +54,9 @@ def test_unknown_words_in_json(monkeypatch, capsys, table1_kb_path: Path) -> Non
                       str(table1_kb_path), "--json")
     (turn,) = [json.loads(line) for line in out.splitlines()]
     assert turn["not_understood"] == ["frobnicated"]
-    assert '"frobnicated"' in turn["reply"]
+    # a content word no entry knows is asked about, never skipped (issue 13)
+    assert turn["act"] == "clarify" and turn["candidates"] == [] and turn["goal"] is None
+    assert turn["reply"] == "I don't know 'frobnicated'. Is it a drink, a food or a snack?"
 
 
 def test_verbose_goes_to_stderr(monkeypatch, capsys, table1_kb_path: Path) -> None:

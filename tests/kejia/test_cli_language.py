@@ -33,8 +33,9 @@ def test_parse_text(capsys) -> None:
 
 def test_parse_json(capsys) -> None:
     code, out, _ = _run(capsys, "parse", "I", "want", "the", "shiny", "food", "--json")
-    assert code == 0
+    assert code == 3  # "shiny" is a content word the reading left out: incomplete
     data = json.loads(out)
+    assert data["complete"] is False and data["skipped_content"] == ["shiny"]
     assert data["tokens"] == ["i", "want", "the", "shiny", "food"]
     best = data["parses"][0]
     assert best["lf"] == "lambda x. food(x)"

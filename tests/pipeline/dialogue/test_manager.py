@@ -113,10 +113,19 @@ def test_request_after_a_confirmed_goal_starts_afresh(manager) -> None:
     assert manager.state.goal is None
 
 
-def test_unknown_words_are_named(manager) -> None:
+def test_unknown_words_are_asked_about_not_skipped(manager) -> None:
+    manager.turn("I want food")
     r = manager.turn("I want the blorf food")
+    assert r.act is RobotAct.CLARIFY and r.goal is None
+    assert r.text == "I don't know 'blorf'. Is it a drink, a food or a snack?"
     assert r.not_understood == ("blorf",)
-    assert r.text.startswith('I did not understand the word "blorf". Ok, there are two kinds')
+    assert manager.state.candidates == {3, 8}  # the open candidates are kept
+
+
+def test_skipped_function_words_are_named(manager) -> None:
+    r = manager.turn("I want the food um")
+    assert r.not_understood == ("um",)
+    assert r.text.startswith('I did not understand the word "um". Ok, there are two kinds')
     assert r.candidates == {3, 8}
 
 
@@ -230,14 +239,10 @@ def test_low_asr_confidence_asks_to_repeat(parser, table1_kb) -> None:
 
 
 def test_partly_understood_single_candidate_is_checked_first(manager) -> None:
-    r = manager.turn("give me the drink that is not a box behind the qwerty snack")
-    assert r.not_understood and r.goal is None
-    if len(r.candidates) == 1:
-        assert r.act is RobotAct.CHECK and r.text.endswith(
-            f"Do you want the {manager.kb.object(min(r.candidates)).name}?")
-    r = manager.turn("I want the zorg drink to the right of a food")
+    # only function words skipped ("um"): one candidate is checked, not fetched at once
+    r = manager.turn("I want the um drink to the right of a food")
     assert r.act is RobotAct.CHECK and r.candidates == {4} and r.goal is None
-    assert r.text == 'I did not understand the word "zorg". Do you want the acid milk?'
+    assert r.text == 'I did not understand the word "um". Do you want the acid milk?'
     r = manager.turn("yes please")
     assert r.act is RobotAct.CONFIRM and r.goal == FetchGoal(4)
 

@@ -11,9 +11,11 @@ from pipeline.language import (
     ModelError,
     ParserConfig,
     SemanticParser,
+    SentenceTooLongError,
     UserAct,
     canonical,
     parse_lf,
+    tokenize,
 )
 
 
@@ -167,15 +169,25 @@ def test_lexicon_text_makes_a_parser() -> None:
 
 
 # ------------------------------------------------------------------ bounded work
-def test_long_input_is_bounded(parser: SemanticParser) -> None:
+def test_long_input_is_rejected_not_cut(parser: SemanticParser) -> None:
     cfg = parser.config
-    text = "the drink to the left of a food which is behind the box " * 1000
-    result = parser.parse_chart(text)
+    with pytest.raises(SentenceTooLongError, match=r"at most 2000 \(ParserConfig.max_chars\)"):
+        parser.parse_chart("the drink to the left of a food which is behind the box " * 1000)
+    # 26 known words, under max_chars: rejected by name, not parsed in part
+    long_text = "the drink to the left of a food which is behind the box " * 2
+    with pytest.raises(SentenceTooLongError, match=r"has 26 words the lexicon knows; the "
+                                                   r"parser reads at most 24"):
+        parser.parse_chart(long_text)
+    # unknown words cost no chart work: a long sentence of few known words parses whole
+    chatty = "well " * 30 + "the drink to the right of a food"
+    best = parser.parse(chatty)[0]
+    assert best.complete and "right_rel" in best.lf_text
+    result = parser.parse_chart("the drink to the left of a food which is behind the box "
+                                "on top of the can")
     n = result.stats.chart_tokens
-    assert n <= cfg.max_tokens and result.stats.truncated
+    assert n <= cfg.max_tokens and not result.stats.truncated
     # one pass or two (skipping), each at most n^3/6 splits x beam^2 x combinators
     assert result.stats.combinations <= 2 * (n ** 3 // 6 + n * n) * cfg.beam ** 2 * 2
-    assert len(result.tokens) <= cfg.max_chars
 
 
 def test_beam_bounds_the_items(parser: SemanticParser) -> None:
@@ -197,7 +209,12 @@ _WORDS = st.sampled_from(["the", "drink", "to", "left", "of", "a", "food", "whic
                  st.lists(_WORDS, max_size=40).map(" ".join)))
 def test_never_crashes_and_stays_bounded(text: str) -> None:
     parser = SemanticParser.default()
-    result = parser.parse_chart(text, k=3)
+    try:
+        result = parser.parse_chart(text, k=3)
+    except SentenceTooLongError:
+        known = [w for w in tokenize(text) if parser.lexicon.known_word(w)]
+        assert len(known) > parser.config.max_tokens or len(text) > parser.config.max_chars
+        return
     cfg = parser.config
     n = result.stats.chart_tokens
     assert n <= cfg.max_tokens
@@ -210,8 +227,8 @@ def test_never_crashes_and_stays_bounded(text: str) -> None:
 def test_ten_thousand_characters(parser: SemanticParser) -> None:
     for text in ("x" * 10_000, "the " * 2_500, "\x00" * 10_000, ":- a(X), not b(X). " * 500,
                  "$(rm -rf /); `echo`" * 500, "中文" * 5_000):
-        result = parser.parse_chart(text)
-        assert result.stats.chart_tokens <= parser.config.max_tokens
+        with pytest.raises(SentenceTooLongError, match="characters; the parser reads at most 2000"):
+            parser.parse_chart(text)
 
 
 def test_derivation_names_function_variables(parser: SemanticParser) -> None:
