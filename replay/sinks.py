@@ -194,9 +194,16 @@ class RowSink:
         return b""
 
 
+def _rerun_sink(*args: Any) -> Sink:
+    from replay.rerun_sink import RerunSink  # rerun is loaded only when asked for
+
+    return RerunSink(*args)
+
+
 SINKS: dict[str, Callable[..., Sink]] = {"mcap": DerivedMcapSink, "summary": SummarySink,
-                                         "row": RowSink}
-"""Sink name -> factory (a binary stream for ``mcap``, optionally for ``summary``)."""
+                                         "row": RowSink, "rerun": _rerun_sink}
+"""Sink name -> factory (a binary stream for ``mcap``, optionally for ``summary``; a
+``rerun.RecordingStream`` for ``rerun``, :mod:`replay.rerun_sink`)."""
 
 
 def make_sink(name: str, *args: Any) -> Sink:

@@ -162,3 +162,32 @@ def test_recording_id_depends_on_the_input(tmp_path: Path) -> None:
     assert recording_id([str(a)], {"k": 1}) == recording_id([str(a)], {"k": 1})
     assert recording_id([str(a)]) != recording_id([str(b)])
     assert recording_id([str(a)], {"k": 1}) != recording_id([str(a)], {"k": 2})
+
+
+def test_the_registry_makes_a_rerun_sink_that_logs_kb_grounding_and_skips(
+        tmp_path: Path) -> None:
+    from pipeline.kb import KBObject, KnowledgeBase, Relation
+    from replay.outputs import GroundingOutput, KBOutput, SkipOutput
+    from replay.rerun_sink import RerunSink, new_stream
+    from replay.sinks import make_sink
+
+    kb = KnowledgeBase.create(
+        [KBObject(1, "ice tea", ("drink",), (0.9, 0.0, 0.9), (0.07, 0.08, 0.12)),
+         KBObject(2, "porridge", ("food",), (0.9, 0.0, 0.8), (0.08, 0.08, 0.1))],
+        {Relation.ABOVE: [(1, 2)]})
+    stream = new_stream("00000000-0000-0000-0000-000000000001")
+    out = tmp_path / "s.rrd"
+    stream.save(str(out))
+    sink = make_sink("rerun", stream)
+    assert isinstance(sink, RerunSink)
+    sink.write(KBOutput(10, 10, "ground-truth", kb))
+    sink.write(GroundingOutput(20, 20, 1, "lambda x. food(x)", (2,)))
+    sink.write(SkipOutput(30, 30, "recognition", "no library"))
+    sink.close(None)
+    stream.disconnect()
+    rows, _ = _rows(out)
+    assert rows["/kb/graph"] == 1
+    assert rows["/kb/graph/above"] == 1 and rows["/kb/graph/below"] == 1  # closed
+    assert rows["/language/grounding"] == 1 and rows["/world/base_link/grounding"] == 1
+    assert rows["/replay/log"] == 1
+    assert sink.counts["world/base_link/grounding"] == 1
