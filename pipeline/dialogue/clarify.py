@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pipeline.kb import KnowledgeBase
-from pipeline.language import LexEntry, Parse, UserAct, format_lf
+from pipeline.language import LexEntry, Parse, SentenceLF, UserAct, format_lf
 from pipeline.language.ccg import Primitive
 
 __all__ = ["LearnedWord", "PendingWord", "category_options", "learned_word", "or_list",
@@ -53,6 +53,11 @@ class LearnedWord:
     @property
     def lexicon_line(self) -> str:
         return self.entry.key
+
+    def example(self) -> SentenceLF | None:
+        """The training example (the dataset's ``SentenceLF``), when the sentence parsed
+        completely with the word learned."""
+        return None if self.lf is None else SentenceLF.of(self.sentence, self.lf)
 
     def to_json_dict(self) -> dict[str, Any]:
         return {"word": self.word, "lexicon": self.lexicon_line,

@@ -296,3 +296,24 @@ def test_train_shows_a_progress_bar_on_a_terminal(monkeypatch, tmp_path: Path) -
     assert main(["annotate", "train", str(data), "-o", str(tmp_path / "m.json"),
                  "--epochs", "2"]) == 0
     assert "training [" in terminal.getvalue()
+
+
+def test_incomplete_readings_exit_3_and_name_the_words(capsys, table1_kb_path: Path) -> None:
+    code, out, err = _run(capsys, "ground", "--kb", str(table1_kb_path), "--json",
+                          "the drink that is not a bottle")
+    data = json.loads(out)
+    assert code == 3 and data["complete"] is False and data["skipped_content"] == ["not"]
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path),
+                        "the beverage behind a can")
+    assert code == 3 and "incomplete: the reading skipped the content word 'beverage'" in out
+    code, out, err = _run(capsys, "parse", "--no-derivation", "the leftmost drink")
+    assert code == 3 and "skipped content words: leftmost" in out and "'leftmost'" in err
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path), "--json",
+                        "the drink to the right of a food")
+    assert code == 0 and json.loads(out)["complete"] is True and json.loads(out)["ids"] == [4]
+
+
+def test_too_long_sentence_is_an_error_not_a_cut(capsys) -> None:
+    code, _, err = _run(capsys, "parse", *(["the drink to the left of a food"] * 4))
+    assert code == 1 and "at most 24 (ParserConfig.max_tokens" in err
+    assert err.startswith("kejia parse: error:")
