@@ -63,13 +63,15 @@ def main() -> int:
         args.png.parent.mkdir(parents=True, exist_ok=True)
         target = args.png.resolve()
         target.unlink(missing_ok=True)
-        try:
-            client.save_screenshot(str(target))
-        except TimeoutError:  # a software rasteriser on a loaded machine: wait for it
-            for _ in range(int(args.wait * 5)):
-                if target.exists():
-                    break
-                time.sleep(1)
+        # a software rasteriser on a loaded machine misses the client's 15 s deadline,
+        # the first request after start-up most of all: ask again until a file appears
+        for _ in range(20):
+            try:
+                client.save_screenshot(str(target))
+            except TimeoutError:
+                time.sleep(5)
+            if target.exists():
+                break
         if not target.exists():
             raise SystemExit(f"the viewer wrote no screenshot to {target}")
         print(f"wrote {args.png}")
