@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 from pipeline.language.ccg import parse_category
 from pipeline.language.equality import canonical
+from pipeline.language.errors import SentenceTooLongError
 from pipeline.language.lexicon import LexEntry, Lexicon
 from pipeline.language.lf_text import parse_lf
 from pipeline.language.parser import Parse, SemanticParser
@@ -223,6 +224,15 @@ def _phi(p: Parse) -> dict[str, float]:
     return {f: float(c) for f, c in p.features}
 
 
+def _parses(parser: SemanticParser, sentence: str, k: int) -> list[Parse]:
+    """The ``k`` best parses; none for a sentence beyond the parser's bounds (it counts
+    as not parsed in training and evaluation instead of stopping them)."""
+    try:
+        return parser.parse(sentence, k=k)
+    except SentenceTooLongError:
+        return []
+
+
 def _best_gold(parser: SemanticParser, sentence: str, gold: Term, k: int, beam: int,
                parses: Sequence[Parse]) -> Parse | None:
     for p in parses:
@@ -230,7 +240,11 @@ def _best_gold(parser: SemanticParser, sentence: str, gold: Term, k: int, beam: 
             return p
     unary, binary = _gold_predicates(gold)
     allowed = frozenset(unary) | frozenset(binary) | _ALWAYS_ALLOWED
-    constrained = parser.parse_chart(sentence, k, allowed_predicates=allowed, beam=beam).parses
+    try:
+        constrained = parser.parse_chart(sentence, k, allowed_predicates=allowed,
+                                         beam=beam).parses
+    except SentenceTooLongError:
+        return None
     for p in constrained:
         if _is_gold(p, gold):
             return p
@@ -297,7 +311,7 @@ def train(examples: Sequence[SentenceLF], parser: SemanticParser | None = None,
             missed: list[int] = []
             for i in pending:
                 ex, gold = examples[i], gold_lfs[i]
-                parses = current.parse(ex.sentence, k=cfg.k)
+                parses = _parses(current, ex.sentence, cfg.k)
                 found = next((p for p in parses if _is_gold(p, gold)), None)
                 if found is not None and not found.skipped:
                     continue
@@ -340,7 +354,7 @@ def train(examples: Sequence[SentenceLF], parser: SemanticParser | None = None,
         for idx in order:
             ex, gold = examples[idx], gold_lfs[idx]
             model = SemanticParser(lexicon, w, current.config)
-            parses = model.parse(ex.sentence, k=cfg.k)
+            parses = _parses(model, ex.sentence, cfg.k)
             if not parses:
                 c += 1
                 continue
@@ -368,7 +382,7 @@ def train(examples: Sequence[SentenceLF], parser: SemanticParser | None = None,
     if cfg.prune and induced:
         used: set[str] = set()
         for ex, gold in zip(examples, gold_lfs, strict=True):
-            parses = model.parse(ex.sentence, k=cfg.k)
+            parses = _parses(model, ex.sentence, cfg.k)
             for p in parses:
                 if _is_gold(p, gold):
                     used.update(_lex_keys(p))
@@ -390,7 +404,7 @@ def evaluate(parser: SemanticParser, examples: Iterable[SentenceLF]) -> Evaluati
     fam: dict[str, list[int]] = {}
     for ex in examples:
         n += 1
-        parses = parser.parse(ex.sentence, k=1)
+        parses = _parses(parser, ex.sentence, 1)
         ok = bool(parses) and parses[0].lf == canonical(ex.lf)
         none += not parses
         correct += ok

@@ -131,3 +131,13 @@ def test_long_sentences_are_rejected_with_the_limit(parser: SemanticParser) -> N
     best = parser.parse("the drink to the left of a food which is behind the box "
                         "that is on top of the can", k=1)
     assert best and best[0].complete
+
+
+def test_training_and_evaluation_count_a_too_long_example_as_unparsed() -> None:
+    from pipeline.language import SentenceLF, evaluate
+
+    long_text = " and ".join(["the drink to the left of a food"] * 4)
+    examples = [SentenceLF.of(long_text, "lambda x. drink(x)"),
+                SentenceLF.of("the water", "lambda x. water(x)")]
+    report = evaluate(SemanticParser.default(), examples)
+    assert (report.n, report.correct, report.no_parse) == (2, 1, 1)
