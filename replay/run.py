@@ -64,17 +64,18 @@ def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None
          ) -> tuple[ReplayResult, bytes, bytes, dict[str, Any], dict[str, Any], float | None]:
     derived = io.BytesIO()
     mcap_sink, summary_sink, row_sink = DerivedMcapSink(derived), SummarySink(), RowSink()
-    with open_recording(*paths, skip_damaged=recover) as rec:
-        summary = recording_summary(rec)
-        try:
+    try:  # damage is met when the files are opened or while their messages are read
+        with open_recording(*paths, skip_damaged=recover) as rec:
+            summary = recording_summary(rec)
             result = run_replay(rec, config, sinks=(mcap_sink, summary_sink, row_sink,
                                                     *extra_sinks),
                                 tick=tick, rate=rate, source=source, read_ahead=read_ahead)
-        except RecordingReadError as err:
-            raise RecordingDamagedError(
-                f"{err}; with kejia replay: --recover") from err
-        notes.extend(rec.warnings)
-        notes.extend(rec.report.lines())
+            notes.extend(rec.warnings)
+            notes.extend(rec.report.lines())
+    except RecordingReadError as err:
+        if recover or not any(p.is_file() for p in paths):
+            raise
+        raise RecordingDamagedError(f"{err}; with kejia replay: --recover") from err
     context = SinkContext(names, result.config, result, result.start_ns)
     mcap_sink.close(context)
     summary_bytes = summary_sink.close(context)
