@@ -1,7 +1,8 @@
 """Benchmark: perception per 640x480 Kinect frame, on one core.
 
     .venv/bin/python benchmarks/perception.py [--frames 10] [--repeat 3]
-                                              [--library FILE] [--json]
+                                              [--library FILE] [--no-recognition]
+                                              [--json]
 
 Frames are the Kinect frames of ``recordings/table1.mcap`` (read once through the replay,
 then timed in memory). The process is pinned to one thread (``OMP_NUM_THREADS``,
@@ -132,13 +133,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="runs per frame (default 3)")
     ap.add_argument("--library", type=Path, default=None,
                     help="object library (default: the shipped one)")
+    ap.add_argument("--no-recognition", action="store_true",
+                    help="time segmentation + relations only (default: both)")
     ap.add_argument("--json", action="store_true", help="print JSON")
     args = ap.parse_args(argv)
     bundles = _bundles(args.frames)
     out: dict[str, Any] = {"frames": len(bundles),
                            "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}",
                            "segmentation_relations": bench_segmentation(bundles, args.repeat)}
-    lib = _library(args.library)
+    lib = None if args.no_recognition else _library(args.library)
     if lib is not None:
         out["recognition_per_new_object"] = bench_recognition(bundles[0], lib, args.repeat)
     if args.json:

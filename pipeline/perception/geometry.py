@@ -27,6 +27,7 @@ from pipeline.perception.frame import PerceptionError, PinholeCamera
 
 __all__ = [
     "back_project",
+    "finite_rows",
     "invert_pose",
     "project",
     "register_image",
@@ -35,6 +36,13 @@ __all__ = [
     "valid_depth",
     "zbuffer",
 ]
+
+
+def finite_rows(points: np.ndarray) -> np.ndarray:
+    """``(N,)`` bool: the rows of ``points`` (N, 3) whose three coordinates are finite
+    (column by column: several times faster than ``np.all(..., axis=1)``)."""
+    p = np.asarray(points).reshape(-1, 3)
+    return np.isfinite(p[:, 0]) & np.isfinite(p[:, 1]) & np.isfinite(p[:, 2])
 
 
 def valid_depth(depth_m: np.ndarray, min_m: float, max_m: float) -> np.ndarray:
@@ -139,7 +147,7 @@ def register_image(points_base: np.ndarray, image: np.ndarray, camera: PinholeCa
     nearest point on its pixel (the z-buffer of all the points, so a point hidden behind
     a nearer one takes no colour)."""
     pts = np.asarray(points_base, dtype=np.float32).reshape(-1, 3)
-    finite = np.all(np.isfinite(pts), axis=1)
+    finite = finite_rows(pts)
     u, v, z = project(np.where(finite[:, None], pts, 0), camera, pose)
     idx, ok = _pixel_index(u, v, z, camera)
     ok &= finite
@@ -167,26 +175,97 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
     """``(labels (H, W) uint16, values (H, W) float32 or None)`` in a camera: each point
     (N, 3) paints its label (N,; 0 = an occluder only) and value on the
     ``(2 radius + 1)^2`` pixels around its projection, the nearest point winning (a
-    z-buffer); unpainted pixels get label 0 and value NaN."""
+    z-buffer; at equal depths the first offset of the splat, then the later point);
+    unpainted pixels get label 0 and value NaN."""
     pts = np.asarray(points_base, dtype=np.float32).reshape(-1, 3)
     lab = np.asarray(labels).reshape(-1)
-    finite = np.all(np.isfinite(pts), axis=1)
-    pts, lab = pts[finite], lab[finite]
-    val = None if values is None else np.asarray(values, dtype=np.float32).reshape(-1)[finite]
+    finite = finite_rows(pts)
+    every = bool(finite.all())
+    if not every:
+        pts, lab = pts[finite], lab[finite]
+    val = None if values is None else np.asarray(values, dtype=np.float32).reshape(-1)
+    if val is not None and not every:
+        val = val[finite]
     u, v, z = project(pts, camera, pose)
-    n = camera.width * camera.height
-    best_z = np.full(n, np.inf, dtype=np.float32)
-    best_l = np.zeros(n, dtype=np.uint16)
-    best_v = None if val is None else np.full(n, np.nan, dtype=np.float32)
-    order = np.argsort(-z, kind="stable")  # far to near: nearer points overwrite
-    u, v, z, lab = u[order], v[order], z[order], lab[order]
+    w, h, r = camera.width, camera.height, radius_px
+    best_l = np.zeros(h * w, dtype=np.uint16)
+    best_v = None if val is None else np.full(h * w, np.nan, dtype=np.float32)
+    # the nearest pixel of each point once, in integers; the offsets of the splat are
+    # integer shifts of it (floor(u + du + 0.5) == floor(u + 0.5) + du for the pixels of
+    # an image); points whose splat misses the image are dropped first
+    with np.errstate(invalid="ignore"):
+        uf, vf = np.floor(u + 0.5), np.floor(v + 0.5)
+        near = ((z > 0) & (uf >= -r) & (uf < w + r) & (vf >= -r) & (vf < h + r))
+    keep = np.flatnonzero(near)
+    ui, vi = uf[keep].astype(np.int64), vf[keep].astype(np.int64)
+    z, lab = z[keep].astype(np.float32), lab[keep]
+    if val is not None:
+        val = val[keep]
+    m = len(z)
+    passes = (2 * r + 1) ** 2
+    pos_bits, pass_bits = max(1, m.bit_length()), max(1, passes.bit_length())
+    if m == 0:
+        return (best_l.reshape(camera.shape),
+                None if best_v is None else best_v.reshape(camera.shape))
+    if 31 + pass_bits + pos_bits > 63:
+        _splat_loop(ui, vi, z, lab, val, w, h, r, best_l, best_v)
+        return (best_l.reshape(camera.shape),
+                None if best_v is None else best_v.reshape(camera.shape))
+    # one key per (point, offset) holds the z-buffer's rule, so that the minimum key per
+    # pixel wins: the nearest point (the bits of a positive float32 keep its order), then
+    # the earliest offset, then the later point; only the pixels of the splat's bounding
+    # box are touched
+    u0, v0 = max(0, int(ui.min()) - r), max(0, int(vi.min()) - r)
+    u1, v1 = min(w, int(ui.max()) + r + 1), min(h, int(vi.max()) + r + 1)
+    bw = u1 - u0
+    zkey = z.view(np.int32).astype(np.int64) << (pass_bits + pos_bits)
+    rank = zkey | ((m - 1) - np.arange(m, dtype=np.int64))
+    empty = np.iinfo(np.int64).max
+    keys = np.full((v1 - v0) * bw, empty, dtype=np.int64)
+    inside = (int(ui.min()) >= r and int(vi.min()) >= r and int(ui.max()) + r < w
+              and int(vi.max()) + r < h)
+    base = (vi - v0) * bw + (ui - u0)
+    k = 0
+    for dv in range(-r, r + 1):
+        v_ok = None if inside else (vi + dv >= 0) & (vi + dv < h)
+        for du in range(-r, r + 1):
+            if v_ok is None:  # every splat pixel is in the image
+                np.minimum.at(keys, base + (dv * bw + du), rank | (k << pos_bits))
+            else:
+                sel = np.flatnonzero(v_ok & (ui + du >= 0) & (ui + du < w))
+                np.minimum.at(keys, base[sel] + (dv * bw + du), rank[sel] | (k << pos_bits))
+            k += 1
+    hit = np.flatnonzero(keys != empty)
+    win = (m - 1) - (keys[hit] & ((1 << pos_bits) - 1))
+    box = np.zeros((v1 - v0) * bw, dtype=np.uint16)
+    box[hit] = lab[win]
+    best_l.reshape(h, w)[v0:v1, u0:u1] = box.reshape(v1 - v0, bw)
+    if best_v is not None and val is not None:
+        vbox = np.full((v1 - v0) * bw, np.nan, dtype=np.float32)
+        vbox[hit] = val[win]
+        best_v.reshape(h, w)[v0:v1, u0:u1] = vbox.reshape(v1 - v0, bw)
+    return (best_l.reshape(camera.shape),
+            None if best_v is None else best_v.reshape(camera.shape))
+
+
+def _splat_loop(ui: np.ndarray, vi: np.ndarray, z: np.ndarray, lab: np.ndarray,
+                val: np.ndarray | None, w: int, h: int, r: int, best_l: np.ndarray,
+                best_v: np.ndarray | None) -> None:
+    """The z-buffer of :func:`splat_mask` as passes over the offsets (for clouds too large
+    for its integer keys): points far to near, nearer ones overwrite."""
+    best_z = np.full(h * w, np.inf, dtype=np.float32)
+    order = np.argsort(-z, kind="stable")
+    ui, vi, z, lab = ui[order], vi[order], z[order], lab[order]
     if val is not None:
         val = val[order]
-    for dv in range(-radius_px, radius_px + 1):
-        for du in range(-radius_px, radius_px + 1):
-            idx, ok = _pixel_index(u + du, v + dv, z, camera)
-            sel = np.flatnonzero(ok)
-            i = idx[sel]
+    for dv in range(-r, r + 1):
+        vv = vi + dv
+        v_ok = (vv >= 0) & (vv < h)
+        row = vv * w
+        for du in range(-r, r + 1):
+            uu = ui + du
+            sel = np.flatnonzero(v_ok & (uu >= 0) & (uu < w))
+            i = row[sel] + uu[sel]
             closer = z[sel] < best_z[i]
             sel, i = sel[closer], i[closer]
             # with repeated indices the last write wins: the nearest point (sorted)
@@ -194,5 +273,3 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
             best_l[i] = lab[sel]
             if best_v is not None and val is not None:
                 best_v[i] = val[sel]
-    return (best_l.reshape(camera.shape),
-            None if best_v is None else best_v.reshape(camera.shape))

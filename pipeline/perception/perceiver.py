@@ -28,6 +28,7 @@ id and recognition, and recognition runs only for new or changed objects.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -51,7 +52,7 @@ from pipeline.perception.stages import (
     Context,
     Segment,
     empty_frame,
-    fill_dropouts,
+    fill_dropouts_idx,
     measured_size,
     object_box,
     prepare,
@@ -177,7 +178,7 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         t = final[i][2]
         ids[i] = t.id if t is not None else new_ids.pop(0)
     h, w = ctx.bundle.camera.shape
-    labels = np.zeros(h * w, dtype=np.uint16)
+    labels2d = np.zeros((h, w), dtype=np.uint16)
     lib = ctx.library
     hires_lab = _hires_labels(ctx, final, ids)
     objs: list[PerceivedObject] = []
@@ -195,26 +196,30 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
             name, cats, conf = rec.name, tuple(rec.categories), confidence(rec)
         c, s = boxes[i]
         pts = ctx.points[seg.idx]
-        mask = np.zeros(h * w, dtype=bool)
-        mask[seg.idx] = True
         if ctx.organised:
-            mask = fill_dropouts(mask.reshape(h, w), ctx.depth).reshape(-1)
-        labels[mask & (labels == 0)] = ids[i]
-        hmask = None if hires_lab is None else hires_lab == ids[i]
+            mask, (y0, y1, x0, x1) = fill_dropouts_idx(seg.idx, ctx.depth)
+        else:
+            mask = np.zeros((h, w), dtype=bool)
+            mask.reshape(-1)[seg.idx] = True
+            y0, y1, x0, x1 = 0, h, 0, w
+        sub, lsub = mask[y0:y1, x0:x1], labels2d[y0:y1, x0:x1]
+        lsub[sub & (lsub == 0)] = ids[i]
+        hmask = None if hires_lab is None else hires_lab(ids[i])
         objs.append(PerceivedObject(
             ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(pts.mean(axis=0)), len(seg.idx),
-            mask.reshape(h, w), hmask, rec, conf, seg.split_by))
+            mask, hmask, rec, conf, seg.split_by))
         seen.append(Track(ids[i], c, s, name, tuple(cats), conf, rec, parent=seg.parent,
                           support_z=seg.support_z))
     if tracker is not None:
         tracker.update(seen)
     objs.sort(key=lambda o: o.id)
-    return objs, labels.reshape(h, w)
+    return objs, labels2d
 
 
 def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
-                  ids: list[int]) -> np.ndarray | None:
-    """The objects' ids painted into the 1394 image (z-buffered), when there is one."""
+                  ids: list[int]) -> Callable[[int], np.ndarray] | None:
+    """The objects' ids painted into the 1394 image (z-buffered), when there is one: the
+    mask of an id, as a function."""
     b = ctx.bundle
     if b.hires is None or b.hires_camera is None or b.hires_to_base is None \
             or b.camera_to_base is None:
@@ -225,7 +230,21 @@ def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
     radius = splat_radius(b)
     img, _ = splat_mask(ctx.points[idx], lab, b.hires_camera, np.asarray(b.hires_to_base),
                         radius_px=radius)
-    return img
+    # each object's mask from one sort of the painted pixels (not a pass over the whole
+    # image per object)
+    flat = img.reshape(-1)
+    painted = np.flatnonzero(flat)
+    plab = flat[painted]
+    order = np.argsort(plab, kind="stable")
+    painted, plab = painted[order], plab[order]
+
+    def mask_of(obj_id: int) -> np.ndarray:
+        a, z = np.searchsorted(plab, (obj_id, obj_id + 1))
+        m = np.zeros(flat.shape, dtype=bool)
+        m[painted[a:z]] = True
+        return m.reshape(img.shape)
+
+    return mask_of
 
 
 @dataclass(slots=True)

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["connected_components", "depth_edge_parts", "euclidean_clusters", "relabel"]
+__all__ = ["connected_components", "depth_edge_components", "depth_edge_parts",
+           "euclidean_clusters", "relabel"]
 
 
 def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -108,23 +109,35 @@ def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,
     ``(H, W)`` depth image) connected through 4-neighbours whose depths differ by at most
     ``jump_m + 0.02 * depth``."""
     pix = np.asarray(pixels, dtype=np.int64)
-    h, w = depth_m.shape
     if len(pix) == 0:
         return np.zeros(0, dtype=np.int64), 0
     order = np.argsort(pix, kind="stable")
-    spix = pix[order]
+    comp = depth_edge_components(pix[order], np.zeros(len(pix), np.int64), depth_m, jump_m)
+    lab = np.empty(len(pix), dtype=np.int64)
+    lab[order] = comp
+    return relabel(lab)
+
+
+def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.ndarray,
+                          jump_m: float) -> np.ndarray:
+    """The parts of :func:`depth_edge_parts` of several clusters at once: ``pixels``
+    sorted flat indices, ``group`` the cluster of each (neighbours in different clusters
+    are not connected); a component label per pixel (the labels of different clusters
+    differ; :func:`relabel` of a cluster's labels gives its :func:`depth_edge_parts`)."""
+    spix = np.asarray(pixels, dtype=np.int64)
+    grp = np.asarray(group)
+    h, w = depth_m.shape
+    if len(spix) == 0:
+        return np.zeros(0, dtype=np.int64)
     z = np.asarray(depth_m, dtype=np.float32).reshape(-1)
     us, vs = [], []
     for step, ok in ((1, (spix % w) < w - 1), (w, spix < (h - 1) * w)):
         target = spix + step
         pos = np.minimum(np.searchsorted(spix, target), len(spix) - 1)
-        hit = ok & (spix[pos] == target)
+        hit = ok & (spix[pos] == target) & (grp[pos] == grp)
         a, b = np.flatnonzero(hit), pos[hit]
         za, zb = z[spix[a]], z[spix[b]]
         close = np.abs(za - zb) <= jump_m + 0.02 * np.minimum(za, zb)
         us.append(a[close])
         vs.append(b[close])
-    lab_sorted = connected_components(len(spix), np.concatenate(us), np.concatenate(vs))
-    lab = np.empty(len(pix), dtype=np.int64)
-    lab[order] = lab_sorted
-    return relabel(lab)
+    return connected_components(len(spix), np.concatenate(us), np.concatenate(vs))

@@ -55,18 +55,18 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     width = np.maximum(_grouped_range(which, pts[:, 0], count),
                        _grouped_range(which, pts[:, 1], count))
     width[count < min_bin_points] = np.nan
-    out: list[tuple[float, float]] = []
-    for b in range(2, nb - 2):
-        below = width[b - 2:b]  # two slices below the boundary
-        above = width[b:b + 2]  # two slices above it
-        if np.isnan(below).any() or np.isnan(above).any():
-            continue
-        w_lo, w_hi = float(np.min(below)), float(np.max(above))
-        step = w_lo - w_hi
-        h = float(bins[b])
-        if (step >= config.layer_min_step_m and step >= config.layer_min_shrink * w_lo
-                and h - floor_z >= min_part_height_m and top - h >= min_part_height_m):
-            out.append((step, h))
+    # every boundary b (2 <= b < nb - 2) at once: the two slices below it, [b-2, b),
+    # against the two above it, [b, b+2); a NaN slice (too few points) rules it out
+    b = np.arange(2, nb - 2)
+    w_lo = np.minimum(width[b - 2], width[b - 1])
+    w_hi = np.maximum(width[b], width[b + 1])
+    step = w_lo - w_hi
+    hb = bins[b]
+    with np.errstate(invalid="ignore"):
+        ok = (~np.isnan(step) & (step >= config.layer_min_step_m)
+              & (step >= config.layer_min_shrink * w_lo)
+              & (hb - floor_z >= min_part_height_m) & (top - hb >= min_part_height_m))
+    out = [(float(st), float(hh)) for st, hh in zip(step[ok], hb[ok], strict=True)]
     out.sort(key=lambda s: -s[0])
     chosen: list[float] = []
     for _, h in out:

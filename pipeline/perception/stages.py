@@ -29,14 +29,15 @@ from pipeline.perception.frame import (
 from pipeline.perception.geometry import back_project, transform_points, valid_depth
 from pipeline.perception.segment import (
     connected_components,
-    depth_edge_parts,
+    depth_edge_components,
     euclidean_clusters,
+    relabel,
 )
 from pipeline.perception.split import PartGuess, layer_heights
 from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
 
 __all__ = ["MIN_PART_HEIGHT_M", "Context", "Segment", "check_bundle", "empty_frame",
-           "fill_dropouts",
+           "fill_dropouts", "fill_dropouts_idx",
            "measured_size", "object_box", "prepare", "segments", "splat_radius",
            "support_height", "tick", "vec3"]
 
@@ -200,9 +201,10 @@ def segments(ctx: Context) -> list[Segment]:
             small += 1
             continue
         clusters.append(members)
-    for members in _merge_nested(ctx.points, clusters):
-        parts, np_ = (depth_edge_parts(members, ctx.depth, cfg.depth_jump_m)
-                      if ctx.organised else (members, 1))
+    merged = _merge_nested(ctx.points, clusters)
+    comp = _depth_components(ctx, merged) if ctx.organised else None
+    for members in merged:
+        parts, np_ = relabel(comp[members]) if comp is not None else (members, 1)
         pieces = [members]
         if np_ > 1:
             sizes = np.bincount(parts)
@@ -240,6 +242,20 @@ def segments(ctx: Context) -> list[Segment]:
             kept.append(seg)
     ctx.tick("splitting", t0)
     return kept
+
+
+def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> np.ndarray:
+    """Per pixel of the image, its depth-edge part (``depth_edge_parts``) within its
+    cluster, all clusters at once (one neighbour search and one labelling instead of one
+    per cluster); -1 outside the clusters."""
+    n = len(ctx.points)
+    group = np.full(n, -1, dtype=np.int64)
+    for g, members in enumerate(clusters):
+        group[members] = g
+    pix = np.flatnonzero(group >= 0)
+    comp = np.full(n, -1, dtype=np.int64)
+    comp[pix] = depth_edge_components(pix, group[pix], ctx.depth, ctx.config.depth_jump_m)
+    return comp
 
 
 def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.ndarray]:
@@ -332,18 +348,31 @@ def fill_dropouts(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
     """An object's pixel mask with the holes of its depth filled: the pixels inside the
     convex hull of its pixels that have no depth reading (dark, shiny or grazing surfaces
     return none) join it; pixels with a reading keep the object they belong to."""
-    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-    if len(rows) == 0:
-        return mask
-    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    sub = mask[y0:y1, x0:x1]
-    ys, xs = np.nonzero(sub)
+    out, _ = fill_dropouts_idx(np.flatnonzero(mask), depth)
+    return out.reshape(mask.shape)
+
+
+def fill_dropouts_idx(pixels: np.ndarray, depth: np.ndarray,
+                      ) -> tuple[np.ndarray, tuple[int, int, int, int]]:
+    """:func:`fill_dropouts` of the mask of ``pixels`` (flat indices into the ``(H, W)``
+    ``depth``): ``(mask (H, W) bool, (y0, y1, x0, x1))``, the box that holds it (only that
+    box of the image is touched)."""
+    h, w = depth.shape
+    out = np.zeros((h, w), dtype=bool)
+    pix = np.asarray(pixels, dtype=np.int64)
+    if len(pix) == 0:
+        return out, (0, 0, 0, 0)
+    ys, xs = np.divmod(pix, w)
+    y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+    ys -= y0
+    xs -= x0
+    sub = out[y0:y1, x0:x1]
+    sub[ys, xs] = True
     hull = cv2.convexHull(np.stack([xs, ys], axis=1).astype(np.int32).reshape(-1, 1, 2))
     filled = np.zeros(sub.shape, np.uint8)
     cv2.fillConvexPoly(filled, hull, 1)
-    out = mask.copy()
-    out[y0:y1, x0:x1] |= filled.astype(bool) & ~np.isfinite(depth[y0:y1, x0:x1])
-    return out
+    sub |= filled.astype(bool) & ~np.isfinite(depth[y0:y1, x0:x1])
+    return out, (y0, y1, x0, x1)
 
 
 def vec3(a: np.ndarray) -> tuple[float, float, float]:

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejection, TablePlane
+from pipeline.perception.geometry import finite_rows
 
 __all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy",
            "plane_heights", "table_frame"]
@@ -99,7 +100,7 @@ def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: in
     for start in range(0, len(normal), 64):
         nb = normal[start:start + 64].astype(np.float32)
         ob = offset[start:start + 64].astype(np.float32)
-        counts = (np.abs(p32 @ nb.T + ob) <= distance).sum(axis=0)
+        counts = np.count_nonzero(np.abs(p32 @ nb.T + ob) <= distance, axis=0)
         k = int(np.argmax(counts))
         if counts[k] > best_count:
             best, best_count = start + k, int(counts[k])
@@ -126,7 +127,7 @@ def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float,
     an organised cloud in row-major order (the extent then uses image connectivity).
     """
     pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    finite = np.all(np.isfinite(pts), axis=1)
+    finite = finite_rows(pts)
     idx_all = np.flatnonzero(finite)
     empty = np.zeros(len(pts), dtype=bool)
     if len(idx_all) < config.plane_min_points:

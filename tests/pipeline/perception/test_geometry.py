@@ -55,3 +55,28 @@ def test_splat_mask_nearest_point_wins() -> None:
                           values=np.array([5.0, 7.0]))
     assert lab[10, 10] == 2 and lab[9, 11] == 2 and lab[0, 0] == 0
     assert val is not None and val[10, 10] == 7.0 and np.isnan(val[0, 0])
+
+
+def test_splat_mask_keys_agree_with_the_pass_loop() -> None:
+    """The integer-key z-buffer paints what the far-to-near passes paint, ties included
+    (quantised depths), with points near and beyond the image border."""
+    from pipeline.perception.geometry import _splat_loop
+
+    cam = PinholeCamera(40.0, 40.0, 15.0, 12.0, 30, 24)
+    rng = np.random.default_rng(3)
+    z = rng.integers(4, 8, 3000) * 0.25
+    pts = np.stack([rng.uniform(-0.6, 0.6, 3000) * z, rng.uniform(-0.5, 0.5, 3000) * z, z],
+                   axis=1)
+    lab = rng.integers(0, 5, 3000).astype(np.uint16)
+    val = rng.uniform(0, 1, 3000).astype(np.float32)
+    for r in (0, 1, 2):
+        got_l, got_v = splat_mask(pts, lab, cam, np.eye(4), radius_px=r, values=val)
+        u, v, zz = project(pts.astype(np.float32), cam, np.eye(4))
+        ui, vi = np.floor(u + 0.5).astype(np.int64), np.floor(v + 0.5).astype(np.int64)
+        want_l = np.zeros(cam.width * cam.height, np.uint16)
+        want_v = np.full(cam.width * cam.height, np.nan, np.float32)
+        _splat_loop(ui, vi, zz.astype(np.float32), lab, val, cam.width, cam.height, r,
+                    want_l, want_v)
+        assert np.array_equal(got_l.reshape(-1), want_l)
+        assert got_v is not None and np.array_equal(got_v.reshape(-1), want_v, equal_nan=True)
+        assert (got_l > 0).sum() > 100
