@@ -283,7 +283,7 @@ def plot_sweep(rows: Sequence[tuple[str, SceneEvalResult]]) -> bytes:
         for k, (sname, color, get) in enumerate(series):
             pts = [(int(x0 + pad + j * (w - pad - 20) / n),
                     int(h - pad - get(r) * (h - pad - 30))) for j, (_, r) in enumerate(sub)]
-            bgr = (color[2], color[1], color[0])
+            bgr = color  # the canvas is RGB (converted to BGR once, for the encoder)
             for a, b in itertools.pairwise(pts):
                 cv2.line(img, a, b, bgr, 2, cv2.LINE_AA)
             for q in pts:
