@@ -27,11 +27,13 @@ from pipeline.perception.frame import PerceptionError, PinholeCamera
 
 __all__ = [
     "back_project",
+    "column_range",
     "finite_rows",
     "invert_pose",
     "project",
     "register_image",
     "splat_mask",
+    "splat_pixels",
     "transform_points",
     "valid_depth",
     "zbuffer",
@@ -43,6 +45,15 @@ def finite_rows(points: np.ndarray) -> np.ndarray:
     (column by column: several times faster than ``np.all(..., axis=1)``)."""
     p = np.asarray(points).reshape(-1, 3)
     return np.isfinite(p[:, 0]) & np.isfinite(p[:, 1]) & np.isfinite(p[:, 2])
+
+
+def column_range(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(min, max)`` per column of ``points`` (N, K), column by column (the reduction
+    along the rows of a narrow array is several times slower); the dtype is kept."""
+    p = np.asarray(points)
+    lo = np.array([p[:, k].min() for k in range(p.shape[1])], dtype=p.dtype)
+    hi = np.array([p[:, k].max() for k in range(p.shape[1])], dtype=p.dtype)
+    return lo, hi
 
 
 def valid_depth(depth_m: np.ndarray, min_m: float, max_m: float) -> np.ndarray:
@@ -176,9 +187,27 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
     (N, 3) paints its label (N,; 0 = an occluder only) and value on the
     ``(2 radius + 1)^2`` pixels around its projection, the nearest point winning (a
     z-buffer; at equal depths the first offset of the splat, then the later point);
-    unpainted pixels get label 0 and value NaN."""
+    unpainted pixels get label 0 and value NaN. See :func:`splat_pixels`."""
+    pix, lab, val = splat_pixels(points_base, labels, camera, pose, radius_px=radius_px,
+                                 values=values)
+    best_l = np.zeros(camera.width * camera.height, dtype=np.uint16)
+    best_l[pix] = lab
+    best_v = None
+    if val is not None:
+        best_v = np.full(camera.width * camera.height, np.nan, dtype=np.float32)
+        best_v[pix] = val
+    return (best_l.reshape(camera.shape),
+            None if best_v is None else best_v.reshape(camera.shape))
+
+
+def splat_pixels(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamera,
+                 pose: np.ndarray, *, radius_px: int = 1, values: np.ndarray | None = None,
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The painted pixels of :func:`splat_mask`: ``(pixels, labels, values or None)``,
+    the flat indices (ascending) of the pixels some point covers and the label (uint16)
+    and value of the nearest one there (no pass over the whole image)."""
     pts = np.asarray(points_base, dtype=np.float32).reshape(-1, 3)
-    lab = np.asarray(labels).reshape(-1)
+    lab = np.asarray(labels).reshape(-1).astype(np.uint16, copy=False)
     finite = finite_rows(pts)
     every = bool(finite.all())
     if not every:
@@ -188,8 +217,6 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
         val = val[finite]
     u, v, z = project(pts, camera, pose)
     w, h, r = camera.width, camera.height, radius_px
-    best_l = np.zeros(h * w, dtype=np.uint16)
-    best_v = None if val is None else np.full(h * w, np.nan, dtype=np.float32)
     # the nearest pixel of each point once, in integers; the offsets of the splat are
     # integer shifts of it (floor(u + du + 0.5) == floor(u + 0.5) + du for the pixels of
     # an image); points whose splat misses the image are dropped first
@@ -205,12 +232,14 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
     passes = (2 * r + 1) ** 2
     pos_bits, pass_bits = max(1, m.bit_length()), max(1, passes.bit_length())
     if m == 0:
-        return (best_l.reshape(camera.shape),
-                None if best_v is None else best_v.reshape(camera.shape))
+        return (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.uint16),
+                None if val is None else np.zeros(0, dtype=np.float32))
     if 31 + pass_bits + pos_bits > 63:
-        _splat_loop(ui, vi, z, lab, val, w, h, r, best_l, best_v)
-        return (best_l.reshape(camera.shape),
-                None if best_v is None else best_v.reshape(camera.shape))
+        best_l = np.zeros(h * w, dtype=np.uint16)
+        best_v = None if val is None else np.full(h * w, np.nan, dtype=np.float32)
+        best_z = _splat_loop(ui, vi, z, lab, val, w, h, r, best_l, best_v)
+        pix = np.flatnonzero(best_z < np.inf)
+        return pix, best_l[pix], None if best_v is None else best_v[pix]
     # one key per (point, offset) holds the z-buffer's rule, so that the minimum key per
     # pixel wins: the nearest point (the bits of a positive float32 keep its order), then
     # the earliest offset, then the later point; only the pixels of the splat's bounding
@@ -237,22 +266,16 @@ def splat_mask(points_base: np.ndarray, labels: np.ndarray, camera: PinholeCamer
             k += 1
     hit = np.flatnonzero(keys != empty)
     win = (m - 1) - (keys[hit] & ((1 << pos_bits) - 1))
-    box = np.zeros((v1 - v0) * bw, dtype=np.uint16)
-    box[hit] = lab[win]
-    best_l.reshape(h, w)[v0:v1, u0:u1] = box.reshape(v1 - v0, bw)
-    if best_v is not None and val is not None:
-        vbox = np.full((v1 - v0) * bw, np.nan, dtype=np.float32)
-        vbox[hit] = val[win]
-        best_v.reshape(h, w)[v0:v1, u0:u1] = vbox.reshape(v1 - v0, bw)
-    return (best_l.reshape(camera.shape),
-            None if best_v is None else best_v.reshape(camera.shape))
+    pix = hit + (hit // bw) * (w - bw) + (v0 * w + u0)
+    return pix, lab[win], None if val is None else val[win]
 
 
 def _splat_loop(ui: np.ndarray, vi: np.ndarray, z: np.ndarray, lab: np.ndarray,
                 val: np.ndarray | None, w: int, h: int, r: int, best_l: np.ndarray,
-                best_v: np.ndarray | None) -> None:
+                best_v: np.ndarray | None) -> np.ndarray:
     """The z-buffer of :func:`splat_mask` as passes over the offsets (for clouds too large
-    for its integer keys): points far to near, nearer ones overwrite."""
+    for its integer keys): points far to near, nearer ones overwrite; the depths painted
+    (inf: none)."""
     best_z = np.full(h * w, np.inf, dtype=np.float32)
     order = np.argsort(-z, kind="stable")
     ui, vi, z, lab = ui[order], vi[order], z[order], lab[order]
@@ -273,3 +296,4 @@ def _splat_loop(ui: np.ndarray, vi: np.ndarray, z: np.ndarray, lab: np.ndarray,
             best_l[i] = lab[sel]
             if best_v is not None and val is not None:
                 best_v[i] = val[sel]
+    return best_z

@@ -44,7 +44,7 @@ from pipeline.perception.frame import (
     Rejection,
     SensorBundle,
 )
-from pipeline.perception.geometry import splat_mask
+from pipeline.perception.geometry import splat_pixels
 from pipeline.perception.naming import confidence, name_segment
 from pipeline.perception.relations import Box, relation_probabilities, spatial_relations
 from pipeline.perception.split import size_consistent
@@ -228,21 +228,19 @@ def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
     lab = np.concatenate([np.full(len(s.idx), ids[i], dtype=np.uint16)
                           for i, (s, _, _) in enumerate(final)])
     radius = splat_radius(b)
-    img, _ = splat_mask(ctx.points[idx], lab, b.hires_camera, np.asarray(b.hires_to_base),
-                        radius_px=radius)
+    painted, plab, _ = splat_pixels(ctx.points[idx], lab, b.hires_camera,
+                                    np.asarray(b.hires_to_base), radius_px=radius)
     # each object's mask from one sort of the painted pixels (not a pass over the whole
     # image per object)
-    flat = img.reshape(-1)
-    painted = np.flatnonzero(flat)
-    plab = flat[painted]
     order = np.argsort(plab, kind="stable")
     painted, plab = painted[order], plab[order]
+    shape = b.hires_camera.shape
 
     def mask_of(obj_id: int) -> np.ndarray:
         a, z = np.searchsorted(plab, (obj_id, obj_id + 1))
-        m = np.zeros(flat.shape, dtype=bool)
+        m = np.zeros(shape[0] * shape[1], dtype=bool)
         m[painted[a:z]] = True
-        return m.reshape(img.shape)
+        return m.reshape(shape)
 
     return mask_of
 

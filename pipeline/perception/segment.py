@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.perception.geometry import column_range
+
 __all__ = ["connected_components", "depth_edge_components", "depth_edge_parts",
            "euclidean_clusters", "relabel"]
 
@@ -82,9 +84,9 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     if len(pts) == 0:
         return np.zeros(0, dtype=np.int64), 0
     ijk = np.floor(pts / voxel_m).astype(np.int64)
-    ijk -= ijk.min(axis=0)
+    ijk -= column_range(ijk)[0]
     r = int(np.ceil(distance_m / voxel_m))
-    dims = ijk.max(axis=0) + 2 * r + 1
+    dims = column_range(ijk)[1] + 2 * r + 1
     ijk += r
     codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
     vox, inv = np.unique(codes, return_inverse=True)

@@ -26,7 +26,12 @@ from pipeline.perception.frame import (
     SensorBundle,
     TablePlane,
 )
-from pipeline.perception.geometry import back_project, transform_points, valid_depth
+from pipeline.perception.geometry import (
+    back_project,
+    column_range,
+    transform_points,
+    valid_depth,
+)
 from pipeline.perception.segment import (
     connected_components,
     depth_edge_components,
@@ -168,7 +173,7 @@ def prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Rej
         pose = table_frame(plane)
         cloud = transform_points(cloud, pose)
         inl = cloud[res.inliers]
-        lo, hi = inl.min(axis=0), inl.max(axis=0)
+        lo, hi = column_range(inl)
         plane = TablePlane((0.0, 0.0, 1.0), 0.0, vec3(lo), vec3(hi), plane.inliers, 0.0,
                            hull_xy(inl))
     tick(timings, "table", t0)
@@ -228,7 +233,8 @@ def segments(ctx: Context) -> list[Segment]:
     kept: list[Segment] = []
     for seg in out:
         p = ctx.points[seg.idx]
-        ext = p.max(axis=0) - p.min(axis=0)
+        plo, phi = column_range(p)
+        ext = phi - plo
         ext[2] = p[:, 2].max() - seg.support_z
         if len(seg.idx) < cfg.min_cluster_points:
             ctx.rejections.append(Rejection("clustering", "part", f"{len(seg.idx)} points, "

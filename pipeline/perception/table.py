@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejection, TablePlane
-from pipeline.perception.geometry import finite_rows
+from pipeline.perception.geometry import column_range, finite_rows
 
 __all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy",
            "plane_heights", "table_frame"]
@@ -212,7 +212,7 @@ def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: 
         n, d = n2, d2
     tilt = float(np.degrees(np.arccos(np.clip(n @ upv, -1, 1))))
     inl = sp[mask]
-    lo, hi = inl.min(axis=0), inl.max(axis=0)
+    lo, hi = column_range(inl)
     hull = hull_xy(inl)
     with np.errstate(invalid="ignore"):
         full = np.abs(pts @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
