@@ -102,7 +102,17 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     u = np.concatenate(us) if us else np.zeros(0, dtype=np.int64)
     v = np.concatenate(vs) if vs else np.zeros(0, dtype=np.int64)
     vlab = connected_components(len(vox), u, v)
-    return relabel(vlab[inv])
+    # relabel(vlab[inv]) at the voxels' level: a cluster's rank is that of its first
+    # point (the first point of each voxel, then of each component)
+    n = len(pts)
+    first = np.full(len(vox), n, dtype=np.int64)
+    np.minimum.at(first, inv, np.arange(n, dtype=np.int64))
+    comp_first = np.full(len(vox), n, dtype=np.int64)
+    np.minimum.at(comp_first, vlab, first)
+    roots = np.flatnonzero(comp_first < n)
+    rank = np.empty(len(vox), dtype=np.int64)
+    rank[roots[np.argsort(comp_first[roots], kind="stable")]] = np.arange(len(roots))
+    return rank[vlab[inv]], len(roots)
 
 
 def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,

@@ -35,3 +35,14 @@ def test_depth_edges_separate_surfaces() -> None:
     depth[:, 5:] = 1.2  # a 20 cm step
     lab, k = depth_edge_parts(np.arange(100), depth, 0.02)
     assert k == 2 and len(set(lab.reshape(10, 10)[:, :5].ravel())) == 1
+
+
+def test_clusters_are_numbered_in_order_of_their_first_point() -> None:
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(0, 1, (12, 3))
+    pts = centres[rng.integers(0, 12, 3000)] + rng.normal(0, 0.004, (3000, 3))
+    lab, k = euclidean_clusters(pts, 0.005, 0.0075)
+    _, first = np.unique(lab, return_index=True)
+    assert k == len(first) and k >= 12
+    assert np.array_equal(np.sort(first), first)  # label j first appears before j + 1
+    assert set(lab.tolist()) == set(range(k))
