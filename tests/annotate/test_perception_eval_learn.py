@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from annotate.perception_eval import learn_library
 from pipeline.perception.library import ObjectLibrary
 from pipeline.perception.recognition import LIBRARY_RESOURCE
+from sim import CATALOGUE
 from sim.learning import LearningParams
 from tests.conftest import REPO
+
+CATALOGUE_NAMES = tuple(CATALOGUE)
 
 
 @pytest.mark.slow
@@ -21,10 +25,27 @@ def test_learning_a_small_library_is_deterministic() -> None:
     assert lib.names == ("pretz", "coke") and lib.view_count == 4
 
 
+def _views_of(lib: ObjectLibrary, name: str) -> list[tuple[bytes, bytes]]:
+    """Each learning view of ``name``: its descriptors' and keypoints' bytes, in order."""
+    k = lib.index(name)
+    out = []
+    for view in np.flatnonzero(lib.view_entry == k):
+        rows = lib.view_of == view
+        out.append((lib.descriptors[rows].tobytes(), lib.points[rows].tobytes()))
+    return out
+
+
 @pytest.mark.slow
-def test_the_shipped_library_is_what_the_command_builds() -> None:
-    # ``kejia objects learn -o pipeline/perception/objects.lib`` with its defaults; this
-    # renders all 800 learning instances (minutes). Rendered pixels may differ in the last
-    # float bit on another CPU, which would show here.
-    shipped = (REPO / "pipeline" / "perception" / LIBRARY_RESOURCE).read_bytes()
-    assert learn_library().dumps() == shipped
+@pytest.mark.parametrize("name", [CATALOGUE_NAMES[0], CATALOGUE_NAMES[-1]])
+def test_the_shipped_library_is_what_the_command_builds(name: str) -> None:
+    """``kejia objects learn`` with its defaults rebuilds the shipped file; every view is
+    seeded by (seed, catalogue index, view), so rebuilding one object's views gives that
+    object's part of the file. Two objects stand for the 25 (all 800 views take minutes;
+    ``cmp`` of a full rebuild is the documented check). Rendered pixels may differ in the
+    last float bit on another CPU, which would show here."""
+    shipped = ObjectLibrary.loads((REPO / "pipeline" / "perception" / LIBRARY_RESOURCE)
+                                  .read_bytes())
+    assert shipped.names == CATALOGUE_NAMES
+    rebuilt = learn_library(None, [name])
+    assert rebuilt.entries == (shipped.entry(name),)
+    assert _views_of(rebuilt, name) == _views_of(shipped, name)
