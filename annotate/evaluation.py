@@ -22,6 +22,7 @@ from pipeline.language import (
     Evaluation,
     SemanticParser,
     SentenceLF,
+    SentenceTooLongError,
     TrainConfig,
     evaluate,
     train,
@@ -60,7 +61,8 @@ def grounding_accuracy(parser: SemanticParser, examples: Sequence[Example],
                        kb_of: KBLookup) -> float | None:
     """The share of ``examples`` whose best parse grounds to exactly the gold grounding.
 
-    A sentence with no parse, or whose LF cannot be grounded, counts as wrong. ``None``
+    A sentence with no parse (or beyond the parser's bounds), or whose LF cannot be
+    grounded, counts as wrong. ``None``
     when there are no examples or the KB of one of them cannot be found.
     """
     if not examples:
@@ -73,7 +75,10 @@ def grounding_accuracy(parser: SemanticParser, examples: Sequence[Example],
         except AnnotateError:
             return None
         grounder = grounders.setdefault(id(kb), Grounder(kb))
-        parses = parser.parse(ex.sentence, k=1)
+        try:
+            parses = parser.parse(ex.sentence, k=1)
+        except SentenceTooLongError:  # beyond the parser's bounds: counts as wrong
+            continue
         if not parses:
             continue
         try:
