@@ -32,8 +32,8 @@ def load_golden(path: str | Path) -> dict[str, Any]:
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except OSError as err:
-        raise GoldenError(f"cannot read golden file {p}: {err.strerror} (write it with "
-                          "--update-golden)") from err
+        raise GoldenError(f"cannot read golden file {p}: {err.strerror} (kejia replay REC "
+                          f"--expect {p} --update-golden writes it)") from err
     except json.JSONDecodeError as err:
         raise GoldenError(f"golden file {p} is not valid JSON: {err}") from err
     if not isinstance(data, dict) or not str(data.get("format", "")).startswith("kejia.replay/"):

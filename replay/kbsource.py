@@ -133,7 +133,7 @@ class GroundTruthSource:
         if topic_counts.get(SIM_GROUND_TRUTH):
             return None
         return (f"the recording has no {SIM_GROUND_TRUTH} messages (ground truth exists only "
-                "in simulated recordings: use --kb perception)")
+                "in simulated recordings: use --kb-source perception)")
 
 
 class PerceptionSource:

@@ -75,7 +75,7 @@ def _run(paths: Sequence[Path], config: ReplayConfig, tick: Callable[[int], None
     except RecordingReadError as err:
         if recover or not any(p.is_file() for p in paths):
             raise
-        raise RecordingDamagedError(f"{err}; with kejia replay: --recover") from err
+        raise RecordingDamagedError(f"{err}; with kejia replay: --skip-damaged") from err
     context = SinkContext(names, result.config, result, result.start_ns)
     mcap_sink.close(context)
     summary_bytes = summary_sink.close(context)

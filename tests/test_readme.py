@@ -6,7 +6,8 @@ copy of a clone's root (the sources linked, ``recordings/`` copied, ``.venv`` th
 setup made), through ``bash -o pipefail`` after the activation line the README itself
 gives (none: bare ``kejia`` is not on the PATH and those lines fail). Only durations are
 changed, scaled down to keep it quick (``--duration``, ``--split-duration``,
-``duration_s=``); ``bash scripts/setup.sh &&`` is left out (the venv is its result), and
+``duration_s=``; ``--scenes N`` becomes at most 3 scenes); ``bash scripts/setup.sh &&`` is left
+out (the venv is its result), and
 so are the test suite and the benchmarks; ``rerun FILE`` opens a viewer, so only that
 ``rerun`` is on the PATH is checked. A line whose command is not in this build fails like
 any other. ``recordings/README.md``'s regeneration example is run as written, into a
@@ -32,6 +33,8 @@ TIMEOUT_S = 600
 
 _FENCE = re.compile(r"^```(?P<lang>[a-z]*)\n(?P<body>.*?)^```", re.M | re.S)
 _DURATION = re.compile(r"(--(?:split-)?duration[ =]|duration_s=)(\d+(?:\.\d+)?)")
+_SCENES = re.compile(r"(--scenes[ =])(\d+)")
+_FEW_SCENES = 3
 _KEJIA = re.compile(r"(?:^|[|&;(]\s*|\.venv/bin/)kejia\b")
 _ACTIVATE = re.compile(r"^(?:\.|source) \.venv/bin/activate\b")
 _SETUP = "bash scripts/setup.sh && "
@@ -77,8 +80,10 @@ def examples(path: Path) -> list[Example]:
 
 
 def scaled(text: str) -> str:
-    """``text`` with every duration multiplied by :data:`SCALE`."""
-    return _DURATION.sub(lambda m: f"{m[1]}{float(m[2]) * SCALE:g}", text)
+    """``text`` with every duration multiplied by :data:`SCALE`, and dataset sizes
+    (``--scenes N``) cut to a few scenes."""
+    text = _DURATION.sub(lambda m: f"{m[1]}{float(m[2]) * SCALE:g}", text)
+    return _SCENES.sub(lambda m: f"{m[1]}{min(int(m[2]), _FEW_SCENES)}", text)
 
 
 def _clone(tmp: Path) -> Path:
@@ -115,6 +120,8 @@ def test_examples_are_extracted() -> None:
     assert scaled("kejia record --duration 60 --split-duration 20 -o x.mcap") == (
         "kejia record --duration 1.2 --split-duration 0.4 -o x.mcap")
     assert scaled("record(src, 'a.mcap', duration_s=5)") == "record(src, 'a.mcap', duration_s=0.1)"
+    assert scaled("kejia annotate generate --scenes 50 -o w.jsonl") == (
+        "kejia annotate generate --scenes 3 -o w.jsonl")
     assert _KEJIA.search("printf 'a\\n' | kejia chat --kb x.json")
     assert _KEJIA.search(".venv/bin/kejia demo") and not _KEJIA.search("kejiax info")
 

@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="learn weights only, induce no lexical entries")
     parser.add_argument("--test-family", action="append", default=[], metavar="FAMILY",
                         help="hold out the examples of this template family as test data "
-                             "(repeatable; adds to the dataset's own 'test' split)")
+                             "(repeatable; adds to the dataset's own 'test' split; default: none)")
     parser.add_argument("--json", action="store_true",
                         help="print the report as JSON (see docs/language.md)")
 

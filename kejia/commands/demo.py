@@ -26,10 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "checkout's recordings/)")
     parser.add_argument("--goal", choices=("hold", "give"), default="give",
                         help="what the plan achieves with the fetched object (default give)")
-    parser.add_argument("--kb", choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
+    parser.add_argument("--kb-source", "--kb", dest="kb",
+                        choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
                         help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
     parser.add_argument("--ground-truth", dest="kb", action="store_const",
-                        const="ground-truth", help="the same as --kb ground-truth")
+                        const="ground-truth", help="the same as --kb-source ground-truth")
     parser.add_argument("--json", action="store_true", help="machine-readable output")
 
 

@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--source", metavar="NAME",
                      help="record from the registered source NAME (see recorder.sources)")
     parser.add_argument("--source-option", metavar="KEY=VALUE", action="append", default=[],
-                        help="an option of --source (repeatable)")
+                        help="an option of --source (repeatable; default: the source's own)")
     parser.add_argument("--duration", type=_positive, required=True, metavar="S",
                         help="seconds of capture time to record")
     parser.add_argument("-o", "--output", required=True, metavar="FILE.mcap",
@@ -66,9 +66,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="depth image codec, both lossless (default raw: in zstd chunks "
                              "smaller than png and cheaper to encode)")
     parser.add_argument("--split-size", type=_size, metavar="SIZE",
-                        help="start a new file after SIZE bytes (e.g. 2G)")
+                        help="start a new file after SIZE bytes (e.g. 2G; default: no split)")
     parser.add_argument("--split-duration", type=_positive, metavar="S",
-                        help="start a new file every S seconds of log time")
+                        help="start a new file every S seconds of log time (default: no split)")
     parser.add_argument("--chunk-duration", type=_positive, default=1.0, metavar="S",
                         help="close a chunk at least every S seconds (bounds crash loss; "
                              "default 1)")

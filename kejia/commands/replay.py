@@ -30,16 +30,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write the derived MCAP (a folder in a batch; default: none)")
     parser.add_argument("--summary", type=Path, metavar="OUT.json",
                         help="write the JSON summary (a folder in a batch; default: none)")
-    parser.add_argument("--from", dest="start", type=float, metavar="S",
+    parser.add_argument("--start", "--from", dest="start", type=float, metavar="S",
                         help="start S seconds after the recording's start (default: 0)")
-    parser.add_argument("--to", dest="end", type=float, metavar="S",
+    parser.add_argument("--end", "--to", dest="end", type=float, metavar="S",
                         help="stop S seconds after the recording's start (default: the end)")
     parser.add_argument("--topics", metavar="T,T",
                         help="read only these topics (default: those the stages need)")
     parser.add_argument("--rate", type=float, metavar="K",
                         help="pace the replay at K times real time (default: as fast as "
                              "possible; outputs are the same at any rate)")
-    parser.add_argument("--kb", choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
+    parser.add_argument("--kb-source", "--kb", dest="kb",
+                        choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
                         help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
     parser.add_argument("--schedule", choices=SCHEDULE_NAMES, default=DEFAULT_SCHEDULE,
                         help="when the KB is computed: at each user turn (default), every N "
@@ -60,7 +61,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="compare the summary with a golden one; exit 1 on a difference")
     parser.add_argument("--update-golden", action="store_true",
                         help="with --expect: rewrite the golden file with this run's summary")
-    parser.add_argument("--recover", action="store_true",
+    parser.add_argument("--skip-damaged", "--recover", dest="recover",
+                        action="store_true",
                         help="replay what is intact of truncated or corrupt files")
     parser.add_argument("--merge", action="store_true",
                         help="treat all files given as one recording (default: split "

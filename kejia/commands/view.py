@@ -36,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="HTTP port of --serve (default 9090)")
     parser.add_argument("--grpc-port", type=int, default=9876, metavar="PORT",
                         help="gRPC port of the viewer (default 9876)")
-    parser.add_argument("--kb", choices=tuple(KB_SOURCES), default=DEFAULT_KB_SOURCE,
+    parser.add_argument("--kb-source", "--kb", dest="kb",
+                        choices=tuple(KB_SOURCES), default=DEFAULT_KB_SOURCE,
                         help=f"where the replay's KB comes from (default {DEFAULT_KB_SOURCE}); "
                              "perception is shown either way")
     parser.add_argument("--schedule", choices=tuple(SCHEDULES), default=DEFAULT_SCHEDULE,
@@ -44,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--every", type=int, default=1, metavar="N",
                         help="N of --schedule every (default 1)")
     parser.add_argument("--no-perception", action="store_true",
-                        help="with --kb ground-truth: do not run perception to show it "
+                        help="with --kb-source ground-truth: do not run perception to show it "
                              "(default: run it)")
     parser.add_argument("--no-timings", action="store_true",
                         help="leave out perception's per-stage timings, the only values "

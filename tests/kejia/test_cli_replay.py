@@ -120,7 +120,7 @@ def test_damaged_input_names_file_and_offset_and_recover_replays_the_rest(
     cut.write_bytes(SAMPLE.read_bytes()[:4_000_000])
     code, _, err = _run(capsys, "replay", str(cut))
     assert code == 1
-    assert f"kejia replay: error: {cut}: damaged at byte" in err and "--recover" in err
+    assert f"kejia replay: error: {cut}: damaged at byte" in err and "--skip-damaged" in err
     code, out, err = _run(capsys, "replay", str(cut), "--recover")
     assert code == 0
     assert "recovered:" in err and "U: I want food" in out
