@@ -306,7 +306,9 @@ for path in sys.argv[1:]:
         out.append("ok")
     except KBError as err:
         out.append(type(err).__name__ + ": " + str(err))
-out.append(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+# VmHWM: this image's peak resident memory (ru_maxrss would carry the forking parent's)
+with open("/proc/self/status") as status:
+    out.append(next(int(line.split()[1]) for line in status if line.startswith("VmHWM:")))
 print(json.dumps(out))
 """
 

@@ -257,11 +257,19 @@ def test_a_duration_beyond_the_int64_capture_times_is_refused() -> None:
         source.end_ns(1e12)
 
 
+def _peak_bytes() -> int:
+    """This process's peak resident memory since its exec (``VmHWM``); ``ru_maxrss`` is not
+    it: Linux keeps the forking parent's peak (a large pytest process) across exec."""
+    with open("/proc/self/status") as status:
+        kib = next(int(line.split()[1]) for line in status if line.startswith("VmHWM:"))
+    return kib * 1024
+
+
 _SESSION_SCRIPT = """
 import json, resource, sys
 from dataclasses import replace
 sys.path.insert(0, {here!r})
-from test_limits import _small_cameras
+from test_limits import _peak_bytes, _small_cameras
 from sim import ObjectSpec, SimSource, load_scene
 from sim.validate import render_memory_bytes
 scene = _small_cameras(load_scene("table1"), {kinect!r}, {camera!r})
@@ -273,7 +281,7 @@ estimate = render_memory_bytes(scene)
 resource.setrlimit(resource.RLIMIT_AS, (estimate + {overhead}, estimate + {overhead}))
 n = sum(1 for _ in SimSource(scene).samples(0.2))
 print(json.dumps({{"estimate": estimate, "samples": n,
-                  "peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}}))
+                  "peak": _peak_bytes()}}))
 """
 
 
@@ -387,9 +395,9 @@ _FUZZ_SCRIPT = """
 import resource, sys
 resource.setrlimit(resource.RLIMIT_AS, ({limit}, {limit}))
 sys.path.insert(0, {here!r})
-from test_limits import _fuzz_scene_files
+from test_limits import _fuzz_scene_files, _peak_bytes
 _fuzz_scene_files()
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+print(_peak_bytes())
 """
 
 
