@@ -39,7 +39,10 @@ def add_selection_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_compression_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+    from recorder.mcapfile import Compression
+
+    parser.add_argument("--compression", choices=[c.value for c in Compression],
+                        default=Compression.ZSTD.value,
                         help="chunk compression of the output (default zstd)")
 
 

@@ -24,7 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="MCAP file(s) of one recording (default: the sample table1.mcap, "
                              "looked up in $KEJIA_RECORDINGS, ./recordings, then the "
                              "checkout's recordings/)")
-    parser.add_argument("--goal", choices=("hold", "give"), default="give",
+    from pipeline.planning.plan import Goal
+
+    parser.add_argument("--goal", choices=[g.value for g in Goal], default=Goal.GIVE.value,
                         help="what the plan achieves with the fetched object (default give)")
     parser.add_argument("--kb-source", "--kb", dest="kb",
                         choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,

@@ -53,7 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="replace an existing output file (default: refuse)")
     parser.add_argument("--seed", type=int, default=None,
                         help="random seed of the simulator (default: the scene's)")
-    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+    from recorder.mcapfile import Compression
+
+    parser.add_argument("--compression", choices=[c.value for c in Compression],
+                        default=Compression.ZSTD.value,
                         help="chunk compression (default zstd)")
     parser.add_argument("--zstd-level", type=int, default=1, choices=range(1, 20),
                         metavar="1-19", help="zstd level (default 1: fast)")

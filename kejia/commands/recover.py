@@ -19,7 +19,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="keep only intact chunks, not the complete messages at the start "
                              "of the chunk the crash cut off (they have no CRC to check; "
                              "default: salvage them)")
-    parser.add_argument("--compression", choices=("none", "lz4", "zstd"), default="zstd",
+    from recorder.mcapfile import Compression
+
+    parser.add_argument("--compression", choices=[c.value for c in Compression],
+                        default=Compression.ZSTD.value,
                         help="chunk compression of the output (default zstd)")
 
 

@@ -47,7 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "frames, or when the scene changes")
     parser.add_argument("--every", type=int, default=1, metavar="N",
                         help="N of --schedule every (default 1: every frame)")
-    parser.add_argument("--goal", choices=("hold", "give"), default="give",
+    from pipeline.planning.plan import Goal
+
+    parser.add_argument("--goal", choices=[g.value for g in Goal], default=Goal.GIVE.value,
                         help="what the plan achieves with the fetched object (default give)")
     parser.add_argument("--planner", default="asp", metavar="NAME",
                         help="registered planner of the fetch goal: asp (clingo) or bfs "
