@@ -16,7 +16,7 @@ import importlib
 from collections.abc import Mapping
 from types import ModuleType
 
-__all__ = ["add_subcommands"]
+__all__ = ["add_subcommands", "run_group"]
 
 
 def _load(module_name: str) -> ModuleType | None:
@@ -41,3 +41,13 @@ def add_subcommands(parser: argparse.ArgumentParser, table: Mapping[str, str], *
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(**{run_attr: module.run})
+
+
+def run_group(args: argparse.Namespace) -> int:
+    """The ``run`` of a command group (``kejia annotate``, ``eval``, ``objects``): the chosen
+    action (``args._action``), or the group's help and exit status 2 when none was given."""
+    action = getattr(args, "_action", None)
+    if action is None:
+        args._group_parser.print_help()
+        return 2
+    return int(action(args))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from kejia.commands import add_subcommands
+from kejia.commands import add_subcommands, run_group
 
 NAME = "annotate"
 HELP = "build WEG-style datasets and train the semantic parser on them"
@@ -26,9 +26,4 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(_group_parser=parser)
 
 
-def run(args: argparse.Namespace) -> int:
-    action = getattr(args, "_action", None)
-    if action is None:
-        args._group_parser.print_help()
-        return 2
-    return int(action(args))
+run = run_group

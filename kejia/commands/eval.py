@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 
+from kejia.commands import run_group
+
 NAME = "eval"
 HELP = "evaluate recognition (LOOCV) and perception (simulated scenes) as in the paper's Table 4"
 
@@ -49,12 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(_group_parser=parser)
 
 
-def run(args: argparse.Namespace) -> int:
-    action = getattr(args, "_action", None)
-    if action is None:
-        args._group_parser.print_help()
-        return 2
-    return int(action(args))
+run = run_group
 
 
 def _names(text: str | None) -> list[str] | None:

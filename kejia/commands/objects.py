@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 
+from kejia.commands import run_group
+
 NAME = "objects"
 HELP = "learn the object library from rendered learning instances, or show a library"
 
@@ -41,12 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(_group_parser=parser)
 
 
-def run(args: argparse.Namespace) -> int:
-    action = getattr(args, "_action", None)
-    if action is None:
-        args._group_parser.print_help()
-        return 2
-    return int(action(args))
+run = run_group
 
 
 def _learn(args: argparse.Namespace) -> int:
