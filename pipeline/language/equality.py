@@ -13,6 +13,8 @@ heuristic cannot tell apart).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from pipeline.language.lf_text import format_lf
 from pipeline.language.reduction import beta_reduce
 from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var, children, conj
@@ -28,17 +30,9 @@ def _canon_name(i: int) -> str:
     return _NAMES[i] if i < len(_NAMES) else f"x{i}"
 
 
-def _rename_bound(term: Term) -> Term:
-    """Bound variables renamed x, y, z, ... in pre-order of their binders."""
-    counter = [0]
-    free = free_vars(term)
-
-    def next_name() -> str:
-        while True:
-            name = _canon_name(counter[0])
-            counter[0] += 1
-            if name not in free:
-                return name
+def _rename_binders(term: Term, new_name: Callable[[str], str]) -> Term:
+    """``term`` with each binder's variable (and its bound occurrences) renamed to
+    ``new_name(var)``, called once per binder in pre-order."""
 
     def go(t: Term, env: dict[str, str]) -> Term:
         if isinstance(t, Var):
@@ -51,11 +45,26 @@ def _rename_bound(term: Term) -> Term:
             return And(tuple(go(c, env) for c in t.conjuncts))
         if isinstance(t, App):
             return App(go(t.fn, env), go(t.arg, env))
-        new = next_name()
+        new = new_name(t.var)
         body = go(t.body, {**env, t.var: new})
         return Lambda(new, body) if isinstance(t, Lambda) else Exists(new, body)
 
     return go(term, {})
+
+
+def _rename_bound(term: Term) -> Term:
+    """Bound variables renamed x, y, z, ... in pre-order of their binders."""
+    counter = [0]
+    free = free_vars(term)
+
+    def next_name() -> str:
+        while True:
+            name = _canon_name(counter[0])
+            counter[0] += 1
+            if name not in free:
+                return name
+
+    return _rename_binders(term, lambda _var: next_name())
 
 
 def alpha_normal(term: Term) -> Term:
@@ -221,22 +230,7 @@ def _rename_by(term: Term, order: dict[str, int]) -> Term:
         names[var] = name
         used.add(name)
 
-    def go(t: Term, env: dict[str, str]) -> Term:
-        if isinstance(t, Var):
-            return Var(env.get(t.name, t.name))
-        if isinstance(t, Const):
-            return t
-        if isinstance(t, Pred):
-            return Pred(t.name, tuple(go(a, env) for a in t.args))
-        if isinstance(t, And):
-            return And(tuple(go(c, env) for c in t.conjuncts))
-        if isinstance(t, App):
-            return App(go(t.fn, env), go(t.arg, env))
-        new = names.get(t.var, t.var)
-        body = go(t.body, {**env, t.var: new})
-        return Lambda(new, body) if isinstance(t, Lambda) else Exists(new, body)
-
-    return go(term, {})
+    return _rename_binders(term, lambda var: names.get(var, var))
 
 
 def _unique_binders(term: Term) -> Term:
