@@ -425,9 +425,19 @@ def write_rrd(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
               config: ReplayConfig | None = None, **kwargs: Any) -> ViewRun:
     """:func:`view_recording` into the ``.rrd`` file ``out`` (written whole or not at all:
     to a temporary file beside it, renamed on success)."""
+    cfg = config or ReplayConfig()
+    with _rrd_file(paths, out, cfg) as stream:
+        run = view_recording(paths, stream, cfg, **kwargs)
+    return run
+
+
+@contextlib.contextmanager
+def _rrd_file(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str],
+              cfg: ReplayConfig) -> Iterator[rr.RecordingStream]:
+    """A stream saved to a temporary file beside ``out``, which becomes ``out`` only if the
+    block succeeds."""
     from recorder.atomic import atomic_output
 
-    cfg = config or ReplayConfig()
     stream = new_stream(recording_id([str(p) for p in paths], cfg.to_json_dict()))
     target = Path(out)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -435,14 +445,13 @@ def write_rrd(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
     os.close(fd)
     try:
         stream.save(tmp)
-        run = view_recording(paths, stream, cfg, **kwargs)
+        yield stream
         stream.flush()
         stream.disconnect()
         with atomic_output(target) as f, open(tmp, "rb") as src:
             f.write(src.read())
     finally:
         Path(tmp).unlink(missing_ok=True)
-    return run
 
 
 LIVE_MODES = ("spawn", "serve", "connect")
@@ -487,16 +496,8 @@ def rerun_log(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
     runs the replay with the yielded sink (and, for ``perception``, the yielded KB source,
     which logs its frames; ``None`` otherwise); ``out`` is written when the block succeeds
     (to a temporary file beside it, renamed)."""
-    from recorder.atomic import atomic_output
-
     cfg = config or ReplayConfig()
-    stream = new_stream(recording_id([str(p) for p in paths], cfg.to_json_dict()))
-    target = Path(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".rrd.part", dir=target.parent)
-    os.close(fd)
-    try:
-        stream.save(tmp)
+    with _rrd_file(paths, out, cfg) as stream:
         sensors = SensorLogger(stream, FrameIndex(), timings=timings)
         files = [Path(p) for p in paths]
         with open_recording(*files) as rec:
@@ -506,9 +507,3 @@ def rerun_log(paths: Sequence[str | os.PathLike[str]], out: str | os.PathLike[st
         source = (ViewPerceptionSource(sensors, **dict(cfg.kb_source_options))
                   if cfg.kb_source == "perception" else None)
         yield sink, source
-        stream.flush()
-        stream.disconnect()
-        with atomic_output(target) as f, open(tmp, "rb") as src:
-            f.write(src.read())
-    finally:
-        Path(tmp).unlink(missing_ok=True)
