@@ -8,7 +8,8 @@ hold out whole phrasings.
 
 JSON Lines (``.jsonl``) is the interchange form, one example a line; Parquet
 (``.parquet``, through polars) is the working form. Both hold the same records and
-convert losslessly. The format (``kejia.weg/1``) is documented in ``docs/dataset.md``.
+convert losslessly. The format (``kejia.weg/1``, and ``kejia.weg/2`` which adds the review
+of a human annotation: :mod:`annotate.dataset_v2`) is documented in ``docs/dataset.md``.
 
 The knowledge base of an example is either inline (``kb``: the ``kejia.kb/1`` JSON form)
 or a reference (``kb_ref``: the path of a ``kejia.kb/1`` file, relative to the dataset
@@ -30,6 +31,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from annotate.dataset_v2 import (
+    FORMAT_V1,
+    FORMAT_V2,
+    FORMATS,
+    V2_FIELDS,
+    Status,
+    check_time,
+    has_v2_fields,
+    parse_status,
+)
 from annotate.errors import AnnotateError
 from pipeline.errors import PipelineError
 from pipeline.kb import KnowledgeBase
@@ -38,6 +49,7 @@ from pipeline.language import UserAct, free_vars, parse_lf
 __all__ = [
     "ACTS",
     "DATASET_FORMAT",
+    "DATASET_FORMATS",
     "FIELDS",
     "DatasetError",
     "Example",
@@ -59,7 +71,11 @@ __all__ = [
     "write_parquet",
 ]
 
-DATASET_FORMAT = "kejia.weg/1"
+DATASET_FORMAT = FORMAT_V1
+"""The base version, written for records that use no field of a later one."""
+
+DATASET_FORMATS = FORMATS
+"""Every version a reader accepts (``kejia.weg/1``, ``kejia.weg/2``)."""
 
 #: The dialogue acts a sentence may carry (the values of :class:`~pipeline.language.UserAct`,
 #: the parser's ``Parse.act``), as the ``act`` field writes them.
@@ -67,7 +83,7 @@ ACTS: tuple[str, ...] = tuple(a.value for a in UserAct)
 
 #: Every field of the JSON form, in the order the writer emits them.
 FIELDS = ("format", "id", "scene_id", "sentence", "lf", "grounding", "kb", "kb_ref",
-          "annotator", "split", "family", "template", "act", "tags")
+          "annotator", "split", "family", "template", "act", "tags", *V2_FIELDS)
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:=/+|-]*$")
 
@@ -95,6 +111,11 @@ class Example:
     unit that training holds out to measure accuracy on unseen phrasings; ``template``
     identifies the exact template; ``tags`` are free labels (e.g. ``relation=left``,
     ``frame=bring-me``) for slicing evaluations.
+
+    Version 2 (:mod:`annotate.dataset_v2`): ``status`` (``None``: a gold example, counted
+    as confirmed), ``time`` (ISO 8601, given by whoever saved it), and the parser's
+    proposal ``proposal_lf`` / ``proposal_grounding`` beside the annotator's answer. A
+    rejected description may have an empty ``lf``.
     """
 
     id: str
@@ -110,6 +131,20 @@ class Example:
     template: str | None = None
     act: UserAct | None = None
     tags: tuple[str, ...] = field(default=())
+    status: Status | None = None
+    time: str | None = None
+    proposal_lf: str | None = None
+    proposal_grounding: tuple[int, ...] | None = None
+
+    @property
+    def confirmed(self) -> bool:
+        """Whether the example is gold: confirmed by its annotator, or of version 1."""
+        return self.status is None or self.status is Status.CONFIRMED
+
+    @property
+    def format(self) -> str:
+        """The version its JSON form is written in (the lowest that holds it)."""
+        return FORMAT_V2 if any(getattr(self, n) is not None for n in V2_FIELDS) else FORMAT_V1
 
     @classmethod
     def create(cls, *, id: str, scene_id: str, sentence: str, lf: str,
@@ -118,6 +153,11 @@ class Example:
         ``act`` a :class:`~pipeline.language.UserAct` or its string."""
         if isinstance(rest.get("act"), str):
             rest["act"] = _act(rest["act"], "example")
+        if isinstance(rest.get("status"), str):
+            rest["status"] = parse_status(rest["status"], "example", DatasetError)
+        if rest.get("proposal_grounding") is not None:
+            rest["proposal_grounding"] = tuple(sorted({int(g) for g in
+                                                       rest["proposal_grounding"]}))
         ex = cls(id=id, scene_id=scene_id, sentence=sentence, lf=lf,
                  grounding=tuple(sorted({int(g) for g in grounding})), **rest)
         ex.validate()
@@ -128,14 +168,15 @@ class Example:
         """Raise :class:`DatasetError` if a field is out of its documented range."""
         for name in ("id", "scene_id", "sentence", "lf", "annotator"):
             value = getattr(self, name)
+            if name == "lf" and value == "" and self.status is Status.REJECTED:
+                continue  # a rejected sentence need not have a reading
             if not isinstance(value, str) or not value.strip():
                 raise DatasetError(f"{where}: field {name!r} must be a non-empty string, "
                                    f"got {value!r}")
-        _check_lf(self.lf, where)
-        if list(self.grounding) != sorted(set(self.grounding)) or not all(
-                isinstance(g, int) and not isinstance(g, bool) for g in self.grounding):
-            raise DatasetError(f"{where}: field 'grounding' must be sorted distinct integer "
-                               f"object ids, got {list(self.grounding)!r}")
+        if self.lf or self.status is not Status.REJECTED:
+            _check_lf(self.lf, where)
+        _check_ids(self.grounding, "grounding", where)
+        self._validate_v2(where)
         if self.kb is not None and self.kb_ref is not None:
             raise DatasetError(f"{where}: fields 'kb' and 'kb_ref' are exclusive (give the "
                                f"KB inline or by reference, not both)")
@@ -157,11 +198,27 @@ class Example:
             raise DatasetError(f"{where}: field 'tags' must be a list of labels, "
                                f"got {list(self.tags)!r}")
 
+    def _validate_v2(self, where: str) -> None:
+        if self.status is not None and not isinstance(self.status, Status):
+            raise DatasetError(f"{where}: field 'status' must be a Status, got {self.status!r}")
+        if self.time is not None:
+            check_time(self.time, where, DatasetError)
+        if self.proposal_lf is not None:
+            if not isinstance(self.proposal_lf, str) or not self.proposal_lf.strip():
+                raise DatasetError(f"{where}: field 'proposal_lf' must be a non-empty string, "
+                                   f"got {self.proposal_lf!r}")
+            _check_lf(self.proposal_lf, where, "proposal_lf")
+        if self.proposal_grounding is not None:
+            _check_ids(self.proposal_grounding, "proposal_grounding", where)
+            if self.kb is not None:
+                check_grounding_in_kb(self.proposal_grounding, self.kb, where,
+                                      "proposal_grounding")
+
     # ------------------------------------------------------------------ JSON form
     def to_json_dict(self) -> dict[str, Any]:
         """The documented JSON form; optional fields that are unset are left out."""
         out: dict[str, Any] = {
-            "format": DATASET_FORMAT,
+            "format": self.format,
             "id": self.id,
             "scene_id": self.scene_id,
             "sentence": self.sentence,
@@ -181,6 +238,13 @@ class Example:
             out["act"] = self.act.value
         if self.tags:
             out["tags"] = list(self.tags)
+        if self.status is not None:
+            out["status"] = self.status.value
+        for name in ("time", "proposal_lf"):
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name)
+        if self.proposal_grounding is not None:
+            out["proposal_grounding"] = list(self.proposal_grounding)
         return out
 
     @classmethod
@@ -194,9 +258,12 @@ class Example:
             raise DatasetError(f"{where}: unknown field(s) {unknown} (the fields of "
                                f"{DATASET_FORMAT} are {list(FIELDS)})")
         fmt = data.get("format", DATASET_FORMAT)
-        if fmt != DATASET_FORMAT:
+        if fmt not in DATASET_FORMATS:
             raise DatasetError(f"{where}: field 'format': unsupported dataset format "
-                               f"{fmt!r} (expected {DATASET_FORMAT!r})")
+                               f"{fmt!r} (expected one of {list(DATASET_FORMATS)})")
+        if fmt == FORMAT_V1 and has_v2_fields(data):
+            used = [n for n in V2_FIELDS if data.get(n) is not None]
+            raise DatasetError(f"{where}: field(s) {used} are of {FORMAT_V2}, not {fmt}")
         for name in ("id", "scene_id", "sentence", "lf"):
             if name not in data:
                 raise DatasetError(f"{where}: missing required field {name!r}")
@@ -223,13 +290,14 @@ class Example:
         if not isinstance(tags, list) or not all(isinstance(t, str) for t in tags):
             raise DatasetError(f"{where}: field 'tags' must be a list of strings, got {tags!r}")
         kb = _kb_from_field(data.get("kb"), where, kb_cache)
+        v2 = _v2_from_json(data, where)
         ex = cls(id=ex_id, scene_id=strings["scene_id"] or "", sentence=strings["sentence"] or "",
                  lf=strings["lf"] or "", grounding=tuple(sorted(grounding)), kb=kb,
                  kb_ref=strings["kb_ref"], annotator=strings["annotator"] or "unknown",
                  split=strings["split"], family=strings["family"],
                  template=strings["template"],
                  act=_act(strings["act"], where) if strings["act"] is not None else None,
-                 tags=tuple(tags))
+                 tags=tuple(tags), **v2)
         ex.validate(where)
         return ex
 
@@ -243,22 +311,52 @@ def _act(text: str, where: str) -> UserAct:
                            f"got {text!r}") from err
 
 
-def _check_lf(text: str, where: str) -> None:
+def _v2_from_json(data: Mapping[str, Any], where: str) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if data.get("status") is not None:
+        out["status"] = parse_status(data["status"], where, DatasetError)
+    for name in ("time", "proposal_lf"):
+        value = data.get(name)
+        if value is not None and not isinstance(value, str):
+            raise DatasetError(f"{where}: field {name!r} must be a string, got {value!r}")
+        if value is not None:
+            out[name] = value
+    ids = data.get("proposal_grounding")
+    if ids is not None:
+        if not isinstance(ids, list) or not all(
+                isinstance(g, int) and not isinstance(g, bool) for g in ids) \
+                or len(set(ids)) != len(ids):
+            raise DatasetError(f"{where}: field 'proposal_grounding' must be a list of "
+                               f"distinct integer object ids, got {ids!r}")
+        out["proposal_grounding"] = tuple(sorted(ids))
+    return out
+
+
+def _check_ids(ids: Sequence[int], name: str, where: str) -> None:
+    if list(ids) != sorted(set(ids)) or not all(
+            isinstance(g, int) and not isinstance(g, bool) for g in ids):
+        raise DatasetError(f"{where}: field {name!r} must be sorted distinct integer "
+                           f"object ids, got {list(ids)!r}")
+
+
+def _check_lf(text: str, where: str, name: str = "lf") -> None:
     try:
         term = parse_lf(text)
     except PipelineError as err:
-        raise DatasetError(f"{where}: field 'lf' is not a logical form: {err}") from err
+        raise DatasetError(f"{where}: field {name!r} is not a logical form: {err}") from err
     free = sorted(free_vars(term))
     if free:
-        raise DatasetError(f"{where}: field 'lf' has free variable(s) {', '.join(free)}: bind "
-                           f"them (exists y.) or quote object names (\"amsa\"), got {text!r}")
+        raise DatasetError(f"{where}: field {name!r} has free variable(s) {', '.join(free)}: "
+                           f"bind them (exists y.) or quote object names (\"amsa\"), "
+                           f"got {text!r}")
 
 
-def check_grounding_in_kb(grounding: Sequence[int], kb: KnowledgeBase, where: str) -> None:
+def check_grounding_in_kb(grounding: Sequence[int], kb: KnowledgeBase, where: str,
+                          name: str = "grounding") -> None:
     """Raise :class:`DatasetError` if ``grounding`` names an object ``kb`` lacks."""
     missing = sorted(set(grounding) - set(kb.ids))
     if missing:
-        raise DatasetError(f"{where}: field 'grounding' names object(s) {missing} that are "
+        raise DatasetError(f"{where}: field {name!r} names object(s) {missing} that are "
                            f"not in the example's knowledge base (ids {list(kb.ids)})")
 
 
@@ -390,99 +488,33 @@ def loads_jsonl(text: str, source: str = "<input>") -> list[Example]:
 
 
 # ---------------------------------------------------------------------- Parquet
-def _schema() -> dict[str, Any]:
-    import polars as pl
-
-    return {
-        "id": pl.String, "scene_id": pl.String, "sentence": pl.String, "lf": pl.String,
-        "grounding": pl.List(pl.Int64), "kb": pl.String, "kb_ref": pl.String,
-        "annotator": pl.String, "split": pl.String, "family": pl.String,
-        "template": pl.String, "act": pl.String, "tags": pl.List(pl.String),
-    }
-
-
+# The Parquet form lives in annotate.dataset_parquet (polars is imported only there).
 def to_frame(examples: Iterable[Example]) -> Any:
-    """A polars DataFrame, one row per example; ``kb`` holds the inline KB as JSON text."""
-    import polars as pl
+    """A polars DataFrame, one row per example (:func:`annotate.dataset_parquet.to_frame`)."""
+    from annotate import dataset_parquet
 
-    items = check_examples(examples)
-    kb_texts: dict[int, str] = {}
-
-    def kb_text(kb: KnowledgeBase | None) -> str | None:
-        if kb is None:
-            return None
-        key = id(kb)
-        if key not in kb_texts:
-            kb_texts[key] = _kb_text(kb)
-        return kb_texts[key]
-
-    columns: dict[str, list[Any]] = {
-        "id": [e.id for e in items],
-        "scene_id": [e.scene_id for e in items],
-        "sentence": [e.sentence for e in items],
-        "lf": [e.lf for e in items],
-        "grounding": [list(e.grounding) for e in items],
-        "kb": [kb_text(e.kb) for e in items],
-        "kb_ref": [e.kb_ref for e in items],
-        "annotator": [e.annotator for e in items],
-        "split": [e.split for e in items],
-        "family": [e.family for e in items],
-        "template": [e.template for e in items],
-        "act": [e.act.value if e.act is not None else None for e in items],
-        "tags": [list(e.tags) for e in items],
-    }
-    return pl.DataFrame(columns, schema=_schema())
+    return dataset_parquet.to_frame(examples)
 
 
 def from_frame(frame: Any, source: str = "<frame>") -> list[Example]:
     """Examples from a DataFrame of :func:`to_frame`'s schema; errors name the row."""
-    expected = _schema()
-    missing = [c for c in ("id", "scene_id", "sentence", "lf", "grounding")
-               if c not in frame.columns]
-    if missing:
-        raise DatasetError(f"{source}: missing required column(s) {missing}")
-    unknown = sorted(set(frame.columns) - set(expected))
-    if unknown:
-        raise DatasetError(f"{source}: unknown column(s) {unknown} (the columns of "
-                           f"{DATASET_FORMAT} are {list(expected)})")
-    cache: dict[str, KnowledgeBase] = {}
-    out: list[Example] = []
-    for i, row in enumerate(frame.iter_rows(named=True)):
-        data = {k: v for k, v in row.items() if v is not None}
-        if "tags" in data and not data["tags"]:
-            del data["tags"]
-        out.append(Example.from_json_dict(data, f"{source}: row {i}", cache))
-    return check_examples(out, source)
+    from annotate import dataset_parquet
+
+    return dataset_parquet.from_frame(frame, source)
 
 
 def write_parquet(path: str | Path, examples: Iterable[Example]) -> int:
     """Write ``examples`` to Parquet (zstd); the file metadata carries the format."""
-    frame = to_frame(examples)
+    from annotate import dataset_parquet
 
-    def write(fh: IO[bytes]) -> None:
-        frame.write_parquet(fh, metadata={"format": DATASET_FORMAT})
-
-    _atomic_write(Path(path), write)
-    return int(frame.height)
+    return dataset_parquet.write_parquet(path, examples)
 
 
 def read_parquet(path: str | Path) -> list[Example]:
     """Read and validate a Parquet dataset written by :func:`write_parquet`."""
-    import polars as pl
+    from annotate import dataset_parquet
 
-    path = Path(path)
-    try:
-        meta = pl.read_parquet_metadata(path)
-        frame = pl.read_parquet(path)
-    except OSError as err:
-        raise DatasetError(f"{path}: cannot read the dataset: {err.strerror or err}") from err
-    except pl.exceptions.PolarsError as err:
-        raise DatasetError(f"{path}: not a readable Parquet file: {err}") from err
-    fmt = meta.get("format", DATASET_FORMAT)
-    if fmt != DATASET_FORMAT:
-        raise DatasetError(f"{path}: unsupported dataset format {fmt!r} "
-                           f"(expected {DATASET_FORMAT!r})")
-    return from_frame(frame, str(path))
+    return dataset_parquet.read_parquet(path)
 
 
 # ---------------------------------------------------------------------- by suffix
