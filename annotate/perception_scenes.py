@@ -28,16 +28,18 @@ grow; :func:`plot_sweep` draws the F1 figures of each sweep as a PNG (OpenCV dra
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Any
 
 import cv2
 import numpy as np
 
 from annotate.perception_eval import Counts
 
-__all__ = ["SceneEvalParams", "SceneEvalResult", "evaluate_scenes", "format_scene_table",
-           "plot_sweep", "sweep"]
+__all__ = ["PerceivedScene", "SceneEvalParams", "SceneEvalResult", "evaluate_scenes",
+           "format_scene_table", "perceive_scene", "plot_sweep", "sweep"]
 
 _NOISE_FIELDS = ("depth_sigma_coeff", "edge_dropout", "dark_dropout", "specular_dropout",
                  "grazing_dropout", "random_dropout", "rgb_sigma", "camera_1394_sigma")
@@ -144,15 +146,31 @@ def _isolated(objects: Sequence, touch_m: float) -> set[int]:  # type: ignore[ty
     return out
 
 
-def evaluate_scene(p: SceneEvalParams, k: int, library: object = None) -> SceneEvalResult:
-    """Scene ``k`` of ``p`` (see the module docstring)."""
-    from pipeline.perception.perceiver import UNKNOWN, perceive
+@dataclass(frozen=True, slots=True)
+class PerceivedScene:
+    """One simulated scene perceived: the perception ``frame`` (its ``kb``, ``objects``,
+    ``labels``), the ground truth ``gt`` of the same Kinect frame, the ``visible``
+    ground-truth ids, and ``to_gt``: perceived id -> the visible ground-truth id it is paired
+    with (see the module docstring; unpaired perceived objects are absent)."""
+
+    frame: Any
+    gt: Any
+    visible: frozenset[int]
+    to_gt: Mapping[int, int]
+    joint: Mapping[tuple[int, int], int]
+    area: Mapping[int, int]
+
+
+def perceive_scene(scene: Any, library: object = None, min_visible_px: int = 100,
+                   iou: float = 0.5) -> PerceivedScene:
+    """Perceive the first frame of ``scene`` (a ``sim.SceneSpec``) and pair the perceived
+    objects with the visible ground-truth ones (greedily by decreasing mask IoU >= ``iou``)."""
+    from pipeline.perception.perceiver import perceive
     from pipeline.perception.recognition import default_library
-    from replay.groundtruth import kb_from_ground_truth
     from replay.sensors import bundle_from_samples
     from sim.source import SimSource
 
-    src = SimSource(_scene(p, k))
+    src = SimSource(scene)
     rgb, depth, gt = src.kinect_frame(0)
     bundle = bundle_from_samples(rgb, depth, src.kinect_calibration(0), src.transforms(0),
                                  src.camera1394_frame(0), src.camera1394_calibration(0))
@@ -160,7 +178,7 @@ def evaluate_scene(p: SceneEvalParams, k: int, library: object = None) -> SceneE
     inst = np.asarray(gt.instance_mask)
     labels = np.asarray(frame.labels)
     gt_ids, gt_px = np.unique(inst[inst > 0], return_counts=True)
-    visible = {int(i) for i, n in zip(gt_ids, gt_px, strict=True) if n >= p.min_visible_px}
+    visible = {int(i) for i, n in zip(gt_ids, gt_px, strict=True) if n >= min_visible_px}
     pred = {o.id: o for o in frame.objects}
     # pixel counts of every (perceived, true) pair
     codes, counts = np.unique(labels.astype(np.int64) * 65536 + inst, return_counts=True)
@@ -175,9 +193,9 @@ def evaluate_scene(p: SceneEvalParams, k: int, library: object = None) -> SceneE
     pairs = []
     for (a, b), n in joint.items():
         if a in pred and b in visible:
-            iou = n / (area_p[a] + area_g[b] - n)
-            if iou >= p.iou:
-                pairs.append((iou, a, b))
+            overlap = n / (area_p[a] + area_g[b] - n)
+            if overlap >= iou:
+                pairs.append((overlap, a, b))
     pairs.sort(key=lambda t: (-t[0], t[1], t[2]))
     to_gt: dict[int, int] = {}
     used: set[int] = set()
@@ -185,6 +203,19 @@ def evaluate_scene(p: SceneEvalParams, k: int, library: object = None) -> SceneE
         if a not in to_gt and b not in used:
             to_gt[a] = b
             used.add(b)
+    return PerceivedScene(frame, gt, frozenset(visible), MappingProxyType(to_gt),
+                          MappingProxyType(joint), MappingProxyType(area_p))
+
+
+def evaluate_scene(p: SceneEvalParams, k: int, library: object = None) -> SceneEvalResult:
+    """Scene ``k`` of ``p`` (see the module docstring)."""
+    from pipeline.perception.perceiver import UNKNOWN
+    from replay.groundtruth import kb_from_ground_truth
+
+    seen = perceive_scene(_scene(p, k), library, p.min_visible_px, p.iou)
+    frame, gt, visible, to_gt = seen.frame, seen.gt, set(seen.visible), dict(seen.to_gt)
+    joint, area_p = seen.joint, seen.area
+    pred = {o.id: o for o in frame.objects}
     phantoms = sum(1 for a in pred if joint.get((a, 0), 0) > area_p.get(a, 0) / 2)
     names = {o.id: o.name for o in gt.objects}
     tp = sum(1 for a, b in to_gt.items() if pred[a].name == names[b])
