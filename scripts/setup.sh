@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up kejia in ./.venv on a Debian machine: the system libraries the wheels need
-# (open3d needs libusb-1.0-0 and libgomp1), then the package with its development tools.
+# (open3d needs libusb-1.0-0 and libgomp1; the annotation tool's browser test, chromium),
+# then the package with its development tools.
 # Safe to run again: it installs only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,7 +10,7 @@ python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' || {
   echo "kejia needs Python >= 3.11 (python3 is $(python3 --version 2>&1))" >&2; exit 1; }
 
 missing=()
-for pkg in libusb-1.0-0 libgomp1; do
+for pkg in libusb-1.0-0 libgomp1 chromium; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
 python3 -c 'import ensurepip' 2>/dev/null || missing+=("python3-venv")
