@@ -123,7 +123,8 @@ def record(source: Source, path: str | os.PathLike[str], duration_s: float,
     if not (math.isfinite(progress_every_s) and progress_every_s > 0):
         raise RecorderError(f"progress_every_s must be > 0, not {progress_every_s!r}")
     opts = options or RecorderOptions()
-    meta = {**dict(source.metadata), **dict(metadata or {}), "duration_s": repr(duration_s)}
+    meta = {**dict(source.metadata), **dict(metadata or {}),
+            "requested_duration_s": repr(duration_s)}
     pace = _Pace(realtime, requested_s=duration_s)
     probe = SizeProbe(opts) if on_size_estimate is not None else None
     next_report = 0.0

@@ -137,6 +137,7 @@ class _Writer:
         self.written: dict[str, int] = {}
         self.file_written: dict[str, int] = {}
         self._file_start_ns: int | None = None
+        self._file_end_ns: int | None = None
         self.bytes_done = 0
         self.chunks_done = 0
         self.start_ns: int | None = None
@@ -209,6 +210,8 @@ class _Writer:
         if self.start_ns is None:
             self.start_ns = item.log_ns
         self.end_ns = item.log_ns if self.end_ns is None else max(self.end_ns, item.log_ns)
+        if self._file_end_ns is None or item.log_ns > self._file_end_ns:
+            self._file_end_ns = item.log_ns
 
     def _register(self, topic: str, cls: type[Message], meta: Mapping[str, str]) -> int:
         mcap = self.mcap
@@ -239,6 +242,7 @@ class _Writer:
             self.finish_file()
             self.open_file(len(self.files))
             self._file_start_ns = log_ns
+            self._file_end_ns = None
 
     def check_parts(self) -> None:
         """Without ``overwrite``, refuse before anything is written when a part of a split
@@ -303,7 +307,10 @@ class _Writer:
         dropped = {t: n - self._dropped_at_file_start.get(t, 0) for t, n in all_dropped.items()}
         dropped = {t: n for t, n in dropped.items() if n}
         self._dropped_at_file_start = dict(all_dropped)
+        first, last = self._file_start_ns, self._file_end_ns
+        span_s = 0.0 if first is None or last is None else (last - first) / 1e9
         out = {
+            "duration_s": f"{span_s:.3f}",
             "messages_total": str(sum(self.file_written.values())),
             "dropped_total": str(sum(dropped.values())),
             "blocked_s": f"{blocked / 1e9:.3f}",

@@ -66,7 +66,12 @@ def test_an_interrupted_recording_says_what_was_recorded(tmp_mcap: Path) -> None
     assert stored["stopped"] == "interrupted"
     assert float(stored["requested_duration_s"]) == 60.0
     assert float(stored["recorded_duration_s"]) == pytest.approx(0.9)
+    assert stored["duration_s"] == "0.900"  # the file's metadata: what was recorded
     assert stored["messages_total"] == "20"
+    with open(tmp_mcap, "rb") as f:
+        recording = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}["recording"]
+    assert recording["requested_duration_s"] == "60.0"
+    assert "duration_s" not in recording  # nothing in the file claims the 60 s were recorded
 
 
 def test_a_whole_unpaced_recording_has_no_wall_clock_keys(tmp_mcap: Path) -> None:
@@ -74,6 +79,8 @@ def test_a_whole_unpaced_recording_has_no_wall_clock_keys(tmp_mcap: Path) -> Non
     assert stats.realtime_factor is None and stats.stopped == ""
     stored = _stats(tmp_mcap)
     assert not {"realtime_factor", "stopped", "recorded_duration_s"} & set(stored)
+    assert stats.start_ns is not None and stats.end_ns is not None
+    assert stored["duration_s"] == f"{(stats.end_ns - stats.start_ns) / 1e9:.3f}" == "0.975"
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), 0.0, -1.0, "soon"])
