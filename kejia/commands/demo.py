@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
     parser.add_argument("--ground-truth", dest="kb", action="store_const",
                         const="ground-truth", help="the same as --kb-source ground-truth")
+    parser.add_argument("--skip-damaged", "--recover", dest="recover", action="store_true",
+                        help="use what is intact of truncated or corrupt files and say what "
+                             "was skipped (default: a damaged file is an error)")
     parser.add_argument("--json", action="store_true", help="machine-readable output")
 
 
@@ -45,7 +49,10 @@ def run(args: argparse.Namespace) -> int:
     from replay.sample import sample_recording
 
     paths = args.recording or [sample_recording()]
-    run_ = replay_recording(paths, ReplayConfig(kb_source=args.kb, goal=Goal(args.goal)))
+    run_ = replay_recording(paths, ReplayConfig(kb_source=args.kb, goal=Goal(args.goal)),
+                            recover=args.recover)
+    for note in run_.notes:
+        print(f"kejia demo: recovered: {note}", file=sys.stderr)
     s = run_.summary
     kbs = run_.result.of(KBOutput)
     kb: KnowledgeBase | None = kbs[-1].kb if kbs else None
@@ -61,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
             "plan": None if plan is None or plan.plan is None else str(plan.plan),
             "plan_steps": None if plan is None or plan.plan is None else len(plan.plan),
             "skipped": s["skips"],
+            "recovered": list(run_.notes),
             "digest": run_.digest,
         }, indent=2, ensure_ascii=False))
         return 0
@@ -79,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
                              for r in Relation if kb.related(o.id, r))
             print(f"  {o.id} ({o.name}) {', '.join(o.categories)}  {rows}")
     if kb is not None and args.kb != "ground-truth":
-        _compare_with_ground_truth(paths, kbs[-1].stamp_ns, kb)
+        _compare_with_ground_truth(paths, kbs[-1].stamp_ns, kb, args.recover)
     print("\ndialogue (U: recorded user turn, R: reply now, rec: recorded reply):")
     for t in s["turns"]:
         print(f"  U: {t['user']}")
@@ -102,12 +110,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compare_with_ground_truth(paths: list[Path], stamp_ns: int, kb: Any) -> None:
+def _compare_with_ground_truth(paths: list[Path], stamp_ns: int, kb: Any,
+                               recover: bool) -> None:
     from replay.golden import kb_differences
     from replay.kbsource import GroundTruthSource
     from replay.reader import open_recording
 
-    with open_recording(*paths) as rec:
+    with open_recording(*paths, skip_damaged=recover) as rec:
         truth = GroundTruthSource().kb_at(rec, stamp_ns)
     if truth is None:
         return

@@ -126,6 +126,19 @@ def test_damaged_input_names_file_and_offset_and_recover_replays_the_rest(
     assert "recovered:" in err and "U: I want food" in out
 
 
+def test_demo_on_a_damaged_file_fails_unless_asked_and_then_says_what_it_skipped(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    # issue 7: `kejia demo` had no way to use what is intact of a damaged recording
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(SAMPLE.read_bytes()[:4_000_000])
+    code, out, err = _run(capsys, "demo", str(cut))
+    assert code == 1 and not out
+    assert f"kejia demo: error: {cut}: damaged at byte" in err and "--skip-damaged" in err
+    code, out, err = _run(capsys, "demo", str(cut), "--skip-damaged")
+    assert code == 0
+    assert "kejia demo: recovered:" in err and "U: I want food" in out
+
+
 def test_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = _run(capsys, "replay", str(SAMPLE), "--update-golden")
     assert code == 1 and "--update-golden needs --expect" in err
