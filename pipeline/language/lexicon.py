@@ -31,6 +31,7 @@ feature ``morph:plural``.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -262,5 +263,11 @@ def seed_lexicon_text() -> str:
 
 
 def seed_lexicon() -> Lexicon:
-    """The seed lexicon: the paper's vocabulary and the simulated object set."""
-    return Lexicon.loads(seed_lexicon_text(), source="seed", name="seed.ccg")
+    """The seed lexicon: the paper's vocabulary and the simulated object set (parsed once
+    per process for each text of ``seed.ccg``; a :class:`Lexicon` is immutable)."""
+    return _seed_from_text(seed_lexicon_text())
+
+
+@functools.lru_cache(maxsize=2)
+def _seed_from_text(text: str) -> Lexicon:
+    return Lexicon.loads(text, source="seed", name="seed.ccg")
