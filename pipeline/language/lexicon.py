@@ -146,6 +146,7 @@ class Lexicon:
     _max_len: list[int] = field(default_factory=lambda: [1], compare=False, repr=False)
     _vocab: set[str] = field(default_factory=set, compare=False, repr=False)
     _content: set[str] = field(default_factory=set, compare=False, repr=False)
+    _text: list[str] = field(default_factory=list, compare=False, repr=False)  # dumps, once
 
     def __post_init__(self) -> None:
         index: dict[tuple[str, ...], list[LexEntry]] = {}
@@ -181,9 +182,11 @@ class Lexicon:
 
     def dumps(self) -> str:
         """The ``*.ccg`` text of the lexicon (rules first); :meth:`loads` reads it back."""
-        lines = [_format_rule(r) for r in self.rules]
-        lines += [format_entry(e) for e in self.unique_entries()]
-        return "\n".join(lines) + "\n"
+        if not self._text:
+            lines = [_format_rule(r) for r in self.rules]
+            lines += [format_entry(e) for e in self.unique_entries()]
+            self._text.append("\n".join(lines) + "\n")
+        return self._text[0]
 
     def unique_entries(self) -> Iterator[LexEntry]:
         for entries in self._index.values():
