@@ -67,3 +67,48 @@ def test_save_serve_and_connect_exclude_each_other(capsys: pytest.CaptureFixture
         main(["view", str(SAMPLE), "--save", "x.rrd", "--serve"])
     assert exc.value.code == 2
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_view_foxglove_serves_a_window_and_ends(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["view", str(SAMPLE), "--foxglove", "--no-wait", "--end", "0.5", "--port", "0",
+                 "--rate", "0"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    assert "serving ws://127.0.0.1:" in err
+    assert out.startswith("served ") and " messages on 16 topics at ws://127.0.0.1:" in out
+
+
+@pytest.mark.slow
+def test_view_foxglove_stops_cleanly_on_ctrl_c() -> None:
+    import re
+    import signal
+    import socket
+    import subprocess
+    import sys
+
+    kejia = Path(sys.executable).parent / "kejia"
+    proc = subprocess.Popen([str(kejia), "view", str(SAMPLE), "--foxglove", "--port", "0",
+                             "--end", "0.5"], stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        line = proc.stderr.readline()  # waiting for a client
+        match = re.search(r"ws://127\.0\.0\.1:(\d+)", line)
+        assert match, line
+        port = int(match.group(1))
+        socket.create_connection(("127.0.0.1", port), timeout=5).close()  # it listens
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 130
+        assert "kejia view: interrupted" in proc.stderr.read()
+    finally:
+        proc.kill() if proc.poll() is None else None
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", port), timeout=5)
+
+
+def test_view_foxglove_defaults_are_the_servers() -> None:
+    from kejia.cli import build_parser
+    from replay.foxglove_server import DEFAULT_HOST, DEFAULT_PORT
+
+    args = build_parser().parse_args(["view", str(SAMPLE), "--foxglove"])
+    assert (args.host, args.port, args.rate, args.no_wait) == (DEFAULT_HOST, DEFAULT_PORT,
+                                                               1.0, False)
