@@ -4,7 +4,10 @@
   the learning instances (``annotate.perception_eval``): TP, FP, total, P, R, F1;
 - ``kejia eval perception``: the whole perception pipeline on random simulated scenes
   against their ground truth (``annotate.perception_scenes``): segmentation, recognition and
-  relations, and how they fall as noise, clutter and occlusion grow.
+  relations, and how they fall as noise, clutter and occlusion grow;
+- ``kejia eval tables`` / ``kejia eval architecture``: Tables 4 and 5 as files
+  (``annotate.tables``) and the architecture test alone (``annotate.architecture``); their
+  options and actions are in :mod:`kejia.commands.eval_tables`.
 """
 
 from __future__ import annotations
@@ -12,9 +15,11 @@ from __future__ import annotations
 import argparse
 
 from kejia.commands import run_group
+from kejia.commands.eval_tables import add_tables as _add_tables
 
 NAME = "eval"
-HELP = "evaluate recognition (LOOCV) and perception (simulated scenes) as in the paper's Table 4"
+HELP = ("evaluate recognition, perception, grounding and the whole architecture as in the "
+        "paper's Tables 4 and 5")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     per.add_argument("--plot", default=None, metavar="PNG",
                      help="with --sweep: write the sweep's plot to this PNG file")
     per.set_defaults(_action=_perception)
+    _add_tables(sub)
     parser.set_defaults(_group_parser=parser)
 
 
