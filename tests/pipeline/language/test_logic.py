@@ -100,6 +100,21 @@ def test_substitution_avoids_capture() -> None:
     assert out.body == Pred("left_rel", (Var("y"), Var(out.var)))
 
 
+@pytest.mark.parametrize("text", ["lambda x. p(x)", "exists x. p(x)",
+                                  "lambda y. lambda x. left_rel(x, y)"])
+def test_substitution_leaves_a_shadowed_variable_alone(text: str) -> None:
+    # issue 15: without the shadowing guard, substitute(lambda x. p(x), x, y) gave
+    # lambda x. p(y) and every test passed
+    term = parse_lf(text)
+    assert substitute(term, "x", Var("z")) == term
+    assert substitute(term, "x", Const("water")) == term
+    # a free x next to the bound one is replaced, the bound one is not
+    mixed = And((Pred("q", (Var("x"),)), term))
+    assert substitute(mixed, "x", Var("z")) == And((Pred("q", (Var("z"),)), term))
+    # and beta reduction, which substitutes, agrees
+    assert beta_reduce(App(Lambda("x", term), Const("water"))) == term
+
+
 def test_non_terminating_reduction_is_bounded() -> None:
     omega = parse_lf("lambda x. x(x)")
     with pytest.raises(LanguageError):
