@@ -36,6 +36,7 @@ __all__ = [
     "confirmed_examples",
     "is_annotator_name",
     "load_descriptions",
+    "training_examples",
     "with_kbs",
 ]
 
@@ -210,3 +211,26 @@ def confirmed_examples(source: str | Path) -> list[Example]:
     dataset folder (KBs inline) or of a dataset file (version-1 examples count as
     confirmed). This is what training and evaluation use."""
     return [e for e in load_descriptions([source]) if e.confirmed]
+
+
+def training_examples(sources: Sequence[str | Path]) -> list[Example]:
+    """The confirmed examples of every source (folders and dataset files, in order), each
+    with its KB inline (a ``kb_ref`` is read relative to its file), ready for
+    :func:`annotate.evaluation.train_on_dataset`. Ids are made unique across sources by
+    prefixing ``<n>:`` to the ids of the n-th source (from 1) where two sources collide."""
+    from annotate.kb_lookup import KBResolver
+
+    out: list[Example] = []
+    seen: set[str] = set()
+    for n, src in enumerate(sources, start=1):
+        path = Path(src)
+        items = confirmed_examples(path)
+        resolver = KBResolver.for_dataset(path)
+        for ex in items:
+            if ex.kb is None:
+                ex = replace(ex, kb=resolver(ex), kb_ref=None)
+            if ex.id in seen:
+                ex = replace(ex, id=f"{n}:{ex.id}")
+            seen.add(ex.id)
+            out.append(ex)
+    return out

@@ -1,4 +1,5 @@
-"""``kejia annotate``: the command group for datasets (generate examples, train the parser).
+"""``kejia annotate``: the command group for datasets (generate examples, extract scenes
+from recordings, the annotation tool, merge and agreement, train the parser).
 
 Each action is a module with ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 ``run(args) -> int``, exactly like a top-level command, listed in :data:`ACTIONS`.
@@ -12,11 +13,16 @@ import argparse
 from kejia.commands import add_subcommands, run_group
 
 NAME = "annotate"
-HELP = "build WEG-style datasets and train the semantic parser on them"
+HELP = ("build WEG-style datasets (generated, or annotated from recordings in a web tool) "
+        "and train the semantic parser on them")
 
 # Action name -> module; the order is the order of ``kejia annotate --help``.
 ACTIONS: dict[str, str] = {
     "generate": "kejia.commands.annotate_generate",
+    "extract": "kejia.commands.annotate_extract",
+    "serve": "kejia.commands.annotate_serve",
+    "merge": "kejia.commands.annotate_merge",
+    "agreement": "kejia.commands.annotate_agreement",
     "train": "kejia.commands.annotate_train",
 }
 

@@ -1,6 +1,10 @@
-"""``kejia annotate train DATASET -o MODEL``: learn a parser model from a WEG dataset.
+"""``kejia annotate train DATASET... -o MODEL``: learn a parser model from WEG datasets.
 
 Not a top-level command: the ``annotate`` group (:mod:`kejia.commands.annotate`) adds it.
+A DATASET is a ``.jsonl``/``.parquet`` file (generated, merged or exported) or an
+annotation dataset folder from ``kejia annotate extract`` (its annotators' descriptions
+with the scenes' KBs); of every source only the confirmed examples are used (version-1
+examples count as confirmed; :func:`annotate.descriptions.training_examples`).
 Examples of split ``test`` (or of the families given with ``--test-family``) are held
 out; the training and the report (exact match and grounding accuracy) are
 :func:`annotate.evaluation.train_on_dataset`'s. A progress bar shows on a terminal.
@@ -9,6 +13,7 @@ out; the training and the report (exact match and grounding accuracy) are
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from kejia.commands._inputs import load_parser, save_parser
 
@@ -17,8 +22,10 @@ HELP = "learn lexical entries and parse weights from a dataset; write one model 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("dataset", metavar="DATASET",
-                        help="training data: .jsonl/.ndjson or .parquet (kejia.weg/1)")
+    parser.add_argument("dataset", nargs="+", metavar="DATASET",
+                        help="training data: .jsonl/.ndjson or .parquet files (kejia.weg/1 "
+                             "or /2) or annotation dataset folders; several are joined "
+                             "(confirmed examples only)")
     parser.add_argument("-o", "--output", required=True, metavar="MODEL",
                         help="where to write the model (kejia.parser/1 JSON); an existing "
                              "file is replaced only when training succeeds")
@@ -41,27 +48,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from annotate.dataset import read_dataset
+    from annotate.descriptions import training_examples
     from annotate.errors import AnnotateError
     from annotate.evaluation import train_on_dataset
-    from annotate.kb_lookup import KBResolver
     from kejia.progress import progress
     from pipeline.language import TrainConfig
 
     if args.epochs < 0:
         raise AnnotateError(f"--epochs must be >= 0, got {args.epochs}")
-    records = read_dataset(args.dataset)
+    records = training_examples(args.dataset)
+    source = ", ".join(map(str, args.dataset))
     base = load_parser(args.base)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, genlex=not args.no_genlex)
     stages = config.epochs + (1 if config.genlex else 0)  # GENLEX reports as epoch 0
     with progress(stages, "training") as tick:
         parser, summary = train_on_dataset(
-            records, base, KBResolver.for_dataset(args.dataset), config,
+            records, base, _inline_kb, config,
             test_families=args.test_family, progress=lambda _e, _m, _n: tick(1),
-            source=str(args.dataset))
+            source=source)
     save_parser(parser, args.output)
     if args.json:
-        out = {"dataset": str(args.dataset), "model": str(args.output),
+        out = {"dataset": source if len(args.dataset) > 1 else str(args.dataset[0]),
+               "model": str(args.output),
                **summary.to_json_dict()}
         print(json.dumps(out, indent=2, ensure_ascii=False))
         return 0
@@ -85,6 +93,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("no held-out examples (no split 'test' and no --test-family)")
     return 0
+
+
+def _inline_kb(example: Any) -> Any:
+    return example.kb  # training_examples puts every example's KB inline
 
 
 def _count(n: int, one: str, many: str | None = None) -> str:
