@@ -61,9 +61,11 @@ __all__ = [
     "ArchitectureError",
     "ArchitectureResult",
     "DialogueResult",
+    "Fetch",
     "RobotView",
     "TurnRecord",
     "UserResult",
+    "execute_fetch",
     "run_architecture",
     "run_dialogue",
 ]
@@ -410,36 +412,55 @@ def _grounds_right(manager: DialogueManager, grounder: Grounder, view: RobotView
     return sorted(view.to_scene.get(i, -1 - i) for i in ids) == sorted(meant)
 
 
+@dataclass(frozen=True, slots=True)
+class Fetch:
+    """What became of a confirmed object: the scene object the robot handed over (None:
+    none), the plan (text form) and, when something failed, why."""
+
+    handed: int | None
+    plan: str | None
+    failure: str = ""
+
+
+def execute_fetch(scene: SceneSpec, view: RobotView, confirmed: int, planner_name: str = "asp",
+                  time_limit_s: float = 60.0) -> Fetch:
+    """Plan the hand-over of the robot's object ``confirmed`` on its KB (goal ``give``),
+    map the plan's objects to the scene's and execute it in the simulator."""
+    planner = make_planner(planner_name, PlannerConfig(time_limit_s=time_limit_s))
+    try:
+        plan = planner.plan(view.kb, confirmed, Goal.GIVE)
+    except PlanningError as err:
+        return Fetch(None, None, f"planning failed: {err}")
+    unmapped = sorted({o for _, o in plan.actions if o not in view.to_scene})
+    if unmapped:
+        return Fetch(None, str(plan), f"the plan moves perceived object(s) {unmapped}, "
+                                      "which are no object of the scene")
+    try:
+        run = execute_plan(scene, [(a, view.to_scene[o]) for a, o in plan.actions])
+    except SimError as err:
+        return Fetch(None, str(plan), f"execution failed: {err}")
+    given = run.final.given
+    return Fetch(given[-1].id if given else None, str(plan))
+
+
 def _finish(cfg: ArchitectureConfig, profile: UserProfile, j: int, scene: SceneSpec,
             view: RobotView, target: int, target_name: str, turns: list[TurnRecord],
             confirmed: int | None) -> DialogueResult:
     def result(correct: bool, reason: str, scene_confirmed: int | None = None,
-               handed: int | None = None, plan: str | None = None) -> DialogueResult:
+               fetch: Fetch | None = None) -> DialogueResult:
         return DialogueResult(profile.name, j + 1, scene.name, len(scene.objects), target,
-                              target_name, tuple(turns), scene_confirmed, handed, plan,
+                              target_name, tuple(turns), scene_confirmed,
+                              fetch.handed if fetch else None, fetch.plan if fetch else None,
                               correct, reason)
 
     if confirmed is None:
         return result(False, f"no object confirmed in {len(turns)} turn"
                              f"{'s' if len(turns) != 1 else ''}")
     scene_confirmed = view.to_scene.get(confirmed)
-    planner = make_planner(cfg.planner, PlannerConfig(time_limit_s=cfg.plan_time_limit_s))
-    try:
-        plan = planner.plan(view.kb, confirmed, Goal.GIVE)
-    except PlanningError as err:
-        return result(False, f"planning failed: {err}", scene_confirmed)
-    unmapped = sorted({o for _, o in plan.actions if o not in view.to_scene})
-    if unmapped:
-        return result(False, f"the plan moves perceived object(s) {unmapped}, which are no "
-                             "object of the scene", scene_confirmed, None, str(plan))
-    actions = [(a, view.to_scene[o]) for a, o in plan.actions]
-    try:
-        run = execute_plan(scene, actions)
-    except SimError as err:
-        return result(False, f"execution failed: {err}", scene_confirmed, None, str(plan))
-    given = run.final.given
-    handed = given[-1].id if given else None
-    if handed != target:
-        return result(False, f"handed over {handed}, the user meant {target}",
-                      scene_confirmed, handed, str(plan))
-    return result(True, "", scene_confirmed, handed, str(plan))
+    fetch = execute_fetch(scene, view, confirmed, cfg.planner, cfg.plan_time_limit_s)
+    if fetch.failure:
+        return result(False, fetch.failure, scene_confirmed, fetch)
+    if fetch.handed != target:
+        return result(False, f"handed over {fetch.handed}, the user meant {target}",
+                      scene_confirmed, fetch)
+    return result(True, "", scene_confirmed, fetch)
