@@ -27,7 +27,7 @@ def test_a_perfect_recogniser_hears_every_word() -> None:
 
 
 def test_misheard_words_are_dropped_or_replaced_and_lower_the_confidence() -> None:
-    words = "the drink to the left of a food".split()
+    words = ["the", "drink", "to", "the", "left", "of", "a", "food"]
     asr = AsrModel(word_error_rate=1.0, drop_share=0.0, confidence_sd=0.0,
                    confidence_mean=0.9)
     heard = hear(" ".join(words), asr, ["box", "can"], random.Random(2))
