@@ -14,11 +14,14 @@ __all__ = [
     "HorizonLimitError",
     "InvalidPlanError",
     "MemoryLimitError",
+    "NoFreeSpaceError",
+    "PlacementError",
     "PlanningError",
     "PlanningTimeoutError",
     "SearchLimitError",
     "TargetResolutionError",
     "UnknownTargetError",
+    "UnreachableError",
 ]
 
 
@@ -117,3 +120,15 @@ class TargetResolutionError(PlanningError):
 
 class InvalidPlanError(PlanningError):
     """A plan violates a precondition or does not reach its goal (see :mod:`.validate`)."""
+
+
+class PlacementError(PlanningError):
+    """A placement problem cannot be set up or solved (see ``docs/planning.md``)."""
+
+
+class NoFreeSpaceError(PlacementError):
+    """An object that must be moved has nowhere to go on the table."""
+
+
+class UnreachableError(PlacementError):
+    """A target, or an object that must be moved, is outside the arm's reach."""

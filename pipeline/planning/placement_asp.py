@@ -1,0 +1,232 @@
+"""The clingo driver of placement mode: fewest actions, then the shortest arm travel.
+
+``placement.lp`` is solved incrementally like the paper's mode (:mod:`.asp`): ground
+``base``, then one ``step(k)`` (one *move*: a grasp and a put-down, or a target's
+fetch) and ``check(k)`` per horizon, from the lower bound on; the first satisfiable
+horizon has the fewest actions. At that horizon clingo's branch-and-bound optimisation
+minimises the arm's travel; the last model is optimal when clingo proves it
+(``PlacementStats.proven_optimal``). The time limit bounds the whole call; when it ends
+after a plan was found but before the proof, the best plan so far is returned with
+``proven_optimal=False`` (it is valid: every model satisfies the theory); before any
+plan, :class:`PlanningTimeoutError`.
+
+Facts go in as symbols through the backend, never as program text.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import partial
+from collections.abc import Sequence
+from importlib import resources
+from typing import Any
+
+from pipeline.kb import KnowledgeBase
+from pipeline.planning.budget import BYTES_PER_UNIT, Deadline, chunked, ground_bounded
+from pipeline.planning.config import PlannerConfig
+from pipeline.planning.errors import HorizonLimitError, MemoryLimitError, PlanningTimeoutError
+from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, placed_plan
+from pipeline.planning.placement import (
+    Location,
+    LocationKind,
+    PlacementGoal,
+    PlacementProblem,
+)
+from pipeline.planning.placement_model import check_first_move
+from pipeline.planning.plan import Goal, SolverStats
+from pipeline.planning.workspace import Workspace
+
+__all__ = ["PlacementPlanner", "move_bounds"]
+
+
+def move_bounds(problem: PlacementProblem, config: PlannerConfig) -> tuple[int, int]:
+    """The first and the last horizon tried, in moves. The first is the lower bound
+    (:meth:`PlacementProblem.lower_bound`); the last is ``config.max_horizon`` actions
+    when given, else every object moved twice and each target fetched."""
+    g = problem.goal
+    hold = 1 if g.goal is Goal.HOLD else 0
+    first = (problem.lower_bound() + hold) // 2
+    if config.max_horizon is not None:
+        last = (config.max_horizon + hold) // 2
+    else:
+        last = 2 * len(problem.objects) + len(g.targets)
+    return first, last
+
+
+class PlacementPlanner:
+    """Placement plans from clingo (see the module doc)."""
+
+    name = "asp-placement"
+
+    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
+        self.workspace = workspace
+        self.config = config or PlannerConfig()
+
+    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
+        """A plan with the fewest actions and, among those, the shortest arm travel.
+
+        Raises the errors of :meth:`PlacementProblem.build` and :func:`check_first_move`
+        (with their reasons), :class:`HorizonLimitError`, :class:`PlanningTimeoutError`,
+        :class:`MemoryLimitError`.
+        """
+        deadline = Deadline.start(self.config.time_limit_s)
+        problem = PlacementProblem.build(kb, self.workspace, goal)
+        check_first_move(problem)
+        return self.solve(problem, deadline)
+
+    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+        import clingo
+
+        began = time.perf_counter()  # diagnostics only
+        cfg = self.config
+        deadline = deadline or Deadline.start(cfg.time_limit_s)
+        target = problem.goal.targets[0]
+        first, last = move_bounds(problem, cfg)
+        if first > last:
+            raise HorizonLimitError(target, cfg.max_horizon or 0, problem.lower_bound())
+        units = _step_units(problem)
+        ctl = clingo.Control(["--opt-mode=opt", "--stats", f"--parallel-mode={cfg.threads}"],
+                             logger=lambda _c, _m: None, message_limit=100)
+        with resources.as_file(resources.files("pipeline.planning") / "placement.lp") as lp:
+            ctl.load(str(lp))
+        _add_facts(ctl, problem)
+        ctl.ground([("base", [])])
+        grounded = 0
+        calls = 0
+        found: list[tuple[list[Any], float, tuple[int, ...]]] = []
+        proven = False
+        proof_s = 0.0
+        horizon = first
+        for horizon in range(first, last + 1):
+            self._check_memory(target, units * horizon, horizon)
+            parts = ("step", "control") if cfg.search_control else ("step",)
+            steps: list[tuple[str, Sequence[Any]]] = [
+                (p, [clingo.Number(k)]) for k in range(grounded + 1, horizon + 1)
+                for p in parts]
+            chunks = chunked(steps, [units // len(parts)] * len(steps)) if steps else [[]]
+            chunks[-1].append(("check", [clingo.Number(horizon)]))
+            ground_bounded(ctl.ground, chunks, deadline, partial(
+                PlanningTimeoutError, target, cfg.time_limit_s or 0.0, horizon, "grounding"))
+            grounded = horizon
+            query = clingo.Function("query", [clingo.Number(horizon)])
+            ctl.assign_external(query, True)
+            calls += 1
+            sat, proven = _solve(ctl, found, began, deadline)
+            proof_s = time.perf_counter() - began
+            if sat is None:  # time out
+                if not found:
+                    raise PlanningTimeoutError(target, cfg.time_limit_s or 0.0, horizon)
+                break
+            if sat:
+                break
+            ctl.release_external(query)
+        if not found:
+            raise HorizonLimitError(target, 2 * last - (1 if problem.goal.goal is Goal.HOLD
+                                                        else 0), problem.lower_bound())
+        first_s = found[0][1]
+        symbols = found[-1][0]
+        total = time.perf_counter() - began
+        stats = ctl.statistics
+        lp = stats["problem"]["lp"]
+        solvers = stats["accu"]["solving"]["solvers"]
+        moves = _decode(symbols)
+        plen = sum(2 if m[0] == "move" or problem.goal.goal is Goal.GIVE else 1
+                   for m in moves)
+        solver = SolverStats(
+            planner=self.name, horizon=plen, lower_bound=problem.lower_bound(),
+            movable=len(problem.objects), solver_calls=calls,
+            models=int(stats["accu"]["models"]["enumerated"]), atoms=int(lp["atoms"]),
+            rules=int(lp["rules"]), choices=int(solvers["choices"]),
+            conflicts=int(solvers["conflicts"]),
+            solve_time_s=float(stats["accu"]["times"]["solve"]), total_time_s=total)
+        return placed_plan(problem, moves, PlacementStats(
+            solver, proven, first_s, proof_s if proven else None))
+
+    def _check_memory(self, target: int, units: int, horizon: int) -> None:
+        limit = self.config.memory_limit_mb
+        needed = units * BYTES_PER_UNIT / 2**20
+        if needed > limit:
+            raise MemoryLimitError(
+                target, limit, needed,
+                f"the ground placement program up to {horizon} moves (about {units:,} "
+                "candidate moves, fluents and blocking instances, estimated before "
+                "grounding)")
+
+
+def _step_units(problem: PlacementProblem) -> int:
+    """Estimated ground size of one step: a move candidate and a position fluent per
+    (object, location it fits), a blocking instance per blocking pair, a conflict
+    check per (object, conflicting pair)."""
+    fits = sum(len(v) for v in problem.fits.values())
+    return 3 * fits + len(problem.blocks) + len(problem.conflicts) + len(problem.objects)
+
+
+def loc_symbol(lc: Location) -> Any:
+    from clingo import Function, Number
+
+    if lc.kind is LocationKind.CELL:
+        assert lc.index is not None
+        return Function("cell", [Number(lc.index[0]), Number(lc.index[1])])
+    assert lc.owner is not None
+    return Function(lc.kind.value, [Number(lc.owner)])
+
+
+def _add_facts(ctl: Any, problem: PlacementProblem) -> None:
+    from clingo import Function, Number
+
+    sym = {k: loc_symbol(lc) for k, lc in problem.locations.items()}
+
+    def fact(name: str, *args: Any) -> None:
+        backend.add_rule([backend.add_atom(Function(name, list(args)))])
+
+    g = problem.goal
+    with ctl.backend() as backend:
+        for x in problem.objects:
+            fact("obj", Number(x))
+            for key in problem.fits[x]:
+                fact("fits", Number(x), sym[key])
+        for t in g.targets:
+            fact("target", Number(t))
+        fact("goal", Function(g.goal.value))
+        for x in problem.returning:
+            fact("returns", Number(x))
+        for key, lc in problem.locations.items():
+            if lc.reachable:
+                fact("reach", sym[key])
+            fact("travel", sym[key], Number(lc.travel_mm))
+        for a, b in sorted(problem.blocks):
+            fact("blocks", sym[a], sym[b])
+        for a, b in sorted(problem.conflicts):
+            fact("conflict", sym[a], sym[b])
+        for key, y in sorted(problem.support.items()):
+            fact("support", sym[key], Number(y))
+
+
+def _solve(ctl: Any, found: list[tuple[list[Any], float, tuple[int, ...]]], began: float,
+           deadline: Deadline) -> tuple[bool | None, bool]:
+    """Solve at the current horizon: (satisfiable, or None on time-out; proven optimal)."""
+    def on_model(m: Any) -> None:
+        found.append((m.symbols(shown=True), time.perf_counter() - began, tuple(m.cost)))
+
+    before = len(found)
+    left = deadline.remaining()
+    with ctl.solve(on_model=on_model, async_=True) as handle:
+        if not handle.wait(left):
+            handle.cancel()
+            handle.wait()
+            return None, False
+        result = handle.get()
+    sat = bool(result.satisfiable)
+    return sat, sat and len(found) > before and bool(result.exhausted)
+
+
+def _decode(symbols: list[Any]) -> list[Move]:
+    steps: dict[int, Move] = {}
+    for s in symbols:
+        if s.name == "move" and len(s.arguments) == 3:
+            x, loc, k = s.arguments
+            steps[k.number] = ("move", x.number, str(loc))
+        elif s.name == "fetch" and len(s.arguments) == 2:
+            x, k = s.arguments
+            steps[k.number] = ("fetch", x.number, None)
+    return [steps[k] for k in sorted(steps)]
