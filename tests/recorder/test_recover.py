@@ -115,6 +115,28 @@ def test_truncated_file_keeps_every_complete_chunk(tmp_path: Path, fraction: flo
     assert 0 < report.bytes_lost <= biggest + 200
 
 
+@pytest.mark.parametrize("chunk", [0, 2, 6])
+@pytest.mark.parametrize("with_index", [False, True])
+@pytest.mark.parametrize("salvage", [True, False])
+def test_a_file_cut_exactly_at_a_record_end_keeps_that_record(
+        tmp_path: Path, chunk: int, with_index: bool, salvage: bool) -> None:
+    # issue 15: with `end > size` turned into `end >= size` in the scanner, a record ending
+    # exactly at the end of the file counted as cut off (120 of 160 messages recovered)
+    full = tmp_path / "full.mcap"
+    _dialogue_file(full)
+    data = full.read_bytes()
+    with open(full, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    c = chunks[chunk]
+    end = c.chunk_start_offset + c.chunk_length + (c.message_index_length if with_index else 0)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:end])
+    report = recover(cut, tmp_path / "out.mcap", salvage=salvage)
+    texts = [m.text for t, _s, m in read_messages(report.output) if t == T.DIALOGUE]
+    assert texts == [f"turn {i}" for i in range(20 * (chunk + 1))]
+    assert report.chunks == chunk + 1 and report.salvaged == 0
+
+
 def test_complete_file_is_copied_whole(tmp_path: Path) -> None:
     full = tmp_path / "full.mcap"
     _dialogue_file(full, 50)
