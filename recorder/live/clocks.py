@@ -26,10 +26,16 @@ A constant transport latency is indistinguishable from an offset with one-way ti
 the estimate is the capture time plus the *minimum* delay. A known latency is given as
 ``latency_ns`` and subtracted.
 
+A hull edge steeper than ``max_drift_ppm`` (a backlog delivered faster than real time,
+not a clock) is clamped to it.
+
 Clock jumps (a device clock stepped by NTP, a device reset) are detected and the window
 restarted, keeping the drift: a stamp that goes backwards, a sample that would have been
 captured after it arrived by more than ``jump_threshold_s``, or ``jump_confirm``
-consecutive samples later than ``jump_threshold_s`` against the estimate. Each jump is
+consecutive samples, over half a second of device time, later than ``late_jump_s``
+against the estimate (a backward step of the device clock). A backward step smaller
+than both a sample period and ``late_jump_s`` looks like a delay and is not detected:
+the capture times stay early by the step until the samples before it leave the window. Each jump is
 returned as a :class:`ClockJump`.
 
 All times are integers in nanoseconds; internally, ``x = d - d0`` and
@@ -66,6 +72,12 @@ DEFAULT_JUMP_THRESHOLD_S = 0.05
 persists for ``DEFAULT_JUMP_CONFIRM`` samples)."""
 DEFAULT_JUMP_CONFIRM = 5
 """Consecutive late samples that confirm a backward jump of the device clock."""
+DEFAULT_LATE_JUMP_S = 1.0
+"""How late (seconds) ``DEFAULT_JUMP_CONFIRM`` samples in a row, spanning half a second
+of device time, must be to count as a backward jump rather than a backlog."""
+DEFAULT_MAX_DRIFT_PPM = 1000.0
+"""The largest drift believed (crystal clocks drift by tens of ppm): a steeper hull edge
+(e.g. a backlog published faster than real time) is clamped to it."""
 
 
 class ClockSyncError(RecorderError):
@@ -159,15 +171,19 @@ class ClockSync:
     def __init__(self, *, window_s: float = DEFAULT_WINDOW_S, bin_s: float = DEFAULT_BIN_S,
                  jump_threshold_s: float = DEFAULT_JUMP_THRESHOLD_S,
                  jump_confirm: int = DEFAULT_JUMP_CONFIRM, warmup_s: float = 10.0,
-                 latency_ns: int = 0) -> None:
+                 latency_ns: int = 0, max_drift_ppm: float = DEFAULT_MAX_DRIFT_PPM,
+                 late_jump_s: float = DEFAULT_LATE_JUMP_S) -> None:
         for name, value in (("window_s", window_s), ("bin_s", bin_s),
-                            ("jump_threshold_s", jump_threshold_s)):
+                            ("jump_threshold_s", jump_threshold_s),
+                            ("late_jump_s", late_jump_s)):
             if not (math.isfinite(value) and value > 0):
                 raise ClockSyncError(f"clock {name} must be a positive number of seconds, "
                                      f"not {value!r}")
         if bin_s * 4 > window_s:
             raise ClockSyncError(f"clock window_s ({window_s}) must hold at least 4 bins of "
                                  f"bin_s ({bin_s})")
+        if not (math.isfinite(max_drift_ppm) and max_drift_ppm >= 0):
+            raise ClockSyncError(f"clock max_drift_ppm must be >= 0, not {max_drift_ppm!r}")
         if jump_confirm < 1:
             raise ClockSyncError(f"clock jump_confirm must be >= 1, not {jump_confirm}")
         if not (math.isfinite(warmup_s) and warmup_s >= 0):
@@ -175,9 +191,11 @@ class ClockSync:
         self._window = window_s * 1e9
         self._bin = bin_s * 1e9
         self._jump = jump_threshold_s * 1e9
+        self._late_jump = late_jump_s * 1e9
         self._confirm = jump_confirm
         self._warmup = warmup_s * 1e9
         self._latency = int(latency_ns)
+        self._max_slope = max_drift_ppm * 1e-6
         self._ref: tuple[int, int] | None = None  # (d0, a0 - d0)
         self._bins: deque[tuple[int, tuple[float, float]]] = deque()  # (bin index, lowest)
         self._line: _Line | None = None
@@ -198,7 +216,7 @@ class ClockSync:
         if jump is not None or self._ref is None:
             self._restart(device_ns, arrival_ns)
         x, y = self._xy(device_ns, arrival_ns)
-        if self._line is not None and y - self._line.at(x) > self._jump:
+        if self._line is not None and y - self._line.at(x) > self._late_jump:
             self._late.append((device_ns, arrival_ns))  # maybe a jump: wait for more
         else:
             self._late.clear()
@@ -238,10 +256,11 @@ class ClockSync:
         if residual < -self._jump:
             return self._jumped(device_ns, arrival_ns, residual,
                                 f"sample captured {-residual / 1e6:.1f} ms after it arrived")
-        if len(self._late) + 1 >= self._confirm and residual > self._jump:
+        if (len(self._late) + 1 >= self._confirm and residual > self._late_jump
+                and self._late and device_ns - self._late[0][0] >= 500_000_000):
             return self._jumped(device_ns, arrival_ns, residual,
-                                f"{self._confirm} samples in a row over "
-                                f"{self._jump / 1e6:.0f} ms late")
+                                f"{len(self._late) + 1} samples in a row over "
+                                f"{self._late_jump / 1e9:g} s late")
         return None
 
     def _jumped(self, device_ns: int, arrival_ns: int, residual: float,
@@ -285,6 +304,8 @@ class ClockSync:
         prior = warm_span < max(self._bin * 4, self._warmup / 4)
         line = _fit(points, self._prior_slope) if not prior else _fit_prior(
             points, self._prior_slope)
+        if line is not None and abs(line.slope) > self._max_slope:
+            line = _fit_prior(points, math.copysign(self._max_slope, line.slope))
         self._line = line
         if line is None or len(points) < 4 or prior:
             self._bound = 0.0 if line is None else self._bound

@@ -34,11 +34,15 @@ class DeviceError(SourceError):
 class Reading:
     """One sample from a device: ``sample.capture_ns`` is the device stamp;
     ``arrival_ns`` the arrival on the recording clock when the connection knows it
-    (``None``: the session takes the time it got the reading)."""
+    (``None``: the session takes the time it got the reading). ``stamped=False`` says
+    the sample had no device stamp (a ROS message without a header, a dialogue line
+    without ``stamp``): its capture time is its arrival, and it does not feed the
+    device's clock estimate."""
 
     topic: str
     sample: Sample
     arrival_ns: int | None = None
+    stamped: bool = True
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,7 +23,7 @@ import math
 import socket
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from recorder.live.device import DeviceError, Reading, Rejected
 from recorder.samples import DialogueTurn
@@ -51,7 +51,7 @@ def parse_turn(line: bytes, arrival_ns: int) -> DialogueTurn:
         raise ValueError(f"confidence must be a number in [0, 1], not {conf!r}")
     stamp = obj.get("stamp")
     if stamp is None:
-        ns = arrival_ns
+        ns = arrival_ns  # the caller's choice for unstamped turns
     elif isinstance(stamp, int | float) and not isinstance(stamp, bool) and \
             math.isfinite(stamp) and stamp >= 0:
         ns = round(float(stamp) * 1e9)
@@ -83,7 +83,12 @@ class DialogueConnection:
             if not line.strip():
                 continue
             try:
-                out.append(Reading(self._topic, parse_turn(line, arrival)))
+                turn = parse_turn(line, -1)
+                if turn.capture_ns < 0:  # no stamp: captured when it arrived
+                    out.append(Reading(self._topic, replace(turn, capture_ns=arrival),
+                                       stamped=False))
+                else:
+                    out.append(Reading(self._topic, turn))
             except ValueError as err:
                 out.append(Rejected(self._topic, f"dialogue line: {err}"))
         if len(self._buf) > 1 << 20:

@@ -268,7 +268,11 @@ class _Session:
         if t is None or t.source != name:
             self._reject(name, r.topic, f"{name} sent {r.topic}, which it does not list")
             return
-        capture, jump = self.syncs[name].observe(int(r.sample.capture_ns), arrival)
+        jump = None
+        if r.stamped:
+            capture, jump = self.syncs[name].observe(int(r.sample.capture_ns), arrival)
+        else:
+            capture = arrival
         if jump is not None:
             self.event(LiveEvent(arrival, "clock_jump", name, reason=jump.reason,
                                  step_ns=jump.step_ns))
