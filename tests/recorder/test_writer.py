@@ -202,6 +202,95 @@ def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> Non
     assert seqs == sorted(seqs) and seqs[-1] >= len(seqs) - 1
 
 
+class _GateStream(io.BytesIO):
+    """A disk that, once armed, blocks every write until opened: the writer stands still."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.armed = False
+        self.entered = threading.Event()
+        self.gate = threading.Event()
+
+    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
+        if self.armed:
+            self.entered.set()
+            assert self.gate.wait(60), "the test never opened the gate"
+        return super().write(data)
+
+
+@pytest.mark.parametrize("capacity", [1, 3, 8])
+def test_the_queue_holds_exactly_queue_messages(capacity: int) -> None:
+    # issue 15: a queue of N+1 instead of N went unnoticed; with the writer held still, the
+    # queue takes exactly `queue_messages` samples and drops the rest, counting each
+    stream = _GateStream()
+    opts = replace(SIM, queue_messages=capacity, chunk_size=1, compression="none",
+                   background_io=False)
+    rec = Recorder(stream, options=opts)
+    with rec:
+        stream.armed = True
+        assert rec.write(T.DIALOGUE, _turn(0))  # the writer takes it and blocks writing it
+        assert stream.entered.wait(60)
+        accepted = [rec.write(T.DIALOGUE, _turn(i)) for i in range(1, capacity + 6)]
+        stream.gate.set()
+    assert accepted == [True] * capacity + [False] * 5
+    assert rec.stats.dropped[T.DIALOGUE] == 5
+    assert rec.stats.written[T.DIALOGUE] == capacity + 1
+
+
+class _GatedFile:
+    """A real output file whose writes block, once armed, until the gate opens."""
+
+    def __init__(self, f, gate: _GateStream) -> None:  # type: ignore[no-untyped-def]
+        self._f, self._gate = f, gate
+
+    def write(self, data) -> int:  # type: ignore[no-untyped-def]
+        if self._gate.armed:
+            self._gate.entered.set()
+            assert self._gate.gate.wait(60), "the test never opened the gate"
+        return int(self._f.write(data))
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        return getattr(self._f, name)
+
+
+def test_each_split_file_counts_only_its_own_drops(tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    # issue 15: when the per-file drop baseline was never reset, recorder_stats of split
+    # files became cumulative and nothing noticed
+    import recorder.writer as writer_module
+
+    gate = _GateStream()
+    real_open = writer_module.open_locked
+    monkeypatch.setattr(writer_module, "open_locked",
+                        lambda *a, **k: _GatedFile(real_open(*a, **k), gate))
+    opts = replace(SIM, queue_messages=2, chunk_size=1, compression="none",
+                   background_io=False, split_duration_s=1.0)
+    path = tmp_path / "s.mcap"
+    with Recorder(path, options=opts) as rec:
+        gate.armed = True
+        assert rec.write(T.DIALOGUE, _turn(0))
+        assert gate.entered.wait(60)
+        first = [rec.write(T.DIALOGUE, _turn(i)) for i in range(1, 6)]  # 2 fit, 3 dropped
+        gate.armed = False
+        gate.gate.set()
+        accepted = 3
+        for i in range(6):  # 2 s later, each once the queue is empty: a second file, no drops
+            deadline = time.monotonic() + 60
+            while rec.stats.written.get(T.DIALOGUE, 0) < accepted:
+                assert time.monotonic() < deadline, "the writer did not drain its queue"
+                time.sleep(0.002)
+            assert rec.write(T.DIALOGUE, DialogueTurn(NS + 2_000_000_000 + i * 1000, "user",
+                                                      f"late {i}", 0.5))
+            accepted += 1
+    assert first == [True, True, False, False, False]
+    files = sorted(tmp_path.glob("s_*.mcap"))
+    assert len(files) == 2
+    per_file = [_metadata(f)[RECORDER_STATS] for f in files]
+    assert [int(m["dropped_total"]) for m in per_file] == [3, 0]
+    assert [m.get(f"dropped:{T.DIALOGUE}") for m in per_file] == ["3", None]
+    assert rec.stats.total_dropped == 3
+
+
 def test_block_backpressure_loses_nothing_and_counts_the_wait() -> None:
     stream = _SlowStream(0.005)
     opts = replace(SIM, queue_messages=2, chunk_size=1, backpressure="block")
