@@ -128,5 +128,12 @@ def test_training_is_deterministic_and_the_model_reloads() -> None:
 
 @pytest.mark.parametrize("sentence", ["", "zzz qqq"])
 def test_training_tolerates_unparseable_examples(sentence: str) -> None:
+    # issue 15: this test asserted only `lexicon is not None`
     report = train([SentenceLF.of(sentence, "lambda x. drink(x)")], config=TrainConfig(epochs=1))
-    assert report.parser.lexicon is not None
+    assert report.parser.parse("the drink")[0].lf == _lf("lambda x. drink(x)")  # seed intact
+    if not sentence:  # nothing to learn from: the seed lexicon, unchanged
+        assert report.induced == ()
+        assert report.parser.lexicon.dumps() == SemanticParser.default().lexicon.dumps()
+    else:  # unknown words: GENLEX pairs the phrase with the logical form, and it parses
+        assert report.induced == (f"{sentence} := N : lambda x. drink(x)",)
+        assert report.parser.parse(f"the {sentence}")[0].lf == _lf("lambda x. drink(x)")

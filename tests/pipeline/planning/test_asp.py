@@ -31,7 +31,13 @@ def test_table1_target_3_is_the_papers_seven_steps(table1_kb: KnowledgeBase) -> 
     assert stats is not None
     assert (stats.planner, stats.horizon, stats.lower_bound, stats.movable) == ("asp", 7, 7, 4)
     assert stats.solver_calls == 1 and stats.models == 1
-    assert stats.atoms > 0 and stats.rules > 0
+    # issue 15: this asserted only `atoms > 0 and rules > 0`. The ground program's size is
+    # deterministic, and grows with the horizon and the objects that may move
+    again = plan(table1_kb, 3).stats
+    assert again is not None and (again.atoms, again.rules) == (stats.atoms, stats.rules)
+    free = plan(table1_kb, 5).stats  # nothing on or in front of 5: one step, one object
+    assert free is not None and (free.horizon, free.movable) == (1, 1)
+    assert 0 < free.atoms < stats.atoms and 0 < free.rules < stats.rules
 
 
 def test_table1_hand_over_ends_with_give_3_7(table1_kb: KnowledgeBase) -> None:
