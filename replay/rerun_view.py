@@ -65,6 +65,7 @@ from recorder.topics import (
 from replay.engine import ReplayConfig, ReplayResult, run_replay
 from replay.kbsource import KBSource, PerceptionSource, make_kb_source
 from replay.reader import Recording, open_recording
+from replay.rerun_columns import ColumnLog
 from replay.rerun_sink import (
     LOG_TIMELINE,
     CameraView,
@@ -85,7 +86,6 @@ __all__ = [
     "ViewRun",
     "blueprint",
     "live_view",
-    "rec_topics",
     "rerun_log",
     "view_recording",
     "write_rrd",
@@ -111,6 +111,8 @@ class SensorLogger:
     counts: dict[str, int] = field(default_factory=dict)
     timings: bool = True
     """Log perception's per-stage timings (measurements: they differ between runs)."""
+    columns: ColumnLog = field(default_factory=ColumnLog)
+    """The sensor rows, sent one chunk per entity (:mod:`replay.rerun_columns`)."""
 
     def path(self, frame_id: str) -> str:
         """The entity of a coordinate frame: its chain of parents under ``world``."""
@@ -121,79 +123,98 @@ class SensorLogger:
         return "/".join([WORLD, *reversed(parts)])
 
     def log_recording(self, recording: Recording, tick: Any = None) -> None:
-        """Every sensor message of ``recording``: the images and ground truth as recorded
-        (:meth:`_raw`), the rest decoded; the transform tree and the Kinect frame times
-        are read first."""
-        for m in recording.messages([TF]):
-            if isinstance(m.sample, Transforms):
-                for t in m.sample.transforms:
+        """Every sensor message of ``recording``, read in one pass: the images and ground
+        truth as recorded (:meth:`_log_raw`), the rest decoded; the transform tree and the
+        Kinect frame times are taken first. The rows are sent one chunk per entity."""
+        items = sorted((item for path in recording.paths
+                        for item in self._read(path, recording.skip_damaged)),
+                       key=lambda i: (i[1], i[0], i[4]))
+        for topic, _, msg, metadata, _ in items:
+            if topic == TF:
+                sample = decode(msg, metadata)
+                for t in sample.transforms if isinstance(sample, Transforms) else ():
                     self.parents.setdefault(t.child_frame_id, t.parent_frame_id)
                     self.poses.setdefault(t.child_frame_id, transform_matrix(t))
-        raw = [item for path in recording.paths for item in self._raw(path)]
-        self.frames.times.extend(sorted(t for topic, t, _, _ in raw if topic == KINECT_DEPTH))
+        self.frames.times.extend(sorted(t for topic, t, *_ in items if topic == KINECT_DEPTH))
         self.stream.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        light = [t for t in rec_topics(recording) if t not in RAW_TOPICS]
-        for m in recording.messages(light):
-            self.log(m.topic, m.sample, m.log_ns)
+        for topic, log_ns, msg, metadata, _ in items:
+            if topic in RAW_TOPICS:
+                self._log_raw(topic, log_ns, msg, metadata)
+            else:
+                self.log(topic, decode(msg, metadata), log_ns)
             if tick is not None:
                 tick(1)
-        for topic, log_ns, msg, metadata in raw:
-            self._log_raw(topic, log_ns, msg, metadata)
-            if tick is not None:
-                tick(1)
+        self.send()
+
+    @staticmethod
+    def _read(path: Path, skip_damaged: bool) -> list[tuple[str, int, Any, Any, int]]:
+        """The messages of the log format in one file, parsed (not decoded): topic, log
+        time, message, channel metadata, sequence."""
+        out = []
+        with open(path, "rb") as f:
+            for schema, channel, message in read_messages(file_buffer(f), path,
+                                                          skip_damaged=skip_damaged):
+                name = schema.name if schema is not None else ""
+                if name in DECODERS:  # mirrors (foxglove.Log) and foreign schemas: not shown
+                    out.append((channel.topic, message.log_time,
+                                parse_message(name, message.data), channel.metadata,
+                                message.sequence))
+        return out
 
     def _log(self, path: str, item: Any) -> None:
         self.stream.log(path, item)
         self.counts[path] = self.counts.get(path, 0) + 1
 
+    def _add(self, path: str, archetype: Any, log_ns: int, mono: dict[str, Any] | None = None,
+             many: dict[str, Any] | None = None) -> None:
+        """A row kept for :meth:`send` (one ``send_columns`` per entity)."""
+        self.columns.add(path, archetype, log_ns, self.frames.at(log_ns), mono, many)
+        self.counts[path] = self.counts.get(path, 0) + 1
+
+    def send(self) -> None:
+        """Send the rows kept by :meth:`log` and :meth:`_log_raw`."""
+        self.columns.send(self.stream)
+
     def log(self, topic: str, sample: Any, log_ns: int) -> None:
-        set_times(self.stream, log_ns, self.frames.at(log_ns))
+        """One decoded sensor message (kept as a row; :meth:`send` sends them)."""
         if isinstance(sample, Transforms):
             for t in sample.transforms:
-                x, y, z, w = t.rotation
-                self._log(self.path(t.child_frame_id), rr.Transform3D(
-                    translation=t.translation, quaternion=rr.Quaternion(xyzw=[x, y, z, w])))
+                self._add(self.path(t.child_frame_id), rr.Transform3D, log_ns,
+                          {"translation": t.translation, "quaternion": t.rotation})
         elif isinstance(sample, CameraInfo):
-            self._pinhole(sample)
+            self._pinhole(sample, log_ns)
         elif isinstance(sample, DepthImage):
+            set_times(self.stream, log_ns, self.frames.at(log_ns))
             self._log(f"{self.path(sample.frame_id)}/depth",
                       rr.DepthImage(sample.data, meter=1000.0))
         elif isinstance(sample, ColorImage):
+            set_times(self.stream, log_ns, self.frames.at(log_ns))
             leaf = "rgb" if topic == KINECT_RGB else "image"
             self._log(f"{self.path(sample.frame_id)}/{leaf}", rr.Image(sample.data))
         elif isinstance(sample, LaserScan):
             r = np.asarray(sample.ranges, np.float64)
             a = sample.angle_min + sample.angle_increment * np.arange(r.size)
             ok = np.isfinite(r) & (r >= sample.range_min) & (r <= sample.range_max)
-            pts = np.stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]),
-                            np.zeros(int(ok.sum()))], axis=1)
-            self._log(f"{self.path(sample.frame_id)}/scan",
-                      rr.Points3D(pts.astype(np.float32), radii=0.01, colors=(255, 80, 80)))
+            n = int(ok.sum())
+            pts = np.stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]), np.zeros(n)], axis=1)
+            self._add(f"{self.path(sample.frame_id)}/scan", rr.Points3D, log_ns,
+                      {"radii": 0.01, "colors": 0xFF5050FF},
+                      {"positions": pts.astype(np.float32)})
         elif isinstance(sample, DialogueTurn) and topic == DIALOGUE:
-            self._log("dialogue/log", rr.TextLog(
-                f"{sample.speaker}: {sample.text}",
-                level="INFO" if sample.speaker == "user" else "DEBUG"))
+            self._add("dialogue/log", rr.TextLog, log_ns, {
+                "text": f"{sample.speaker}: {sample.text}",
+                "level": "INFO" if sample.speaker == "user" else "DEBUG"})
         elif isinstance(sample, GroundTruth):
             obj = sample.objects
-            self._log(f"{WORLD}/{BASE_LINK}/ground_truth", rr.Boxes3D(
-                centers=np.asarray([o.position for o in obj], np.float32).reshape(-1, 3),
-                sizes=np.asarray([o.size for o in obj], np.float32).reshape(-1, 3),
-                quaternions=[rr.Quaternion(xyzw=list(o.rotation)) for o in obj],
-                labels=[f"{o.id} {o.name}" for o in obj], colors=(160, 160, 160),
-                show_labels=False))
-
-    @staticmethod
-    def _raw(path: Path) -> list[tuple[str, int, Any, Any]]:
-        """The image and ground-truth messages of one file, parsed but not decoded."""
-        out = []
-        with open(path, "rb") as f:
-            for schema, channel, message in read_messages(file_buffer(f), path,
-                                                          topics=RAW_TOPICS):
-                name = schema.name if schema is not None else ""
-                if name in DECODERS:
-                    out.append((channel.topic, message.log_time,
-                                parse_message(name, message.data), channel.metadata))
-        return out
+            self._add(f"{WORLD}/{BASE_LINK}/ground_truth", rr.Boxes3D, log_ns,
+                      {"show_labels": False, "colors": 0xA0A0A0FF}, {
+                          "centers": np.asarray([o.position for o in obj],
+                                                np.float32).reshape(-1, 3),
+                          "half_sizes": np.asarray([o.size for o in obj],
+                                                   np.float32).reshape(-1, 3) / 2,
+                          "quaternions": np.asarray([o.rotation for o in obj],
+                                                    np.float32).reshape(-1, 4),
+                          "labels": [f"{o.id} {o.name}" for o in obj]})
 
     def _log_raw(self, topic: str, log_ns: int, msg: Any, metadata: Any) -> None:
         """JPEG colour and PNG depth logged encoded (rerun decodes them; nothing is decoded
@@ -205,19 +226,20 @@ class SensorLogger:
         if topic == SIM_GROUND_TRUTH or fmt not in ("jpeg", "png"):
             self.log(topic, decode(msg, metadata), log_ns)
             return
-        set_times(self.stream, log_ns, self.frames.at(log_ns))
         media = f"image/{fmt}"
         if topic == KINECT_DEPTH:
-            self._log(f"{self.path(msg.frame_id)}/depth", rr.EncodedDepthImage(
-                blob=msg.data, media_type=media, meter=1000.0))
+            self._add(f"{self.path(msg.frame_id)}/depth", rr.EncodedDepthImage, log_ns, {
+                "blob": np.frombuffer(msg.data, np.uint8), "media_type": media,
+                "meter": 1000.0})
         else:
             leaf = "rgb" if topic == KINECT_RGB else "image"
-            self._log(f"{self.path(msg.frame_id)}/{leaf}",
-                      rr.EncodedImage(contents=msg.data, media_type=media))
+            self._add(f"{self.path(msg.frame_id)}/{leaf}", rr.EncodedImage, log_ns,
+                      {"blob": np.frombuffer(msg.data, np.uint8), "media_type": media})
 
-    def _pinhole(self, info: CameraInfo) -> None:
+    def _pinhole(self, info: CameraInfo, log_ns: int) -> None:
         k = np.asarray(info.k, np.float64).reshape(3, 3)
         path = self.path(info.frame_id)
+        set_times(self.stream, log_ns, self.frames.at(log_ns))
         self._log(path, rr.Pinhole(image_from_camera=k, width=info.width, height=info.height,
                                    camera_xyz=rr.ViewCoordinates.RDF,
                                    image_plane_distance=0.3))
@@ -235,15 +257,6 @@ class SensorLogger:
                 return None
             m, f = self.poses[f] @ m, self.parents[f]
         return m
-
-
-def rec_topics(rec: Recording) -> list[str]:
-    """The topics of a recording (from its summary; all of the log format without one)."""
-    from recorder.topics import TOPICS
-    from replay.player import recording_summary
-
-    summary = recording_summary(rec)
-    return sorted(summary.counts) if summary is not None else sorted(TOPICS)
 
 
 class ViewPerceptionSource(PerceptionSource):
