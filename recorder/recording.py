@@ -103,7 +103,9 @@ def record(source: Source, path: str | os.PathLike[str], duration_s: float,
            metadata: Mapping[str, str] | None = None, realtime: bool = False,
            progress: Callable[[Progress], None] | None = None,
            progress_every_s: float = 0.5, overwrite: bool = True, make_parents: bool = False,
-           on_size_estimate: Callable[[SizeEstimate], None] | None = None) -> RecordingStats:
+           on_size_estimate: Callable[[SizeEstimate], None] | None = None,
+           wall_ns: Callable[[], int] = time.monotonic_ns,
+           sleep: Callable[[float], None] = time.sleep) -> RecordingStats:
     """Record ``duration_s`` seconds of capture time from ``source`` into ``path``.
 
     Everything is validated before the output is opened. ``realtime`` paces the source
@@ -118,6 +120,8 @@ def record(source: Source, path: str | os.PathLike[str], duration_s: float,
     recording that stops early (interrupt, error) says so in ``recorder_stats``
     (``stopped``, ``requested_duration_s``, ``recorded_duration_s``).
     ``overwrite=False`` refuses an existing ``path``; ``make_parents`` creates its folder.
+    ``wall_ns`` and ``sleep`` are the wall clock that pacing reads and waits on (the
+    monotonic clock; tests inject their own).
     """
     duration_s = validate_duration(duration_s)
     if not (math.isfinite(progress_every_s) and progress_every_s > 0):
@@ -136,18 +140,18 @@ def record(source: Source, path: str | os.PathLike[str], duration_s: float,
                 capture = int(sample.capture_ns)
                 if pace.first_ns is None:
                     pace.first_ns = capture
-                    pace.wall0 = time.monotonic_ns()
+                    pace.wall0 = wall_ns()
                 if realtime:
-                    delay = (pace.wall0 + (capture - pace.first_ns)) - time.monotonic_ns()
+                    delay = (pace.wall0 + (capture - pace.first_ns)) - wall_ns()
                     if delay > 0:
-                        time.sleep(delay / 1e9)
+                        sleep(delay / 1e9)
                 if probe is not None and on_size_estimate is not None:
                     estimate = probe.add(topic, sample, capture)
                     if estimate is not None:
                         on_size_estimate(estimate)
                 rec.write(topic, sample)
                 pace.last_ns = capture
-                pace.wall_last = time.monotonic_ns()
+                pace.wall_last = wall_ns()
                 received += 1
                 elapsed = (capture - pace.first_ns) / 1e9
                 if progress is not None and elapsed >= next_report:

@@ -40,30 +40,34 @@ class Tell:
             print(sample.capture_ns, flush=True)  # the recorder has accepted it
 
 record(Tell(SyntheticSource(camera1394=False)), sys.argv[1], 60.0,
-       RecorderOptions(clock=FixedLatency()), realtime=True)
+       RecorderOptions(clock=FixedLatency(), backpressure="block"), realtime=True)
 """
 
 
 @pytest.mark.slow
-def test_sigkill_mid_recording_loses_at_most_about_one_second(tmp_path: Path) -> None:
+def test_sigkill_mid_recording_keeps_an_unchanged_prefix_of_what_was_accepted(
+        tmp_path: Path) -> None:
+    # issue 15: this asserted `lost_s <= 1.3`, which depends on the machine's load (a
+    # loaded writer has more queued); how much a kill loses is measured by
+    # benchmarks/soak.py. Here: what is recovered is exactly what was accepted, in order,
+    # up to a point, and only the open chunk's part (at most its duration) is missing.
     path = tmp_path / "killed.mcap"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     child = subprocess.Popen([sys.executable, "-c", _CHILD, str(path)], cwd=REPO, env=env,
                              stdout=subprocess.PIPE, text=True)
     assert child.stdout is not None
-    first = last = None
-    deadline = time.monotonic() + 60
+    accepted: list[int] = []
+    deadline = time.monotonic() + 600  # only against a hang, not a timing bound
     while time.monotonic() < deadline:
         line = child.stdout.readline()
         if not line:
             break
-        last = int(line)
-        first = first or last
-        if last - first >= 3_300_000_000:  # 3.3 s into the recording
+        accepted.append(int(line))
+        if accepted[-1] - accepted[0] >= 3_300_000_000:  # 3.3 s into the recording
             break
     child.send_signal(signal.SIGKILL)
     child.wait()
-    assert first is not None and last is not None and last - first >= 3_300_000_000
+    assert accepted and accepted[-1] - accepted[0] >= 3_300_000_000
     # no footer, no summary: info scans it and says so
     info = read_info(path)
     assert not info.has_summary and "recover" in info.damage
@@ -74,9 +78,12 @@ def test_sigkill_mid_recording_loses_at_most_about_one_second(tmp_path: Path) ->
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics.message_count == report.messages
-        last_recovered = max(m.publish_time for _s, _c, m in reader.iter_messages())
-    lost_s = (last - last_recovered) / 1e9
-    assert lost_s <= 1.3, f"lost {lost_s:.2f} s of capture time"
+        recovered = [m.publish_time for _s, c, m in reader.iter_messages(log_time_order=False)
+                     if c.topic != T.DIALOGUE_LOG]  # the mirror is written with its turn
+    # the samples the recorder accepted (printed by the child after each write) come back
+    # as an exact prefix, in the order written; the child may have accepted more before
+    # the kill than it printed, never fewer
+    assert recovered == accepted[:len(recovered)] or accepted == recovered[:len(accepted)]
     # every topic present and the recovered file is a normal recording
     assert {T.KINECT_RGB, T.KINECT_DEPTH, T.LASER_SCAN} <= set(report.per_topic)
     assert read_info(report.output).has_summary

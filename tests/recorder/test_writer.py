@@ -391,11 +391,24 @@ def test_same_source_and_seed_give_a_byte_identical_file(tmp_path: Path) -> None
 
 
 def test_record_reports_progress_and_paces_in_realtime(tmp_mcap: Path) -> None:
+    # issue 15: this needed 0.9 s of wall time; the wall clock is injected now
     reports: list[Progress] = []
-    start = time.monotonic()
+    wall = [5_000_000_000]  # a clock that moves only when the recorder sleeps
+    slept: list[float] = []
+
+    def sleep(seconds: float) -> None:
+        slept.append(seconds)
+        wall[0] += round(seconds * 1e9)
+
     stats = record(S.SyntheticSource(camera1394=False, ground_truth=False, kinect_hz=5), tmp_mcap,
-                   1.0, SIM, realtime=True, progress=reports.append, progress_every_s=0.25)
-    assert time.monotonic() - start >= 0.9  # 1 s of capture time takes about 1 s
+                   1.0, SIM, realtime=True, progress=reports.append, progress_every_s=0.25,
+                   wall_ns=lambda: wall[0], sleep=sleep)
+    assert stats.start_ns is not None and stats.end_ns is not None
+    span_s = (stats.end_ns - stats.start_ns) / 1e9
+    # each sample waits until its capture time after the first: the waits add up to the span
+    assert sum(slept) == pytest.approx(span_s, abs=1e-6) and span_s > 0.9
+    assert all(s > 0 for s in slept)
+    assert stats.realtime_factor == pytest.approx(1.0)
     assert len(reports) >= 4
     assert reports[-1].received == sum(stats.received.values())
     assert [r.elapsed_s for r in reports] == sorted(r.elapsed_s for r in reports)
