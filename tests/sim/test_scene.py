@@ -323,7 +323,11 @@ def test_dialogue_line_speaker_is_normalised() -> None:
 def test_to_json_dict_is_plain_data(table1: SceneSpec) -> None:
     import json
 
-    json.dumps(table1.to_json_dict())  # raises on numpy scalars or tuples of objects
+    # issue 15: this test asserted nothing. Plain data: JSON round-trips it unchanged (no
+    # numpy scalars, no tuples of objects), and it reads back as the same scene
+    data = table1.to_json_dict()
+    assert json.loads(json.dumps(data)) == data
+    assert SceneSpec.from_json_dict(json.loads(json.dumps(data))) == table1
 
 
 def test_the_documented_example_loads() -> None:
