@@ -40,6 +40,17 @@ def one_scene_server(table1_ds: Path) -> Iterator[tuple[str, Path]]:
         thread.join(5)
 
 
+def _screenshot(page: object, path: Path) -> None:
+    """A PNG of the page in 256 colours (a quarter of the bytes, for docs/)."""
+    import io
+
+    from PIL import Image
+
+    data = page.screenshot()  # type: ignore[attr-defined]
+    image = Image.open(io.BytesIO(data)).convert("RGB")
+    image.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+
+
 @pytest.mark.slow  # about 3 s idle: chromium starts, one scene annotated
 def test_annotate_a_scene_end_to_end(one_scene_server: tuple[str, Path], tmp_path: Path,
                                      request: pytest.FixtureRequest) -> None:
@@ -62,7 +73,7 @@ def test_annotate_a_scene_end_to_end(one_scene_server: tuple[str, Path], tmp_pat
             page.wait_for_function(f"document.getElementById('lf').value === '{LF}'")
             assert page.locator("#overlay rect.selected").count() == 2  # amsa 1 and water 6
             if shots:
-                page.screenshot(path=str(Path(shots) / "annotate-proposal.png"))
+                _screenshot(page, Path(shots) / "annotate-proposal.png")
             # the annotator disagrees on object 6: clicks its row off the grounding
             page.click("#kb-6")
             assert page.locator("#overlay rect.selected").count() == 1
@@ -91,7 +102,7 @@ def test_annotate_a_scene_end_to_end(one_scene_server: tuple[str, Path], tmp_pat
                 page.fill("#sentence", "the can under the ice tea")
                 page.press("#sentence", "Enter")
                 page.wait_for_selector("#lf.good")
-                page.screenshot(path=str(Path(shots) / "annotate-tool.png"), full_page=True)
+                _screenshot(page, Path(shots) / "annotate-tool.png")
         finally:
             browser.close()
     saved = read_jsonl(folder / "descriptions" / "alice.jsonl")
