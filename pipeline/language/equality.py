@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from pipeline.language.lf_text import format_lf
+from pipeline.language.operators import OR
 from pipeline.language.reduction import beta_reduce
 from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var, children, conj
 from pipeline.language.variables import free_vars, fresh_name, substitute
@@ -78,9 +79,16 @@ def alpha_equal(a: Term, b: Term) -> bool:
 
 
 def _prenex(term: Term, avoid: set[str]) -> Term:
-    """Flatten, pull existentials out of conjunctions, drop vacuous ones and duplicates."""
-    if isinstance(term, Var | Const | Pred):
+    """Flatten, pull existentials out of conjunctions, drop vacuous ones and duplicates.
+
+    The arguments of a predicate (the scopes of ``not``, ``or`` and the sets of ``rank_*``)
+    are normalised inside: nothing is lifted out of them."""
+    if isinstance(term, Var | Const):
         return term
+    if isinstance(term, Pred):
+        if all(isinstance(a, Var | Const) for a in term.args):
+            return term
+        return Pred(term.name, tuple(_prenex(a, avoid) for a in term.args))
     if isinstance(term, Lambda):
         return Lambda(term.var, _prenex(term.body, avoid))
     if isinstance(term, App):
@@ -151,7 +159,10 @@ def _skeleton(t: Term, order: dict[str, int]) -> str:
     if isinstance(t, Const):
         return format_lf(t)
     if isinstance(t, Pred):
-        return t.name + "(" + ",".join(_skeleton(a, order) for a in t.args) + ")"
+        parts = [_skeleton(a, order) for a in t.args]
+        if t.name == OR:
+            parts.sort()
+        return t.name + "(" + ",".join(parts) + ")"
     if isinstance(t, And):
         return "&(" + ",".join(sorted(_skeleton(c, order) for c in t.conjuncts)) + ")"
     if isinstance(t, App):
@@ -161,9 +172,17 @@ def _skeleton(t: Term, order: dict[str, int]) -> str:
 
 
 def _order_conjuncts(term: Term, order: dict[str, int]) -> Term:
-    """Sort every conjunction by (variables used, shape) and the existential prefixes."""
-    if isinstance(term, Var | Const | Pred):
+    """Sort every conjunction by (variables used, shape) and the existential prefixes;
+    the disjuncts of ``or`` too (it is commutative)."""
+    if isinstance(term, Var | Const):
         return term
+    if isinstance(term, Pred):
+        if all(isinstance(a, Var | Const) for a in term.args):
+            return term
+        args = [_order_conjuncts(a, order) for a in term.args]
+        if term.name == OR:
+            args.sort(key=lambda c: (_var_key(c, order), _skeleton(c, order)))
+        return Pred(term.name, tuple(args))
     if isinstance(term, App):
         return App(_order_conjuncts(term.fn, order), _order_conjuncts(term.arg, order))
     if isinstance(term, Lambda):

@@ -12,6 +12,7 @@ from typing import TypeAlias
 
 from pipeline.language.errors import LanguageError
 from pipeline.language.lf_text import format_lf
+from pipeline.language.operators import SIGNATURES
 from pipeline.language.terms import And, Const, Exists, Lambda, Pred, Term, Var
 
 __all__ = ["FnType", "Type", "binder_types", "type_of"]
@@ -51,7 +52,9 @@ def binder_types(term: Term) -> dict[str, Type]:
 def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
     """The type of ``term``: ``"e"``, ``"t"`` or a :class:`FnType`.
 
-    Predicate arguments are entities and predicates are truth-valued; conjuncts and
+    Predicate arguments are entities (the logical constants of
+    :mod:`~pipeline.language.operators` also take truth values and sets) and predicates
+    are truth-valued; conjuncts and
     quantifier bodies are truth values; existentials range over entities. Variables whose
     type nothing constrains default to ``e``. Raises :class:`LanguageError` when the term
     is ill-typed (``drink(x) & x``, ``drink(lambda y. food(y))``).
@@ -105,8 +108,15 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
         if isinstance(t, Const):
             return "e"
         if isinstance(t, Pred):
-            for a in t.args:
-                unify(infer(a, env), "e", a)
+            sig = SIGNATURES.get(t.name)
+            if sig is not None and sig != ("*t",) and len(sig) != len(t.args):
+                raise LanguageError(f"ill-typed logical form: {t.name} takes {len(sig)} "
+                                    f"arguments, {format_lf(t)} has {len(t.args)}")
+            for i, a in enumerate(t.args):
+                kind = "e" if sig is None else sig[0 if sig == ("*t",) else i]
+                want: Type = ({"e": "e", "t": "t", "*t": "t"}.get(kind)
+                              or FnType("e", "t"))
+                unify(infer(a, env), want, a)
             return "t"
         if isinstance(t, And):
             for c in t.conjuncts:
