@@ -84,7 +84,7 @@ def test_relation_grounding(table1_kb: KnowledgeBase) -> None:
 @pytest.mark.parametrize("lf, match", [
     ("lambda x. lambda y. left_rel(x, y)", "expected 1 lambda"),
     ('drink("amsa")', "expected 1 lambda"),
-    ("lambda x. near_rel(x, 3)", "unknown relation"),
+    ("lambda x. touching_rel(x, 3)", "unknown relation"),
     ("lambda x. p(x, x, x)", "takes 3 arguments"),
     ("lambda x. lambda f. f(x)", "expected 1 lambda"),
 ])
