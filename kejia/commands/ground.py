@@ -56,12 +56,14 @@ def run(args: argparse.Namespace) -> int:
         info.update(lf=best.lf_text, category=best.category, act=best.act.value,
                     skipped=list(best.skipped), complete=best.complete,
                     skipped_content=list(best.skipped_content))
-    ids = sorted(Grounder(kb).ground(lf))
+    result = Grounder(kb).evaluate(lf)
+    ids = sorted(result.ids)
     objects = [{"id": i, "name": kb.object(i).name} for i in ids]
     status = 0 if info["complete"] else INCOMPLETE_STATUS
     if args.json:
-        print(json.dumps({**info, "ids": ids, "grounding": objects}, indent=2,
-                         ensure_ascii=False))
+        print(json.dumps({**info, "ids": ids, "grounding": objects, "decided": result.decided,
+                          "certain": sorted(result.certain), "notes": list(result.notes)},
+                         indent=2, ensure_ascii=False))
         return status
     print(f"logical form: {info['lf']}")
     if info.get("skipped"):
@@ -73,4 +75,7 @@ def run(args: argparse.Namespace) -> int:
               "the grounding below is not what the sentence says")
     listing = ", ".join(f"{o['id']} {o['name']}" for o in objects)
     print(f"grounding: {{{listing}}}" if objects else "grounding: {} (no object fits)")
+    if not result.decided:
+        certain = ", ".join(f"{i} {kb.object(i).name}" for i in sorted(result.certain))
+        print(f"undecided: {'; '.join(result.notes)}; certain: {{{certain}}}")
     return status

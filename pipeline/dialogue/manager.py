@@ -44,9 +44,10 @@ from pipeline.dialogue.clarify import (
     or_list,
     with_example,
 )
+from pipeline.dialogue.questions import Resolved, answer_question, names_text, undecided_text
 from pipeline.dialogue.replies import Phrase, ReplyTemplates, describe, quote_words
 from pipeline.errors import PipelineError
-from pipeline.grounding import Grounder
+from pipeline.grounding import Grounder, Grounding
 from pipeline.kb import KnowledgeBase
 from pipeline.language import (
     App,
@@ -76,8 +77,10 @@ __all__ = [
     "yes_no",
 ]
 
-GroundFn = Callable[[Term], frozenset[int]]
-"""Grounding in one KB: a logical form to the ids it denotes (``Grounder(kb).ground``)."""
+GroundFn = Callable[[Term], "frozenset[int] | Grounding"]
+"""Grounding in one KB: a logical form to the ids it denotes (``Grounder(kb).ground``), or
+to a :class:`~pipeline.grounding.Grounding` that also says what is certain
+(``Grounder(kb).evaluate``, what :class:`DialogueManager` uses)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,6 +145,7 @@ class Reply:
     turn: int = 0
     user_text: str = ""
     learned: LearnedWord | None = None
+    goals: tuple[FetchGoal, ...] = ()
 
     def to_json_dict(self, kb: KnowledgeBase | None = None) -> dict[str, Any]:
         """The JSON form of ``kejia chat --json`` (``docs/dialogue.md``); with ``kb`` it
@@ -162,6 +166,7 @@ class Reply:
             if kb is not None:
                 goal["name"] = _name(kb, self.goal.object_id)
         out["goal"] = goal
+        out["goals"] = [g.object_id for g in self.goals]
         out["not_understood"] = list(self.not_understood)
         if self.learned is not None:
             out["learned"] = self.learned.to_json_dict()
@@ -206,11 +211,15 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
     skipped = tuple(parse.skipped) if parse is not None else tuple(unknown_words)
     prefix = t.render("unknown_words", words=quote_words(skipped)) + " " if skipped else ""
 
-    def reply(new_state: DialogueState, act: RobotAct, text: str) -> tuple[DialogueState, Reply]:
+    def reply(new_state: DialogueState, act: RobotAct, text: str,
+              goals: tuple[FetchGoal, ...] | None = None) -> tuple[DialogueState, Reply]:
+        goal = new_state.goal if act is RobotAct.CONFIRM else None
+        if goals is None:
+            goals = (goal,) if goal is not None else ()
         return new_state, Reply(prefix + text, act, parse.act if parse else None,
-                                new_state.candidates or frozenset(),
-                                new_state.goal if act is RobotAct.CONFIRM else None,
-                                skipped, parse.lf_text if parse else None, turn, user_text)
+                                new_state.candidates or frozenset(), goal,
+                                skipped, parse.lf_text if parse else None, turn, user_text,
+                                goals=goals)
 
     if not heard:
         prefix = ""
@@ -246,9 +255,13 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         return reply(kept, RobotAct.CLARIFY,
                      t.render("rephrase", words=quote_words(parse.skipped_content)))
     try:
-        grounding = frozenset(ground(parse.lf))
+        result = ground(parse.lf)
     except PipelineError:
         return reply(kept, RobotAct.NOT_UNDERSTOOD, t.render("not_understood"))
+    resolved = (Resolved(result.ids, result.certain, result.notes)
+                if isinstance(result, Grounding) else Resolved(frozenset(result),
+                                                                frozenset(result)))
+    grounding = resolved.ids
     lf = parse.lf
 
     def no_match(description_lf: Term) -> tuple[DialogueState, Reply]:
@@ -257,6 +270,23 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         return reply(kept, RobotAct.NO_MATCH,
                      t.render(which, description=phrase.singular(), bare=phrase.bare()))
 
+    if parse.act in (UserAct.COUNT, UserAct.YESNO):
+        which, text = answer_question(t, parse.act, lf, resolved, kb)
+        if not grounding:
+            return reply(kept, RobotAct.ANSWER, text)
+        new = DialogueState(grounding, lf, turn, None)
+        return reply(new, RobotAct(which), text)
+    if not resolved.decided and grounding:
+        if state.is_open and state.candidates is not None and (
+                parse.act is UserAct.INFORM or bool(grounding & state.candidates)):
+            resolved = resolved.within(state.candidates)
+            query = combine_queries(state.query, lf)
+        else:
+            query = lf
+        if resolved.ids:
+            new = DialogueState(resolved.ids, query, turn, None)
+            act = RobotAct.CHECK if len(resolved.ids) == 1 else RobotAct.ASK
+            return reply(new, act, undecided_text(t, resolved, kb))
     if parse.act is UserAct.QUERY:
         if not grounding:
             return no_match(lf)
@@ -279,6 +309,12 @@ def step(state: DialogueState, parse: Parse | None, kb: KnowledgeBase, ground: G
         if not grounding:
             return no_match(lf)
         candidates, query = grounding, lf
+    if parse.plural and not skipped and parse.act is UserAct.REQUEST:
+        order = tuple(sorted(candidates))
+        goals = tuple(FetchGoal(i) for i in order)
+        new = DialogueState(candidates, query, turn, goals[0])
+        return reply(new, RobotAct.CONFIRM, t.render("fetch_all", names=names_text(kb, order)),
+                     goals)
     if len(candidates) == 1 and skipped:
         (target,) = candidates
         new = DialogueState(candidates, query, turn, None)
@@ -357,7 +393,7 @@ class DialogueManager:
         names = [o.name for o in self.kb.objects] + sorted(self.kb.categories)
         self.parser = self.parser.with_names(names)
         if self._ground is None:
-            self._ground = Grounder(self.kb).ground
+            self._ground = Grounder(self.kb).evaluate
 
     @classmethod
     def default(cls, kb: KnowledgeBase) -> DialogueManager:

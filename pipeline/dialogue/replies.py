@@ -121,6 +121,10 @@ class Phrase:
         """Without a determiner: "drink to the left of a food"."""
         return " ".join(p for p in (self._noun(), self.rest) if p)
 
+    def plural_bare(self) -> str:
+        """Plural, no determiner: "drinks to the left of a food"."""
+        return " ".join(p for p in (self._noun(2), self.rest) if p)
+
     def singular(self) -> str:
         """With an article ("a drink ...") or, for a name, "the porridge ..."."""
         det = "the" if self.name else _article(self._noun())
@@ -242,7 +246,8 @@ class ReplyTemplates:
     porridge and the mushroom sauce"), ``{words}`` (quoted words not understood),
     ``{word}`` (the word asked about), ``{options}`` ("a drink, a food or a snack": the
     KB's primary categories, at most ``options_up_to``), ``{meaning}`` (what a learned
-    word means: "a drink").
+    word means: "a drink"), ``{notes}`` (why the KB cannot decide a set), ``{low}`` and
+    ``{high}`` (the certain and the possible count), ``{plural}`` ("drinks behind a can").
 
     With ``list_up_to`` > 1, sets of at most that many candidates are named
     (``ask_listed``, ``count_listed``); the default 0 never lists (the paper's replies).
@@ -272,6 +277,17 @@ class ReplyTemplates:
     learned: str = "Ok, '{word}' is {meaning}."
     too_long: str = "Sorry, that is too long for me. Could you say it in shorter sentences?"
     options_up_to: int = 3
+    # counting, yes/no questions, several referents, undecided sets (questions.py)
+    count_answer: str = "There {be} {count} on the table."
+    count_none: str = "There are no {plural} on the table."
+    count_undecided: str = ("I cannot tell exactly: {notes}. There are between {low} and "
+                            "{high}: it could be {names}.")
+    yes_one: str = "Yes, there is {count} on the table: the {name}. Do you want it?"
+    yes_many: str = "Yes, there are {count} on the table. Which one do you want?"
+    yes_no_none: str = "No, there is no {bare} on the table."
+    undecided: str = "I cannot tell for sure: {notes}. It could be {names}. Which one do you want?"
+    undecided_one: str = "I am not sure: {notes}. Do you want the {name}?"
+    fetch_all: str = "Ok, you want {names}. I will fetch them for you one after the other."
 
     def render(self, which: str, **values: str) -> str:
         text: str = getattr(self, which).format(**values)

@@ -39,11 +39,13 @@ from pipeline.language.equality import canonical
 from pipeline.language.errors import SentenceTooLongError
 from pipeline.language.lexicon import LexEntry, Lexicon
 from pipeline.language.lf_text import parse_lf
+from pipeline.language.operators import NEAR, NEXT, SIGNATURES, rank_order
 from pipeline.language.parser import Parse, SemanticParser
-from pipeline.language.terms import Term, predicates
+from pipeline.language.terms import Const, Term, predicates
 from pipeline.language.tokens import tokenize
 
 __all__ = [
+    "LOGICAL_TEMPLATES",
     "TEMPLATES",
     "Evaluation",
     "SentenceLF",
@@ -71,6 +73,31 @@ TEMPLATES: tuple[tuple[str, str], ...] = (
     ("S[q]/S[q]", "lambda s. s"),
     ("S[q]/NP", "lambda f. f"),
     ("(S[q]/(S[dcl]\\NP))/N", "lambda f. lambda v. v(f)"),
+    ("S[count]/NP", "lambda f. f"),
+    ("(S[count]/(S[dcl]\\NP))/N", "lambda f. lambda v. v(f)"),
+    ("S[yn]/NP", "lambda f. f"),
+    ("REL", "lambda w. lambda x. {r}(w, x)"),
+    ("(RC\\NP)/REL", "lambda r. lambda g. lambda x. exists w. g(w) & r(w, x)"),
+    ("(N\\N)/RC", "lambda v. lambda f. lambda x. f(x) & v(x)"),
+)
+
+# Templates of the logical constants (pipeline.language.operators), proposed when the gold
+# LF uses the constant: (constant, category, semantics); "{k}" is filled with each rank
+# predicate of the gold LF, "{n}" with each of its rank positions.
+LOGICAL_TEMPLATES: tuple[tuple[str, str, str], ...] = (
+    ("not", "NP/NP", "lambda g. lambda x. not(g(x))"),
+    ("not", "PP/PP", "lambda p. lambda x. not(p(x))"),
+    ("not", "(NP\\NP)/NP", "lambda g. lambda f. lambda x. f(x) & not(g(x))"),
+    ("or", "(NP\\NP)/NP", "lambda g. lambda f. lambda x. or(f(x), g(x))"),
+    ("or", "(N\\N)/N", "lambda g. lambda f. lambda x. or(f(x), g(x))"),
+    ("or", "(PP\\PP)/PP", "lambda q. lambda p. lambda x. or(p(x), q(x))"),
+    ("between", "((PP/NP)/CONJ)/NP",
+     "lambda g. lambda c. lambda h. lambda x. exists y. exists z. between(x, y, z) & g(y) & h(z)"),
+    ("between", "CONJ", "lambda x. object(x)"),
+    ("rank", "N/N", "lambda f. lambda x. {k}(x, f, 1)"),
+    ("rank", "(N/DIR)/N", "lambda f. lambda d. d(f, {n})"),
+    ("rank", "DIR", "lambda f. lambda k. lambda x. {k}(x, f, k)"),
+    ("rank_ref", "(N\\N)/NP", "lambda g. lambda f. lambda x. exists z. g(z) & {k}(x, f, 1, z)"),
 )
 
 # While searching, each induced entry costs this, plus more for every word it covers that
@@ -139,8 +166,38 @@ def _gold_predicates(lf: Term) -> tuple[list[str], list[str]]:
     unary: dict[str, None] = {}
     binary: dict[str, None] = {}
     for p in predicates(lf):
+        if p.name in SIGNATURES and p.name not in (NEAR, NEXT):
+            continue  # logical constants have their own templates
         (unary if len(p.args) == 1 else binary)[p.name] = None
     return list(unary), list(binary)
+
+
+def _logical_templates(lf: Term) -> list[tuple[str, str]]:
+    """(category, semantics) of :data:`LOGICAL_TEMPLATES` for the constants ``lf`` uses."""
+    used: set[str] = set()
+    ranks: dict[str, None] = {}
+    ref_ranks: dict[str, None] = {}
+    positions: dict[str, None] = {}
+    for p in predicates(lf):
+        order = rank_order(p.name)
+        if order is not None:
+            (ref_ranks if len(p.args) == 4 else ranks)[p.name] = None
+            if len(p.args) >= 3 and isinstance(p.args[2], Const):
+                positions[p.args[2].name] = None
+        elif p.name in SIGNATURES:
+            used.add(p.name)
+    out: list[tuple[str, str]] = []
+    for trigger, cat, sem in LOGICAL_TEMPLATES:
+        if trigger == "rank":
+            if "{n}" in sem:
+                out.extend((cat, sem.format(n=n)) for n in positions if ranks)
+            else:
+                out.extend((cat, sem.format(k=k)) for k in ranks)
+        elif trigger == "rank_ref":
+            out.extend((cat, sem.format(k=k)) for k in ref_ranks)
+        elif trigger in used:
+            out.append((cat, sem))
+    return out
 
 
 def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
@@ -158,7 +215,9 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
     if not focus_set:
         return []
     unary, binary = _gold_predicates(lf)
-    sems: list[tuple[str, str]] = []
+    # the gold LF's logical constants first: candidates tie in score, and the chart's beam
+    # keeps the first of equal items
+    sems: list[tuple[str, str]] = _logical_templates(lf)
     for cat, sem in TEMPLATES:
         if "{u}" in sem:
             sems.extend((cat, sem.format(u=u)) for u in unary)
@@ -167,7 +226,7 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
         else:
             sems.append((cat, sem))
     parsed = [(parse_category(c), parse_lf(s)) for c, s in sems]
-    allowed = frozenset(unary) | frozenset(binary) | _ALWAYS_ALLOWED
+    allowed = frozenset(p.name for p in predicates(lf)) | _ALWAYS_ALLOWED
     out: list[LexEntry] = []
     seen: set[str] = set()
     n = len(tokens)
@@ -238,8 +297,7 @@ def _best_gold(parser: SemanticParser, sentence: str, gold: Term, k: int, beam: 
     for p in parses:
         if _is_gold(p, gold):
             return p
-    unary, binary = _gold_predicates(gold)
-    allowed = frozenset(unary) | frozenset(binary) | _ALWAYS_ALLOWED
+    allowed = frozenset(p.name for p in predicates(gold)) | _ALWAYS_ALLOWED
     try:
         constrained = parser.parse_chart(sentence, k, allowed_predicates=allowed,
                                          beam=beam).parses

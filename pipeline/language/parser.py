@@ -169,6 +169,18 @@ class Parse:
     skipped_content: tuple[str, ...] = ()
 
     @property
+    def plural(self) -> bool:
+        """The reading refers to every object of its set: a universal determiner ("all the
+        drinks", "every can") made a plural noun phrase (``NP[pl]``) in the derivation."""
+        todo = [self.derivation]
+        while todo:
+            d = todo.pop()
+            if d.category == "NP[pl]":
+                return True
+            todo.extend(d.children)
+        return False
+
+    @property
     def complete(self) -> bool:
         """No content word was skipped (:mod:`pipeline.language.content`): the reading
         uses every noun, adjective, preposition, negation and quantifier of the text."""
@@ -177,7 +189,7 @@ class Parse:
     def to_json_dict(self) -> dict[str, Any]:
         """The JSON form of ``kejia parse --json`` (``docs/language.md``)."""
         return {"lf": self.lf_text, "score": round(self.score, 6), "category": self.category,
-                "act": self.act.value, "skipped": list(self.skipped),
+                "act": self.act.value, "plural": self.plural, "skipped": list(self.skipped),
                 "complete": self.complete, "skipped_content": list(self.skipped_content),
                 "derivation": self.derivation.to_json_dict()}
 

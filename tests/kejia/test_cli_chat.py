@@ -46,7 +46,19 @@ def test_table3_json_lines(monkeypatch, capsys, table1_kb_path: Path) -> None:
     assert turns[0]["goal"] is None
     assert turns[2]["lf"] == "lambda x. exists y. food(x) & below_rel(x, y) & box(y)"
     assert set(turns[0]) == {"turn", "user", "reply", "act", "user_act", "lf", "candidates",
-                             "candidate_names", "goal", "not_understood"}
+                             "candidate_names", "goal", "goals", "not_understood"}
+    assert [t["goals"] for t in turns] == [[], [], [3]]
+
+
+def test_questions_and_plural_requests_in_json(monkeypatch, capsys,
+                                               table1_kb_path: Path) -> None:
+    _, out, _ = _chat(monkeypatch, capsys, "how many drinks are behind the can?\n"
+                      "bring me all the drinks behind the can\n", "--kb",
+                      str(table1_kb_path), "--json")
+    count, fetch = [json.loads(line) for line in out.splitlines()]
+    assert count["user_act"] == "count" and count["act"] == "answer"
+    assert count["reply"] == "There are two drinks behind a can on the table."
+    assert fetch["act"] == "confirm" and fetch["goals"] == [2, 4]
 
 
 def test_unknown_words_in_json(monkeypatch, capsys, table1_kb_path: Path) -> None:

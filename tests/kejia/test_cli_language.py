@@ -300,17 +300,30 @@ def test_train_shows_a_progress_bar_on_a_terminal(monkeypatch, tmp_path: Path) -
 
 def test_incomplete_readings_exit_3_and_name_the_words(capsys, table1_kb_path: Path) -> None:
     code, out, err = _run(capsys, "ground", "--kb", str(table1_kb_path), "--json",
-                          "the drink that is not a bottle")
+                          "the drink which is no bottle")
     data = json.loads(out)
-    assert code == 3 and data["complete"] is False and data["skipped_content"] == ["not"]
+    assert code == 3 and data["complete"] is False and data["skipped_content"] == ["no"]
     code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path),
                         "the beverage behind a can")
     assert code == 3 and "incomplete: the reading skipped the content word 'beverage'" in out
-    code, out, err = _run(capsys, "parse", "--no-derivation", "the leftmost drink")
-    assert code == 3 and "skipped content words: leftmost" in out and "'leftmost'" in err
+    code, out, err = _run(capsys, "parse", "--no-derivation", "the tallest drink")
+    assert code == 3 and "skipped content words: tallest" in out and "'tallest'" in err
     code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path), "--json",
                         "the drink to the right of a food")
     assert code == 0 and json.loads(out)["complete"] is True and json.loads(out)["ids"] == [4]
+
+
+def test_ground_says_what_the_kb_cannot_decide(capsys, table1_kb_path: Path) -> None:
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path), "--json",
+                        "the leftmost drink")
+    data = json.loads(out)
+    assert code == 0 and data["ids"] == [1, 6] and data["decided"] is False
+    assert data["certain"] == [] and "leftmost" in data["notes"][0]
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path),
+                        "the bottle between the pretz and the barbecue chip")
+    assert code == 0 and "grounding: {6 water}" in out and "undecided" not in out
+    code, out, _ = _run(capsys, "ground", "--kb", str(table1_kb_path), "the can next to the water")
+    assert "undecided: the knowledge base has no positions" in out
 
 
 def test_too_long_sentence_is_an_error_not_a_cut(capsys) -> None:

@@ -64,11 +64,11 @@ def test_an_answer_that_is_not_a_category_drops_the_question(manager) -> None:
     assert manager.learned == []
 
 
-def test_negation_is_never_grounded_as_its_opposite(manager: DialogueManager) -> None:
+def test_words_beyond_the_fragment_are_never_grounded(manager: DialogueManager) -> None:
     manager.turn("I want a drink")
     before = manager.state
-    for text in ("the drink that is not a bottle", "the food which is not below a box",
-                 "the leftmost drink", "the bottle between the pretz and the barbecue chip"):
+    for text in ("the drink which is no bottle", "the tallest drink",
+                 "the drink that is neither a bottle nor a can"):
         r = manager.turn(text)
         assert r.act is RobotAct.CLARIFY and r.goal is None, text
         assert "another way" in r.text, text
@@ -76,9 +76,16 @@ def test_negation_is_never_grounded_as_its_opposite(manager: DialogueManager) ->
         assert manager.state.pending is None
 
 
+def test_negation_is_grounded_as_said(manager: DialogueManager) -> None:
+    r = manager.turn("the drink that is not a bottle")
+    assert r.act is RobotAct.ASK and set(r.candidates) == {2, 4}  # the ice tea, acid milk
+    r = manager.turn("the food which is not below a box")
+    assert r.act is RobotAct.CONFIRM and r.goal is not None and r.goal.object_id == 8
+
+
 def test_step_with_an_incomplete_parse_does_not_ground(table1_kb: KnowledgeBase) -> None:
     parser = SemanticParser.default()
-    parse = parser.parse("the drink that is not a bottle", k=1)[0]
+    parse = parser.parse("the drink which is no bottle", k=1)[0]
     assert not parse.complete
     calls: list[object] = []
 

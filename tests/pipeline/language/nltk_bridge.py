@@ -5,7 +5,8 @@ entries: every ``N`` entry also gets category ``NP`` (bare nouns), and every ``P
 ``PP/NP`` entry also gets ``N\\N`` or ``(N\\N)/NP`` with the rule's semantics composed in.
 Multi-word phrases become single tokens joined by ``_``; :func:`nltk_tokens` segments a
 sentence greedily, longest phrase first. Coordination (``and``) and ``PP/PP`` fillers
-are left out: sentences that need them are not compared.
+are left out, and so are the entries beyond the paper's fragment (negation, ranks,
+gapped relatives, between): sentences that need them are not compared.
 """
 
 from __future__ import annotations
@@ -26,9 +27,13 @@ from pipeline.language import (
     beta_reduce,
     canonical,
     parse_lf,
+    predicates,
     tokenize,
 )
 from pipeline.language.ccg import Category, Functor, Primitive, format_category
+from pipeline.language.operators import SIGNATURES
+
+_BASIC = frozenset({"S", "NP", "N", "PP"})
 
 __all__ = ["NltkParser", "nltk_lexicon_text", "nltk_tokens", "to_nltk_semantics"]
 
@@ -90,6 +95,9 @@ def _compiled(lexicon: Lexicon) -> Iterator[LexEntry]:
         if e.words == ("and",) or (isinstance(e.category, Functor) and e.category.arg == pp
                                    and e.category.result == pp):
             continue
+        if any(p.name in SIGNATURES for p in predicates(e.semantics)) or any(
+                p.name not in _BASIC for p in _primitives(e.category)):
+            continue  # beyond the paper's fragment (negation, ranks, gaps): not compared
         yield e
         if e.category == n and "bare_noun" in rules:
             yield LexEntry(e.words, np_, e.semantics, e.source)
@@ -102,6 +110,12 @@ def _compiled(lexicon: Lexicon) -> Iterator[LexEntry]:
                 e.category.slash == "/":
             sem = Lambda("q", beta_reduce(App(postmod.semantics, App(e.semantics, Var("q")))))
             yield LexEntry(e.words, Functor(mod, "/", e.category.arg), beta_reduce(sem))
+
+
+def _primitives(cat: Category) -> list[Primitive]:
+    if isinstance(cat, Primitive):
+        return [cat]
+    return [*_primitives(cat.result), *_primitives(cat.arg)]
 
 
 def _nltk_category(cat: Category) -> str:

@@ -28,29 +28,49 @@ def parser(table1_kb: KnowledgeBase) -> SemanticParser:
         [o.name for o in table1_kb.objects] + sorted(table1_kb.categories))
 
 
-# sentence -> the right set on Table 1 (None: no set is right without geometry or a
-# construction the fragment lacks; the reading must then be incomplete)
-_ISSUE = {
-    "the drink that is not a bottle": {2, 4},
-    "the beverage behind a can": {2, 4},
-    "the box that the water is in front of": {2},
-    "the leftmost drink": None,
-    "the snack closest to the water": None,
-    "the bottle between the pretz and the barbecue chip": {6},
-    "the food which is not below a box": {8},
+class Undecided(frozenset[int]):
+    """The objects a sentence may denote where the Table 1 KB cannot decide (no geometry,
+    relations that do not order the objects): the grounding must say so."""
+
+
+# sentence -> the right set on Table 1, written by hand from the KB's rows (Undecided: the
+# relation graph cannot decide, and the grounding must say it is undecided); None: a
+# construction the fragment lacks, the reading must be incomplete.
+_ISSUE: dict[str, frozenset[int] | None] = {
+    "the drink that is not a bottle": frozenset({2, 4}),
+    "the beverage behind a can": None,
+    "the box that the water is in front of": frozenset({2}),
+    # drinks 1, 2, 4, 6: 1 left of 2 and 4, 2 left of 4; nothing orders 1 and 6
+    "the leftmost drink": Undecided({1, 6}),
+    # snacks 5 and 7: 5 left of the water 6, 7 right of it: neither is between the other
+    "the snack closest to the water": Undecided({5, 7}),
+    # pretz 5 left of water 6 left of barbecue chip 7
+    "the bottle between the pretz and the barbecue chip": frozenset({6}),
+    "the food which is not below a box": frozenset({8}),
+    "a drink or a snack": frozenset({1, 2, 4, 5, 6, 7}),
+    "anything but the water": frozenset({1, 2, 3, 4, 5, 7, 8}),
+    "the rightmost drink": Undecided({4, 6}),  # 1, 2 left of 4; nothing orders 4 and 6
+    "the frontmost drink": Undecided({4, 6}),  # the water 6 is in front of 1 and 2
+    "the can nearest to the water": Undecided({3, 7}),  # 7 is between 8 and the water
+    "the can farthest from the water": Undecided({3, 8}),
+    "the can next to the water": Undecided({3, 7}),  # 7 separates 8 from the water
+    "the can near the water": Undecided({3, 7}),
+    # the food 3 and 8: left of 3 is 1, left of 8 are 5, 6, 7; behind the snacks: 1, 2, 3, 4
+    "left of the food and behind the snack": frozenset({1}),
+    "bring me all the drinks behind the can": frozenset({2, 4}),
 }
-_HELD_OUT = {
-    "the can that is not a snack": {3, 8},
-    "give me the drink which isn't behind the pretz": {2, 4, 6},
-    "the soda behind a can": {2, 4},
-    "the food that the pretz is to the left of": {8},
-    "the rightmost snack": None,
-    "the can nearest to the porridge": None,
-    "the bottle beside the pretz": None,
-    "any box except the pretz": {2, 4},
-    "the highest box": None,
-    "the second bottle from the left": None,
-    "a drink or a snack behind the can": None,
+_HELD_OUT: dict[str, frozenset[int] | None] = {
+    "the can that is not a snack": frozenset({3, 8}),
+    "give me the drink which isn't behind the pretz": frozenset({2, 4, 6}),
+    "the soda behind a can": None,
+    "the food that the pretz is to the left of": frozenset({8}),
+    "the rightmost snack": frozenset({7}),  # snacks 5 and 7: 7 is right of 5
+    "the can nearest to the porridge": Undecided({7, 8}),
+    "the bottle beside the pretz": Undecided({1, 6}),
+    "any box except the pretz": frozenset({2, 4}),
+    "the highest box": Undecided({2, 4, 5}),
+    "the second bottle from the left": Undecided({1, 6}),
+    "a snack or a can": frozenset({3, 5, 7, 8}),
     "no food": None,
 }
 
@@ -61,27 +81,29 @@ def test_right_set_or_reported_incomplete(parser: SemanticParser, table1_kb: Kno
     want = {**_ISSUE, **_HELD_OUT}[sentence]
     parses = parser.parse(sentence, k=1)
     if not parses:
+        assert want is None
         return  # not understood at all: nothing is grounded
     best = parses[0]
     if best.complete:
         assert want is not None, f"{sentence!r}: complete reading {best.lf_text} for a "
-        assert set(Grounder(table1_kb).ground(best.lf)) == want, best.lf_text
+        got = Grounder(table1_kb).evaluate(best.lf)
+        assert set(got.ids) == set(want), best.lf_text
+        assert got.decided is not isinstance(want, Undecided), (best.lf_text, got)
+        if not got.decided:
+            assert got.notes
     else:
+        assert want is None, (sentence, best.skipped_content)
         assert best.skipped_content, best
         assert set(best.skipped_content) <= set(best.skipped)
 
 
-def test_the_issue_examples_name_what_they_skip(parser: SemanticParser) -> None:
+def test_words_beyond_the_fragment_are_named(parser: SemanticParser) -> None:
     def skipped(text: str) -> tuple[str, ...]:
         return parser.parse(text, k=1)[0].skipped_content
 
-    assert skipped("the drink that is not a bottle") == ("not",)
     assert skipped("the beverage behind a can") == ("beverage",)
-    assert "water" in skipped("the box that the water is in front of")
-    assert skipped("the leftmost drink") == ("leftmost",)
-    assert "closest" in skipped("the snack closest to the water")
-    assert "between" in skipped("the bottle between the pretz and the barbecue chip")
-    assert skipped("the food which is not below a box") == ("not",)
+    assert "neither" in skipped("the drink that is neither a bottle nor a can")
+    assert skipped("no food") == ("no",)
 
 
 def test_paper_sentences_stay_complete(parser: SemanticParser,

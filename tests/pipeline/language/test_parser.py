@@ -60,7 +60,9 @@ CASES = [
      "lambda x. exists y. mushroom_sauce(x) & below_rel(x, y) & drink(y)", "NP", "request"),
     ("which drink is to the right of the porridge",
      "lambda x. exists y. drink(x) & right_rel(x, y) & porridge(y)", "S[q]", "query"),
-    ("how many drinks are there", "lambda x. drink(x)", "S[q]", "query"),
+    ("how many drinks are there", "lambda x. drink(x)", "S[count]", "count"),
+    ("is there a food under a box", "lambda x. exists y. food(x) & below_rel(x, y) & box(y)",
+     "S[yn]", "yesno"),
     ("the can behind the water and to the right of the amsa",
      "lambda x. exists y. exists z. can(x) & behind_rel(x, y) & water(y) & right_rel(x, z)"
      " & amsa(z)", "NP", "request"),

@@ -41,5 +41,5 @@ def test_the_language_names_are_one_concept_each() -> None:
     from pipeline.language.learn import SentenceLF as Learned
 
     assert Learned is SentenceLF
-    assert [a.value for a in UserAct] == ["request", "inform", "query"]
+    assert [a.value for a in UserAct] == ["request", "inform", "query", "count", "yesno"]
     assert not hasattr(pipeline.language, "Example")  # the dataset's record is annotate's
