@@ -35,6 +35,7 @@ from types import MappingProxyType
 from annotate.dataset import Example
 from annotate.errors import AnnotateError
 from annotate.phrasings import (
+    CONSTRUCT_FAMILIES,
     DEFAULT_HOLDOUT,
     FAMILIES,
     FRAMES,
@@ -60,6 +61,7 @@ from pipeline.language import (
 )
 
 __all__ = [
+    "CONSTRUCT_FAMILIES",
     "DEFAULT_HOLDOUT",
     "FAMILIES",
     "FRAMES",
@@ -200,7 +202,10 @@ class GeneratorConfig:
     description that identifies the object alone; ``synonym_rate``: probability of
     writing a category with one of its :data:`NOUN_SYNONYMS`; ``families``: the template families in
     use; ``holdout``: ``fnmatch`` patterns over tags whose examples get split ``test``
-    (all others ``train``), ``None`` for no split.
+    (all others ``train``), ``None`` for no split; ``constructs``: the families of
+    constructs beyond the paper to generate too (:data:`CONSTRUCT_FAMILIES`:
+    negation, superlatives, between, gaps, counting, ...; default none), at most
+    ``per_construct`` examples of each per scene (:mod:`annotate.generate_constructs`).
     """
 
     descriptions_per_object: int = 3
@@ -212,6 +217,8 @@ class GeneratorConfig:
     families: tuple[str, ...] = FAMILIES  # Family values (plain strings are accepted)
     holdout: tuple[str, ...] | None = DEFAULT_HOLDOUT
     annotator: str = f"generator:{GENERATOR_ID}"
+    constructs: tuple[str, ...] = ()
+    per_construct: int = 2
 
     def __post_init__(self) -> None:
         if self.descriptions_per_object < 1 or self.paraphrases < 1:
@@ -227,6 +234,10 @@ class GeneratorConfig:
         bad = sorted(set(self.families) - set(FAMILIES))
         if bad or not self.families:
             raise GeneratorError(f"unknown template families {bad} (known: {list(FAMILIES)})")
+        bad = sorted(set(self.constructs) - set(CONSTRUCT_FAMILIES))
+        if bad or self.per_construct < 1:
+            raise GeneratorError(f"unknown construct families {bad} (known: "
+                                 f"{list(CONSTRUCT_FAMILIES)}) or per_construct < 1")
 
 
 GroundInKB = Callable[[Term, KnowledgeBase], frozenset[int]]
@@ -498,7 +509,42 @@ def generate_scene_examples(kb: KnowledgeBase, scene_id: str, seed: int = 0,
                 template="|".join(t for t in tags if t.split("=")[0] in
                                   ("family", "frame", "rel", "verb", "query", "det", "noun")),
                 act=act, tags=tuple(tags)))
+    if config.constructs:
+        examples.extend(_construct_examples(kb, scene_id, seed, config, inline_kb, sentences,
+                                            len(examples)))
     return examples
+
+
+def _construct_examples(kb: KnowledgeBase, scene_id: str, seed: int, config: GeneratorConfig,
+                        inline_kb: bool, sentences: set[str], start: int) -> list[Example]:
+    """The examples of :attr:`GeneratorConfig.constructs`, from their own random stream;
+    grounded by :func:`pipeline.grounding.ground` and checked against the independent
+    computation of :mod:`annotate.generate_constructs`."""
+    from annotate.generate_constructs import construct_examples
+    from pipeline.grounding import ground
+    from pipeline.language import parse_lf
+
+    rng = random.Random(f"{GENERATOR_ID}/constructs/{seed}/{scene_id}")
+    out: list[Example] = []
+    for text, lf_text, check, act, family, ctags in construct_examples(
+            kb, rng, config.constructs, config.per_construct):
+        gold = frozenset(ground(parse_lf(lf_text), kb))
+        if gold != check:
+            raise GeneratorError(
+                f"scene {scene_id!r}: grounding of {lf_text!r} is {sorted(gold)} but the "
+                f"construct denotes {sorted(check)}; the grounder and the generator disagree")
+        if act is UserAct.REQUEST:
+            text = _surface(text, act, _Words(rng))
+        if text.lower() in sentences:
+            continue
+        sentences.add(text.lower())
+        tags = list(dict.fromkeys([f"family={family}", *ctags]))
+        out.append(Example.create(
+            id=f"{scene_id}-{start + len(out):04d}", scene_id=scene_id, sentence=text,
+            lf=lf_text, grounding=gold, kb=kb if inline_kb else None,
+            annotator=config.annotator, split=_split(tags, config.holdout),
+            family=family.value, template="|".join(tags), act=act, tags=tuple(tags)))
+    return out
 
 
 def generate_examples(scenes: Iterable[tuple[str, KnowledgeBase]], seed: int = 0,

@@ -14,13 +14,17 @@ from types import MappingProxyType
 from pipeline.kb import Relation
 
 __all__ = [
+    "CONSTRUCT_FAMILIES",
     "DEFAULT_HOLDOUT",
     "FAMILIES",
     "FRAMES",
+    "GAP_RELATION_PHRASES",
     "NOUN_SYNONYMS",
     "NP_FAMILIES",
     "RELATION_PHRASES",
+    "SUPERLATIVES",
     "VERBS",
+    "ConstructFamily",
     "Family",
     "article",
     "plural_form",
@@ -94,6 +98,39 @@ class Family(StrEnum):
     INFORM = "inform"  # "The food is below a box."
     QUERY = "query"  # "which drink is on the right of a food?"
 
+
+class ConstructFamily(StrEnum):
+    """The families of the constructs beyond the paper (issue 13 B; an example's
+    ``family``), generated when :attr:`GeneratorConfig.constructs` asks for them."""
+
+    NEGATION = "negation"  # "the drink that is not behind a box", "any box except the pretz"
+    DISJUNCTION = "disjunction"  # "a drink or a snack"
+    SUPERLATIVE = "superlative"  # "the leftmost drink", "the second can from the right"
+    BETWEEN = "between"  # "the bottle between the pretz and the water"
+    GAP = "gap"  # "the box that the water is in front of"
+    COUNT = "count"  # "how many drinks are behind the beer?"
+    YESNO = "yesno"  # "is there a food under the ice tea?"
+
+
+CONSTRUCT_FAMILIES: tuple[ConstructFamily, ...] = tuple(ConstructFamily)
+"""The construct families, in the order of :class:`ConstructFamily`."""
+
+SUPERLATIVES: tuple[tuple[str, str], ...] = (
+    ("leftmost", "left"), ("rightmost", "right"), ("frontmost", "front"),
+    ("rearmost", "behind"), ("highest", "above"))
+"""Superlatives by position: (word, rank order of ``rank_<order>``)."""
+
+GAP_RELATION_PHRASES: Mapping[Relation, tuple[tuple[str, str], ...]] = MappingProxyType({
+    Relation.LEFT: (("to-the-left-of", "to the left of"), ("left-of", "left of"),
+                    ("on-the-left-side-of", "on the left side of")),
+    Relation.RIGHT: (("to-the-right-of", "to the right of"), ("right-of", "right of")),
+    Relation.FRONT: (("in-front-of", "in front of"),),
+    Relation.BEHIND: (("behind", "behind"), ("at-the-back-of", "at the back of")),
+    Relation.ABOVE: (("on-top-of", "on top of"), ("on", "on"), ("above", "above")),
+    Relation.BELOW: (("under", "under"), ("below", "below"), ("underneath", "underneath")),
+})
+"""Relation phrases of object-gap relative clauses ("the box that the water is in front
+of"): (tag id, text)."""
 
 FAMILIES: tuple[Family, ...] = tuple(Family)
 """The template families (clause structures), in the order of :class:`Family`."""
