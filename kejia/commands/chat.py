@@ -74,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
             names = ", ".join(f"{i} {kb.object(i).name}" for i in sorted(reply.candidates))
             print(f"  [{reply.user_act or '-'} -> {reply.act.value}] lf: {reply.lf_text or '-'}"
                   f"; candidates: {{{names}}}"
-                  + (f"; goal: {reply.goal.object_id}" if reply.goal else ""),
+                  + (f"; goal: {reply.goal.object_id}" if reply.goal else "")
+                  + (f"; goals: {', '.join(str(g.object_id) for g in reply.goals)}"
+                     if len(reply.goals) > 1 else ""),
                   file=sys.stderr)
     return 0
