@@ -18,8 +18,9 @@ from __future__ import annotations
 import re
 import threading
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from annotate.dataset import DatasetError, Example, dumps_jsonl, read_dataset, read_jsonl
 from annotate.dataset_v2 import Status
@@ -32,11 +33,12 @@ __all__ = [
     "DESCRIPTIONS_DIR",
     "AnnotationDataset",
     "Progress",
+    "TrainingData",
     "annotator_name",
     "confirmed_examples",
     "is_annotator_name",
     "load_descriptions",
-    "training_examples",
+    "load_training_data",
     "with_kbs",
 ]
 
@@ -213,24 +215,41 @@ def confirmed_examples(source: str | Path) -> list[Example]:
     return [e for e in load_descriptions([source]) if e.confirmed]
 
 
-def training_examples(sources: Sequence[str | Path]) -> list[Example]:
-    """The confirmed examples of every source (folders and dataset files, in order), each
-    with its KB inline (a ``kb_ref`` is read relative to its file), ready for
-    :func:`annotate.evaluation.train_on_dataset`. Ids are made unique across sources by
-    prefixing ``<n>:`` to the ids of the n-th source (from 1) where two sources collide."""
+@dataclass(frozen=True, slots=True, eq=False)
+class TrainingData:
+    """The confirmed examples of several sources, ids unique, and where their KBs are."""
+
+    examples: tuple[Example, ...]
+    _resolvers: dict[str, Any] = field(repr=False)
+
+    def kb_of(self, example: Example) -> KnowledgeBase:
+        """The KB of one of :attr:`examples` (inline, by ``kb_ref`` relative to its file,
+        or a :class:`DatasetError` saying it has none); a ``kb_of`` for
+        :func:`annotate.evaluation.train_on_dataset`."""
+        if example.kb is not None:
+            return example.kb
+        resolver = self._resolvers.get(example.id)
+        if resolver is None:
+            raise DatasetError(f"example {example.id!r} is not one of the training data's")
+        kb: KnowledgeBase = resolver(example)
+        return kb
+
+
+def load_training_data(sources: Sequence[str | Path]) -> TrainingData:
+    """The confirmed examples of every source (folders and dataset files, in order): a
+    folder's with their scene's KB inline, a file's as they are (a ``kb_ref`` is read
+    relative to its file, lazily). Where two sources use one id, the n-th source's
+    (from 1) becomes ``<n>:<id>``."""
     from annotate.kb_lookup import KBResolver
 
     out: list[Example] = []
-    seen: set[str] = set()
+    resolvers: dict[str, Any] = {}
     for n, src in enumerate(sources, start=1):
         path = Path(src)
-        items = confirmed_examples(path)
         resolver = KBResolver.for_dataset(path)
-        for ex in items:
-            if ex.kb is None:
-                ex = replace(ex, kb=resolver(ex), kb_ref=None)
-            if ex.id in seen:
+        for ex in confirmed_examples(path):
+            if ex.id in resolvers:
                 ex = replace(ex, id=f"{n}:{ex.id}")
-            seen.add(ex.id)
+            resolvers[ex.id] = resolver
             out.append(ex)
-    return out
+    return TrainingData(tuple(out), resolvers)

@@ -4,7 +4,7 @@ Not a top-level command: the ``annotate`` group (:mod:`kejia.commands.annotate`)
 A DATASET is a ``.jsonl``/``.parquet`` file (generated, merged or exported) or an
 annotation dataset folder from ``kejia annotate extract`` (its annotators' descriptions
 with the scenes' KBs); of every source only the confirmed examples are used (version-1
-examples count as confirmed; :func:`annotate.descriptions.training_examples`).
+examples count as confirmed; :func:`annotate.descriptions.load_training_data`).
 Examples of split ``test`` (or of the families given with ``--test-family``) are held
 out; the training and the report (exact match and grounding accuracy) are
 :func:`annotate.evaluation.train_on_dataset`'s. A progress bar shows on a terminal.
@@ -13,7 +13,6 @@ out; the training and the report (exact match and grounding accuracy) are
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from kejia.commands._inputs import load_parser, save_parser
 
@@ -48,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from annotate.descriptions import training_examples
+    from annotate.descriptions import load_training_data
     from annotate.errors import AnnotateError
     from annotate.evaluation import train_on_dataset
     from kejia.progress import progress
@@ -56,14 +55,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.epochs < 0:
         raise AnnotateError(f"--epochs must be >= 0, got {args.epochs}")
-    records = training_examples(args.dataset)
+    data = load_training_data(args.dataset)
     source = ", ".join(map(str, args.dataset))
     base = load_parser(args.base)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, genlex=not args.no_genlex)
     stages = config.epochs + (1 if config.genlex else 0)  # GENLEX reports as epoch 0
     with progress(stages, "training") as tick:
         parser, summary = train_on_dataset(
-            records, base, _inline_kb, config,
+            data.examples, base, data.kb_of, config,
             test_families=args.test_family, progress=lambda _e, _m, _n: tick(1),
             source=source)
     save_parser(parser, args.output)
@@ -93,10 +92,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("no held-out examples (no split 'test' and no --test-family)")
     return 0
-
-
-def _inline_kb(example: Any) -> Any:
-    return example.kb  # training_examples puts every example's KB inline
 
 
 def _count(n: int, one: str, many: str | None = None) -> str:

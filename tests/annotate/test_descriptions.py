@@ -19,7 +19,7 @@ from annotate.dataset_v2 import Status
 from annotate.descriptions import (
     AnnotationDataset,
     confirmed_examples,
-    training_examples,
+    load_training_data,
 )
 from annotate.descriptions_lf import LFCheckError, check_lf, propose
 from pipeline.kb import KnowledgeBase
@@ -107,8 +107,9 @@ def test_save_resume_and_confirmed_examples(table1_ds: Path) -> None:
     # training takes folders beside files; ids stay unique
     path = table1_ds.parent / "export.jsonl"
     write_dataset(path, gold)
-    both = training_examples([table1_ds, path])
-    assert len(both) == 4 and len({e.id for e in both}) == 4
+    both = load_training_data([table1_ds, path])
+    assert len(both.examples) == 4 and len({e.id for e in both.examples}) == 4
+    assert all(both.kb_of(e).ids for e in both.examples)
 
 
 def test_check_lf_as_typed(table1_kb: KnowledgeBase) -> None:
