@@ -33,8 +33,8 @@ from pipeline.grounding import Grounder
 from pipeline.kb import KnowledgeBase
 from pipeline.language import SemanticParser, SentenceTooLongError, TrainConfig
 
-__all__ = ["GroundingConfig", "GroundingResult", "evaluate_grounding", "generated_examples",
-           "grounding_counts"]
+__all__ = ["GroundingConfig", "GroundingResult", "dataset_examples", "evaluate_grounding",
+           "generated_examples", "grounding_counts"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,7 +42,9 @@ class GroundingConfig:
     """The generated dataset (``scenes`` scenes of ``min_objects``..``max_objects``
     objects from ``seed``, ``descriptions_per_object`` and ``paraphrases`` as in
     ``kejia annotate generate``, the ``holdout`` tag patterns) and the training
-    (``epochs``, ``genlex``, seeded by ``seed``)."""
+    (``epochs``, ``genlex``, seeded by ``seed``). With ``dataset`` (a ``kejia.weg``
+    file, e.g. an annotated one) its confirmed examples are used instead of generated
+    ones (see :func:`dataset_examples`)."""
 
     scenes: int = 20
     seed: int = 0
@@ -53,6 +55,7 @@ class GroundingConfig:
     holdout: tuple[str, ...] = DEFAULT_HOLDOUT
     epochs: int = 5
     genlex: bool = True
+    dataset: str | None = None
 
     def __post_init__(self) -> None:
         if self.scenes < 1 or self.epochs < 0:
@@ -115,6 +118,19 @@ def generated_examples(config: GroundingConfig) -> list[Example]:
     return list(generate_examples(scenes, config.seed, gen))
 
 
+def dataset_examples(path: str) -> tuple[list[Example], Callable[[Example], KnowledgeBase]]:
+    """The gold examples of the dataset at ``path`` (confirmed by their annotator, or of
+    version 1: ``Example.confirmed``) and the lookup of their KBs (inline or by reference,
+    :class:`annotate.kb_lookup.KBResolver`): what ``kejia annotate train`` reads."""
+    from annotate.dataset import read_dataset
+    from annotate.kb_lookup import KBResolver
+
+    examples = [e for e in read_dataset(path) if e.confirmed]
+    if not examples:
+        raise AnnotateError(f"{path}: no confirmed examples")
+    return examples, KBResolver.for_dataset(path)
+
+
 def evaluate_grounding(config: GroundingConfig | None = None,
                        base: SemanticParser | None = None,
                        examples: Sequence[Example] | None = None,
@@ -124,11 +140,15 @@ def evaluate_grounding(config: GroundingConfig | None = None,
                        ) -> GroundingResult:
     """Train on the examples not held out and count grounding on the held-out ones.
 
-    ``examples`` default to :func:`generated_examples` of ``config``; ``base`` to the seed
-    lexicon's parser. Raises :class:`AnnotateError` when nothing is held out.
+    ``examples`` default to ``config.dataset``'s (:func:`dataset_examples`), else to
+    :func:`generated_examples` of ``config``; ``base`` to the seed lexicon's parser.
+    Raises :class:`AnnotateError` when nothing is held out.
     """
     cfg = config or GroundingConfig()
     start = base or SemanticParser.default()
+    if examples is None and cfg.dataset is not None:
+        examples, kb_of = dataset_examples(cfg.dataset)
+        source = source or cfg.dataset
     data = list(examples) if examples is not None else generated_examples(cfg)
     where = source or (f"generated: {cfg.scenes} simulated scene"
                        f"{'s' if cfg.scenes != 1 else ''}, seed {cfg.seed}")

@@ -54,20 +54,23 @@ def bar_panels(panels: Sequence[tuple[str, Sequence[Group]]], width_in: float = 
             handles = [Patch(facecolor=c, edgecolor="black", label=n)
                        for n, c in legend.items()]
             ax.legend(handles=handles, fontsize=7, loc="upper right", ncols=2)
-        fig.tight_layout()
+        fig.subplots_adjust(left=0.06, right=0.98, bottom=0.1, top=0.9, wspace=0.15)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", metadata={"Software": None})
     return buf.getvalue()
 
 
-def _prf(c: Counts) -> tuple[float, float, float]:
+def _prf(c: Counts) -> tuple[float, float, float] | None:
+    if not c.total and not c.tp + c.fp:
+        return None
     return c.precision, c.recall, c.f1
 
 
-def _groups(ours: tuple[str, Sequence[float]], *others: tuple[str, Sequence[float], str]
-            ) -> list[Group]:
+def _groups(ours: tuple[str, Sequence[float] | None],
+            *others: tuple[str, Sequence[float] | None, str]) -> list[Group]:
+    """P, R and F1 groups of the series that were measured (``None``: not measured)."""
     name, values = ours
-    series = [(name, values, _OURS), *others]
+    series = [(n, v, c) for n, v, c in [(name, values, _OURS), *others] if v is not None]
     return [(metric, [(label, float(vals[i]), colour) for label, vals, colour in series])
             for i, metric in enumerate(("P", "R", "F1"))]
 

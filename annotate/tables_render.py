@@ -45,6 +45,8 @@ def _row(cells: Sequence[object]) -> str:
 
 
 def _counts_cells(c: Counts) -> list[object]:
+    if not c.total and not c.tp + c.fp:  # nothing measured: no rates
+        return [0, 0, 0, "-", "-", "-"]
     return [c.tp, c.fp, c.total, f"{c.precision:.2f}", f"{c.recall:.2f}", f"{c.f1:.2f}"]
 
 

@@ -1,4 +1,4 @@
-"""``kejia eval tables`` and ``kejia eval architecture``: the paper's Tables 4 and 5.
+"""``kejia eval tables``, ``architecture`` and ``grounding``: the paper's Tables 4 and 5.
 
 Not a top-level command: :mod:`kejia.commands.eval` adds both actions with
 :func:`add_tables`. The work is :func:`annotate.tables.compute_tables` (written by
@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-__all__ = ["add_tables"]
+__all__ = ["add_tables", "tables_config"]
 
 
 def _users(text: str) -> int:
@@ -66,10 +66,35 @@ def add_tables(sub: Any) -> None:
                      help="perceived random scenes for the relations (default 20)")
     tab.add_argument("--grounding-scenes", type=int, default=20, metavar="N",
                      help="simulated scenes of the generated WEG dataset (default 20)")
+    tab.add_argument("--grounding-objects", default="6:12", metavar="MIN:MAX",
+                     help="objects per scene of the generated WEG dataset (default 6:12)")
     tab.add_argument("--epochs", type=int, default=5, metavar="N",
                      help="perceptron epochs of the parser training (default 5)")
+    tab.add_argument("--no-genlex", action="store_true",
+                     help="train weights only, induce no lexical entries (default: induce)")
+    tab.add_argument("--dataset", default=None, metavar="DATASET",
+                     help="Table 5's grounding on this kejia.weg dataset (.jsonl or .parquet; "
+                          "its confirmed examples, split 'test' held out) instead of the "
+                          "generated one (default: generated)")
     _architecture_options(tab)
     tab.set_defaults(_action=_tables)
+    gro = sub.add_parser("grounding", help="held-out grounding and exact match before and "
+                                           "after training the parser",
+                         description="train the parser on a dataset's examples not held out "
+                                     "and report grounding P/R/F1 and exact match on the "
+                                     "held-out ones, before and after")
+    gro.add_argument("--dataset", default=None, metavar="DATASET",
+                     help="kejia.weg dataset (.jsonl or .parquet), e.g. an annotated one "
+                          "(default: a generated one, see --scenes)")
+    gro.add_argument("--scenes", type=int, default=20, metavar="N",
+                     help="without --dataset: simulated scenes to generate (default 20)")
+    gro.add_argument("--objects", dest="grounding_objects", default="6:12", metavar="MIN:MAX",
+                     help="without --dataset: objects per scene (default 6:12)")
+    gro.add_argument("--seed", type=int, default=0, metavar="S",
+                     help="seed of the scenes, sentences and training order (default 0)")
+    gro.add_argument("--epochs", type=int, default=5, metavar="N",
+                     help="perceptron epochs (default 5)")
+    gro.set_defaults(_action=_grounding)
     arch = sub.add_parser("architecture", help="the architecture test: simulated users talk "
                                                "the robot into handing objects over",
                           description="simulated users with their phrasing styles and ASR "
@@ -86,7 +111,7 @@ def add_tables(sub: Any) -> None:
     arch.set_defaults(_action=_architecture)
 
 
-def _objects_range(text: str) -> tuple[int, int]:
+def _objects_range(text: str, option: str = "--objects") -> tuple[int, int]:
     from annotate.errors import AnnotateError
 
     lo, sep, hi = text.partition(":")
@@ -94,7 +119,7 @@ def _objects_range(text: str) -> tuple[int, int]:
         a = int(lo)
         b = int(hi) if sep else a
     except ValueError as err:
-        raise AnnotateError(f"--objects: expected MIN:MAX or N, got {text!r}") from err
+        raise AnnotateError(f"{option}: expected MIN:MAX or N, got {text!r}") from err
     return a, b
 
 
@@ -109,28 +134,60 @@ def _architecture_config(args: argparse.Namespace) -> Any:
                               kb_source=args.kb_source)
 
 
-def _tables(args: argparse.Namespace) -> int:
-    from annotate.tables import RecognitionConfig, TablesConfig, compute_tables
+def tables_config(args: argparse.Namespace) -> Any:
+    """The :class:`annotate.tables.TablesConfig` of ``kejia eval tables``' arguments."""
+    from annotate.tables import RecognitionConfig, TablesConfig
     from annotate.tables_grounding import GroundingConfig
     from annotate.tables_relations import RelationConfig
-    from annotate.tables_render import table4_markdown, table5_markdown, write_tables
-    from kejia.progress import progress
 
     names = None if args.recognition_objects is None else tuple(
         n.strip() for n in args.recognition_objects.split(",") if n.strip())
-    config = TablesConfig.seeded(
+    glo, ghi = _objects_range(args.grounding_objects, "--grounding-objects")
+    return TablesConfig.seeded(
         args.seed,
         recognition=RecognitionConfig(instances_per_object=args.instances_per_object,
                                       objects=names),
         relations=RelationConfig(scenes=args.relation_scenes),
-        grounding=GroundingConfig(scenes=args.grounding_scenes, epochs=args.epochs),
+        grounding=GroundingConfig(scenes=args.grounding_scenes, epochs=args.epochs,
+                                  min_objects=glo, max_objects=ghi, dataset=args.dataset,
+                                  genlex=not args.no_genlex),
         architecture=_architecture_config(args))
+
+
+def _tables(args: argparse.Namespace) -> int:
+    from annotate.tables import compute_tables
+    from annotate.tables_render import table4_markdown, table5_markdown, write_tables
+    from kejia.progress import progress
+
+    config = tables_config(args)
     with progress(None, "tables") as tick:
         result = compute_tables(config, tick=lambda _stage, n: tick(n))
     paths = write_tables(result, args.out)
     print(table4_markdown(result))
     print(table5_markdown(result))
     print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def _grounding(args: argparse.Namespace) -> int:
+    from annotate.tables_grounding import GroundingConfig, evaluate_grounding
+    from kejia.progress import progress
+
+    lo, hi = _objects_range(args.grounding_objects)
+    config = GroundingConfig(scenes=args.scenes, seed=args.seed, epochs=args.epochs,
+                             min_objects=lo, max_objects=hi, dataset=args.dataset)
+    with progress(config.epochs + 1, "training") as tick:
+        res = evaluate_grounding(config, progress=lambda _e, _m, _n: tick(1))
+    s = res.summary
+    print(f"{res.source}: trained on {s.train_examples} example"
+          f"{'s' if s.train_examples != 1 else ''}, {s.test_examples} held out")
+    print(f"{'held-out':<14} {'TP':>5} {'FP':>5} {'Total':>6} {'P':>5} {'R':>5} {'F1':>5} "
+          f"{'exact match':>12}")
+    for name, c, em in (("seed lexicon", res.base, s.test_exact_match_base),
+                        ("trained", res.trained, s.test_exact_match)):
+        exact = f"{em.correct}/{em.n}" if em else "-"
+        print(f"{name:<14} {c.tp:>5} {c.fp:>5} {c.total:>6} {c.precision:>5.2f} "
+              f"{c.recall:>5.2f} {c.f1:>5.2f} {exact:>12}")
     return 0
 
 
