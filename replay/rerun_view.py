@@ -239,10 +239,9 @@ class SensorLogger:
     def _pinhole(self, info: CameraInfo, log_ns: int) -> None:
         k = np.asarray(info.k, np.float64).reshape(3, 3)
         path = self.path(info.frame_id)
-        set_times(self.stream, log_ns, self.frames.at(log_ns))
-        self._log(path, rr.Pinhole(image_from_camera=k, width=info.width, height=info.height,
-                                   camera_xyz=rr.ViewCoordinates.RDF,
-                                   image_plane_distance=0.3))
+        self._add(path, rr.Pinhole, log_ns, {
+            "image_from_camera": k, "resolution": (info.width, info.height),
+            "camera_xyz": rr.ViewCoordinates.RDF, "image_plane_distance": 0.3})
         pose = self._pose(info.frame_id)
         if pose is not None and info.frame_id not in self.cameras:
             leaf = "rgb" if info.frame_id == KINECT_FRAME else "image"
