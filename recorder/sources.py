@@ -47,6 +47,11 @@ SourceFactory = Callable[..., Source]
 SOURCES: dict[str, SourceFactory | str] = {
     # Built-in sources, imported only when opened: name -> "module:factory".
     "sim": "sim.source:open_sim_source",
+    # live devices of the robot (recorder.live; kejia record --robot robots/kejia.yaml)
+    "zenoh": "recorder.live.zenoh_source:open_zenoh_source",
+    "scip": "recorder.live.scip:open_scip_source",
+    "camera": "recorder.live.capture:open_camera_source",
+    "dialogue": "recorder.live.dialogue_source:open_dialogue_source",
 }
 """The registry: a factory, or a lazy ``"module:factory"`` reference to one."""
 

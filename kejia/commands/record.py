@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 NAME = "record"
-HELP = "record a session (e.g. the simulated KeJia) into an MCAP file"
+HELP = "record a session (the simulated KeJia, or the robot's live devices) into an MCAP file"
 
 _SIZE_UNITS = {"": 1, "k": 1024, "m": 1024**2, "g": 1024**3}
 
@@ -41,7 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="record the simulated KeJia in SCENE (a scene spec file or a "
                           "built-in scene name such as table1)")
     src.add_argument("--source", metavar="NAME",
-                     help="record from the registered source NAME (see recorder.sources)")
+                     help="record from the registered source NAME (kejia sources lists them)")
+    src.add_argument("--robot", metavar="ROBOT.yaml",
+                     help="record the live devices of a robot configuration (e.g. "
+                          "robots/kejia.yaml: sources, topics, frames, rates, codecs; "
+                          "docs/recording.md), each on its own clock, synchronised, with "
+                          "gaps instead of failures; its recording: section gives the "
+                          "defaults of the codec and chunk options")
     parser.add_argument("--source-option", metavar="KEY=VALUE", action="append", default=[],
                         help="an option of --source (repeatable; default: the source's own)")
     parser.add_argument("--duration", type=_positive, required=True, metavar="S",
@@ -56,23 +62,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from recorder.mcapfile import Compression
 
     parser.add_argument("--compression", choices=[c.value for c in Compression],
-                        default=Compression.ZSTD.value,
+                        default=None,
                         help="chunk compression (default zstd)")
-    parser.add_argument("--zstd-level", type=int, default=1, choices=range(1, 20),
+    parser.add_argument("--zstd-level", type=int, default=None, choices=range(1, 20),
                         metavar="1-19", help="zstd level (default 1: fast)")
-    parser.add_argument("--rgb", choices=("raw", "jpeg"), default="jpeg",
+    parser.add_argument("--rgb", choices=("raw", "jpeg"), default=None,
                         help="colour image codec (default jpeg: about 15x smaller than raw; "
                              "raw keeps the exact pixels)")
-    parser.add_argument("--jpeg-quality", type=int, default=90, metavar="1-100",
+    parser.add_argument("--jpeg-quality", type=int, default=None, metavar="1-100",
                         help="JPEG quality (default 90)")
-    parser.add_argument("--depth", choices=("raw", "png"), default="raw",
+    parser.add_argument("--depth", choices=("raw", "png"), default=None,
                         help="depth image codec, both lossless (default raw: in zstd chunks "
                              "smaller than png and cheaper to encode)")
     parser.add_argument("--split-size", type=_size, metavar="SIZE",
                         help="start a new file after SIZE bytes (e.g. 2G; default: no split)")
     parser.add_argument("--split-duration", type=_positive, metavar="S",
                         help="start a new file every S seconds of log time (default: no split)")
-    parser.add_argument("--chunk-duration", type=_positive, default=1.0, metavar="S",
+    parser.add_argument("--chunk-duration", type=_positive, default=None, metavar="S",
                         help="close a chunk at least every S seconds (bounds crash loss; "
                              "default 1)")
     parser.add_argument("--fsync", action="store_true",
@@ -89,10 +95,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--realtime", action="store_true",
                         help="pace the source to the wall clock; the achieved real-time factor "
                              "is reported and stored in the file")
-    parser.add_argument("--queue", type=int, default=512, metavar="N",
+    parser.add_argument("--queue", type=int, default=None, metavar="N",
                         help="writer queue length in messages (default 512)")
     parser.add_argument("--quiet", action="store_true",
-                        help="no progress display and no size estimate")
+                        help="no progress display and no size estimate (live recordings "
+                             "still print their gap events)")
 
 
 def _source_options(pairs: list[str]) -> dict[str, Any]:
@@ -159,16 +166,34 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+_DEFAULTS = {"compression": "zstd", "zstd_level": 1, "rgb": "jpeg", "jpeg_quality": 90,
+             "depth": "raw", "chunk_duration": 1.0, "queue": 512}
+_ROBOT_KEYS = {"chunk_duration": "chunk_duration_s"}
+
+
+def _option(args: argparse.Namespace, key: str, robot: Any) -> Any:
+    """A recorder option: the command line's, else the robot configuration's, else the
+    default."""
+    value = getattr(args, key)
+    if value is None and robot is not None:
+        value = robot.recording.get(_ROBOT_KEYS.get(key, key))
+    return _DEFAULTS[key] if value is None else value
+
+
 def _record(args: argparse.Namespace) -> int:
-    from recorder.damage import plural
     from recorder.logformat import CodecOptions
-    from recorder.recording import REALTIME_TOLERANCE, realtime_note, record
     from recorder.sources import open_source
     from recorder.topics import DIALOGUE_LOG
     from recorder.writer import FixedLatency, RecorderOptions, SystemClock
 
+    robot = None
     options: dict[str, Any] = _source_options(args.source_option)
-    if args.sim is not None:
+    if args.robot is not None:
+        from recorder.live.robotconfig import load_robot
+
+        robot = load_robot(args.robot)
+        name = "robot"
+    elif args.sim is not None:
         name = "sim"
         options["scene"] = args.sim
     else:
@@ -177,18 +202,37 @@ def _record(args: argparse.Namespace) -> int:
     clock: Any = FixedLatency() if log_clock == "capture" else SystemClock()
     if args.seed is not None:
         options["seed"] = args.seed
-    source = open_source(name, **options)
     topics = (frozenset(t.strip() for t in args.topics.split(",") if t.strip())
               if args.topics else None)
     rec_options = RecorderOptions(
-        compression=args.compression, zstd_level=args.zstd_level,
-        chunk_duration_s=args.chunk_duration,
-        codecs=CodecOptions(rgb=args.rgb, depth=args.depth, jpeg_quality=args.jpeg_quality),
+        compression=_option(args, "compression", robot),
+        zstd_level=int(_option(args, "zstd_level", robot)),
+        chunk_duration_s=float(_option(args, "chunk_duration", robot)),
+        codecs=CodecOptions(rgb=_option(args, "rgb", robot), depth=_option(args, "depth", robot),
+                            jpeg_quality=int(_option(args, "jpeg_quality", robot))),
         split_size=args.split_size, split_duration_s=args.split_duration, topics=topics,
         mirrors=frozenset(args.mirror if args.mirror is not None else [DIALOGUE_LOG]),
-        queue_messages=args.queue, clock=clock, fsync=args.fsync)
-    progress = None if args.quiet else _ProgressLine()
+        queue_messages=int(_option(args, "queue", robot)), clock=clock, fsync=args.fsync)
+    if robot is not None:
+        meta = {"source": "robot", **robot.metadata}
+        return _record_live(args, list(robot.devices), rec_options, robot.live, meta)
+    source = open_source(name, **options)
     meta = {"source": name, **{f"source.{k}": str(v) for k, v in sorted(options.items())}}
+    from recorder.live.device import Device
+
+    if isinstance(source, Device):  # a live device alone
+        from recorder.live.session import LiveOptions
+
+        return _record_live(args, [source], rec_options, LiveOptions(), meta)
+    return _record_source(args, source, rec_options, meta)
+
+
+def _record_source(args: argparse.Namespace, source: Any, rec_options: Any,
+                   meta: dict[str, str]) -> int:
+    from recorder.damage import plural
+    from recorder.recording import REALTIME_TOLERANCE, realtime_note, record
+
+    progress = None if args.quiet else _ProgressLine()
 
     def estimate(e: Any) -> None:
         if progress is not None:
@@ -201,6 +245,15 @@ def _record(args: argparse.Namespace) -> int:
     finally:
         if progress is not None:
             progress.done()
+    _print_written(stats, plural)
+    if stats.realtime_factor is not None:
+        line = realtime_note(stats.realtime_factor)
+        print(line, file=sys.stderr if stats.realtime_factor < 1 - REALTIME_TOLERANCE
+              else sys.stdout)
+    return 0
+
+
+def _print_written(stats: Any, plural: Any) -> None:
     files = ", ".join(str(f) for f in stats.files)
     print(f"wrote {plural(stats.total_written, 'message')}, "
           f"{stats.bytes_written / 1e6:.1f} MB in {plural(stats.chunks, 'chunk')} to {files}")
@@ -208,8 +261,49 @@ def _record(args: argparse.Namespace) -> int:
         per_topic = ", ".join(f"{t}: {n}" for t, n in sorted(stats.dropped.items()))
         print(f"dropped {plural(stats.total_dropped, 'sample')} (writer too slow): "
               f"{per_topic}", file=sys.stderr)
-    if stats.realtime_factor is not None:
-        line = realtime_note(stats.realtime_factor)
-        print(line, file=sys.stderr if stats.realtime_factor < 1 - REALTIME_TOLERANCE
-              else sys.stdout)
+
+
+class _StatusBlock:
+    """The live status as a block of lines rewritten in place on a terminal; nothing in
+    pipes (events are printed as lines either way)."""
+
+    def __init__(self, quiet: bool) -> None:
+        self._tty = sys.stderr.isatty() and not quiet
+        self._shown = 0
+
+    def _clear(self) -> None:
+        if self._shown:
+            print(f"\033[{self._shown}F\033[J", end="", file=sys.stderr)
+            self._shown = 0
+
+    def status(self, st: Any) -> None:
+        if not self._tty:
+            return
+        self._clear()
+        lines = st.lines()
+        print("\n".join(lines), file=sys.stderr, flush=True)
+        self._shown = len(lines)
+
+    def event(self, ev: Any) -> None:
+        self._clear()
+        print(f"kejia record: {ev.line()}", file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        self._shown = 0
+
+
+def _record_live(args: argparse.Namespace, devices: list[Any], rec_options: Any, live: Any,
+                 meta: dict[str, str]) -> int:
+    from recorder.damage import plural
+    from recorder.live.session import record_live
+
+    view = _StatusBlock(args.quiet)
+    try:
+        result = record_live(devices, args.output, args.duration, rec_options, live,
+                             metadata=meta, on_event=view.event, on_status=view.status,
+                             overwrite=args.overwrite, make_parents=True)
+    finally:
+        view.done()
+    _print_written(result.stats, plural)
+    print("\n".join(result.summary_lines()))
     return 0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 NAME = "sources"
-HELP = "list the registered sources of recordings (kejia record --source NAME)"
+HELP = ("list the registered sources of recordings (kejia record --source NAME) and the "
+        "live devices of robot configurations (kejia record --robot)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,7 +38,10 @@ def _describe(name: str) -> dict[str, str]:
     options = "..." if params is None else ", ".join(
         f"**{p.name}" if p.kind is p.VAR_KEYWORD else f"*{p.name}" if p.kind is p.VAR_POSITIONAL
         else p.name if p.default is p.empty else f"{p.name}={p.default!r}" for p in params)
-    return {"name": name, "factory": reference, "options": options,
+    from recorder.live.device import makes_device
+
+    return {"name": name, "kind": "live device" if makes_device(factory) else "source",
+            "factory": reference, "options": options,
             "description": _plain(inspect.getdoc(factory) or "")}
 
 
@@ -48,11 +52,14 @@ def run(args: argparse.Namespace) -> int:
     from recorder.sources import source_names
 
     rows = [_describe(name) for name in source_names()]
+    # sources first, then the robot's live devices (kejia record --robot)
+    rows.sort(key=lambda r: (r["kind"] == "live device", r["name"]))
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     for r in rows:
-        print(f"{r['name']}  ({r['factory']})")
+        kind = ", live device" if r["kind"] == "live device" else ""
+        print(f"{r['name']}  ({r['factory']}{kind})")
         print(f"  options: {r['options'] or 'none'} (kejia record --source-option KEY=VALUE)")
         if r["description"]:
             print(textwrap.fill(r["description"], width=88, initial_indent="  ",

@@ -15,15 +15,16 @@ device that form.
 from __future__ import annotations
 
 import time
+import typing
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from recorder.errors import SourceError
 from recorder.samples import Sample
 
 __all__ = ["Connection", "Device", "DeviceError", "Reading", "Rejected", "device_samples",
-           "device_stall_s"]
+           "device_stall_s", "makes_device"]
 
 
 class DeviceError(SourceError):
@@ -82,6 +83,17 @@ class Device(Protocol):
     def metadata(self) -> Mapping[str, str]: ...
 
     def connect(self) -> Connection: ...
+
+
+def makes_device(factory: Any) -> bool:
+    """Whether the source factory ``factory`` returns a live device (by its return
+    annotation), without calling it: a plain source such as the simulator is only
+    opened when a recording starts."""
+    try:
+        returned = typing.get_type_hints(factory).get("return")
+    except Exception:  # an annotation that does not resolve: not a device's
+        return False
+    return isinstance(returned, type) and callable(getattr(returned, "connect", None))
 
 
 def device_stall_s(device: Device, default: float) -> float | None:

@@ -106,6 +106,30 @@ class LiveResult:
     rejected: Mapping[str, int]
     stopped: str = ""
 
+    def summary_lines(self) -> list[str]:
+        """Gaps per topic, clocks, drops and refusals, for the end of a recording."""
+        out = []
+        total = sum(len(g) for g in self.gaps.values())
+        out.append(f"gaps: {total}" + ("" if total else " (every topic complete)"))
+        for topic, gaps in sorted(self.gaps.items()):
+            length = sum(g.gap_s for g in gaps)
+            out.append(f"  {topic}: {len(gaps)} gap{'s' if len(gaps) != 1 else ''}, "
+                       f"{length:.2f} s")
+            start = self.stats.start_ns or 0
+            out += [f"    at {(g.since_ns - start) / 1e9:.2f} s for {g.gap_s:.2f} s"
+                    + (f" ({g.reason})" if g.reason else "") for g in gaps]
+        for name, est in sorted(self.clocks.items()):
+            out.append(f"clock {name}: offset {est.offset_ns / 1e9:+.6f} s, drift "
+                       f"{est.drift_ppm:+.1f} ppm, error bound {est.error_bound_ns / 1e6:.3f} ms"
+                       f" ({est.samples} samples over {est.span_s:.1f} s"
+                       f"{'' if est.warm else ', still warming up'}), "
+                       f"{est.jumps} jump{'s' if est.jumps != 1 else ''}")
+        for topic, n in sorted(self.queue_dropped.items()):
+            out.append(f"dropped before the writer: {topic}: {n}")
+        for topic, n in sorted(self.rejected.items()):
+            out.append(f"refused (see /recorder/events): {topic}: {n}")
+        return out
+
 
 class _ArrivalClock:
     """The recorder's ``LogClock``: the log time set for the sample being written."""
@@ -144,7 +168,7 @@ class _Runner(threading.Thread):
         while not self._halt.is_set():
             try:
                 conn = self.device.connect()
-            except (DeviceError, OSError) as err:
+            except Exception as err:  # DeviceError, OSError, a source's own error
                 if not down:
                     self._post(("down", name, f"cannot connect: {_why(err)}", self._now()))
                     down = True
@@ -278,9 +302,9 @@ class _Session:
                                  step_ns=jump.step_ns))
         capture = max(capture, t.last_capture, 0)
         if t.gap is not None:
-            since = t.gap.since_ns
+            since, why = t.gap.since_ns, t.gap.reason
             t.gap = None
-            self.event(LiveEvent(arrival, "gap_end", name, r.topic, since_ns=since,
+            self.event(LiveEvent(arrival, "gap_end", name, r.topic, why, since_ns=since,
                                  until_ns=arrival))
         try:
             self._write(r.topic, replace(r.sample, capture_ns=capture), arrival)  # type: ignore[type-var]
@@ -323,7 +347,7 @@ class _Session:
         for topic, t in self.topics.items():
             if t.gap is not None:
                 self.event(LiveEvent(now, "gap_end", t.source, topic,
-                                     "the recording ended during the gap",
+                                     f"{t.gap.reason}; the recording ended during the gap",
                                      since_ns=t.gap.since_ns, until_ns=now))
                 t.gap = None
 

@@ -29,6 +29,7 @@ from typing import Any
 
 from recorder.live.device import DeviceError, Reading, Rejected
 from recorder.rosmsg import RosMessageError, TopicRule, convert
+from recorder.samples import Transforms
 from recorder.topics import TOPICS
 
 __all__ = ["ZenohConnection", "ZenohDevice", "ZenohRule", "open_zenoh_source", "ros_type"]
@@ -120,6 +121,7 @@ class ZenohConnection:
                 out.append(Rejected(rule.rule.topic, f"{rule.ros_topic}: {msgtype}: cannot decode "
                                                          f"({err})"))
                 continue
+            sample = _rename_frames(sample, self._device.frames)
             if sample.capture_ns == 0:  # no header stamp (std_msgs/String)
                 out.append(Reading(rule.rule.topic, replace(sample, capture_ns=arrival),
                                    arrival, stamped=False))
@@ -148,6 +150,7 @@ class ZenohDevice:
     ros_distro: str = "ros2_jazzy"
     stall_s: float | None = None
     queue_messages: int = 1024
+    frames: Mapping[str, str] = field(default_factory=dict)
     clock: Any = field(default=time.time_ns, compare=False)
 
     def __post_init__(self) -> None:
@@ -193,6 +196,22 @@ class ZenohDevice:
         return ZenohConnection(self)
 
 
+def _rename_frames(sample: Any, frames: Mapping[str, str]) -> Any:
+    """``sample`` with its frames renamed by ``frames`` (a driver's frame names -> the
+    KeJia frames, e.g. ``camera_rgb_optical_frame: kinect_rgb``)."""
+    if not frames:
+        return sample
+    if isinstance(sample, Transforms):
+        return replace(sample, transforms=tuple(
+            replace(t, parent_frame_id=frames.get(t.parent_frame_id, t.parent_frame_id),
+                    child_frame_id=frames.get(t.child_frame_id, t.child_frame_id))
+            for t in sample.transforms))
+    frame = getattr(sample, "frame_id", None)
+    if isinstance(frame, str) and frame in frames:
+        return replace(sample, frame_id=frames[frame])
+    return sample
+
+
 def _rules(topics: Any) -> tuple[ZenohRule, ...]:
     """Rules from a mapping ``ROS topic -> KeJia topic | {topic, speaker, confidence,
     rate_hz, key, type}`` (the form of ``robots/kejia.yaml`` and of ``replay/bagmap.yaml``),
@@ -234,9 +253,15 @@ def _endpoints(value: Any) -> tuple[str, ...]:
 def open_zenoh_source(topics: Any = "/scan=/laser/scan,/tf=/tf",
                       connect: Any = "tcp/127.0.0.1:7447", listen: Any = None,
                       mode: str = "peer", domain: int | str = 0, name: str = "ros",
-                      ros_distro: str = "ros2_jazzy") -> ZenohDevice:
+                      ros_distro: str = "ros2_jazzy", frames: Any = None,
+                      stall_s: float | str | None = None) -> ZenohDevice:
     """ROS 2 topics over Zenoh (rmw_zenoh): ``topics`` maps ROS topics to KeJia topics
-    (as in kejia import's mapping), ``connect``/``listen`` are Zenoh endpoints (scouting
-    is off); CDR decoded with rosbags (a live device: record with kejia record --robot)."""
+    (as in kejia import's mapping), connect/listen are Zenoh endpoints (scouting is off),
+    frames renames the drivers' frames to KeJia's; CDR decoded with rosbags (a live
+    device: record with kejia record --robot)."""
+    if isinstance(frames, str):
+        frames = dict(p.split("=", 1) for p in frames.split(",") if "=" in p)
     return ZenohDevice(_rules(topics), _endpoints(connect), _endpoints(listen), mode,
-                       int(domain), name, ros_distro)
+                       int(domain), name, ros_distro,
+                       None if stall_s is None else float(stall_s),
+                       frames={str(k): str(v) for k, v in (frames or {}).items()})
