@@ -26,8 +26,10 @@ from pipeline.language import (
     Pred,
     Term,
     Var,
+    free_vars,
     predicate_name,
 )
+from pipeline.language.operators import BETWEEN, NEAR, NEXT, NOT
 
 __all__ = [
     "Phrase",
@@ -100,6 +102,7 @@ _RELATION_TEXT: Mapping[Relation, str] = {
     Relation.ABOVE: "on top of", Relation.BELOW: "below",
 }
 _GENERIC = frozenset({"object", "thing", "objects", "things", "item", "entity"})
+_SPATIAL_TEXT: Mapping[str, str] = {BETWEEN: "between", NEAR: "near", NEXT: "next to"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,6 +161,9 @@ def _words_of(predicate: str, kb: KnowledgeBase | None) -> tuple[str, bool]:
 
 
 def _atoms(term: Term, out: list[Pred], bound: set[str]) -> bool:
+    if isinstance(term, Pred) and term.name == NOT:
+        out.append(term)  # described by its own phrase (describe's _negated)
+        return True
     if isinstance(term, Pred):
         out.append(term)
         return all(isinstance(a, Var | Const) for a in term.args)
@@ -193,10 +199,20 @@ def describe(lf: Term, kb: KnowledgeBase | None = None) -> Phrase | None:
         return None
     unary: dict[str, list[str]] = {}
     edges: list[tuple[str, Relation, str]] = []
+    spatial: list[tuple[str, str, tuple[str, ...]]] = []  # between, near, next to
+    negated: list[tuple[str, Term]] = []
     for a in atoms:
+        if a.name == NOT:
+            used = sorted(free_vars(a))
+            if len(used) != 1:
+                return None
+            negated.append((used[0], a.args[0]))
+            continue
         names = [x.name if isinstance(x, Var) else _CONST + x.name
                  for x in a.args if isinstance(x, Var | Const)]
-        if len(names) == 1:
+        if a.name in _SPATIAL_TEXT and len(names) == len(a.args):
+            spatial.append((a.name, names[0], tuple(names[1:])))
+        elif len(names) == 1:
             unary.setdefault(names[0], []).append(a.name)
         elif len(names) == 2:
             try:
@@ -231,6 +247,20 @@ def describe(lf: Term, kb: KnowledgeBase | None = None) -> Phrase | None:
                 parts.append(f"{_RELATION_TEXT[rel]} {phrase(y, seen).singular()}")
             elif y == var and x not in seen:
                 parts.append(f"{_RELATION_TEXT[rel.inverse]} {phrase(x, seen).singular()}")
+        for name, x, others in spatial:
+            if x == var and not seen & set(others):
+                landmarks = [phrase(o, seen).singular() for o in others]
+                parts.append(f"{_SPATIAL_TEXT[name]} {' and '.join(landmarks)}")
+        for x, body in negated:
+            if x == var:
+                inner = describe(Lambda(x, body), kb)
+                if inner is None:
+                    return Phrase("object")
+                if inner.rest:
+                    parts.append(f"not {inner.rest}")
+                else:
+                    other = inner.singular() if inner.name else plural(inner.head)
+                    parts.append(f"other than {other}")
         return Phrase(head, " and ".join(parts), is_name, tuple(extra))
 
     return phrase(lf.var, frozenset())

@@ -88,3 +88,13 @@ def test_coordination_narrows(manager: DialogueManager) -> None:
     assert r.act is RobotAct.ASK and set(r.candidates) == {1, 2, 4, 5, 6, 7}
     r = manager.turn("it is left of the food and behind the snack")
     assert r.act is RobotAct.CONFIRM and r.goal == FetchGoal(1)
+
+
+def test_replies_describe_negation_and_between(manager: DialogueManager) -> None:
+    r = manager.turn("which drinks are not bottles?")
+    assert r.text.startswith("There are two drinks other than bottles on the table.")
+    r = manager.turn("is there a bottle between the pretz and the barbecue chip?")
+    assert "one bottle between the pretz and the barbecue chip" in r.text and "water" in r.text
+    manager.reset()
+    r = manager.turn("the drink which is not behind the box")
+    assert "three drinks not behind a box" in r.text
