@@ -53,12 +53,12 @@ def _stats(values: list[float]) -> dict[str, float]:
             "p95_ms": round(float(np.percentile(a, 95)), 1), "n": len(values)}
 
 
-def _bundles(n: int) -> list[Any]:
+def _bundles(n: int, path: Path = REPO / "recordings" / "table1.mcap") -> list[Any]:
     from replay.reader import open_recording
     from replay.sensors import recording_bundles
 
     out = []
-    with open_recording(REPO / "recordings" / "table1.mcap") as rec:
+    with open_recording(path) as rec:
         for b in recording_bundles(rec):
             out.append(b)
             if len(out) == n:
@@ -136,8 +136,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-recognition", action="store_true",
                     help="time segmentation + relations only (default: both)")
     ap.add_argument("--json", action="store_true", help="print JSON")
+    ap.add_argument("--recording", type=Path, default=REPO / "recordings" / "table1.mcap",
+                    help="the recording whose Kinect frames are timed (default: the "
+                         "sample, recordings/table1.mcap)")
     args = ap.parse_args(argv)
-    bundles = _bundles(args.frames)
+    bundles = _bundles(args.frames, args.recording)
     out: dict[str, Any] = {"frames": len(bundles),
                            "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}",
                            "segmentation_relations": bench_segmentation(bundles, args.repeat)}

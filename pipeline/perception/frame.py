@@ -17,7 +17,7 @@ optical (z forward, x right, y down). A pose ``T`` (4x4) maps camera coordinates
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -142,6 +142,9 @@ class PerceptionConfig:
     """A table plane needs at least this many inlier points (count)."""
     plane_max_candidates: int = 4
     """How many planes RANSAC extracts, largest first, looking for a horizontal one."""
+    plane_confidence: float = 0.999
+    """RANSAC stops drawing planes once an all-inlier draw of the best plane's inliers has
+    been made with this probability (unitless; at most ``plane_iterations`` draws)."""
     ransac: str = "numpy"
     """RANSAC implementation (``pipeline.perception.table.PLANE_FITTERS``): ``numpy``
     (single-threaded, the default: open3d's threads cost more than they gain on the
@@ -212,6 +215,9 @@ class PerceptionConfig:
             raise PerceptionError(
                 f"PerceptionConfig.max_depth_m ({self.max_depth_m}) must exceed "
                 f"min_depth_m ({self.min_depth_m})")
+        if not 0 < self.plane_confidence < 1:
+            raise PerceptionError("PerceptionConfig.plane_confidence must be in (0, 1), got "
+                                  f"{self.plane_confidence}")
         if not 0 < self.plane_max_tilt_deg < 90 or not 0 < self.unposed_tilt_deg < 90:
             raise PerceptionError("PerceptionConfig tilt angles must be in (0, 90) degrees")
 
@@ -246,7 +252,8 @@ class PerceivedObject:
 
     ``id`` is the KB id; ``center``/``size`` the axis-aligned box in ``base_link``;
     ``centroid`` the mean of its points; ``mask`` (Kinect image shape, bool) and
-    ``hires_mask`` (1394 image shape, or ``None``) the pixels it covers;
+    ``hires_mask`` (1394 image shape, or ``None``) the pixels it covers (the 1394 mask is
+    computed when first read: ``hires`` holds it, or the function that paints it);
     ``recognition`` the recognition result (``pipeline.perception.recognition.
     Recognition``) or ``None`` when recognition did not run; ``split_by`` says which cue
     separated it from its cluster (``""``: not split).
@@ -260,10 +267,17 @@ class PerceivedObject:
     centroid: Vec3
     points: int
     mask: np.ndarray
-    hires_mask: np.ndarray | None = None
+    hires: np.ndarray | Callable[[], np.ndarray] | None = None
     recognition: Any = None
     confidence: float = 0.0
     split_by: str = ""
+
+    @property
+    def hires_mask(self) -> np.ndarray | None:
+        """The pixels of the 1394 image the object covers (``None``: no 1394 image)."""
+        if callable(self.hires):
+            object.__setattr__(self, "hires", self.hires())  # computed once, when read
+        return self.hires  # type: ignore[return-value]
 
 
 @dataclass(frozen=True, slots=True)

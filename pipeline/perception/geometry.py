@@ -20,6 +20,8 @@ rectified; the 1394 camera is calibrated without distortion in the recordings).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import cv2
 import numpy as np
 
@@ -27,9 +29,14 @@ from pipeline.perception.frame import PerceptionError, PinholeCamera
 
 __all__ = [
     "back_project",
+    "back_project_grid",
+    "back_project_pixels",
+    "column_percentiles",
     "column_range",
     "finite_rows",
     "invert_pose",
+    "pixel_rays",
+    "plane_in_camera",
     "project",
     "register_image",
     "splat_mask",
@@ -54,6 +61,21 @@ def column_range(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([p[:, k].min() for k in range(p.shape[1])], dtype=p.dtype)
     hi = np.array([p[:, k].max() for k in range(p.shape[1])], dtype=p.dtype)
     return lo, hi
+
+
+def column_percentiles(points: np.ndarray, q: tuple[float, ...] | list[float],
+                       ) -> np.ndarray:
+    """``(len(q), K)`` float64: the ``q`` percentiles (0-100) of each column of ``points``
+    (N, K), as :func:`numpy.percentile` computes them (linear interpolation), from one sort
+    of the transposed columns (several times faster than ``percentile(axis=0)``)."""
+    cols = np.sort(np.asarray(points).T, axis=1).astype(np.float64)
+    n = cols.shape[1]
+    pos = np.asarray(q, dtype=np.float64) / 100.0 * (n - 1)
+    lo = np.floor(pos).astype(np.int64)
+    hi = np.minimum(lo + 1, n - 1)
+    frac = pos - lo
+    a, b = cols[:, lo], cols[:, hi]
+    return (a + (b - a) * frac).T
 
 
 def valid_depth(depth_m: np.ndarray, min_m: float, max_m: float) -> np.ndarray:
@@ -85,6 +107,65 @@ def back_project(depth_m: np.ndarray, camera: PinholeCamera,
     if pose is not None:
         cloud = transform_points(cloud.reshape(-1, 3), pose).reshape(cloud.shape)
     return cloud
+
+
+@lru_cache(maxsize=8)
+def pixel_rays(camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
+    """``(rx (W,), ry (H,))`` float32: the ray of pixel ``(u, v)`` is ``(rx[u], ry[v], 1)``
+    (``(u - cx) / fx``, ``(v - cy) / fy``), computed once per camera (read-only)."""
+    rx = (np.arange(camera.width, dtype=np.float32) - np.float32(camera.cx)) / np.float32(
+        camera.fx)
+    ry = (np.arange(camera.height, dtype=np.float32) - np.float32(camera.cy)) / np.float32(
+        camera.fy)
+    rx.flags.writeable = False
+    ry.flags.writeable = False
+    return rx, ry
+
+
+def back_project_grid(depth_m: np.ndarray, camera: PinholeCamera, stride: int,
+                      pose: np.ndarray | None = None) -> np.ndarray:
+    """The points ``(h * w, 3)`` float32 of ``depth_m`` (h, w), every ``stride``-th row
+    and column of the camera's depth image (``depth[::stride, ::stride]``), mapped by
+    ``pose``; each coordinate is ``z (a[u] + b[v] + c) + t``, the pose folded into the
+    rays (three broadcast sums, no per-point matrix product)."""
+    d = np.asarray(depth_m, dtype=np.float32)
+    rx, ry = pixel_rays(camera)
+    rx, ry = rx[::stride][:d.shape[1]], ry[::stride][:d.shape[0]]
+    m = np.eye(4) if pose is None else np.asarray(pose, dtype=np.float64)
+    out = np.empty((*d.shape, 3), dtype=np.float32)
+    for k in range(3):
+        r = m[k, :3].astype(np.float32)
+        ray = rx[None, :] * r[0] + (ry[:, None] * r[1] + r[2])
+        np.multiply(ray, d, out=out[..., k])
+        out[..., k] += np.float32(m[k, 3])
+    return out.reshape(-1, 3)
+
+
+def back_project_pixels(depth_m: np.ndarray, pixels: np.ndarray, camera: PinholeCamera,
+                        pose: np.ndarray | None = None) -> np.ndarray:
+    """The points ``(K, 3)`` float32 of the pixels ``pixels`` (flat indices into the
+    ``(H, W)`` ``depth_m``) only, as :func:`back_project` gives them."""
+    pix = np.asarray(pixels, dtype=np.int64)
+    rx, ry = pixel_rays(camera)
+    z = np.asarray(depth_m, dtype=np.float32).reshape(-1)[pix]
+    v, u = np.divmod(pix, camera.width)
+    out = np.empty((len(pix), 3), dtype=np.float32)
+    out[:, 0] = rx[u] * z
+    out[:, 1] = ry[v] * z
+    out[:, 2] = z
+    return out if pose is None else transform_points(out, pose)
+
+
+def plane_in_camera(normal: tuple[float, float, float] | np.ndarray, offset: float,
+                    pose: np.ndarray | None) -> tuple[np.ndarray, float]:
+    """A plane ``n . p + d = 0`` of the frame ``pose`` maps the camera into (camera ->
+    frame), in camera coordinates: ``(R^T n, n . t + d)``; the signed distance of a point is
+    the same in both frames."""
+    n = np.asarray(normal, dtype=np.float64)
+    if pose is None:
+        return n, float(offset)
+    m = np.asarray(pose, dtype=np.float64)
+    return m[:3, :3].T @ n, float(n @ m[:3, 3] + offset)
 
 
 def transform_points(points: np.ndarray, pose: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from types import MappingProxyType
 from typing import Any
 
@@ -107,7 +108,7 @@ def _perceive(bundle: SensorBundle, config: PerceptionConfig, library: Any,
     ctx = prep
     ctx.library = library
     segs = segments(ctx)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     # boxes and tracking before recognition: tracked objects keep their names
     boxes = [object_box(ctx, s) for s in segs]
     matched: list[Track | None] = (tracker.match(np.array([b[0] for b in boxes]),
@@ -204,7 +205,7 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
             y0, y1, x0, x1 = 0, h, 0, w
         sub, lsub = mask[y0:y1, x0:x1], labels2d[y0:y1, x0:x1]
         lsub[sub & (lsub == 0)] = ids[i]
-        hmask = None if hires_lab is None else hires_lab(ids[i])
+        hmask = None if hires_lab is None else partial(hires_lab, ids[i])
         objs.append(PerceivedObject(
             ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(pts.mean(axis=0)), len(seg.idx),
             mask, hmask, rec, conf, seg.split_by))
@@ -219,7 +220,8 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
 def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
                   ids: list[int]) -> Callable[[int], np.ndarray] | None:
     """The objects' ids painted into the 1394 image (z-buffered), when there is one: the
-    mask of an id, as a function."""
+    mask of an id, as a function (the painting is done when the first mask is asked
+    for: most frames' 1394 masks are never read)."""
     b = ctx.bundle
     if b.hires is None or b.hires_camera is None or b.hires_to_base is None \
             or b.camera_to_base is None:
@@ -227,19 +229,25 @@ def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
     idx = np.concatenate([s.idx for s, _, _ in final])
     lab = np.concatenate([np.full(len(s.idx), ids[i], dtype=np.uint16)
                           for i, (s, _, _) in enumerate(final)])
-    radius = splat_radius(b)
-    painted, plab, _ = splat_pixels(ctx.points[idx], lab, b.hires_camera,
-                                    np.asarray(b.hires_to_base), radius_px=radius)
-    # each object's mask from one sort of the painted pixels (not a pass over the whole
-    # image per object)
-    order = np.argsort(plab, kind="stable")
-    painted, plab = painted[order], plab[order]
-    shape = b.hires_camera.shape
+    pts = ctx.points[idx]
+    cam, pose, radius = b.hires_camera, np.asarray(b.hires_to_base), splat_radius(b)
+    shape = cam.shape
+    painted_by_id: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def painted() -> tuple[np.ndarray, np.ndarray]:
+        if not painted_by_id:
+            pix, plab, _ = splat_pixels(pts, lab, cam, pose, radius_px=radius)
+            # each object's mask from one sort of the painted pixels (not a pass over
+            # the whole image per object)
+            order = np.argsort(plab, kind="stable")
+            painted_by_id.append((pix[order], plab[order]))
+        return painted_by_id[0]
 
     def mask_of(obj_id: int) -> np.ndarray:
+        pix, plab = painted()
         a, z = np.searchsorted(plab, (obj_id, obj_id + 1))
         m = np.zeros(shape[0] * shape[1], dtype=bool)
-        m[painted[a:z]] = True
+        m[pix[a:z]] = True
         return m.reshape(shape)
 
     return mask_of

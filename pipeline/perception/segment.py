@@ -1,11 +1,11 @@
 """Clustering the points above the table into object candidates.
 
-- :func:`connected_components`: labels of an undirected graph given as edge arrays,
-  vectorised (hooking on the smaller label and pointer jumping; a few rounds of numpy);
+- :func:`connected_components`: labels of an undirected graph given as edge arrays
+  (``scipy.sparse.csgraph``);
 - :func:`euclidean_clusters`: Euclidean clustering on a voxel grid: points are binned into
   cubes of ``voxel_m``; two occupied voxels whose centres are at most
   ``cluster_distance_m`` apart are connected (the offsets are enumerated once, the
-  neighbours found by binary search of the sorted voxel codes); a cluster is a connected
+  neighbours found by one binary search of the sorted voxel codes); a cluster is a connected
   component. It is PCL's ``EuclideanClusterExtraction`` up to the voxel quantisation;
 - :func:`depth_edge_parts`: in an organised cloud, the parts of a cluster that are
   connected in the image without crossing a depth discontinuity (neighbouring pixels
@@ -17,7 +17,9 @@ cluster becomes and records what it drops and why.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
+from scipy.sparse import coo_matrix, csgraph
 
 from pipeline.perception.geometry import column_range
 
@@ -27,25 +29,17 @@ __all__ = ["connected_components", "depth_edge_components", "depth_edge_parts",
 
 def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Component label (the smallest node index of its component) of each of ``n`` nodes,
-    for the undirected edges ``(u[k], v[k])``."""
-    labels = np.arange(n, dtype=np.int64)
+    for the undirected edges ``(u[k], v[k])`` (``scipy.sparse.csgraph``)."""
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
     u = np.asarray(u, dtype=np.int64)
     v = np.asarray(v, dtype=np.int64)
-    while len(u):
-        lu, lv = labels[u], labels[v]
-        diff = lu != lv
-        if not diff.any():
-            break
-        u, v, lu, lv = u[diff], v[diff], lu[diff], lv[diff]
-        lo = np.minimum(lu, lv)
-        hi = np.maximum(lu, lv)
-        np.minimum.at(labels, hi, lo)  # hook the larger root under the smaller label
-        while True:  # pointer jumping to the roots
-            nxt = labels[labels]
-            if np.array_equal(nxt, labels):
-                break
-            labels = nxt
-    return labels
+    graph = coo_matrix((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n)).tocsr()
+    k, lab = csgraph.connected_components(graph, directed=False)
+    # the components are numbered in order of their smallest node
+    first = np.full(k, n, dtype=np.int64)
+    np.minimum.at(first, lab, np.arange(n, dtype=np.int64))
+    return first[lab]
 
 
 def relabel(labels: np.ndarray, valid: np.ndarray | None = None) -> tuple[np.ndarray, int]:
@@ -90,17 +84,13 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     ijk += r
     codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
     vox, inv = np.unique(codes, return_inverse=True)
-    us, vs = [], []
-    for off in _offsets(voxel_m, distance_m):
-        oc = (off[0] * dims[1] + off[1]) * dims[2] + off[2]
-        target = vox + oc
-        pos = np.searchsorted(vox, target)
-        pos = np.minimum(pos, len(vox) - 1)
-        hit = vox[pos] == target
-        us.append(np.flatnonzero(hit))
-        vs.append(pos[hit])
-    u = np.concatenate(us) if us else np.zeros(0, dtype=np.int64)
-    v = np.concatenate(vs) if vs else np.zeros(0, dtype=np.int64)
+    offs = _offsets(voxel_m, distance_m)
+    oc = (offs[:, 0] * dims[1] + offs[:, 1]) * dims[2] + offs[:, 2]
+    target = (vox[None, :] + oc[:, None]).reshape(-1)
+    pos = np.minimum(np.searchsorted(vox, target), len(vox) - 1)
+    hit = np.flatnonzero(vox[pos] == target)
+    u = hit % len(vox)
+    v = pos[hit]
     vlab = connected_components(len(vox), u, v)
     # relabel(vlab[inv]) at the voxels' level: a cluster's rank is that of its first
     # point (the first point of each voxel, then of each component)
@@ -133,23 +123,33 @@ def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,
 def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.ndarray,
                           jump_m: float) -> np.ndarray:
     """The parts of :func:`depth_edge_parts` of several clusters at once: ``pixels``
-    sorted flat indices, ``group`` the cluster of each (neighbours in different clusters
-    are not connected); a component label per pixel (the labels of different clusters
-    differ; :func:`relabel` of a cluster's labels gives its :func:`depth_edge_parts`)."""
+    flat indices, ``group`` the cluster of each (neighbours in different clusters are not
+    connected); a component label per pixel (the labels of different clusters differ;
+    :func:`relabel` of a cluster's labels gives its :func:`depth_edge_parts`).
+
+    The graph of the pixels and their 4-neighbour edges is drawn as an image of twice the
+    resolution (a pixel at ``(2y, 2x)``, the edge to its right neighbour at ``(2y, 2x+1)``,
+    to the one below at ``(2y+1, 2x)``), whose 4-connected components (OpenCV) are the
+    graph's: one pass over the pixels' bounding box."""
     spix = np.asarray(pixels, dtype=np.int64)
-    grp = np.asarray(group)
-    h, w = depth_m.shape
+    grp = np.asarray(group, dtype=np.int64)
     if len(spix) == 0:
         return np.zeros(0, dtype=np.int64)
-    z = np.asarray(depth_m, dtype=np.float32).reshape(-1)
-    us, vs = [], []
-    for step, ok in ((1, (spix % w) < w - 1), (w, spix < (h - 1) * w)):
-        target = spix + step
-        pos = np.minimum(np.searchsorted(spix, target), len(spix) - 1)
-        hit = ok & (spix[pos] == target) & (grp[pos] == grp)
-        a, b = np.flatnonzero(hit), pos[hit]
-        za, zb = z[spix[a]], z[spix[b]]
-        close = np.abs(za - zb) <= jump_m + 0.02 * np.minimum(za, zb)
-        us.append(a[close])
-        vs.append(b[close])
-    return connected_components(len(spix), np.concatenate(us), np.concatenate(vs))
+    ys, xs = np.divmod(spix, depth_m.shape[1])
+    y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+    bh, bw = y1 - y0, x1 - x0
+    g = np.full((bh, bw), -1, dtype=np.int64)
+    g[ys - y0, xs - x0] = grp
+    z = np.asarray(depth_m, dtype=np.float32)[y0:y1, x0:x1]
+    tol = np.float32(jump_m)
+    graph = np.zeros((2 * bh - 1, 2 * bw - 1), dtype=np.uint8)
+    graph[::2, ::2] = g >= 0
+    with np.errstate(invalid="ignore"):
+        za, zb = z[:, :-1], z[:, 1:]
+        graph[::2, 1::2] = ((g[:, :-1] >= 0) & (g[:, :-1] == g[:, 1:])
+                            & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
+        za, zb = z[:-1], z[1:]
+        graph[1::2, ::2] = ((g[:-1] >= 0) & (g[:-1] == g[1:])
+                            & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
+    _, lab = cv2.connectedComponents(graph, connectivity=4, ltype=cv2.CV_32S)
+    return lab[2 * (ys - y0), 2 * (xs - x0)].astype(np.int64)

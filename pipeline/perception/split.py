@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig
+from pipeline.perception.geometry import column_percentiles
 
-__all__ = ["PartGuess", "layer_heights", "recognition_split", "size_consistent"]
+__all__ = ["PROFILE_POINTS", "PartGuess", "layer_heights", "recognition_split", "size_consistent"]
 
 
 def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
@@ -41,10 +42,10 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
         return []
-    if len(pts) > _PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
-        pts = pts[::len(pts) // _PROFILE_POINTS + 1]
+    if len(pts) > PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
+        pts = pts[::len(pts) // PROFILE_POINTS + 1]
     z = pts[:, 2]
-    top = float(np.percentile(z, 99.5))
+    top = float(column_percentiles(z[:, None], (99.5,))[0, 0])
     bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
     if len(bins) < 4:
         return []
@@ -75,16 +76,21 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     return chosen
 
 
-_PROFILE_POINTS = 4000
+PROFILE_POINTS = 4000
 """At most this many of a cluster's points (a regular subsample) make its height profile."""
 
 
 def _grouped_range(group: np.ndarray, values: np.ndarray, count: np.ndarray,
                    q: float = 0.03) -> np.ndarray:
     """Per group, the spread between the ``q`` and ``1 - q`` quantiles of ``values``
-    (nearest rank; vectorised by one sort of (group, value))."""
-    order = np.lexsort((values, group))
-    sv = values[order]
+    (nearest rank; vectorised by one sort of the key ``group * span + value``, which
+    orders by group, then by value)."""
+    if len(values) == 0:
+        return np.full(len(count), np.nan)
+    vmin = float(values.min())
+    span = float(values.max()) - vmin + 1.0
+    offset = np.arange(len(count), dtype=np.float64) * span
+    sv = np.sort(group * span + (values - vmin)) - np.repeat(offset, count)
     starts = np.concatenate([[0], np.cumsum(count)[:-1]])
     last = np.maximum(count - 1, 0)
     lo = sv[np.minimum(starts + np.floor(q * last).astype(np.int64), len(sv) - 1)]

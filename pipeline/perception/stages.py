@@ -10,7 +10,7 @@ down to what it stands on. See :mod:`pipeline.perception.perceiver` for the whol
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -27,10 +27,13 @@ from pipeline.perception.frame import (
     TablePlane,
 )
 from pipeline.perception.geometry import (
-    back_project,
+    back_project_grid,
+    back_project_pixels,
+    column_percentiles,
     column_range,
+    pixel_rays,
+    plane_in_camera,
     transform_points,
-    valid_depth,
 )
 from pipeline.perception.segment import (
     connected_components,
@@ -38,16 +41,55 @@ from pipeline.perception.segment import (
     euclidean_clusters,
     relabel,
 )
-from pipeline.perception.split import PartGuess, layer_heights
-from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
+from pipeline.perception.split import PROFILE_POINTS, PartGuess, layer_heights
+from pipeline.perception.table import (
+    above_table,
+    find_table,
+    hull_xy,
+    inside_hull,
+    table_frame,
+)
 
-__all__ = ["MIN_PART_HEIGHT_M", "Context", "Segment", "check_bundle", "empty_frame",
-           "fill_dropouts", "fill_dropouts_idx",
-           "measured_size", "object_box", "prepare", "segments", "splat_radius",
-           "support_height", "tick", "vec3"]
+__all__ = [
+    "MIN_PART_HEIGHT_M",
+    "STAT_POINTS",
+    "TABLE_STRIDE",
+    "Context",
+    "Segment",
+    "check_bundle",
+    "empty_frame",
+    "fill_dropouts",
+    "fill_dropouts_idx",
+    "measured_size",
+    "object_box",
+    "prepare",
+    "sample_points",
+    "segments",
+    "splat_radius",
+    "support_height",
+    "tick",
+    "vec3",
+]
+
+TABLE_STRIDE = 2
+"""The table is found on every this-many-th row and column of an organised image (a
+quarter of the pixels: plenty for a plane and its extent)."""
 
 MIN_PART_HEIGHT_M = 0.03
 """A part of a split stack is at least this tall (no object of a table top is flatter)."""
+
+
+STAT_POINTS = 4000
+"""The statistics of a region (percentiles, means) use a regular subsample of at most this
+many of its points (:func:`sample_points`; its pixels are in raster order, so the
+subsample covers all of it)."""
+
+
+def sample_points(points: np.ndarray, idx: np.ndarray, limit: int = STAT_POINTS,
+                  ) -> np.ndarray:
+    """``points[idx]``, or a regular subsample of at most ``limit`` of them."""
+    n = len(idx)
+    return points[idx if n <= limit else idx[::-(-n // limit)]]
 
 
 _DEPTH_PART_FRACTION = 0.15
@@ -80,9 +122,11 @@ class Context:
     timings: dict[str, float] = field(default_factory=dict)
     organised: bool = True
     view: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
+    candidates: np.ndarray | None = None
+    """The indices of the points above the table (``None``: not computed yet)."""
 
     def tick(self, stage: str, t0: float) -> float:
-        t = time.perf_counter()
+        t = time.process_time()
         self.timings[stage] = self.timings.get(stage, 0.0) + (t - t0)
         return t
 
@@ -125,45 +169,25 @@ def check_bundle(bundle: SensorBundle) -> None:
 
 def prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Rejection],
              timings: dict[str, float], points: np.ndarray | None = None) -> Context | str:
-    t0 = time.perf_counter()
-    organised = points is None
-    if organised:
-        check_bundle(bundle)
-        depth = np.asarray(bundle.depth_m, dtype=np.float32)
-        valid = valid_depth(depth, config.min_depth_m, config.max_depth_m)
-        finite = np.isfinite(depth) & (depth > 0)
-        what = "the depth image has no valid reading (all 0 or NaN)"
-    else:
-        pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-        finite = np.all(np.isfinite(pts), axis=1) & np.any(pts != 0, axis=1)
-        depth = np.linalg.norm(np.where(finite[:, None], pts, 0), axis=1)[None, :]
-        finite = finite[None, :]
-        valid = finite & (depth >= config.min_depth_m) & (depth <= config.max_depth_m)
-        what = "the point cloud has no valid point (all NaN or zero)"
+    if points is None:
+        return _prepare_organised(bundle, config, rejections, timings)
+    t0 = time.process_time()
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    finite = np.all(np.isfinite(pts), axis=1) & np.any(pts != 0, axis=1)
+    depth = np.linalg.norm(np.where(finite[:, None], pts, 0), axis=1)[None, :]
+    finite = finite[None, :]
+    valid = finite & (depth >= config.min_depth_m) & (depth <= config.max_depth_m)
     if not finite.any():
-        return what
+        return "the point cloud has no valid point (all NaN or zero)"
     if not valid.any():
-        med = float(np.median(depth[finite]))
-        return (f"no reading within {config.min_depth_m:g}-{config.max_depth_m:g} m of the "
-                f"sensor (median {med:.4g}: are the units or the depth scale right?)")
+        return _out_of_range(config, depth[finite])
     depth = np.where(valid, depth, np.float32(np.nan))
     pose = bundle.camera_to_base
-    if organised:
-        cloud = back_project(depth, bundle.camera, pose).reshape(-1, 3)
-        shape: tuple[int, int] | None = bundle.camera.shape
-    else:
-        cloud = np.where(valid.reshape(-1, 1), pts, np.float32(np.nan))
-        if pose is not None:
-            cloud = transform_points(cloud, pose)
-        shape = None
-    t0 = tick(timings, "back_projection", t0)
+    cloud = np.where(valid.reshape(-1, 1), pts, np.float32(np.nan))
     if pose is not None:
-        res = find_table(cloud, config, up=(0.0, 0.0, 1.0),
-                         max_tilt_deg=config.plane_max_tilt_deg,
-                         height_range=config.table_height_range_m, image_shape=shape)
-    else:
-        res = find_table(cloud, config, up=(0.0, -1.0, 0.0),
-                         max_tilt_deg=config.unposed_tilt_deg, image_shape=shape)
+        cloud = transform_points(cloud, pose)
+    t0 = tick(timings, "back_projection", t0)
+    res = _find_table(cloud, config, pose is not None, None, 2)
     rejections.extend(res.rejections)
     if res.plane is None:
         tick(timings, "table", t0)
@@ -172,60 +196,141 @@ def prepare(bundle: SensorBundle, config: PerceptionConfig, rejections: list[Rej
     if pose is None:  # the frame of the table: z up along its normal
         pose = table_frame(plane)
         cloud = transform_points(cloud, pose)
-        inl = cloud[res.inliers]
-        lo, hi = column_range(inl)
-        plane = TablePlane((0.0, 0.0, 1.0), 0.0, vec3(lo), vec3(hi), plane.inliers, 0.0,
-                           hull_xy(inl))
+        plane = _plane_in_table_frame(plane, cloud[res.inliers])
     tick(timings, "table", t0)
     return Context(bundle, config, None, cloud, depth, np.asarray(pose, dtype=np.float64),
-                    plane, rejections, timings, organised=organised)
+                    plane, rejections, timings, organised=False)
+
+
+def _out_of_range(config: PerceptionConfig, readings: np.ndarray) -> str:
+    med = float(np.median(readings))
+    return (f"no reading within {config.min_depth_m:g}-{config.max_depth_m:g} m of the "
+            f"sensor (median {med:.4g}: are the units or the depth scale right?)")
+
+
+def _find_table(cloud: np.ndarray, config: PerceptionConfig, posed: bool,
+                shape: tuple[int, int] | None, stride: int) -> Any:
+    if posed:
+        return find_table(cloud, config, up=(0.0, 0.0, 1.0),
+                          max_tilt_deg=config.plane_max_tilt_deg,
+                          height_range=config.table_height_range_m, image_shape=shape,
+                          refine_stride=stride)
+    return find_table(cloud, config, up=(0.0, -1.0, 0.0),
+                      max_tilt_deg=config.unposed_tilt_deg, image_shape=shape,
+                      refine_stride=stride)
+
+
+def _plane_in_table_frame(plane: TablePlane, inliers: np.ndarray) -> TablePlane:
+    lo, hi = column_range(inliers)
+    return TablePlane((0.0, 0.0, 1.0), 0.0, vec3(lo), vec3(hi), plane.inliers, 0.0,
+                      hull_xy(inliers))
+
+
+def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
+                       rejections: list[Rejection], timings: dict[str, float],
+                       ) -> Context | str:
+    """An organised frame, without back-projecting every pixel: the table is found on
+    every second row and column (:data:`TABLE_STRIDE`), each pixel's height above it
+    comes from its depth and its ray (``z (n_cam . ray) + d_cam``), and only the pixels
+    above the table become points."""
+    t0 = time.process_time()
+    check_bundle(bundle)
+    cam = bundle.camera
+    raw = np.asarray(bundle.depth_m, dtype=np.float32)
+    with np.errstate(invalid="ignore"):
+        valid = (raw >= config.min_depth_m) & (raw <= config.max_depth_m)
+    if not valid.any():
+        finite = np.isfinite(raw) & (raw > 0)
+        if not finite.any():
+            return "the depth image has no valid reading (all 0 or NaN)"
+        return _out_of_range(config, raw[finite])
+    depth = np.where(valid, raw, np.float32(np.nan))
+    pose = bundle.camera_to_base
+    s = TABLE_STRIDE
+    gdepth = depth[::s, ::s]
+    gshape = (gdepth.shape[0], gdepth.shape[1])
+    grid = back_project_grid(gdepth, cam, s, pose)
+    t0 = tick(timings, "back_projection", t0)
+    res = _find_table(grid, config, pose is not None, gshape, 1)
+    rejections.extend(res.rejections)
+    if res.plane is None:
+        tick(timings, "table", t0)
+        return res.reason
+    plane = res.plane
+    if pose is None:  # the frame of the table: z up along its normal
+        pose = table_frame(plane)
+        plane = _plane_in_table_frame(plane, transform_points(grid[res.inliers], pose))
+    pose = np.asarray(pose, dtype=np.float64)
+    # every pixel's height above the table, from its depth along its ray
+    n_cam, d_cam = plane_in_camera(plane.normal, plane.offset, pose)
+    rx, ry = pixel_rays(cam)
+    slope = (np.float32(n_cam[0]) * rx[None, :] + np.float32(n_cam[1]) * ry[:, None]
+             + np.float32(n_cam[2]))
+    height = depth * slope
+    height += np.float32(d_cam)
+    with np.errstate(invalid="ignore"):
+        cand = (height >= config.min_height_m) & (height <= config.max_height_m)
+    # the table's inliers at full resolution, as the grid's count them
+    plane = replace(plane, inliers=int(np.count_nonzero(res.inliers)) * s * s)
+    idx = np.flatnonzero(cand)
+    pts = back_project_pixels(depth, idx, cam, pose)
+    inside = inside_hull(pts, plane.hull, config.table_margin_m)
+    idx, pts = idx[inside], pts[inside]
+    cloud = np.full((cam.height * cam.width, 3), np.nan, dtype=np.float32)
+    cloud[idx] = pts
+    tick(timings, "table", t0)
+    return Context(bundle, config, None, cloud, depth, pose, plane, rejections, timings,
+                   organised=True, candidates=idx)
 
 
 def tick(timings: dict[str, float], stage: str, t0: float) -> float:
-    t = time.perf_counter()
+    t = time.process_time()
     timings[stage] = timings.get(stage, 0.0) + (t - t0)
     return t
 
 
 def segments(ctx: Context) -> list[Segment]:
+    """The object candidates of a frame: the points above the table clustered, the
+    clusters split at depth discontinuities and at the steps of their height profiles;
+    what is too small is rejected."""
     cfg = ctx.config
-    t0 = time.perf_counter()
-    mask, _ = above_table(ctx.points, ctx.plane, cfg)
-    idx = np.flatnonzero(mask)
+    t0 = time.process_time()
+    if ctx.candidates is None:
+        mask, _ = above_table(ctx.points, ctx.plane, cfg)
+        ctx.candidates = np.flatnonzero(mask)
+    idx = ctx.candidates
     labels, k = euclidean_clusters(ctx.points[idx], cfg.voxel_m, cfg.cluster_distance_m)
     t0 = ctx.tick("clustering", t0)
     order = np.argsort(labels, kind="stable")
     counts = np.bincount(labels, minlength=k)
     starts = np.concatenate([[0], np.cumsum(counts)])
-    small = 0
-    out: list[Segment] = []
-    clusters = []
-    for c in range(k):
-        members = idx[order[starts[c]:starts[c + 1]]]
-        if len(members) < cfg.min_cluster_points:
-            small += 1
-            continue
-        clusters.append(members)
+    small = int(np.count_nonzero(counts < cfg.min_cluster_points))
+    clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
+                if counts[c] >= cfg.min_cluster_points]
     merged = _merge_nested(ctx.points, clusters)
     comp = _depth_components(ctx, merged) if ctx.organised else None
-    for members in merged:
-        parts, np_ = relabel(comp[members]) if comp is not None else (members, 1)
-        pieces = [members]
-        if np_ > 1:
-            sizes = np.bincount(parts)
-            # a part is an object only when it is substantial: small islands behind a
-            # depth edge are self-occlusions of one object (a can's rim, a handle)
-            big = np.flatnonzero(sizes >= max(cfg.min_part_points,
-                                              _DEPTH_PART_FRACTION * len(members)))
-            if len(big) > 1:
-                cand = [members[parts == b] for b in big]
-                # the inside of a bowl or cup is behind its rim but within its footprint:
-                # parts whose footprints mostly overlap are one object
-                if not _footprints_overlap(ctx.points, cand):
-                    pieces = cand
-        for piece in pieces:
-            seg = Segment(piece, support_height(ctx, piece), "depth" if len(pieces) > 1 else "")
-            out.extend(layer_split(ctx, seg))
+    pieces: list[tuple[np.ndarray, str]] = []
+    for g, members in enumerate(merged):
+        split = [members]
+        if comp is not None:
+            parts, np_ = relabel(comp[g])
+            if np_ > 1:
+                sizes = np.bincount(parts)
+                # a part is an object only when it is substantial: small islands behind
+                # a depth edge are self-occlusions of one object (a can's rim, a handle)
+                big = np.flatnonzero(sizes >= max(cfg.min_part_points,
+                                                  _DEPTH_PART_FRACTION * len(members)))
+                if len(big) > 1:
+                    cand = [members[parts == b] for b in big]
+                    # the inside of a bowl or cup is behind its rim but within its
+                    # footprint: parts whose footprints mostly overlap are one object
+                    if not _footprints_overlap(ctx.points, cand):
+                        split = cand
+        pieces.extend((piece, "depth" if len(split) > 1 else "") for piece in split)
+    out: list[Segment] = []
+    for piece, how in pieces:
+        if len(piece):
+            out.extend(layer_split(ctx, Segment(piece, support_height(ctx, piece), how)))
     if small:
         ctx.rejections.append(Rejection(
             "clustering", f"{small} cluster{'s' if small != 1 else ''}",
@@ -235,7 +340,7 @@ def segments(ctx: Context) -> list[Segment]:
         p = ctx.points[seg.idx]
         plo, phi = column_range(p)
         ext = phi - plo
-        ext[2] = p[:, 2].max() - seg.support_z
+        ext[2] = phi[2] - seg.support_z
         if len(seg.idx) < cfg.min_cluster_points:
             ctx.rejections.append(Rejection("clustering", "part", f"{len(seg.idx)} points, "
                                             f"fewer than {cfg.min_cluster_points}"))
@@ -250,18 +355,15 @@ def segments(ctx: Context) -> list[Segment]:
     return kept
 
 
-def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> np.ndarray:
-    """Per pixel of the image, its depth-edge part (``depth_edge_parts``) within its
-    cluster, all clusters at once (one neighbour search and one labelling instead of one
-    per cluster); -1 outside the clusters."""
-    n = len(ctx.points)
-    group = np.full(n, -1, dtype=np.int64)
-    for g, members in enumerate(clusters):
-        group[members] = g
-    pix = np.flatnonzero(group >= 0)
-    comp = np.full(n, -1, dtype=np.int64)
-    comp[pix] = depth_edge_components(pix, group[pix], ctx.depth, ctx.config.depth_jump_m)
-    return comp
+def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarray]:
+    """Per cluster, the depth-edge part (``depth_edge_parts``) of each of its pixels, all
+    clusters at once (one labelling instead of one per cluster)."""
+    if not clusters:
+        return []
+    pix = np.concatenate(clusters)
+    group = np.repeat(np.arange(len(clusters)), [len(c) for c in clusters])
+    lab = depth_edge_components(pix, group, ctx.depth, ctx.config.depth_jump_m)
+    return np.split(lab, np.cumsum([len(c) for c in clusters])[:-1])
 
 
 def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.ndarray]:
@@ -272,8 +374,8 @@ def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.nda
     n = len(clusters)
     if n < 2:
         return clusters
-    lo = np.array([np.percentile(points[c], 5, axis=0) for c in clusters])
-    hi = np.array([np.percentile(points[c], 95, axis=0) for c in clusters])
+    q = np.array([column_percentiles(sample_points(points, c), (5, 95)) for c in clusters])
+    lo, hi = q[:, 0], q[:, 1]
     iu, ju = np.triu_indices(n, 1)
     inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
     ext = hi - lo
@@ -294,8 +396,8 @@ def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
     the smaller one's area."""
     boxes = []
     for idx in parts:
-        p = points[idx, :2]
-        boxes.append((np.percentile(p, 5, axis=0), np.percentile(p, 95, axis=0)))
+        lo, hi = column_percentiles(sample_points(points, idx)[:, :2], (5, 95))
+        boxes.append((lo, hi))
     for i in range(len(boxes)):
         for j in range(i + 1, len(boxes)):
             (alo, ahi), (blo, bhi) = boxes[i], boxes[j]
@@ -308,26 +410,26 @@ def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
 
 def support_height(ctx: Context, idx: np.ndarray) -> float:
     """The table's height under the points (what they stand on)."""
-    c = np.nanmean(ctx.points[idx], axis=0)
+    c = np.mean(sample_points(ctx.points, idx), axis=0)
     nx, ny, nz = ctx.plane.normal
     return float(-(ctx.plane.offset + nx * c[0] + ny * c[1]) / nz)
 
 
 def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
-    p = ctx.points[seg.idx]
-    cuts = layer_heights(p, ctx.config, seg.support_z, MIN_PART_HEIGHT_M)
+    cuts = layer_heights(sample_points(ctx.points, seg.idx, PROFILE_POINTS), ctx.config,
+                         seg.support_z, MIN_PART_HEIGHT_M)
     if not cuts:
         return [seg]
     z = float(cuts[0])
-    low, up = seg.idx[p[:, 2] < z], seg.idx[p[:, 2] >= z]
+    pz = ctx.points[seg.idx, 2]
+    low, up = seg.idx[pz < z], seg.idx[pz >= z]
     if min(len(low), len(up)) < ctx.config.min_part_points:
         return [seg]
     return [Segment(up, z, "layers"), Segment(low, seg.support_z, "layers")]
 
 
 def measured_size(ctx: Context, seg: Segment) -> tuple[float, float, float]:
-    p = ctx.points[seg.idx]
-    lo, hi = np.percentile(p, 1, axis=0), np.percentile(p, 99, axis=0)
+    lo, hi = column_percentiles(sample_points(ctx.points, seg.idx), (1, 99))
     return (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - seg.support_z))
 
 
@@ -336,8 +438,7 @@ def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
     few flying pixels at depth edges do not stretch it), its bottom on what it stands
     on. Computed once per segment."""
     if seg.box is None:
-        p = ctx.points[seg.idx]
-        lo, hi = np.percentile(p, (0.5, 99.5), axis=0)
+        lo, hi = column_percentiles(sample_points(ctx.points, seg.idx), (0.5, 99.5))
         lo[2] = min(lo[2], seg.support_z)
         seg.box = ((lo + hi) / 2, hi - lo)
     return seg.box
@@ -374,7 +475,13 @@ def fill_dropouts_idx(pixels: np.ndarray, depth: np.ndarray,
     xs -= x0
     sub = out[y0:y1, x0:x1]
     sub[ys, xs] = True
-    hull = cv2.convexHull(np.stack([xs, ys], axis=1).astype(np.int32).reshape(-1, 1, 2))
+    # the convex hull of the pixels is that of each row's first and last pixel
+    first = np.argmax(sub, axis=1)
+    last = sub.shape[1] - 1 - np.argmax(sub[:, ::-1], axis=1)
+    rows = np.arange(sub.shape[0])
+    ends = np.stack([np.concatenate([first, last]), np.concatenate([rows, rows])], axis=1)
+    ends = ends[np.concatenate([sub[rows, first]] * 2)]
+    hull = cv2.convexHull(ends.astype(np.int32).reshape(-1, 1, 2))
     filled = np.zeros(sub.shape, np.uint8)
     cv2.fillConvexPoly(filled, hull, 1)
     sub |= filled.astype(bool) & ~np.isfinite(depth[y0:y1, x0:x1])

@@ -30,10 +30,12 @@ from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejecti
 from pipeline.perception.geometry import column_range, finite_rows
 
 __all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy",
-           "plane_heights", "table_frame"]
+           "inside_hull", "plane_heights", "table_frame"]
 
-_RANSAC_SAMPLE = 5000
+_RANSAC_SAMPLE = 2000
 """At most this many points (a regular subsample) go into RANSAC."""
+_RANSAC_BLOCK = 64
+"""RANSAC hypotheses scored at once (one matrix product)."""
 _MIN_REGION = 0.01
 """Table regions (connected in the image) smaller than this fraction of the largest are
 not part of the table's extent."""
@@ -69,21 +71,34 @@ def _fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _ransac_open3d(points: np.ndarray, distance: float, iterations: int, seed: int,
-                   ) -> tuple[np.ndarray, np.ndarray]:
+                   confidence: float = 0.999) -> tuple[np.ndarray, np.ndarray]:
     """open3d's ``segment_plane`` seeded with ``o3d.utility.random.seed``."""
     import open3d as o3d
 
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     o3d.utility.random.seed(seed)
-    model, inl = pcd.segment_plane(distance, 3, iterations)
+    model, inl = pcd.segment_plane(distance, 3, iterations, probability=confidence)
     return np.asarray(model, dtype=np.float64), np.asarray(inl, dtype=np.int64)
 
 
+def _needed_iterations(inlier_fraction: float, confidence: float) -> float:
+    """RANSAC's number of draws of three points after which an all-inlier draw has been
+    made with probability ``confidence``, for the given inlier fraction."""
+    w3 = min(max(inlier_fraction, 0.0), 1.0) ** 3
+    if w3 <= 0.0:
+        return float("inf")
+    if w3 >= 1.0:
+        return 1.0
+    return float(np.log(1.0 - confidence) / np.log(1.0 - w3))
+
+
 def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: int,
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """The same RANSAC in numpy, single-threaded: ``iterations`` planes through three
-    random points (``numpy.random.default_rng(seed)``), scored by inlier count in blocks of
-    hypotheses; the first best wins."""
+                  confidence: float = 0.999) -> tuple[np.ndarray, np.ndarray]:
+    """The same RANSAC in numpy, single-threaded: at most ``iterations`` planes through
+    three random points (``numpy.random.default_rng(seed)``), scored by inlier count in
+    blocks of hypotheses; the first best wins. It stops after the block where the best
+    plane's inlier fraction ``w`` makes an all-inlier draw certain to ``confidence``
+    (``log(1 - confidence) / log(1 - w^3)`` draws: the standard adaptive RANSAC)."""
     rng = np.random.default_rng(seed)
     n_pts = len(points)
     tri = rng.integers(0, n_pts, size=(iterations, 3))
@@ -97,34 +112,39 @@ def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: in
         return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
     p32 = points.astype(np.float32)
     best, best_count = 0, -1
-    for start in range(0, len(normal), 64):
-        nb = normal[start:start + 64].astype(np.float32)
-        ob = offset[start:start + 64].astype(np.float32)
+    for start in range(0, len(normal), _RANSAC_BLOCK):
+        nb = normal[start:start + _RANSAC_BLOCK].astype(np.float32)
+        ob = offset[start:start + _RANSAC_BLOCK].astype(np.float32)
         counts = np.count_nonzero(np.abs(p32 @ nb.T + ob) <= distance, axis=0)
         k = int(np.argmax(counts))
         if counts[k] > best_count:
             best, best_count = start + k, int(counts[k])
+        if start + _RANSAC_BLOCK >= _needed_iterations(best_count / n_pts, confidence):
+            break  # the standard adaptive stop: a better plane is unlikely to be missed
     inl = np.flatnonzero(np.abs(points @ normal[best] + offset[best]) <= distance)
     return np.array([*normal[best], offset[best]]), inl
 
 
-PLANE_FITTERS: dict[str, Callable[[np.ndarray, float, int, int],
+PLANE_FITTERS: dict[str, Callable[[np.ndarray, float, int, int, float],
                                   tuple[np.ndarray, np.ndarray]]] = {
     "numpy": _ransac_numpy,
     "open3d": _ransac_open3d,
 }
 """RANSAC plane fitters by name (``PerceptionConfig.ransac``): ``(points (M, 3), inlier
-distance, iterations, seed) -> (plane (a, b, c, d), inlier indices)``."""
+distance, iterations, seed, confidence) -> (plane (a, b, c, d), inlier indices)``."""
 
 
 def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float, float, float],
                max_tilt_deg: float, height_range: tuple[float, float] | None = None,
-               image_shape: tuple[int, int] | None = None) -> TableResult:
+               image_shape: tuple[int, int] | None = None,
+               refine_stride: int = 2) -> TableResult:
     """The table in ``points`` (N, 3; NaN rows are missing readings).
 
     ``up`` is the unit up direction of the points' frame; ``height_range`` (metres along
     ``up``) bounds where a table can be; ``image_shape`` (H, W) tells that the points are
-    an organised cloud in row-major order (the extent then uses image connectivity).
+    an organised cloud in row-major order (the extent then uses image connectivity);
+    the refinement of an organised cloud uses every ``refine_stride``-th row and column
+    (1: the caller subsampled it already).
     """
     pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
     finite = finite_rows(pts)
@@ -150,7 +170,8 @@ def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float,
             raise PerceptionError(f"unknown RANSAC implementation {config.ransac!r} (known: "
                                   f"{', '.join(PLANE_FITTERS)})") from err
         model, inl = fit(pts[remaining].astype(np.float64), config.plane_distance_m,
-                         config.plane_iterations, config.seed + k)
+                         config.plane_iterations, config.seed + k,
+                         config.plane_confidence)
         if len(inl) < min_sample:
             rejections.append(Rejection("table", f"plane {k + 1}", f"{len(inl) * step} "
                                         f"points, fewer than {config.plane_min_points}"))
@@ -172,7 +193,8 @@ def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float,
                                         f"at height {height:.2f} m (a table is "
                                         f"{height_range[0]:g}-{height_range[1]:g} m high)"))
         else:
-            plane, mask = _refine(pts, finite, n, d, tilt, config, upv, image_shape)
+            plane, mask = _refine(pts, finite, n, d, tilt, config, upv, image_shape,
+                                  refine_stride)
             if plane is not None:
                 return TableResult(plane, mask, tuple(rejections))
             rejections.append(Rejection("table", f"plane {k + 1}", "too few inliers after "
@@ -188,40 +210,73 @@ def find_table(points: np.ndarray, config: PerceptionConfig, *, up: tuple[float,
 
 def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: float,
             config: PerceptionConfig, upv: np.ndarray, image_shape: tuple[int, int] | None,
-            ) -> tuple[TablePlane | None, np.ndarray]:
+            stride: int = 2) -> tuple[TablePlane | None, np.ndarray]:
     # the fit and the extent use every second row and column (an organised cloud) or at
     # most _REFINE_SAMPLE points: plenty for a plane, four times cheaper
-    if image_shape is not None and len(pts) == image_shape[0] * image_shape[1]:
-        grid = np.arange(len(pts)).reshape(image_shape)[::2, ::2]
-        sub_shape: tuple[int, int] | None = (grid.shape[0], grid.shape[1])
-        sub = grid.reshape(-1)
+    organised = image_shape is not None and len(pts) == image_shape[0] * image_shape[1]
+    sub_shape: tuple[int, int] | None = None
+    if organised and stride == 1:
+        sp, sub_shape = pts, image_shape  # NaN rows stay outside every plane
     else:
-        sub = np.arange(0, len(pts), max(1, len(pts) // _REFINE_SAMPLE))
-        sub_shape = None
-    sp = np.where(finite[sub, None], pts[sub], np.float32(np.nan))
-    mask = np.zeros(len(sub), dtype=bool)
+        if organised and image_shape is not None:
+            grid = np.arange(len(pts)).reshape(image_shape)[::stride, ::stride]
+            sub_shape = (grid.shape[0], grid.shape[1])
+            sub = grid.reshape(-1)
+        else:
+            sub = np.arange(0, len(pts), max(1, len(pts) // _REFINE_SAMPLE))
+        sp = np.where(finite[sub, None], pts[sub], np.float32(np.nan))
+    mask = np.zeros(len(sp), dtype=bool)
     for _ in range(2):  # least-squares refit on every inlier, then the final inliers
-        with np.errstate(invalid="ignore"):
-            mask = np.abs(sp @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
-        if mask.sum() * len(pts) / len(sub) < config.plane_min_points:
+        mask = _near_plane(sp, n, d, config.plane_distance_m)
+        if mask.sum() * len(pts) / len(sp) < config.plane_min_points:
             return None, np.zeros(len(pts), dtype=bool)
         mask = _main_regions(mask, sub_shape)
-        n2, d2 = _fit_plane(sp[mask])
+        sel = np.flatnonzero(mask)
+        n2, d2 = _fit_plane(sp[sel[::max(1, len(sel) // _FIT_SAMPLE)]])
         if n2 @ upv < 0:
             n2, d2 = -n2, -d2
         n, d = n2, d2
     tilt = float(np.degrees(np.arccos(np.clip(n @ upv, -1, 1))))
-    inl = sp[mask]
+    inl = sp[_row_ends(mask, sub_shape)] if sub_shape is not None else sp[mask]
     lo, hi = column_range(inl)
     hull = hull_xy(inl)
-    with np.errstate(invalid="ignore"):
-        full = np.abs(pts @ n.astype(np.float32) + np.float32(d)) <= config.plane_distance_m
-    full = _main_regions(full & finite, image_shape)
+    if sp is pts:
+        full = _main_regions(_near_plane(pts, n, d, config.plane_distance_m), image_shape)
+    else:
+        full = _main_regions(_near_plane(pts, n, d, config.plane_distance_m) & finite,
+                             image_shape)
     plane = TablePlane(normal=(float(n[0]), float(n[1]), float(n[2])), offset=float(d),
                        extent_min=(float(lo[0]), float(lo[1]), float(lo[2])),
                        extent_max=(float(hi[0]), float(hi[1]), float(hi[2])),
                        inliers=int(full.sum()), tilt_deg=tilt, hull=hull)
     return plane, full
+
+
+_FIT_SAMPLE = 5000
+"""At most this many inliers (a regular subsample) go into the least-squares refit."""
+
+
+def _near_plane(points: np.ndarray, n: np.ndarray, d: float, distance: float) -> np.ndarray:
+    """Which points (N, 3) are within ``distance`` of the plane ``n . p + d = 0`` (NaN
+    rows are not), column by column in float32."""
+    p = np.asarray(points, dtype=np.float32)
+    h = p[:, 0] * np.float32(n[0])
+    h += p[:, 1] * np.float32(n[1])
+    h += p[:, 2] * np.float32(n[2])
+    h += np.float32(d)
+    with np.errstate(invalid="ignore"):
+        return np.abs(h, out=h) <= distance
+
+
+def _row_ends(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Flat indices of the first and the last inlier of each image row of ``mask``. A row
+    of an image of a plane is a straight line on it, so these hold the extremes of every
+    linear function of the inliers (their extent and their convex hull)."""
+    img = mask.reshape(shape)
+    rows = np.flatnonzero(img.any(axis=1))
+    first = np.argmax(img[rows], axis=1)
+    last = shape[1] - 1 - np.argmax(img[rows, ::-1], axis=1)
+    return np.concatenate([rows * shape[1] + first, rows * shape[1] + last])
 
 
 def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.ndarray:
@@ -262,23 +317,30 @@ def above_table(points: np.ndarray, plane: TablePlane, config: PerceptionConfig,
     h = plane_heights(pts, plane)
     with np.errstate(invalid="ignore"):
         mask = (h >= config.min_height_m) & (h <= config.max_height_m)
-    hull = plane.hull
-    if len(hull) >= 3 and mask.any():
+    if len(plane.hull) >= 3 and mask.any():
         idx = np.flatnonzero(mask)
-        xy = pts[idx, :2].astype(np.float64)
-        inside = np.ones(len(idx), dtype=bool)
-        # convex hull, counter-clockwise or clockwise: same side of every edge
-        a = hull
-        b = np.roll(hull, -1, axis=0)
-        edge = b - a
-        length = np.maximum(np.linalg.norm(edge, axis=1), 1e-12)
-        area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
-        sign = 1.0 if area2 >= 0 else -1.0
-        for k in range(len(a)):
-            cross = (edge[k, 0] * (xy[:, 1] - a[k, 1]) - edge[k, 1] * (xy[:, 0] - a[k, 0]))
-            inside &= sign * cross / length[k] >= -config.table_margin_m
-        mask[idx[~inside]] = False
+        mask[idx[~inside_hull(pts[idx], plane.hull, config.table_margin_m)]] = False
     return mask, h
+
+
+def inside_hull(points: np.ndarray, hull: np.ndarray, margin_m: float) -> np.ndarray:
+    """``(N,)`` bool: which points (N, >= 2), seen from above, are inside the convex
+    ``hull`` (K, 2; either orientation) grown by ``margin_m`` (all of them when the hull
+    has fewer than three corners)."""
+    xy = np.asarray(points)[:, :2].astype(np.float64)
+    inside = np.ones(len(xy), dtype=bool)
+    if len(hull) < 3:
+        return inside
+    a = hull
+    b = np.roll(hull, -1, axis=0)
+    edge = b - a
+    length = np.maximum(np.linalg.norm(edge, axis=1), 1e-12)
+    area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
+    sign = 1.0 if area2 >= 0 else -1.0
+    for k in range(len(a)):
+        cross = (edge[k, 0] * (xy[:, 1] - a[k, 1]) - edge[k, 1] * (xy[:, 0] - a[k, 0]))
+        inside &= sign * cross / length[k] >= -margin_m
+    return inside
 
 
 def table_frame(plane: TablePlane) -> np.ndarray:

@@ -5,7 +5,11 @@ import numpy as np
 from pipeline.perception.frame import PinholeCamera
 from pipeline.perception.geometry import (
     back_project,
+    back_project_grid,
+    back_project_pixels,
+    column_percentiles,
     invert_pose,
+    plane_in_camera,
     project,
     register_image,
     splat_mask,
@@ -80,3 +84,35 @@ def test_splat_mask_keys_agree_with_the_pass_loop() -> None:
         assert np.array_equal(got_l.reshape(-1), want_l)
         assert got_v is not None and np.array_equal(got_v.reshape(-1), want_v, equal_nan=True)
         assert (got_l > 0).sum() > 100
+
+
+def test_grid_and_pixel_back_projection_match_the_full_one() -> None:
+    cam = PinholeCamera(525.0, 525.0, 319.5, 239.5, 64, 48)
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.5, 2.0, cam.shape).astype(np.float32)
+    depth[5, 7] = np.nan
+    pose = camera_pose()
+    full = back_project(depth, cam, pose)
+    grid = back_project_grid(depth[::2, ::2], cam, 2, pose).reshape(24, 32, 3)
+    np.testing.assert_allclose(grid, full[::2, ::2], atol=1e-5)
+    pix = np.array([0, 5, 47 * 64 + 63, 5 * 64 + 7])
+    got = back_project_pixels(depth, pix, cam, pose)
+    np.testing.assert_allclose(got[:3], full.reshape(-1, 3)[pix[:3]], atol=1e-5)
+    assert np.isnan(got[3]).all()
+
+
+def test_plane_in_camera_keeps_signed_distances() -> None:
+    pose = camera_pose()
+    n, d = np.array([0.0, 0.0, 1.0]), -0.75  # the table plane z = 0.75 in base_link
+    nc, dc = plane_in_camera(n, d, pose)
+    p_cam = np.array([[0.1, 0.2, 1.0], [-0.3, 0.4, 1.7]])
+    p_base = transform_points(p_cam, pose)
+    np.testing.assert_allclose(p_cam @ nc + dc, p_base @ n + d, atol=1e-6)
+
+
+def test_column_percentiles_are_numpy_percentiles() -> None:
+    p = np.random.default_rng(0).normal(size=(1001, 3)).astype(np.float32)
+    q = (0.5, 5, 50, 95, 99.5)
+    np.testing.assert_allclose(column_percentiles(p, q), np.percentile(p, q, axis=0),
+                               rtol=1e-6)
+    assert column_percentiles(p[:1], (5, 95)).tolist() == [p[0].tolist()] * 2

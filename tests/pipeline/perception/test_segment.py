@@ -4,6 +4,7 @@ import numpy as np
 
 from pipeline.perception.segment import (
     connected_components,
+    depth_edge_components,
     depth_edge_parts,
     euclidean_clusters,
     relabel,
@@ -46,3 +47,21 @@ def test_clusters_are_numbered_in_order_of_their_first_point() -> None:
     assert k == len(first) and k >= 12
     assert np.array_equal(np.sort(first), first)  # label j first appears before j + 1
     assert set(lab.tolist()) == set(range(k))
+
+
+def test_depth_edge_components_respect_clusters_and_edges() -> None:
+    # one surface in two clusters (left, right) and a step inside the right one
+    depth = np.full((6, 8), 1.0, np.float32)
+    depth[3:, 4:] = 1.3
+    depth[0, 0] = np.nan  # no reading: a pixel of its own
+    pix = np.arange(48)
+    group = (pix % 8 >= 4).astype(np.int64)
+    lab = depth_edge_components(pix, group, depth, 0.02).reshape(6, 8)
+    left, top_right, bottom_right = lab[1, 1], lab[0, 5], lab[5, 5]
+    assert len({left, top_right, bottom_right}) == 3
+    assert (lab[1:, :4] == left).all() and (lab[:3, 4:] == top_right).all()
+    assert (lab[3:, 4:] == bottom_right).all() and lab[0, 0] not in (left, top_right)
+    # a subset of pixels: neighbours outside it do not connect
+    sub = np.array([0 * 8 + 6, 1 * 8 + 6, 2 * 8 + 6, 4 * 8 + 6])
+    lab2 = depth_edge_components(sub, np.zeros(4, np.int64), depth, 0.02)
+    assert lab2[0] == lab2[1] == lab2[2] != lab2[3]

@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.perception.frame import PerceptionConfig
+from pipeline.perception.frame import PerceptionConfig, PerceptionError
 from pipeline.perception.geometry import back_project
 from pipeline.perception.table import above_table, find_table, table_frame
 from tests.pipeline.perception._scenes import render
@@ -61,3 +61,19 @@ def test_ransac_backends_agree() -> None:
         assert res.plane is not None
         planes.append(res.plane.height)
     assert abs(planes[0] - planes[1]) < 1e-3
+
+
+def test_ransac_stops_when_the_plane_is_certain() -> None:
+    from pipeline.perception.table import _needed_iterations, _ransac_numpy
+
+    rng = np.random.default_rng(2)
+    plane = np.column_stack([rng.uniform(-1, 1, (1500, 2)), np.full(1500, 0.75)])
+    clutter = rng.uniform(-1, 1, (500, 3))
+    pts = np.vstack([plane, clutter])
+    model, inl = _ransac_numpy(pts, 0.01, 500, 0, 0.999)
+    assert abs(abs(model[2]) - 1) < 1e-6 and len(inl) >= 1500
+    # three quarters inliers: 13 draws make an all-inlier draw 99.9 % certain
+    assert 12 < _needed_iterations(0.75, 0.999) < 13
+    assert _needed_iterations(0.0, 0.999) == float("inf")
+    with pytest.raises(PerceptionError, match="plane_confidence"):
+        PerceptionConfig(plane_confidence=1.0)
