@@ -1,8 +1,10 @@
 """The dialogue manager: candidate sets across turns, clarifying questions, fetch goals.
 
-See :mod:`pipeline.dialogue.manager` (state, transitions, :class:`DialogueManager`) and
-:mod:`pipeline.dialogue.replies` (reply templates, numbers, plurals, LF descriptions) and
-:mod:`pipeline.dialogue.clarify` (asking about unknown words and learning them).
+See :mod:`pipeline.dialogue.manager` (state, transitions, :class:`DialogueManager`),
+:mod:`pipeline.dialogue.replies` (reply templates, numbers, plurals, LF descriptions),
+:mod:`pipeline.dialogue.clarify` (asking about unknown words and learning them) and
+:mod:`pipeline.dialogue.questions` (counting and yes/no answers, several referents, sets
+the KB cannot decide).
 """
 
 from pipeline.dialogue.clarify import LearnedWord, PendingWord, category_options

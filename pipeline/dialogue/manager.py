@@ -24,7 +24,12 @@ KB) gives the new state and the robot's reply:
   candidate, the robot asks "Do you want the ...?" instead of fetching at once; a
   sentence with no parse at all, or one too long for the parser, is not understood and
   changes nothing;
-- "yes" confirms a single open candidate (after "Do you want it?"); "no" drops it.
+- "yes" confirms a single open candidate (after "Do you want it?"); "no" drops it;
+- "how many ...?" and "is there ...?" are answered with a number or yes/no
+  (:mod:`pipeline.dialogue.questions`); a plural request ("all the drinks ...") confirms
+  every object, one :class:`FetchGoal` each (:attr:`Reply.goals`), fetched in turn; a set
+  the KB cannot decide ("the leftmost drink" when the relations do not order two drinks)
+  is said to be undecided and asked about, never fetched unasked.
 
 :class:`DialogueManager` wraps :func:`step` for a parser and a KB: ``.turn(text)``.
 """
