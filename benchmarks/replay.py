@@ -24,7 +24,7 @@
    the replay's outputs and, with perception, its frames logged to a rerun file:
    :func:`replay.rerun_view.rerun_log`) against the same replay without it, for both KB
    sources: wall and CPU time (all threads), best of ``--repeat`` interleaved runs (goal:
-   at most 30 % more).
+   at most 30 % more); ``--rerun-only`` runs it alone.
 """
 
 from __future__ import annotations
@@ -175,11 +175,16 @@ def main() -> int:
                         help="part 3 on this recording instead of recording one")
     parser.add_argument("--rerun", action="store_true",
                         help="part 4: the cost of logging to rerun (default: skipped)")
+    parser.add_argument("--rerun-only", action="store_true",
+                        help="part 4 alone (default: parts 1 and 2 first)")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = parser.parse_args()
 
     out: dict[str, Any] = {}
     _pipeline(args.recording, "ground-truth", 1)  # warm up imports and caches
+    if args.rerun_only:
+        args.rerun = True
+        return _part4(args, out)
     out["read_decode_sync"] = r = part1(args.recording, args.repeat)
     print(f"1. read + decode + sync of {r['messages']} messages: {r['ours_s'] * 1e3:.0f} ms; "
           f"bare mcap reader decoding them: {r['bare_mcap_s'] * 1e3:.0f} ms; ratio "
@@ -198,6 +203,10 @@ def main() -> int:
             print(f"3. perception on every Kinect frame, {label}: {p['recording_s']:.1f} s in "
                   f"{p['wall_s']:.1f} s = {p['x_real_time']:.2f}x real time")
         print(f"   same digest with 1 and 2 workers: {f['same_digest']}")
+    return _part4(args, out)
+
+
+def _part4(args: argparse.Namespace, out: dict[str, Any]) -> int:
     if args.rerun:
         out["rerun"] = rows = part4(args.recording, args.repeat)
         for r in rows:
