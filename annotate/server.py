@@ -23,7 +23,7 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import threading
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -58,6 +58,7 @@ MAX_REQUEST_BYTES = 64 * 1024
 
 _PAGE_FILES = {"index.html": "text/html", "app.js": "text/javascript",
                "app.css": "text/css"}
+_LOOPBACK = ("127.0.0.1", "localhost", "::1")
 _SAVE_FIELDS = {"annotator", "scene_id", "sentence", "lf", "grounding", "status", "time",
                 "proposal_lf", "proposal_grounding", "id"}
 
@@ -170,9 +171,15 @@ def _relations(kb: Any, oid: int) -> dict[str, list[int]]:
     return out
 
 
-def create_app(folder: str | Path, parser: Any = None) -> Any:
+def create_app(folder: str | Path, parser: Any = None,
+               allowed_hosts: Collection[str] | None = None) -> Any:
     """The Flask application of the annotation dataset in ``folder``; ``parser`` a
-    :class:`pipeline.language.SemanticParser` (default: the seed lexicon's)."""
+    :class:`pipeline.language.SemanticParser` (default: the seed lexicon's).
+
+    ``allowed_hosts`` (``host:port`` texts), when given, are the only ``Host`` headers
+    answered (400 otherwise): a page of another site whose name an attacker points at
+    127.0.0.1 (DNS rebinding) cannot then read or write through the annotator's browser.
+    """
     from flask import Flask, Response, jsonify, request, send_file
     from werkzeug.exceptions import HTTPException
 
@@ -187,6 +194,12 @@ def create_app(folder: str | Path, parser: Any = None) -> Any:
     app = Flask("annotate.server", static_folder=None)
     app.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES
     app.config["JSON_SORT_KEYS"] = False
+
+    @app.before_request
+    def check_host() -> None:
+        if allowed_hosts is not None and request.host not in allowed_hosts:
+            raise _BadRequest(f"host {request.host[:80]!r} is not this tool's (use "
+                              f"{sorted(allowed_hosts)[0]})")
 
     def scene_of(scene_id: Any) -> Scene:
         scene = ds.scene(scene_id) if is_scene_id(scene_id) else None
@@ -236,6 +249,13 @@ def create_app(folder: str | Path, parser: Any = None) -> Any:
         name = request.args.get("annotator")
         return jsonify(_scene_json(ds, scene_of(scene_id),
                                    _annotator(name) if name is not None else None))
+
+    @app.get("/api/annotators")
+    def everyone() -> Any:
+        rows = [ds.progress(n) for n in ds.annotators()]
+        return jsonify(annotators=[{"annotator": p.annotator, "done": p.done,
+                                    "total": p.total, "descriptions": p.descriptions}
+                                   for p in rows])
 
     @app.get("/api/annotators/<name>")
     def progress(name: str) -> Any:
@@ -337,11 +357,16 @@ def make_server(folder: str | Path, host: str = DEFAULT_HOST, port: int = DEFAUL
     ``server_port`` says which). Call ``serve_forever()`` / ``shutdown()``."""
     from werkzeug.serving import make_server as _make
 
-    app = create_app(folder, parser)
+    hosts: set[str] = set()
+    app = create_app(folder, parser, hosts if host in _LOOPBACK else None)
     try:
-        return _make(host, port, app, threaded=True)
+        server = _make(host, port, app, threaded=True)
     except OSError as err:
         raise ServerError(f"cannot listen on {host}:{port}: {err.strerror or err}") from err
+    # on loopback only this machine's names for it are answered (the port known now)
+    hosts.update(f"{name}:{server.server_port}" for name in ("127.0.0.1", "localhost",
+                                                              "[::1]"))
+    return server
 
 
 def serve(folder: str | Path, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,

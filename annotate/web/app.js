@@ -5,7 +5,7 @@
 const $ = (id) => document.getElementById(id);
 const state = {
   annotator: "", scenes: [], index: 0, scene: null, kind: null,
-  grounding: new Set(), proposal: null, lfValid: false, checkSeq: 0,
+  grounding: new Set(), proposal: null, lfValid: false, checkSeq: 0, editing: null,
 };
 
 async function api(path, body) {
@@ -50,6 +50,15 @@ async function refreshProgress() {
   const p = await api(`/api/annotators/${encodeURIComponent(state.annotator)}`);
   $("progress").textContent = `${p.annotator}: ${p.done}/${p.total} scenes done, ` +
     `${p.descriptions} description${p.descriptions === 1 ? "" : "s"}`;
+  const team = await api("/api/annotators");
+  const ul = $("team");
+  clear(ul);
+  for (const t of team.annotators) {
+    const li = document.createElement("li");
+    li.textContent = `${t.annotator}: ${t.done}/${t.total} scenes, ${t.descriptions} ` +
+      `description${t.descriptions === 1 ? "" : "s"}`;
+    ul.appendChild(li);
+  }
   return p;
 }
 
@@ -83,6 +92,7 @@ function resetForm() {
   state.grounding = new Set();
   state.proposal = null;
   state.lfValid = false;
+  state.editing = null;
   note("proposal", "");
   note("lf-status", "");
   renderGrounding();
@@ -151,8 +161,21 @@ function renderLists() {
   for (const d of state.scene.descriptions) {
     const li = document.createElement("li");
     li.textContent = `[${d.status}] ${d.sentence} → ${d.lf || "(no LF)"} {${d.grounding.join(", ")}}`;
+    li.title = "click to edit";
+    li.addEventListener("click", () => edit(d));
     mine.appendChild(li);
   }
+}
+
+function edit(d) {
+  resetForm();
+  state.editing = d.id;
+  $("sentence").value = d.sentence;
+  $("lf").value = d.lf;
+  state.grounding = new Set(d.grounding);
+  if (d.proposal_lf) state.proposal = {lf: d.proposal_lf, grounding: d.proposal_grounding || []};
+  note("proposal", `editing ${d.id} (saving replaces it)`);
+  renderGrounding();
 }
 
 function renderGrounding() {
@@ -246,6 +269,7 @@ async function save(status, advance) {
     lf: $("lf").value, grounding: [...state.grounding].sort((a, b) => a - b),
     time: new Date().toISOString(),
   };
+  if (state.editing) body.id = state.editing;
   if (state.proposal) {
     body.proposal_lf = state.proposal.lf;
     body.proposal_grounding = state.proposal.grounding;

@@ -156,3 +156,15 @@ def test_concurrent_annotators_lose_nothing_and_a_restart_resumes(
 def test_not_a_dataset(tmp_path: Path) -> None:
     with pytest.raises(ServerError, match="scene table"):
         create_app(tmp_path)
+
+
+def test_only_this_machines_host_names_on_loopback(server: tuple[str, int, Path]) -> None:
+    conn = http.client.HTTPConnection(server[0], server[1], timeout=30)
+    try:
+        conn.request("GET", "/api/scenes", headers={"Host": f"evil.example:{server[1]}"})
+        resp = conn.getresponse()
+        assert resp.status == 400 and "is not this tool's" in json.loads(resp.read())["error"]
+    finally:
+        conn.close()
+    status, team = _request(server, "GET", "/api/annotators")
+    assert status == 200 and team == {"annotators": []}
