@@ -62,7 +62,7 @@ class ScipEmulator:
         self._clients: list[socket.socket] = []
         self._lock = threading.Lock()
         self._alive = threading.Event()
-        self._stalled = threading.Event()
+        self._stalled_conns: set[socket.socket] = set()
         self.connections = 0
 
     # ------------------------------------------------------------------ control
@@ -73,7 +73,6 @@ class ScipEmulator:
         server.listen(4)
         self.port = server.getsockname()[1]
         self._server = server
-        self._stalled.clear()
         self._alive.set()
         threading.Thread(target=self._accept, args=(server,), daemon=True,
                          name="scip-emulator").start()
@@ -96,8 +95,10 @@ class ScipEmulator:
                 c.close()
 
     def stall(self) -> None:
-        """Keep the connections open but send nothing more."""
-        self._stalled.set()
+        """Keep the open connections open but send nothing more on them (a new
+        connection is served again)."""
+        with self._lock:
+            self._stalled_conns.update(self._clients)
 
     def __enter__(self) -> ScipEmulator:
         return self.start() if self._server is None else self
@@ -144,7 +145,7 @@ class ScipEmulator:
                     elif line.startswith(b"QT"):
                         streaming = None
                     conn.sendall(reply)
-                if streaming is not None and not self._stalled.is_set() and \
+                if streaming is not None and conn not in self._stalled_conns and \
                         time.monotonic() >= next_t:
                     conn.sendall(self._scan_block(streaming))
                     next_t += 1.0 / self.rate_hz

@@ -76,6 +76,9 @@ devices:
     assert code == 0, captured.err
     assert "gaps: 0 (every topic complete)" in captured.out
     assert "clock laser:" in captured.out
+    # in a pipe: events as lines, no status block
+    assert "kejia record: laser connected" in captured.err
+    assert "(expected" not in captured.err
     from replay.reader import open_recording
 
     with open_recording(out) as rec:
@@ -88,3 +91,17 @@ devices:
     topics = {m.topic for m in msgs}
     assert {"/tf", "/kinect/calibration"} <= topics  # the plain source's, at its pace
     assert "/kinect/rgb" not in topics  # not asked for
+
+
+def test_status_lines_compare_rates() -> None:
+    from recorder.live.status import LiveStatus, TopicStatus
+
+    st = LiveStatus(2.0, 10.0, (TopicStatus("/laser/scan", "laser", 39.5, 40.0, 79, 1, 1, True),
+                                TopicStatus("/dialogue", "speech", 0.0, None, 0, 0, 0, False)),
+                    {"laser": 0.0123, "speech": None}, 3_500_000)
+    lines = st.lines()
+    assert lines[0] == "recording 2.0 / 10.0 s  3.5 MB"
+    assert "39.5 Hz (expected  40.0)" in lines[1] and "1 dropped" in lines[1]
+    assert lines[1].endswith("1 gap  GAP")
+    assert "(expected     -)" in lines[2] and lines[2].endswith("0 gaps")
+    assert lines[3] == "  clock error bound: laser 0.012 ms, speech -"

@@ -116,3 +116,42 @@ def _parse(data: bytes):
     msg = live_pb2.RecorderEvent()
     msg.ParseFromString(data)
     return msg
+
+
+def test_stall_and_clock_jump_are_events(tmp_path: Path) -> None:
+    out = tmp_path / "stall.mcap"
+    events = Events()
+    stop = threading.Event()
+    live = LiveOptions(stall_s=0.3, backoff_s=0.02, backoff_max_s=0.1, status_every_s=0.02)
+    with ScipEmulator(sim_scans()[:4], rate_hz=100.0) as emu:
+        result: list = []
+        th = threading.Thread(target=lambda: result.append(record_live(
+            [ScipDevice("127.0.0.1", emu.port)], out, live=live, stop=stop, on_event=events,
+            on_status=events.on_status)))
+        th.start()
+        try:
+            events.wait(lambda e: e.received("/laser/scan") >= 10, "scans")
+            emu.offset_s += 5.0  # the scanner's clock steps 5 s forward
+            events.wait(lambda e: e.has("clock_jump", source="laser"), "the jump")
+            emu.stall()  # the connection stays open, no more scans: reconnected
+            events.wait(lambda e: e.has("connected", source="laser") >= 2, "a reconnection")
+            events.wait(lambda e: e.has("gap_end", "/laser/scan"), "scans again")
+        finally:
+            stop.set()
+            th.join()
+    res = result[0]
+    jump = next(e for e in res.events if e.kind == "clock_jump")
+    assert abs(jump.step_ns - 5e9) < 0.1e9
+    assert any("stalled" in e.reason for e in res.gaps["/laser/scan"])
+    assert res.clocks["laser"].jumps == 1
+    with open_recording_of(out) as rec:
+        caps = [m.publish_ns for m in rec.messages(["/laser/scan"])]
+        assert rec.metadata["recorder_stats"]["clock:laser"].startswith("offset_ns=")
+    assert caps == sorted(caps)
+    assert max(np.diff(caps)) < 2e9  # the jump did not move the capture times
+
+
+def open_recording_of(path: Path):
+    from replay.reader import open_recording
+
+    return open_recording(path)
