@@ -70,5 +70,5 @@ def test_unix_socket_and_closed_connection(tmp_path: Path) -> None:
     finally:
         conn.close()
         server.close()
-    with pytest.raises(DeviceError, match="speech.sock"):
+    with pytest.raises(DeviceError, match=r"speech\.sock"):
         DialogueDevice(path=path + ".missing").connect()
