@@ -68,6 +68,7 @@ __all__ = [
     "execute_fetch",
     "run_architecture",
     "run_dialogue",
+    "run_user",
 ]
 
 
@@ -261,15 +262,20 @@ def run_architecture(config: ArchitectureConfig | None = None,
     """Every user's ``config.dialogues`` dialogues (see the module docstring)."""
     cfg = config or ArchitectureConfig()
     base = parser or SemanticParser.default()
-    users = []
-    for u, profile in enumerate(cfg.users):
-        dialogues = []
-        for j in range(cfg.dialogues):
-            dialogues.append(run_dialogue(cfg, profile, u, j, base, library))
-            if tick is not None:
-                tick(1)
-        users.append(UserResult(profile.name, profile.style, tuple(dialogues)))
-    return ArchitectureResult(tuple(users), cfg.kb_source)
+    users = tuple(run_user(cfg, u, base, library, tick) for u in range(len(cfg.users)))
+    return ArchitectureResult(users, cfg.kb_source)
+
+
+def run_user(config: ArchitectureConfig, u: int, parser: SemanticParser,
+             library: object = None, tick: Callable[[int], None] | None = None) -> UserResult:
+    """The dialogues of user ``u`` (``config.users[u]``); independent of the other users."""
+    profile = config.users[u]
+    dialogues = []
+    for j in range(config.dialogues):
+        dialogues.append(run_dialogue(config, profile, u, j, parser, library))
+        if tick is not None:
+            tick(1)
+    return UserResult(profile.name, profile.style, tuple(dialogues))
 
 
 # ---------------------------------------------------------------------- one dialogue

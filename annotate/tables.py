@@ -22,7 +22,12 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
-from annotate.architecture import ArchitectureConfig, ArchitectureResult, run_architecture
+from annotate.architecture import (
+    ArchitectureConfig,
+    ArchitectureResult,
+    run_architecture,
+    run_user,
+)
 from annotate.errors import AnnotateError
 from annotate.perception_eval import LoocvResult, learning_views, loocv
 from annotate.tables_grounding import GroundingConfig, GroundingResult, evaluate_grounding
@@ -111,27 +116,59 @@ Tick = Callable[[str, int], None]
 dialogues)."""
 
 
-def compute_tables(config: TablesConfig | None = None, library: object = None,
-                   tick: Tick | None = None) -> TablesResult:
-    """Tables 4 and 5 for ``config`` (see the module docstring). ``library`` is the object
-    library perception uses (default: the shipped one)."""
+def _recognition(rec: RecognitionConfig, tick: Callable[[int], None] | None = None
+                 ) -> LoocvResult:
     from sim.learning import LearningParams
 
+    views = learning_views(LearningParams(instances_per_object=rec.instances_per_object,
+                                          seed=rec.seed),
+                           list(rec.objects) if rec.objects is not None else None, tick)
+    return loocv(views)
+
+
+def _grounding(cfg: GroundingConfig) -> GroundingResult:
+    return evaluate_grounding(cfg)
+
+
+def compute_tables(config: TablesConfig | None = None, library: object = None,
+                   tick: Tick | None = None, jobs: int = 1) -> TablesResult:
+    """Tables 4 and 5 for ``config`` (see the module docstring). ``library`` is the object
+    library perception uses (default: the shipped one).
+
+    With ``jobs`` > 1 the independent parts run in that many worker processes: the
+    leave-one-out, the relations and the grounding at once, then the users of the
+    architecture test (each user's dialogues are seeded on their own, so the result is the
+    same as with ``jobs`` 1). ``tick`` then reports the parts as they finish.
+    """
     cfg = config or TablesConfig()
+    if jobs < 1:
+        raise AnnotateError(f"jobs must be at least 1, got {jobs}")
 
     def stage(name: str) -> Callable[[int], None] | None:
         return None if tick is None else (lambda n: tick(name, n))
 
-    rec = cfg.recognition
-    views = learning_views(LearningParams(instances_per_object=rec.instances_per_object,
-                                          seed=rec.seed),
-                           list(rec.objects) if rec.objects is not None else None,
-                           stage("views"))
-    recognition = loocv(views, tick=stage("leave-one-out"))
-    relations = evaluate_relations(cfg.relations, library, stage("relation scenes"))
-    epochs = stage("training")
-    grounding = evaluate_grounding(
-        cfg.grounding, progress=None if epochs is None else (lambda _e, _m, _n: epochs(1)))
-    architecture = run_architecture(cfg.architecture, grounding.parser, library,
-                                    stage("dialogues"))
-    return TablesResult(cfg, recognition, relations, grounding, architecture)
+    if jobs == 1:
+        recognition = _recognition(cfg.recognition, stage("views"))
+        relations = evaluate_relations(cfg.relations, library, stage("relation scenes"))
+        grounding = _grounding(cfg.grounding)
+        architecture = run_architecture(cfg.architecture, grounding.parser, library,
+                                        stage("dialogues"))
+        return TablesResult(cfg, recognition, relations, grounding, architecture)
+    from concurrent.futures import ProcessPoolExecutor
+
+    done = stage("parts")
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        rec_f = pool.submit(_recognition, cfg.recognition)
+        rel_f = pool.submit(evaluate_relations, cfg.relations, library)
+        grounding = pool.submit(_grounding, cfg.grounding).result()
+        if done is not None:
+            done(1)
+        arch = cfg.architecture
+        user_fs = [pool.submit(run_user, arch, u, grounding.parser, library)
+                   for u in range(len(arch.users))]
+        users = tuple(f.result() for f in user_fs)
+        recognition, relations = rec_f.result(), rel_f.result()
+    if done is not None:
+        done(1)
+    return TablesResult(cfg, recognition, relations, grounding,
+                        ArchitectureResult(users, arch.kb_source))

@@ -148,4 +148,4 @@ def evaluate_relations(config: RelationConfig | None = None, library: object = N
     order = [r.predicate for r in Relation]
     ordered = {r: per[r] for r in sorted(per, key=lambda r: (order.index(r)
                                                              if r in order else len(order), r))}
-    return RelationResult(MappingProxyType(ordered), cfg.scenes, examples)
+    return RelationResult(ordered, cfg.scenes, examples)

@@ -71,13 +71,14 @@ class AsrModel:
 class UserProfile:
     """One simulated user: ``opening`` families start a request, ``narrowing`` families
     add a constraint after the robot asks which one; ``shapes`` weigh the description
-    shapes the user thinks of; ``synonym_rate`` as in :class:`GeneratorConfig`."""
+    shapes the user thinks of (``(shape, weight)`` pairs); ``synonym_rate`` as in
+    :class:`GeneratorConfig`."""
 
     name: str
     style: str
     opening: tuple[Family, ...]
     narrowing: tuple[Family, ...]
-    shapes: Mapping[str, float]
+    shapes: tuple[tuple[str, float], ...]
     synonym_rate: float = 0.2
     asr: AsrModel = field(default_factory=AsrModel)
 
@@ -91,14 +92,14 @@ class UserProfile:
         """The WEG generator's configuration for the sentences this user can say."""
         families = tuple(dict.fromkeys((*self.opening, *self.narrowing)))
         return GeneratorConfig(descriptions_per_object=descriptions_per_object,
-                               paraphrases=paraphrases, shapes=self.shapes,
+                               paraphrases=paraphrases, shapes=dict(self.shapes),
                                synonym_rate=self.synonym_rate, families=families,
                                holdout=None, annotator=f"simulated-user:{self.name}")
 
 
-def _shapes(bare: float, one: float, conj: float, nested: float) -> Mapping[str, float]:
-    return MappingProxyType({Shape.BARE: bare, Shape.ONE: one, Shape.CONJ: conj,
-                             Shape.NESTED: nested})
+def _shapes(bare: float, one: float, conj: float, nested: float
+            ) -> tuple[tuple[str, float], ...]:
+    return ((Shape.BARE, bare), (Shape.ONE, one), (Shape.CONJ, conj), (Shape.NESTED, nested))
 
 
 DEFAULT_USERS: tuple[UserProfile, ...] = (

@@ -70,6 +70,9 @@ def add_tables(sub: Any) -> None:
                      help="objects per scene of the generated WEG dataset (default 6:12)")
     tab.add_argument("--epochs", type=int, default=5, metavar="N",
                      help="perceptron epochs of the parser training (default 5)")
+    tab.add_argument("--jobs", type=int, default=1, metavar="N",
+                     help="worker processes for the independent parts (default 1; the "
+                          "tables are the same bytes whatever N)")
     tab.add_argument("--no-genlex", action="store_true",
                      help="train weights only, induce no lexical entries (default: induce)")
     tab.add_argument("--dataset", default=None, metavar="DATASET",
@@ -161,7 +164,7 @@ def _tables(args: argparse.Namespace) -> int:
 
     config = tables_config(args)
     with progress(None, "tables") as tick:
-        result = compute_tables(config, tick=lambda _stage, n: tick(n))
+        result = compute_tables(config, tick=lambda _stage, n: tick(n), jobs=args.jobs)
     paths = write_tables(result, args.out)
     print(table4_markdown(result))
     print(table5_markdown(result))
