@@ -114,7 +114,11 @@ def test_annotate_train(capsys, tmp_path: Path, table1_kb: KnowledgeBase) -> Non
     assert report["train_examples"] + report["test_examples"] == len(records)
     assert report["test_examples"] > 0
     assert any(e.startswith("beverage := N") for e in report["induced_entries"])
-    assert report["test_exact_match"]["accuracy"] >= report["test_exact_match_base"]["accuracy"]
+    # issue 15: `>=` passed with no learning at all. The held-out sentences say "beverage",
+    # which the seed does not know: the base parser misses those, the trained one does not
+    base, after = report["test_exact_match_base"], report["test_exact_match"]
+    assert after["accuracy"] > base["accuracy"]
+    assert after["correct"] > base["correct"]
     assert err == ""  # no progress bar in a pipe
     assert report["epochs"][0]["epoch"] == 1
     code, out, _ = _run(capsys, "parse", "--model", str(model), "the beverage", "--json")
