@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import http.client
 import json
+import shutil
 import threading
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -19,17 +21,34 @@ from annotate.server import MAX_REQUEST_BYTES, ServerError, create_app, make_ser
 LF = "lambda x. exists y. drink(x) & left_rel(x, y) & food(y)"
 
 
-@pytest.fixture
-def server(table1_ds: Path) -> Iterator[tuple[str, int, Path]]:
-    srv = make_server(table1_ds, "127.0.0.1", 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
+@contextlib.contextmanager
+def _running(folder: Path) -> Iterator[tuple[str, int, Path]]:
+    srv = make_server(folder, "127.0.0.1", 0)
+    thread = threading.Thread(target=srv.serve_forever, kwargs={"poll_interval": 0.02},
+                              daemon=True)
     thread.start()
     try:
-        yield "127.0.0.1", srv.server_port, table1_ds
+        yield "127.0.0.1", srv.server_port, folder
     finally:
         srv.shutdown()
         srv.server_close()
         thread.join(5)
+
+
+@pytest.fixture
+def server(table1_ds: Path) -> Iterator[tuple[str, int, Path]]:
+    """A server of a private copy of the dataset (tests that save)."""
+    with _running(table1_ds) as addr:
+        yield addr
+
+
+@pytest.fixture(scope="module")
+def reader(table1_ds_master: Path, tmp_path_factory: pytest.TempPathFactory
+           ) -> Iterator[tuple[str, int, Path]]:
+    """One server for the tests whose requests are all refused or read only."""
+    folder = Path(shutil.copytree(table1_ds_master, tmp_path_factory.mktemp("ro") / "ds"))
+    with _running(folder) as addr:
+        yield addr
 
 
 def _request(addr: tuple[str, int, Path], method: str, path: str, body: Any = None,
@@ -64,15 +83,16 @@ def _save(annotator: str, scene: str = "table1-0000", **kw: Any) -> dict[str, An
     "/api/annotators/..%2F..%2Fetc%2Fpasswd", "/static/index.html%00.png",
     "/scenes.parquet", "/descriptions/al.jsonl",
 ])
-def test_no_path_outside_reaches_the_disk(server: tuple[str, int, Path], path: str) -> None:
-    status, body = _request(server, "GET", path)
+def test_no_path_outside_reaches_the_disk(reader: tuple[str, int, Path], path: str) -> None:
+    status, body = _request(reader, "GET", path)
     assert 400 <= status < 500, (path, status)
     assert b"root:" not in (body if isinstance(body, bytes) else json.dumps(body).encode())
     if isinstance(body, dict):
         assert body["error"]
 
 
-def test_pages_images_and_the_api(server: tuple[str, int, Path]) -> None:
+def test_pages_images_and_the_api(reader: tuple[str, int, Path]) -> None:
+    server = reader
     status, page = _request(server, "GET", "/")
     assert status == 200 and b"kejia annotate" in page
     assert _request(server, "GET", "/static/app.js")[0] == 200
@@ -112,11 +132,12 @@ def test_pages_images_and_the_api(server: tuple[str, int, Path]) -> None:
     ("DELETE", "/api/descriptions", None, None, 405, ""),
 ])
 def test_malformed_requests_get_4xx_with_a_reason(
-        server: tuple[str, int, Path], method: str, path: str, body: Any, ctype: str | None,
+        reader: tuple[str, int, Path], method: str, path: str, body: Any, ctype: str | None,
         code: int, reason: str) -> None:
-    status, answer = _request(server, method, path, body, ctype or "application/json")
+    status, answer = _request(reader, method, path, body, ctype or "application/json")
     assert status == code, answer
     assert isinstance(answer, dict) and reason in answer["error"]
+    assert not (reader[2] / "descriptions").exists()  # nothing refused was saved
 
 
 def test_concurrent_annotators_lose_nothing_and_a_restart_resumes(
@@ -158,7 +179,8 @@ def test_not_a_dataset(tmp_path: Path) -> None:
         create_app(tmp_path)
 
 
-def test_only_this_machines_host_names_on_loopback(server: tuple[str, int, Path]) -> None:
+def test_only_this_machines_host_names_on_loopback(reader: tuple[str, int, Path]) -> None:
+    server = reader
     conn = http.client.HTTPConnection(server[0], server[1], timeout=30)
     try:
         conn.request("GET", "/api/scenes", headers={"Host": f"evil.example:{server[1]}"})
