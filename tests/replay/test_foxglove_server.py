@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import websockets
 from mcap.reader import make_reader
 
 from replay.engine import ReplayConfig
@@ -22,8 +23,6 @@ from replay.foxglove_server import CLOUD_TOPIC, FoxgloveError, FoxgloveReplay
 from replay.player import Window
 from replay.run import replay_recording
 from tests.conftest import RECORDINGS
-
-websockets = pytest.importorskip("websockets")
 
 SAMPLE = RECORDINGS / "table1.mcap"
 END_S = 0.5  # the window served: the first KB and the first user turn are in it
