@@ -115,6 +115,12 @@ class PlacedPlan:
         """Plain ``(action, object_id)`` pairs (the paper-mode form)."""
         return tuple((s.action.value, s.object_id) for s in self.steps)
 
+    @property
+    def poses(self) -> tuple[tuple[str, int, Vec3 | None, int | None], ...]:
+        """Plain ``(action, object_id, pose, support)`` tuples (what the simulator's
+        ``sim.execute_placed.execute_placed_plan`` executes)."""
+        return tuple((s.action.value, s.object_id, s.pose, s.support) for s in self.steps)
+
     def as_plan(self) -> Plan:
         """The steps without places, as a paper-mode :class:`Plan` (one target only)."""
         if len(self.targets) != 1:

@@ -16,8 +16,8 @@ Facts go in as symbols through the backend, never as program text.
 from __future__ import annotations
 
 import time
-from functools import partial
 from collections.abc import Sequence
+from functools import partial
 from importlib import resources
 from typing import Any
 
