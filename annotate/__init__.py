@@ -10,7 +10,10 @@ The main verbs and records::
 - the generator (:mod:`annotate.generate`): :func:`generate_examples`,
   :class:`GeneratorConfig`, the description :class:`Shape` and template :class:`Family`;
 - training and evaluation (:mod:`annotate.evaluation`): :func:`train_on_dataset`,
-  :func:`grounding_accuracy`, :class:`TrainingSummary`.
+  :func:`grounding_accuracy`, :class:`TrainingSummary`;
+- annotation of recordings (``docs/annotation.md``): :func:`extract_scenes`
+  (:mod:`annotate.extract`), :class:`AnnotationDataset`, :func:`confirmed_examples` and
+  :func:`load_training_data` (:mod:`annotate.descriptions`).
 """
 
 from __future__ import annotations
@@ -22,7 +25,9 @@ from annotate.errors import AnnotateError
 
 if TYPE_CHECKING:
     from annotate.dataset import DatasetError, Example, read_dataset, write_dataset
+    from annotate.descriptions import AnnotationDataset, confirmed_examples, load_training_data
     from annotate.evaluation import TrainingSummary, grounding_accuracy, train_on_dataset
+    from annotate.extract import extract_scenes
     from annotate.generate import (
         GeneratorConfig,
         GeneratorError,
@@ -40,6 +45,10 @@ _LAZY: dict[str, str] = {
     "Example": "annotate.dataset",
     "read_dataset": "annotate.dataset",
     "write_dataset": "annotate.dataset",
+    "AnnotationDataset": "annotate.descriptions",
+    "confirmed_examples": "annotate.descriptions",
+    "load_training_data": "annotate.descriptions",
+    "extract_scenes": "annotate.extract",
     "TrainingSummary": "annotate.evaluation",
     "grounding_accuracy": "annotate.evaluation",
     "train_on_dataset": "annotate.evaluation",
@@ -55,6 +64,7 @@ _LAZY: dict[str, str] = {
 
 __all__ = [
     "AnnotateError",
+    "AnnotationDataset",
     "DatasetError",
     "Example",
     "Family",
@@ -63,10 +73,13 @@ __all__ = [
     "KBResolver",
     "Shape",
     "TrainingSummary",
+    "confirmed_examples",
     "externalise_kbs",
+    "extract_scenes",
     "generate_examples",
     "generate_scene_examples",
     "grounding_accuracy",
+    "load_training_data",
     "read_dataset",
     "train_on_dataset",
     "write_dataset",
