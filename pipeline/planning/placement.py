@@ -110,6 +110,22 @@ def _index(pairs: Iterable[tuple[str, str]], by: int) -> Mapping[str, tuple[str,
     return MappingProxyType({k: tuple(v) for k, v in out.items()})
 
 
+def _blocked_by(graph: BlockingGraph, x: int) -> set[int]:
+    """The objects ``x`` blocks, directly or through others."""
+    up: dict[int, set[int]] = {}
+    for y, bs in graph.blockers.items():
+        for b in bs:
+            up.setdefault(b, set()).add(y)
+    seen: set[int] = set()
+    todo = [x]
+    while todo:
+        for y in up.get(todo.pop(), ()):
+            if y not in seen:
+                seen.add(y)
+                todo.append(y)
+    return seen
+
+
 def _overlap(a0: float, a1: float, b0: float, b1: float) -> float:
     return min(a1, b1) - max(a0, b0)
 
@@ -251,7 +267,9 @@ class PlacementProblem:
                 if not lc.reachable:
                     continue
                 cell = lc.kind is LocationKind.CELL and sx <= limit and sy <= limit
-                top = (lc.kind is LocationKind.ON and lc.owner is not None and lc.owner != i
+                # (on the object it stood on, it is at home: that place is home(i))
+                top = (lc.kind is LocationKind.ON and lc.owner is not None
+                       and lc.owner != i and under.get(i) != lc.owner
                        and sx <= _size(objs[lc.owner])[0] + _EPS
                        and sy <= _size(objs[lc.owner])[1] + _EPS)
                 if cell or top:
@@ -312,7 +330,11 @@ class PlacementProblem:
             for b in sorted(graph.relevant(t) - set(self.goal.targets)):
                 if not self.locations[f"home({b})"].reachable:
                     raise UnreachableError(self._reach_reason(b, f"{b}, which blocks {t},"))
-                away = [k for k in self.fits[b] if k != f"home({b})"]
+                # Everything b blocks, directly or through others, still stands at its
+                # home when b first moves: b's first destination must not overlap them.
+                stay = {f"home({y})" for y in _blocked_by(graph, b)}
+                away = [k for k in self.fits[b] if k != f"home({b})" and k not in stay
+                        and not stay & set(self.conflicting.get(k, ()))]
                 if not away:
                     raise NoFreeSpaceError(self._space_reason(b, t))
 
@@ -331,9 +353,9 @@ class PlacementProblem:
         nx, ny = ws.grid_shape
         cells = sum(1 for lc in self.locations.values() if lc.kind is LocationKind.CELL
                     and lc.reachable)
-        stacked = " or on another object" if ws.stacking else ""
+        stacked = ", and no object's top can hold it" if ws.stacking else ""
         return (f"no plan for {target}: {x} ({o.name!r}, footprint {sx:.3f} x {sy:.3f} m) "
                 f"must be moved but has nowhere to go: none of the {nx * ny} cells of "
                 f"{ws.cell_m:g} m ({cells} within reach) holds it with {ws.gap_m:g} m of "
-                f"clearance{stacked}; give the table's extent, larger cells or another "
-                "robot pose")
+                f"clearance away from the objects it stands on or in front of{stacked}; "
+                "give the table's extent, larger cells or another robot pose")

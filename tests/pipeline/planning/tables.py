@@ -1,0 +1,152 @@
+"""Table-top scenes with geometry for placement mode (tests and the benchmark, seeded).
+
+A test fixture like :mod:`.synthetic`: each :class:`TableScene` holds the objects as
+plain records (:class:`Item`: footprint, height, position, what it stands on, the shape
+the simulator draws), the table, the :class:`~pipeline.planning.Workspace` and the KB
+perception would build from them (``pipeline.perception.build_kb`` on the boxes).
+
+- :func:`greedy_trap`: five objects on a 2 x 3-cell table where the greedy baseline
+  blocks itself (it puts the small blocker in the only free cell, which the large one
+  needs) and an optimal plan stacks the small one instead;
+- :func:`growing_table`: ``n`` objects in rows at the front of a table with free space
+  behind them (the target: the object with the most transitive blockers);
+- :func:`crowded_table`: the same rows on a table with almost no free space;
+- :func:`no_space`, :func:`stuck_stack`: bad input (nothing can move anywhere).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass
+
+from pipeline.kb import KBObject, KnowledgeBase
+from pipeline.perception import build_kb
+from pipeline.planning import BlockingGraph, Workspace
+
+__all__ = ["Item", "TableScene", "crowded_table", "greedy_trap", "growing_table",
+           "make_scene", "no_space", "stuck_stack"]
+
+TABLE_Z = 0.75
+
+
+@dataclass(frozen=True, slots=True)
+class Item:
+    id: int
+    name: str
+    shape: str                      # box | can | bottle (the simulator's shapes)
+    size: tuple[float, float, float]
+    xy: tuple[float, float]
+    on: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class TableScene:
+    items: tuple[Item, ...]
+    table_x: tuple[float, float]
+    table_y: tuple[float, float]
+    workspace: Workspace
+    kb: KnowledgeBase
+    target: int
+    family: str
+
+
+def make_scene(items: list[Item], table_x: tuple[float, float],
+               table_y: tuple[float, float], family: str = "custom",
+               target: int | None = None, **workspace: object) -> TableScene:
+    by_id = {i.id: i for i in items}
+
+    def z(i: Item) -> float:
+        base = TABLE_Z if i.on is None else z(by_id[i.on]) + by_id[i.on].size[2] / 2
+        return base + i.size[2] / 2
+
+    objs = [KBObject(i.id, i.name, (i.shape,), (i.xy[0], i.xy[1], z(i)), i.size)
+            for i in items]
+    kb = build_kb(objs)
+    ws = Workspace(table_x=table_x, table_y=table_y, table_z=TABLE_Z, **workspace)  # type: ignore[arg-type]
+    if target is None:
+        graph = BlockingGraph.from_kb(kb)
+        target = max(kb.ids, key=lambda i: (len(graph.relevant(i)), -i))
+    return TableScene(tuple(items), table_x, table_y, ws, kb, target, family)
+
+
+def greedy_trap() -> TableScene:
+    """Target 1 (back middle) under 3 (a large box on it), behind 2 (small, in front
+    of both). Free: one cell at the front right; 4 and 5 (small boxes) stand at the front
+    and back left, 6 (a bottle, supports nothing) at the back right. Greedy moves 2
+    first to the nearest clear place, the free cell; then 3 (too large for any top) has
+    nowhere clear of 1. The optimum puts 2 on 5 and 3 in the free cell."""
+    items = [
+        Item(1, "target", "box", (0.08, 0.08, 0.10), (0.69, 0.0)),
+        Item(2, "small", "box", (0.05, 0.05, 0.10), (0.57, 0.0)),
+        Item(3, "large", "box", (0.08, 0.08, 0.08), (0.69, 0.0), on=1),
+        Item(4, "back left", "box", (0.06, 0.06, 0.10), (0.69, -0.12)),
+        Item(5, "front left", "box", (0.06, 0.06, 0.10), (0.575, -0.12)),
+        Item(6, "bottle", "bottle", (0.07, 0.07, 0.20), (0.69, 0.12)),
+    ]
+    return make_scene(items, (0.50, 0.76), (-0.19, 0.19), "trap", target=1)
+
+
+def _rows(n: int, seed: int, cols: int, front: float) -> list[Item]:
+    rng = random.Random(seed)
+    items: list[Item] = []
+    pitch = 0.10
+    placed: list[Item] = []
+    for k in range(n):
+        r, c = divmod(k, cols)
+        side = rng.choice((0.05, 0.06, 0.07))
+        jitter = rng.uniform(-0.012, 0.012)
+        xy = (front + 0.05 + r * pitch, (c - (cols - 1) / 2) * pitch + jitter)
+        # about one object in six stands on a larger one of the row in front of it
+        bases = [b for b in placed if b.on is None and b.size[0] > side
+                 and abs(b.xy[1] - xy[1]) < 0.05 and b.id not in {i.on for i in placed}]
+        if bases and rng.random() < 1 / 6:
+            base = bases[-1]
+            item = Item(k + 1, f"object {k + 1}", "box", (side, side, 0.08), base.xy, base.id)
+        else:
+            item = Item(k + 1, f"object {k + 1}", rng.choice(("box", "box", "can")),
+                        (side, side, rng.choice((0.10, 0.12, 0.15))), xy)
+        placed.append(item)
+        items.append(item)
+    return items
+
+
+def growing_table(n: int, seed: int = 0) -> TableScene:
+    """``n`` objects in rows of up to 6 from the table's front, 0.10 m apart, with at
+    least two rows of free cells behind them and a free column at each side."""
+    cols = min(6, n)
+    rows = math.ceil(n / cols)
+    front = 0.45
+    items = _rows(n, seed, cols, front)
+    half = cols * 0.05 + 0.13
+    return make_scene(items, (front, front + rows * 0.10 + 0.26), (-half, half),
+                      f"growing {n}")
+
+
+def crowded_table(n: int, seed: int = 0) -> TableScene:
+    """The rows of :func:`growing_table` on a table only one narrow strip larger: few
+    free cells, most put-downs land where they block something."""
+    cols = min(6, n)
+    rows = math.ceil(n / cols)
+    front = 0.45
+    items = _rows(n, seed, cols, front)
+    half = cols * 0.05 + 0.02
+    return make_scene(items, (front, front + rows * 0.10 + 0.14), (-half, half),
+                      f"crowded {n}")
+
+
+def no_space() -> TableScene:
+    """Target 1 behind 2 on a table exactly their size: no free cell at all."""
+    items = [Item(1, "target", "box", (0.08, 0.08, 0.1), (0.66, 0.0)),
+             Item(2, "blocker", "box", (0.08, 0.08, 0.1), (0.56, 0.0))]
+    return make_scene(items, (0.51, 0.71), (-0.06, 0.06), "no space", target=1,
+                      stacking=False)
+
+
+def stuck_stack() -> TableScene:
+    """Target 1 under 2, a box too large for any free place (the only cell beside the
+    stack is too small for it, and the other object is a bottle)."""
+    items = [Item(1, "target", "box", (0.10, 0.10, 0.1), (0.62, 0.0)),
+             Item(2, "top", "box", (0.10, 0.10, 0.1), (0.62, 0.0), on=1),
+             Item(3, "bottle", "bottle", (0.06, 0.06, 0.2), (0.62, 0.10))]
+    return make_scene(items, (0.56, 0.68), (-0.06, 0.14), "stuck stack", target=1)
