@@ -149,7 +149,17 @@ def extract_scenes(recordings: Sequence[str | Path], folder: str | Path,
         raise ExtractError(f"no Kinect frame to snapshot in {', '.join(map(str, recordings))}")
     table = write_scenes(folder, scenes, {"every_s": repr(config.every_s),
                                           "kb_source": config.kb_source})
+    _remove_stale_images(folder, scenes)
     return ExtractSummary(tuple(scenes), table, tuple(sources))
+
+
+def _remove_stale_images(folder: Path, scenes: Sequence[Scene]) -> None:
+    """After an extraction over an earlier one: the images no scene names any more."""
+    used = {(folder / i.path).resolve() for s in scenes for i in s.images}
+    images = folder / "images"
+    for path in images.glob("*.jpg") if images.is_dir() else ():
+        if path.resolve() not in used:
+            path.unlink(missing_ok=True)
 
 
 def _extract_one(path: Path, folder: Path, config: ExtractConfig, limit: int | None,

@@ -17,7 +17,8 @@ import argparse
 from kejia.commands._inputs import load_parser, save_parser
 
 NAME = "train"
-HELP = "learn lexical entries and parse weights from a dataset; write one model file"
+HELP = ("learn lexical entries and parse weights from datasets (files or annotated "
+        "folders: confirmed examples); write one model file")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

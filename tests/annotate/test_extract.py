@@ -85,3 +85,18 @@ def test_projected_boxes() -> None:
     assert b.x0 < 50 < b.x1 and b.y0 < 50 < b.y1
     assert 19 <= b.x1 - b.x0 <= 23 and 19 <= b.y1 - b.y0 <= 23
     assert project_boxes(kb, camera, None) == ()
+
+
+def test_an_extraction_over_another_removes_the_images_no_scene_names(
+        tmp_path: Path, table1_kb: KnowledgeBase) -> None:
+    from annotate.extract import _remove_stale_images
+    from annotate.extract_table import Scene, SceneImage
+
+    images = tmp_path / "images"
+    images.mkdir()
+    for name in ("a_kinect.jpg", "old_kinect.jpg"):
+        (images / name).write_bytes(b"\xff\xd8")
+    scene = Scene("a", "r.mcap", 0, 0, "ground-truth", table1_kb, None,
+                  (SceneImage("kinect", "images/a_kinect.jpg", 640, 480),))
+    _remove_stale_images(tmp_path, [scene])
+    assert sorted(p.name for p in images.iterdir()) == ["a_kinect.jpg"]

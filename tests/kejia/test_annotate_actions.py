@@ -109,3 +109,26 @@ def _export(ds: Path, tmp_path: Path) -> Path:
     out = tmp_path / "export.jsonl"
     _run(annotate_merge, str(ds), "-o", str(out))
     return out
+
+
+@pytest.mark.slow  # a child process that imports the tool: about 2 s idle
+def test_serve_serves_until_stopped(ds: Path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import urllib.request
+
+    kejia = Path(sys.executable).with_name("kejia")
+    proc = subprocess.Popen([str(kejia), "annotate", "serve", str(ds), "--port", "0"],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        line = proc.stderr.readline()  # "annotating DS at http://127.0.0.1:PORT/ ..."
+        url = line.split(" at ", 1)[1].split()[0]
+        assert url.startswith("http://127.0.0.1:")
+        with urllib.request.urlopen(url + "api/annotators/al", timeout=30) as resp:
+            assert json.loads(resp.read())["descriptions"] == 3
+    finally:
+        os.kill(proc.pid, signal.SIGINT)  # Ctrl-C
+        assert proc.wait(30) == 0
