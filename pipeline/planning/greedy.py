@@ -1,10 +1,10 @@
 """The domain-specific baseline: topological order with greedy placement.
 
-For each target in turn, :class:`GreedyPlacementPlanner` repeatedly takes the lowest-id
+Fetching a target as soon as it is free, :class:`GreedyPlacementPlanner` repeatedly takes the lowest-id
 object that can be grasped now among the target's current transitive blockers (a
 topological order of the blocking graph), and puts it at the free location with the
 least arm travel that blocks none of the objects still needed (the remaining targets and
-their blockers); the target is fetched as soon as it is free. With ``restore``, the
+their blockers), clearing the first target still blocked. With ``restore``, the
 moved objects then go back to their places in reverse order. It never searches: when no
 free location keeps the needed objects clear (it has *blocked itself*) or a moved
 object cannot go back, it raises :class:`GreedyFailure` with the reason. Every plan it
@@ -62,12 +62,13 @@ class GreedyPlacementPlanner:
                                            len(moves), "greedy placement")
             if len(moves) > limit:
                 raise GreedyFailure(f"greedy baseline: no progress after {len(moves)} moves")
-            t = remaining[0]
-            if grasp_violation(problem, at, t) is None:
-                moves.append(("fetch", t, None))
-                del at[t]
-                remaining.pop(0)
+            ready = [t for t in remaining if grasp_violation(problem, at, t) is None]
+            if ready:
+                moves.append(("fetch", ready[0], None))
+                del at[ready[0]]
+                remaining.remove(ready[0])
                 continue
+            t = remaining[0]
             needed = _needed(problem, at, remaining)
             free = [x for x in sorted(_needed(problem, at, [t]) - set(remaining))
                     if grasp_violation(problem, at, x) is None]

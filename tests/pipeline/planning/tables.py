@@ -5,6 +5,8 @@ plain records (:class:`Item`: footprint, height, position, what it stands on, th
 the simulator draws), the table, the :class:`~pipeline.planning.Workspace` and the KB
 perception would build from them (``pipeline.perception.build_kb`` on the boxes).
 
+- :func:`table1`: the paper's Table 1 scene with the simulator's sizes
+  (``sim/scenes/table1.yaml``): its relations are exactly ``recordings/table1_kb.json``'s;
 - :func:`greedy_trap`: five objects on a 2 x 3-cell table where the greedy baseline
   blocks itself (it puts the small blocker in the only free cell, which the large one
   needs) and an optimal plan stacks the small one instead;
@@ -25,7 +27,7 @@ from pipeline.perception import build_kb
 from pipeline.planning import BlockingGraph, Workspace
 
 __all__ = ["Item", "TableScene", "crowded_table", "greedy_trap", "growing_table",
-           "make_scene", "no_space", "stuck_stack"]
+           "make_scene", "no_space", "stuck_stack", "table1"]
 
 TABLE_Z = 0.75
 
@@ -68,6 +70,21 @@ def make_scene(items: list[Item], table_x: tuple[float, float],
         graph = BlockingGraph.from_kb(kb)
         target = max(kb.ids, key=lambda i: (len(graph.relevant(i)), -i))
     return TableScene(tuple(items), table_x, table_y, ws, kb, target, family)
+
+
+def table1() -> TableScene:
+    """The paper's Table 1 on the simulator's table (0.6 x 1.0 m, centred 0.8 m ahead)."""
+    items = [
+        Item(1, "amsa", "bottle", (0.075, 0.075, 0.22), (0.88, 0.13)),
+        Item(2, "ice tea", "box", (0.075, 0.08, 0.12), (0.88, 0.0), on=3),
+        Item(3, "porridge", "can", (0.085, 0.085, 0.11), (0.88, 0.0)),
+        Item(4, "acid milk", "box", (0.07, 0.08, 0.14), (0.88, -0.13)),
+        Item(5, "pretz", "box", (0.05, 0.10, 0.16), (0.68, 0.195)),
+        Item(6, "water", "bottle", (0.075, 0.075, 0.23), (0.68, 0.065)),
+        Item(7, "barbecue chip", "can", (0.08, 0.08, 0.18), (0.68, -0.065)),
+        Item(8, "mushroom sauce", "can", (0.08, 0.08, 0.09), (0.68, -0.195)),
+    ]
+    return make_scene(items, (0.50, 1.10), (-0.50, 0.50), "table1", target=3)
 
 
 def greedy_trap() -> TableScene:
