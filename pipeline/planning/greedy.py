@@ -1,7 +1,7 @@
 """The domain-specific baseline: topological order with greedy placement.
 
-Fetching a target as soon as it is free, :class:`GreedyPlacementPlanner` repeatedly takes the lowest-id
-object that can be grasped now among the target's current transitive blockers (a
+Fetching a target as soon as it is free, :class:`GreedyPlacementPlanner` repeatedly
+takes the lowest-id object that can be grasped now among the target's current transitive blockers (a
 topological order of the blocking graph), and puts it at the free location with the
 least arm travel that blocks none of the objects still needed (the remaining targets and
 their blockers), clearing the first target still blocked. With ``restore``, the

@@ -59,8 +59,7 @@ def test_table1_placement_plan_has_the_papers_length_and_keeps_the_porridge_clea
         t1: tables.TableScene, t1_plan: PlacedPlan, table1_kb: KnowledgeBase) -> None:
     paper = plan(table1_kb, 3)
     assert len(t1_plan) == len(paper) == 7
-    assert sorted(t1_plan.moved if hasattr(t1_plan, "moved") else
-                  [s.object_id for s in t1_plan.steps if s.action is Action.PUTDOWN]) == [2, 6, 7]
+    assert sorted(s.object_id for s in t1_plan.steps if s.action is Action.PUTDOWN) == [2, 6, 7]
     _valid(t1, t1_plan, PlacementGoal.of(3))
     assert t1_plan.stats is not None and t1_plan.stats.proven_optimal
     porridge = t1.kb.object(3)
@@ -114,17 +113,17 @@ def test_restore_and_several_targets() -> None:
 def test_bad_input_gives_a_reason_not_a_plan(t1: tables.TableScene,
                                              table1_kb: KnowledgeBase) -> None:
     none = tables.no_space()
-    with pytest.raises(NoFreeSpaceError, match="2 .*nowhere to go"):
+    with pytest.raises(NoFreeSpaceError, match=r"2 .*nowhere to go"):
         PlacementPlanner(none.workspace).plan(none.kb, PlacementGoal.of(1))
     stuck = tables.stuck_stack()
-    with pytest.raises(NoFreeSpaceError, match="2 \\('top'.*nowhere to go"):
+    with pytest.raises(NoFreeSpaceError, match=r"2 \('top'.*nowhere to go"):
         PlacementPlanner(stuck.workspace).plan(stuck.kb, PlacementGoal.of(1))
     with pytest.raises(NoFreeSpaceError):
         GreedyPlacementPlanner(stuck.workspace).plan(stuck.kb, PlacementGoal.of(1))
     far = Workspace(t1.table_x, t1.table_y, robot_xy=(-0.5, 0.0))
-    with pytest.raises(UnreachableError, match="the target 3 .*outside its reach"):
+    with pytest.raises(UnreachableError, match=r"the target 3 .*outside its reach"):
         PlacementPlanner(far).plan(t1.kb, PlacementGoal.of(3))
-    with pytest.raises(PlacementError, match="object 1 \\('amsa'\\) has none"):
+    with pytest.raises(PlacementError, match=r"object 1 \('amsa'\) has none"):
         PlacementPlanner(t1.workspace).plan(table1_kb, PlacementGoal.of(3))
     with pytest.raises(PlacementError, match="one target"):
         PlacementGoal.of([1, 3], "hold")
@@ -139,7 +138,7 @@ def test_validator_rejects_blocking_collision_and_reach(t1: tables.TableScene,
 
     def moved(pose: tuple[float, float, float]) -> PlacedPlan:
         new = PlacedStep(s.action, s.object_id, s.step, s.location, pose, None, 0)
-        return PlacedPlan(tuple(steps[:first_put] + [new] + steps[first_put + 1:]),
+        return PlacedPlan((*steps[:first_put], new, *steps[first_put + 1:]),
                           t1_plan.targets, t1_plan.goal, False)
 
     # at the front, right before the porridge: a later grasp is blocked (re-derived)
@@ -161,7 +160,7 @@ def test_validator_rejects_blocking_collision_and_reach(t1: tables.TableScene,
 def test_limits_are_honoured() -> None:
     scene = tables.growing_table(20)
     goal = PlacementGoal.of(scene.target)
-    with pytest.raises(MemoryLimitError, match="memory limit of 0.01 MiB"):
+    with pytest.raises(MemoryLimitError, match=r"memory limit of 0.01 MiB"):
         PlacementPlanner(scene.workspace, PlannerConfig(memory_limit_mb=0.01)).plan(
             scene.kb, goal)
     try:
@@ -176,7 +175,7 @@ def test_limits_are_honoured() -> None:
 def test_workspace_is_validated() -> None:
     with pytest.raises(PlanningError, match="table_x must have min < max"):
         Workspace((1.0, 0.5), (0.0, 1.0))
-    with pytest.raises(PlanningError, match="reach_min_m .* smaller than reach_max_m"):
+    with pytest.raises(PlanningError, match=r"reach_min_m .* smaller than reach_max_m"):
         Workspace((0.5, 1.0), (0.0, 1.0), reach_min_m=1.0, reach_max_m=0.5)
     with pytest.raises(PlanningError, match="cell_m must be a finite number"):
         Workspace((0.5, 1.0), (0.0, 1.0), cell_m=float("nan"))
