@@ -27,6 +27,8 @@ from pipeline.perception.library import (
     LabelledView,
     LibraryEntry,
     ObjectLibrary,
+    sample_points,
+    view_object_points,
 )
 from pipeline.perception.recognition import RecognitionConfig, recognize_features
 from sim.learning import LearningInstance, LearningParams, learning_instances
@@ -111,7 +113,7 @@ def loocv(views: Sequence[LabelledView], config: RecognitionConfig | None = None
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)) if len(rows) \
             else 0.0
         r = recognize_features(full, f, diag, tuple(v.size_m), cfg,  # type: ignore[arg-type]
-                               exclude_view=i)
+                               exclude_view=i, camera=getattr(v, "camera", None))
         c = Counts(int(r.name == v.name), int(r.name is not None and r.name != v.name), 1)
         per[v.name] = per.get(v.name, Counts()) + c
         total = total + c
@@ -132,7 +134,8 @@ def _library(views: Sequence[LabelledView], feats: Sequence[Features],
     return ObjectLibrary.from_features(
         (LibraryEntry(v.name, tuple(v.categories),
                       (float(v.size_m[0]), float(v.size_m[1]), float(v.size_m[2])), str(v.shape)),
-         Features(f.points[:keep], f.responses[:keep], f.descriptors[:keep]))
+         Features(f.points[:keep], f.responses[:keep], f.descriptors[:keep]),
+         sample_points(view_object_points(v), f.points[:keep]))
         for v, f in zip(views, feats, strict=True))
 
 

@@ -6,8 +6,10 @@ simulator: each catalogue object alone on a patch of the table, seen by a pinhol
 from many directions (all around the object), elevations, distances and focal lengths (the
 1394 camera's and the Kinect's), under varied ambient and directional light, with the
 colour camera's optical blur and noise. Each :class:`LearningInstance` holds the image, the
-object's pixel mask (from the renderer's instance mask), the object's name, categories,
-shape and size, and the view's parameters.
+object's pixel mask (from the renderer's instance mask), the surface point each pixel sees
+in the object's own frame (``object_points``, metres: what lets recognition verify a match
+by the object's 3D pose, on curved labels too), the object's name, categories, shape and
+size, and the view's parameters (with the camera's intrinsics).
 
 Every draw comes from ``numpy.random.default_rng([seed, object_index, instance])``: the same
 parameters give the same pixels, and an instance does not depend on the others (a subset
@@ -31,7 +33,8 @@ from sim.render import Light, Lighting, Renderer, object_primitives, room_primit
 from sim.scene import ObjectSpec, Pose, SceneSpec
 from sim.sensors import PinholeCamera
 
-__all__ = ["LearningInstance", "LearningParams", "learning_instances", "render_view"]
+__all__ = ["LearningInstance", "LearningParams", "learning_instances", "render_view",
+           "render_view_points"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +90,10 @@ class LearningParams:
 @dataclass(frozen=True, slots=True, eq=False)
 class LearningInstance:
     """One rendered view: ``image`` ``(H, W, 3)`` uint8 RGB, ``mask`` ``(H, W)`` bool (the
-    object's pixels), the object's catalogue entry fields and the view's parameters."""
+    object's pixels), ``object_points`` ``(H, W, 3)`` float32 (the surface point seen at
+    each pixel in the object's frame: origin at the centre of its box, axes its own x, y, z;
+    metres, NaN off the object), the object's catalogue entry fields and the view's
+    parameters; ``camera`` is ``(fx, fy, cx, cy)`` of the image in pixels."""
 
     name: str
     categories: tuple[str, ...]
@@ -100,6 +106,8 @@ class LearningInstance:
     elevation_deg: float
     distance_m: float
     focal_px: float
+    object_points: np.ndarray | None = None
+    camera: tuple[float, float, float, float] | None = None
 
 
 def _scene_of(model: ObjectModel) -> SceneSpec:
@@ -111,18 +119,43 @@ def render_view(model: ObjectModel, azimuth_deg: float, elevation_deg: float,
                 distance_m: float, focal_px: float, lighting: Lighting, *,
                 roll_deg: float = 0.0, margin_px: int = 12,
                 renderer: Renderer | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Noise-free render of ``model`` on the table: ``(colour float32 [0, 255], mask)``.
+    """Noise-free render of ``model`` on the table: ``(colour float32 [0, 255], mask)``
+    (:func:`render_view_points` adds the object-frame points and the intrinsics).
 
     The camera looks at the object's centre from ``azimuth_deg`` (0: from the robot's side,
     -x; counter-clockwise seen from above), ``elevation_deg`` above the horizon and
     ``distance_m`` away. ``renderer`` (one built by :func:`_renderer`) saves rebuilding the
     world; its lighting is replaced by ``lighting``.
     """
+    color, mask, _, _ = _render(model, azimuth_deg, elevation_deg, distance_m, focal_px,
+                                lighting, roll_deg, margin_px, renderer, with_points=False)
+    return color, mask
+
+
+def render_view_points(model: ObjectModel, azimuth_deg: float, elevation_deg: float,
+                       distance_m: float, focal_px: float, lighting: Lighting, *,
+                       roll_deg: float = 0.0, margin_px: int = 12,
+                       renderer: Renderer | None = None,
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                  tuple[float, float, float, float]]:
+    """:func:`render_view` plus the object-frame point of every pixel (``(H, W, 3)``
+    float32 metres, NaN off the object) and the image's ``(fx, fy, cx, cy)``."""
+    color, mask, pts, cam = _render(model, azimuth_deg, elevation_deg, distance_m, focal_px,
+                                    lighting, roll_deg, margin_px, renderer, with_points=True)
+    assert pts is not None and cam is not None
+    return color, mask, pts, cam
+
+
+def _render(model: ObjectModel, azimuth_deg: float, elevation_deg: float, distance_m: float,
+            focal_px: float, lighting: Lighting, roll_deg: float, margin_px: int,
+            renderer: Renderer | None, *, with_points: bool,
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None,
+                       tuple[float, float, float, float] | None]:
     scene = _scene_of(model)
     r = renderer if renderer is not None else _renderer(scene, lighting)
     if renderer is not None:
         r = Renderer(r.primitives, lighting)
-    (centre,) = (ro.position for ro in scene.resolved_objects())
+    ((centre, rotation),) = ((ro.position, ro.rotation) for ro in scene.resolved_objects())
     c = np.asarray(centre, dtype=float)
     az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
     eye = c + distance_m * np.array([-math.cos(el) * math.cos(az),
@@ -144,7 +177,15 @@ def render_view(model: ObjectModel, azimuth_deg: float, elevation_deg: float,
     v0, v1 = math.floor(v.min()) - margin_px, math.ceil(v.max()) + margin_px
     camera = PinholeCamera(u1 - u0, v1 - v0, focal_px, focal_px, float(-u0), float(-v0))
     out = r.render_camera(camera, pose, supersample=1)
-    return out.color, (out.instance == 1) & np.isfinite(out.depth)
+    mask = (out.instance == 1) & np.isfinite(out.depth)
+    if not with_points:
+        return out.color, mask, None, None
+    # hit points (base_link) into the object's frame: its box centre, its yaw about z
+    rot = np.asarray(Pose(centre, rotation).matrix())[:3, :3] if rotation is not None \
+        else np.eye(3)
+    pts = ((np.asarray(out.points, np.float64) - c) @ rot).astype(np.float32)
+    pts[~mask] = np.nan
+    return out.color, mask, pts, (focal_px, focal_px, float(-u0), float(-v0))
 
 
 def _renderer(scene: SceneSpec, lighting: Lighting) -> Renderer:
@@ -183,10 +224,11 @@ def learning_instances(names: Sequence[str] | None = None,
             focal = float(rng.uniform(*p.focal_px))
             roll = float(rng.uniform(-p.roll_deg, p.roll_deg))
             lighting = _draw_lighting(p, rng)
-            color, mask = render_view(model, azimuth, elevation, distance, focal, lighting,
-                                      roll_deg=roll, margin_px=p.margin_px, renderer=base)
+            color, mask, pts, cam = render_view_points(
+                model, azimuth, elevation, distance, focal, lighting, roll_deg=roll,
+                margin_px=p.margin_px, renderer=base)
             noisy = nz.color_noise(nz.prepare_color(color, p.camera_sigma,
                                                     nz.CAMERA1394_BLUR_PX), rng)
             yield LearningInstance(model.name, model.categories, model.shape.value,
                                    model.size, k, noisy, mask, azimuth, elevation, distance,
-                                   focal)
+                                   focal, pts, cam)

@@ -15,7 +15,10 @@ File form (:meth:`dumps` / :meth:`loads`, ``docs/recognition.md``): the magic li
 length, the header (UTF-8 JSON, sorted keys: format, feature, entries, array shapes), then
 the arrays' little-endian bytes in the header's order: ``descriptors`` uint8 ``(N, 128)``,
 ``points`` uint16 ``(N, 2)`` (pixel coordinates times 8: 1/8 pixel), ``view_of`` uint32
-``(N,)`` and ``view_entry`` uint16 ``(V,)``. The same library always gives the same bytes.
+``(N,)``, ``view_entry`` uint16 ``(V,)`` and, when the views had them, ``object_points``
+int16 ``(N, 3)`` (each keypoint's surface point in the object's frame, in units of 0.1 mm;
+-32768 where unknown: what lets recognition verify a match by the object's 3D pose). The
+same library always gives the same bytes.
 The JSON form (:meth:`to_json_dict`) holds the same header with the arrays base64-encoded.
 """
 
@@ -43,11 +46,14 @@ __all__ = [
     "LIBRARY_FEATURES",
     "LIBRARY_FORMAT",
     "LIBRARY_MAGIC",
+    "OBJECT_POINT_SCALE",
     "LabelledView",
     "LibraryEntry",
     "LibraryError",
     "MatchingArrays",
     "ObjectLibrary",
+    "sample_points",
+    "view_object_points",
 ]
 
 LIBRARY_FORMAT = "kejia.objects/1"
@@ -57,7 +63,11 @@ LIBRARY_FEATURES = FeatureConfig(max_features=60)
 """Features kept per learning view: the 60 strongest SIFT keypoints (the shipped library's
 size stays a few MB; a query keeps all of its keypoints)."""
 _ARRAYS = (("descriptors", np.uint8), ("points", np.uint16), ("view_of", np.uint32),
-           ("view_entry", np.uint16))
+           ("view_entry", np.uint16), ("object_points", np.int16))
+_OPTIONAL = frozenset({"object_points"})  # absent from libraries of 2D views only
+OBJECT_POINT_SCALE = 1e4
+"""Stored object-frame coordinates are multiples of 0.1 mm (int16: +-3.2 m)."""
+_NO_POINT = -32768  # stored coordinate of an unknown object point
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -114,20 +124,41 @@ class LabelledView(Protocol):
     def mask(self) -> np.ndarray: ...
 
 
+def view_object_points(view: Any) -> np.ndarray | None:
+    """A view's ``object_points`` (``(H, W, 3)`` object-frame metres, NaN off the object),
+    or ``None`` when it has none (a labelled crop of a recording)."""
+    pts = getattr(view, "object_points", None)
+    return None if pts is None else np.asarray(pts, np.float32)
+
+
+def sample_points(object_points: np.ndarray | None, points: np.ndarray) -> np.ndarray:
+    """The object-frame point under each keypoint (``(N, 2)`` pixel ``x, y``): ``(N, 3)``
+    float32, NaN without ``object_points``."""
+    n = len(points)
+    if object_points is None:
+        return np.full((n, 3), np.nan, np.float32)
+    h, w = object_points.shape[:2]
+    xy = np.floor(np.asarray(points, np.float64) + 0.5).astype(np.int64)
+    x, y = np.clip(xy[:, 0], 0, w - 1), np.clip(xy[:, 1], 0, h - 1)
+    return np.ascontiguousarray(object_points[y, x], dtype=np.float32).reshape(n, 3)
+
+
 class ObjectLibrary:
     """Known objects and the features of their learning views (see the module docstring).
 
     ``descriptors`` ``(N, 128)`` uint8, ``points`` ``(N, 2)`` float32 pixel positions in
     their view, ``view_of`` ``(N,)`` the view of each descriptor, ``view_entry`` ``(V,)``
-    the entry of each view. Descriptors must be grouped by entry (non-decreasing
-    ``view_entry[view_of]``). Read-only once built.
+    the entry of each view, ``object_points`` ``(N, 3)`` float32 each keypoint's point in
+    the object's frame (metres, NaN where unknown). Descriptors must be grouped by entry
+    (non-decreasing ``view_entry[view_of]``). Read-only once built.
     """
 
     __slots__ = ("_by_name", "_matching", "descriptors", "entries", "entry_of", "entry_start",
-                 "points", "view_entry", "view_of")
+                 "object_points", "points", "view_entry", "view_of")
 
     def __init__(self, entries: Sequence[LibraryEntry], descriptors: np.ndarray,
-                 points: np.ndarray, view_of: np.ndarray, view_entry: np.ndarray) -> None:
+                 points: np.ndarray, view_of: np.ndarray, view_entry: np.ndarray,
+                 object_points: np.ndarray | None = None) -> None:
         self.entries = tuple(entries)
         self._by_name = {e.name: i for i, e in enumerate(self.entries)}
         if len(self._by_name) != len(self.entries):
@@ -136,9 +167,11 @@ class ObjectLibrary:
         p = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 2)
         vo = np.ascontiguousarray(view_of, dtype=np.int64).reshape(-1)
         ve = np.ascontiguousarray(view_entry, dtype=np.int64).reshape(-1)
-        if not len(d) == len(p) == len(vo):
+        xyz = (np.full((len(d), 3), np.nan, np.float32) if object_points is None else
+               np.ascontiguousarray(object_points, dtype=np.float32).reshape(-1, 3))
+        if not len(d) == len(p) == len(vo) == len(xyz):
             raise LibraryError(f"library arrays disagree: {len(d)} descriptors, {len(p)} "
-                               f"points, {len(vo)} view indices")
+                               f"points, {len(vo)} view indices, {len(xyz)} object points")
         if len(vo) and (vo.min() < 0 or vo.max() >= len(ve)):
             raise LibraryError(f"library view indices must lie in [0, {len(ve)})")
         if len(ve) and (ve.min() < 0 or ve.max() >= len(self.entries)):
@@ -146,9 +179,10 @@ class ObjectLibrary:
         entry_of = ve[vo] if len(vo) else np.zeros(0, np.int64)
         if len(entry_of) > 1 and np.any(np.diff(entry_of) < 0):
             raise LibraryError("library descriptors must be grouped by entry")
-        for a in (d, p, vo, ve, entry_of):
+        for a in (d, p, vo, ve, entry_of, xyz):
             a.flags.writeable = False
         self.descriptors, self.points, self.view_of, self.view_entry = d, p, vo, ve
+        self.object_points = xyz
         self.entry_of = entry_of
         # where each entry's descriptors start (entries without any start where the next does)
         self.entry_start = np.searchsorted(entry_of, np.arange(len(self.entries) + 1))
@@ -203,7 +237,8 @@ class ObjectLibrary:
         renumber[keep_views] = np.arange(len(keep_views))
         keep = ~drop[self.view_of]
         return ObjectLibrary(self.entries, self.descriptors[keep], self.points[keep],
-                             renumber[self.view_of[keep]], self.view_entry[keep_views])
+                             renumber[self.view_of[keep]], self.view_entry[keep_views],
+                             self.object_points[keep])
 
     # ----------------------------------------------------------------- building
     @classmethod
@@ -213,37 +248,49 @@ class ObjectLibrary:
         features by :func:`~pipeline.perception.features.extract_features` (``features``
         defaults to :data:`LIBRARY_FEATURES`)."""
         cfg = features or LIBRARY_FEATURES
-        return cls.from_features((_entry_of(v), extract_features(v.image, v.mask, cfg))
-                                 for v in views)
+
+        def parts(v: LabelledView) -> tuple[LibraryEntry, Features, np.ndarray]:
+            f = extract_features(v.image, v.mask, cfg)
+            return _entry_of(v), f, sample_points(view_object_points(v), f.points)
+
+        return cls.from_features(parts(v) for v in views)
 
     @classmethod
-    def from_features(cls, views: Iterable[tuple[LibraryEntry, Features]]) -> ObjectLibrary:
-        """A library from each view's entry and features (already extracted)."""
+    def from_features(cls, views: Iterable[tuple[LibraryEntry, Features] |
+                                           tuple[LibraryEntry, Features, np.ndarray]],
+                      ) -> ObjectLibrary:
+        """A library from each view's entry and features (already extracted), optionally
+        with each keypoint's object-frame point (``(N, 3)`` metres, NaN unknown)."""
         entries: list[LibraryEntry] = []
         index: dict[str, int] = {}
-        per_entry: dict[int, list[Features]] = {}
-        for e, f in views:
+        per_entry: dict[int, list[tuple[Features, np.ndarray]]] = {}
+        for view in views:
+            e, f = view[0], view[1]
+            xyz = view[2] if len(view) > 2 else sample_points(None, f.points)  # type: ignore[misc]
             if e.name not in index:
                 index[e.name] = len(entries)
                 entries.append(e)
             elif entries[index[e.name]] != e:
                 raise LibraryError(f"views of {e.name!r} disagree on its entry: "
                                    f"{entries[index[e.name]]} and {e}")
-            per_entry.setdefault(index[e.name], []).append(f)
+            per_entry.setdefault(index[e.name], []).append((f, xyz))
         descs: list[np.ndarray] = []
         pts: list[np.ndarray] = []
+        obj: list[np.ndarray] = []
         view_of: list[np.ndarray] = []
         view_entry: list[int] = []
         for k in range(len(entries)):
-            for f in per_entry.get(k, []):
+            for f, xyz in per_entry.get(k, []):
                 view_of.append(np.full(len(f), len(view_entry), np.int64))
                 view_entry.append(k)
                 descs.append(f.descriptors)
                 pts.append(_quantise(f.points))
+                obj.append(_quantise_xyz(xyz))
         if not view_entry:
             raise LibraryError("a library needs at least one learning view")
         return cls(entries, np.concatenate(descs), np.concatenate(pts),
-                   np.concatenate(view_of), np.asarray(view_entry, np.int64))
+                   np.concatenate(view_of), np.asarray(view_entry, np.int64),
+                   np.concatenate(obj))
 
     # ----------------------------------------------------------------- serialisation
     def _header(self) -> dict[str, Any]:
@@ -254,21 +301,27 @@ class ObjectLibrary:
             "entries": [{"name": e.name, "categories": list(e.categories),
                          "size_m": [float(v) for v in e.size_m], "shape": e.shape}
                         for e in self.entries],
-            "arrays": {name: [int(n) for n in a.shape]
-                       for name, a in zip((n for n, _ in _ARRAYS), self._arrays(),
-                                          strict=True)},
+            "arrays": {name: [int(n) for n in a.shape] for name, a in self._arrays()},
         }
 
-    def _arrays(self) -> tuple[np.ndarray, ...]:
+    def _arrays(self) -> list[tuple[str, np.ndarray]]:
+        """The stored arrays in file order (``object_points`` only when some are known)."""
         pts = np.rint(self.points * POINT_SCALE).astype("<u2")
-        return (self.descriptors, pts, self.view_of.astype("<u4"),
-                self.view_entry.astype("<u2"))
+        out = [("descriptors", self.descriptors), ("points", pts),
+               ("view_of", self.view_of.astype("<u4")),
+               ("view_entry", self.view_entry.astype("<u2"))]
+        xyz = self.object_points
+        if np.isfinite(xyz).any():
+            q = np.where(np.isfinite(xyz), np.rint(np.nan_to_num(xyz) * OBJECT_POINT_SCALE),
+                         _NO_POINT)
+            out.append(("object_points", q.astype("<i2")))
+        return out
 
     def dumps(self) -> bytes:
         """The file form (deterministic bytes; see the module docstring)."""
         header = json.dumps(self._header(), sort_keys=True, separators=(",", ":")).encode()
         body = b"".join([struct.pack("<I", len(header)), header,
-                         *(np.ascontiguousarray(a).tobytes() for a in self._arrays())])
+                         *(np.ascontiguousarray(a).tobytes() for _, a in self._arrays())])
         return LIBRARY_MAGIC + zlib.compress(body, 9)
 
     @classmethod
@@ -283,8 +336,12 @@ class ObjectLibrary:
         except (zlib.error, struct.error, UnicodeDecodeError, ValueError) as err:
             raise LibraryError(f"object library is damaged: {err}") from err
         shapes = _check_header(header)
-        arrays, offset = [], 4 + n
+        arrays: list[np.ndarray | None] = []
+        offset = 4 + n
         for name, dtype in _ARRAYS:
+            if name not in shapes:
+                arrays.append(None)
+                continue
             shape = shapes[name]
             count = int(np.prod(shape))
             size = count * np.dtype(dtype).itemsize
@@ -299,7 +356,7 @@ class ObjectLibrary:
         """The header plus every array base64-encoded (little-endian), under ``data``."""
         out = self._header()
         out["data"] = {name: base64.b64encode(np.ascontiguousarray(a).tobytes()).decode()
-                       for (name, _), a in zip(_ARRAYS, self._arrays(), strict=True)}
+                       for name, a in self._arrays()}
         return out
 
     @classmethod
@@ -308,8 +365,11 @@ class ObjectLibrary:
         raw = data.get("data")
         if not isinstance(raw, Mapping):
             raise LibraryError("object library JSON needs a 'data' object with the arrays")
-        arrays = []
+        arrays: list[np.ndarray | None] = []
         for name, dtype in _ARRAYS:
+            if name not in shapes:
+                arrays.append(None)
+                continue
             try:
                 buf = base64.b64decode(raw[name], validate=True)
                 arrays.append(np.frombuffer(buf, np.dtype(dtype).newbyteorder("<"))
@@ -320,7 +380,8 @@ class ObjectLibrary:
         return cls._from_parts(data, arrays)
 
     @classmethod
-    def _from_parts(cls, header: Mapping[str, Any], arrays: list[np.ndarray]) -> ObjectLibrary:
+    def _from_parts(cls, header: Mapping[str, Any], arrays: Sequence[np.ndarray | None],
+                    ) -> ObjectLibrary:
         try:
             entries = [LibraryEntry(str(e["name"]), tuple(str(c) for c in e["categories"]),
                                     (float(e["size_m"][0]), float(e["size_m"][1]),
@@ -328,9 +389,15 @@ class ObjectLibrary:
                        for e in header["entries"]]
         except (KeyError, TypeError, IndexError, ValueError) as err:
             raise LibraryError(f"object library entries are malformed: {err!r}") from err
-        desc, pts, view_of, view_entry = arrays
+        desc, pts, view_of, view_entry, obj = arrays
+        assert desc is not None and pts is not None and view_of is not None \
+            and view_entry is not None
+        xyz = None
+        if obj is not None:
+            xyz = np.where(obj == _NO_POINT, np.nan,
+                           obj.astype(np.float32) / np.float32(OBJECT_POINT_SCALE))
         return cls(entries, desc, pts.astype(np.float32) / np.float32(POINT_SCALE),
-                   view_of.astype(np.int64), view_entry.astype(np.int64))
+                   view_of.astype(np.int64), view_entry.astype(np.int64), xyz)
 
 
 def _entry_of(v: LabelledView) -> LibraryEntry:
@@ -348,6 +415,14 @@ def _quantise(points: np.ndarray) -> np.ndarray:
     return (np.rint(p * POINT_SCALE) / POINT_SCALE).astype(np.float32)
 
 
+def _quantise_xyz(xyz: np.ndarray) -> np.ndarray:
+    """Object-frame points rounded to the stored 0.1 mm (NaN stays NaN)."""
+    p = np.asarray(xyz, np.float32).reshape(-1, 3)
+    if np.any(np.abs(p[np.isfinite(p)]) * OBJECT_POINT_SCALE > 32767):
+        raise LibraryError("object points must lie within 3.2 m of the object's centre")
+    return (np.rint(p * OBJECT_POINT_SCALE) / OBJECT_POINT_SCALE).astype(np.float32)
+
+
 def _check_header(header: Any) -> dict[str, tuple[int, ...]]:
     if not isinstance(header, Mapping) or header.get("format") != LIBRARY_FORMAT:
         fmt = header.get("format") if isinstance(header, Mapping) else None
@@ -361,6 +436,8 @@ def _check_header(header: Any) -> dict[str, tuple[int, ...]]:
     out = {}
     for name, _ in _ARRAYS:
         shape = shapes.get(name)
+        if shape is None and name in _OPTIONAL:
+            continue
         if not isinstance(shape, list) or not all(isinstance(v, int) and v >= 0 for v in shape):
             raise LibraryError(f"object library header: array {name!r} has no valid shape")
         out[name] = tuple(shape)

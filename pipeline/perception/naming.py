@@ -5,6 +5,12 @@ projected into it with a z-buffer, so each object's mask there excludes what hid
 else the Kinect colour image. Each region's SIFT features are extracted once
 (:class:`RegionRecognizer`); the halves of a possible stack are recognised from the
 features inside them (:func:`pipeline.perception.split.recognition_split`).
+
+A region the 1394 view leaves unknown is recognised again on the Kinect colour image (the
+two cameras see the table from different places: what one sees hidden behind a nearer
+object, or too little of, the other may see); the result with more verified matches is
+kept. Each view's intrinsics go with it, so that matches are verified by the object's 3D
+pose (``recognition.md``).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from pipeline.perception.stages import (
     MIN_PART_HEIGHT_M,
     Context,
     Segment,
+    fill_dropouts_idx,
     measured_size,
     object_box,
     splat_radius,
@@ -56,6 +63,27 @@ def _close_holes(labels: np.ndarray, zimg: np.ndarray | None, n: int, size: int,
             zk = np.where(m.astype(bool), zimg, -np.inf).astype(np.float32)
             zimg[new] = cv2.dilate(zk, kernel)[new]
     return out
+
+
+def view_intrinsics(ctx: Context) -> tuple[float, float, float, float]:
+    """``(fx, fy, cx, cy)`` of the recognition view (:func:`recognition_view`)."""
+    b = ctx.bundle
+    cam = b.camera
+    if b.hires is not None and b.hires_camera is not None and b.hires_to_base is not None \
+            and b.camera_to_base is not None:
+        cam = b.hires_camera
+    return (float(cam.fx), float(cam.fy), float(cam.cx), float(cam.cy))
+
+
+def _kinect_view(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray,
+                                                      tuple[float, float, float, float]]:
+    """The Kinect colour image, the segment's mask in it (its pixels and the depth holes
+    inside their outline, as the object's mask) and the Kinect's intrinsics."""
+    b = ctx.bundle
+    mask, _ = fill_dropouts_idx(seg.idx, ctx.depth)
+    cam = b.camera
+    return np.asarray(b.rgb), mask, (float(cam.fx), float(cam.fy), float(cam.cx),
+                                     float(cam.cy))
 
 
 def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.ndarray | None,
@@ -102,7 +130,8 @@ class RegionRecognizer:
     once for the region's crop; parts of it (the halves of a possible stack) are
     recognised from the features that fall inside them."""
 
-    def __init__(self, library: Any, image: np.ndarray, mask: np.ndarray, margin: int):
+    def __init__(self, library: Any, image: np.ndarray, mask: np.ndarray, margin: int,
+                 camera: tuple[float, float, float, float] | None = None):
         from pipeline.perception.features import extract_features
         from pipeline.perception.recognition import RecognitionConfig
 
@@ -110,7 +139,11 @@ class RegionRecognizer:
         self.config = RecognitionConfig()
         self.box = _crop_box(mask, margin)
         self.feats = None
+        self.camera = None
         if self.box is not None:
+            if camera is not None:  # the crop's intrinsics: the principal point moves
+                fx, fy, cx, cy = camera
+                self.camera = (fx, fy, cx - self.box[1].start, cy - self.box[0].start)
             self.mask = mask[self.box]
             self.feats = extract_features(image[self.box], self.mask, self.config.features)
 
@@ -134,7 +167,8 @@ class RegionRecognizer:
         if len(rows) == 0:
             return None
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
-        return recognize_features(self.library, feats, diag, None, self.config)
+        return recognize_features(self.library, feats, diag, None, self.config,
+                                  camera=self.camera)
 
 
 def name_segment(ctx: Context, segs: list[Segment], k: int,
@@ -143,8 +177,15 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
     seg = segs[k]
     lab, zimg, image = recognition_view(ctx, segs)
     mask = lab == k + 1
-    run = RegionRecognizer(ctx.library, image, mask, ctx.config.crop_margin_px)
+    run = RegionRecognizer(ctx.library, image, mask, ctx.config.crop_margin_px,
+                           view_intrinsics(ctx))
     rec = run()
+    if (rec is None or rec.name is None) and image is not ctx.bundle.rgb:
+        # the 1394 view left it unknown: the Kinect sees the table from elsewhere
+        kimg, kmask, kcam = _kinect_view(ctx, seg)
+        other = RegionRecognizer(ctx.library, kimg, kmask, ctx.config.crop_margin_px, kcam)()
+        if other is not None and (rec is None or other.score > rec.score):
+            rec = other
     lib = ctx.library
     size = measured_size(ctx, seg)
     tol = ctx.config.size_tolerance

@@ -19,7 +19,16 @@ differs too much from the object's. Here (SIFT stands in for SURF):
    most, a RANSAC homography (OpenCV, deterministic) maps the view's keypoints onto the
    query's; the object's score is the largest number of inliers (counted once per query
    keypoint and per library keypoint). Mirrored homographies are refused (print is never
-   seen mirrored).
+   seen mirrored). When the library knows each keypoint's point on the object (views
+   rendered with their object-frame points) and the query's camera intrinsics are given,
+   the candidate is also verified by its **3D pose**: every query descriptor is matched
+   against the nearest descriptor among *all* the object's views (a partly hidden or
+   curved object pools its evidence across views), and a RANSAC PnP (OpenCV EPnP,
+   deterministic, the same iterations and threshold) fits the object's pose to these
+   2D-3D correspondences; its inliers (in front of the camera, counted once per query
+   keypoint and per 2 mm of the object's surface) score the object when they are more than
+   the best homography's. A pose has 6 degrees of freedom where a homography has 8, and it
+   fits a cylinder's curved label as well as a box's face.
 5. **Decision**: the object with the highest score names the region when the score is at
    least ``min_inliers``; otherwise the region stays unknown (``name is None``).
 6. **Size filter** (the paper's false-positive filter): with the measured box of the region
@@ -61,6 +70,12 @@ LIBRARY_RESOURCE = "objects.lib"
 """The shipped library of the 25 catalogue objects (package data of this package)."""
 
 _CHUNK = 256  # query descriptors per matrix product (bounds the memory of the distances)
+_POINT_MERGE_M = 0.002
+"""Object points closer than this (metres) count once among a pose's inliers (the same
+surface feature learnt from several views)."""
+
+Intrinsics = tuple[float, float, float, float]
+"""A camera's ``(fx, fy, cx, cy)`` in pixels."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,26 +161,30 @@ class _Candidate:
 
 def recognize(library: ObjectLibrary, image: np.ndarray, mask: np.ndarray,
               measured_size_m: tuple[float, float, float] | None = None,
-              config: RecognitionConfig | None = None) -> Recognition:
+              config: RecognitionConfig | None = None, *,
+              camera: Intrinsics | None = None) -> Recognition:
     """Recognise the object in ``mask`` (``(H, W)`` bool) of ``image`` (``(H, W, 3)`` uint8
     RGB, e.g. the 1394 image or a crop of it) against ``library``; ``measured_size_m`` is
     the region's measured box (metres, any axis order) for the size filter, ``None`` to
-    skip it."""
+    skip it; ``camera`` the image's ``(fx, fy, cx, cy)`` (pixels), which lets matches be
+    verified by the object's 3D pose (``None``: by homographies only)."""
     cfg = config or RecognitionConfig()
     feats = extract_features(image, mask, cfg.features)
     m = np.asarray(mask, dtype=bool)
     rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
     diag = math.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1) if len(rows) else 0.0
-    return recognize_features(library, feats, diag, measured_size_m, cfg)
+    return recognize_features(library, feats, diag, measured_size_m, cfg, camera=camera)
 
 
 def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_px: float,
                        measured_size_m: tuple[float, float, float] | None = None,
                        config: RecognitionConfig | None = None, *,
-                       exclude_view: int | None = None) -> Recognition:
+                       exclude_view: int | None = None,
+                       camera: Intrinsics | None = None) -> Recognition:
     """:func:`recognize` on features already extracted (``region_diagonal_px``: the
-    diagonal of the region's bounding box, for the RANSAC threshold). ``exclude_view``
-    leaves one library view out (leave-one-out evaluation without copying the library)."""
+    diagonal of the region's bounding box, for the RANSAC threshold; ``camera`` the
+    intrinsics of the features' pixel coordinates). ``exclude_view`` leaves one library
+    view out (leave-one-out evaluation without copying the library)."""
     cfg = config or RecognitionConfig()
     n = len(feats)
     if n == 0 or len(library) == 0:
@@ -184,7 +203,7 @@ def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_
         sel = np.flatnonzero(passed & (best_entry == k))
         cands.append(_Candidate(int(k), int(votes[k]),
                                 _verify(library, feats, int(k), sel, per_entry, threshold,
-                                        cfg, excluded)))
+                                        cfg, excluded, camera)))
     cands.sort(key=lambda c: (-c.score, -c.votes, c.entry))
     best = cands[0]
     entry = library.entries[best.entry]
@@ -254,7 +273,7 @@ def _match(library: ObjectLibrary, query: np.ndarray, ratio: float,
 
 def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndarray,
             per_entry: np.ndarray, threshold: float, cfg: RecognitionConfig,
-            excluded: np.ndarray | None = None) -> int:
+            excluded: np.ndarray | None = None, camera: Intrinsics | None = None) -> int:
     """The most homography inliers between the query and one of ``entry``'s views.
 
     The views tried are those holding the nearest descriptors of the most ``voters``; every
@@ -276,6 +295,9 @@ def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndar
     d_other = others.min(axis=1) if others.shape[1] else np.full(len(q), np.inf, np.float32)
     limit = np.float32(cfg.ratio * cfg.ratio) * d_other
     best = 0
+    if camera is not None:
+        best = _verify_pose(library, feats, entry, q, qn, limit, threshold, cfg, excluded,
+                            camera)
     for i in order[: cfg.views_per_candidate]:
         cols = np.flatnonzero(library.view_of[lo:hi] == uniq[i]) + lo
         dv = qn[:, None] + mat.norms[None, cols] - 2 * (q @ mat.descriptors[cols].T)
@@ -294,6 +316,48 @@ def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndar
         good = inl.ravel().astype(bool)
         best = max(best, min(len(np.unique(li[good])), len(np.unique(qi[good]))))
     return best
+
+
+def _verify_pose(library: ObjectLibrary, feats: Features, entry: int, q: np.ndarray,
+                 qn: np.ndarray, limit: np.ndarray, threshold: float, cfg: RecognitionConfig,
+                 excluded: np.ndarray | None, camera: Intrinsics) -> int:
+    """The inliers of the object's 3D pose (RANSAC PnP) fitted to the query keypoints and
+    the object-frame points of their nearest descriptors among *all* of the object's views
+    (each kept when nearer than ``ratio`` times its distance to every other object)."""
+    mat = library.matching_arrays()
+    lo, hi = int(library.entry_start[entry]), int(library.entry_start[entry + 1])
+    known = np.isfinite(library.object_points[lo:hi, 0])
+    if excluded is not None:
+        known &= ~excluded[lo:hi]
+    cols = np.flatnonzero(known) + lo
+    if len(cols) < cfg.min_view_matches:
+        return 0
+    dv = qn[:, None] + mat.norms[None, cols] - 2 * (q @ mat.descriptors[cols].T)
+    nn = np.argmin(dv, axis=1)
+    ok = dv[np.arange(len(q)), nn] < limit
+    if ok.sum() < cfg.min_view_matches:
+        return 0
+    qi = np.flatnonzero(ok)
+    li = cols[nn[qi]]
+    fx, fy, cx, cy = (float(v) for v in camera)
+    k = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+    obj = library.object_points[li].astype(np.float64)
+    img = feats.points[qi].astype(np.float64)
+    try:
+        found, rvec, tvec, inl = cv2.solvePnPRansac(
+            obj, img, k, None, iterationsCount=cfg.ransac_iterations,
+            reprojectionError=threshold, confidence=0.995, flags=cv2.SOLVEPNP_EPNP)
+    except cv2.error:
+        return 0
+    if not found or inl is None or len(inl) < 4:
+        return 0
+    good = inl.ravel()
+    rot, _ = cv2.Rodrigues(rvec)
+    depth = (obj[good] @ rot.T + tvec.ravel())[:, 2]
+    if tvec.ravel()[2] <= 0 or np.any(depth <= 0):
+        return 0  # behind the camera: no physical pose
+    pts3 = np.round(obj[good] / _POINT_MERGE_M).astype(np.int64)
+    return min(len(np.unique(qi[good])), len(np.unique(pts3, axis=0)))
 
 
 @functools.cache

@@ -26,12 +26,14 @@ def test_learning_a_small_library_is_deterministic() -> None:
 
 
 def _views_of(lib: ObjectLibrary, name: str) -> list[tuple[bytes, bytes]]:
-    """Each learning view of ``name``: its descriptors' and keypoints' bytes, in order."""
+    """Each learning view of ``name``: its descriptors', keypoints' and object points' bytes,
+    in order."""
     k = lib.index(name)
     out = []
     for view in np.flatnonzero(lib.view_entry == k):
         rows = lib.view_of == view
-        out.append((lib.descriptors[rows].tobytes(), lib.points[rows].tobytes()))
+        out.append((lib.descriptors[rows].tobytes(), lib.points[rows].tobytes(),
+                    lib.object_points[rows].tobytes()))
     return out
 
 

@@ -34,8 +34,6 @@ def test_sample_ids_relations_and_no_wrong_name(table1_bundles, library, table1_
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the shipped library leaves amsa (occluded: 0 "
-                   "verified matches) and mushroom sauce (8 < 10) unknown")
 def test_sample_reproduces_table1(table1_bundles, library, table1_kb) -> None:
     _same_kb(perceive(table1_bundles[0], library=library).kb, table1_kb)
 

@@ -119,3 +119,27 @@ def test_config_is_validated() -> None:
         RecognitionConfig(ratio=1.5)
     with pytest.raises(LibraryError):
         RecognitionConfig(min_inliers=2)
+
+
+@pytest.mark.slow
+def test_pose_verification_with_the_camera(library: ObjectLibrary, queries: list) -> None:  # type: ignore[type-arg]
+    # the rendered views carry their object points: the library verifies by 3D pose
+    assert np.isfinite(library.object_points).all(axis=1).mean() > 0.9
+    known = [q for q in queries if q.name in KNOWN]
+    with_pose = [recognize(library, q.image, q.mask, q.size_m, camera=q.camera) for q in known]
+    planar = [recognize(library, q.image, q.mask, q.size_m) for q in known]
+    for q, a, b in zip(known, with_pose, planar, strict=True):
+        assert a.name in (q.name, None), (q.name, a)
+        assert a.score >= b.score  # the pose is tried beside the homographies
+    # the cylinders (porridge, amsa) gain verified matches from a pose on average
+    curved = [(a.score, b.score) for q, a, b in zip(known, with_pose, planar, strict=True)
+              if q.shape != "box"]
+    assert sum(a for a, _ in curved) > sum(b for _, b in curved)
+    assert sum(a.name == q.name for q, a in zip(known, with_pose, strict=True)) >= \
+        sum(b.name == q.name for q, b in zip(known, planar, strict=True))
+    for q in (q for q in queries if q.name in UNKNOWN):
+        assert recognize(library, q.image, q.mask, None, camera=q.camera).name is None
+    # the same query gives the same verified matches (RANSAC is seeded)
+    q = next(q for q, a in zip(known, with_pose, strict=True) if a.name == q.name)
+    again = recognize(library, q.image, q.mask, q.size_m, camera=tuple(q.camera))
+    assert again == with_pose[known.index(q)]

@@ -28,6 +28,38 @@ def _same(a: ObjectLibrary, b: ObjectLibrary) -> None:
     assert a.entries == b.entries
     for name in ("descriptors", "points", "view_of", "view_entry"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.array_equal(a.object_points, b.object_points, equal_nan=True)
+
+
+def _library_3d(seed: int = 0) -> ObjectLibrary:
+    """Views with object-frame points (some unknown)."""
+    rng = np.random.default_rng(seed)
+    e = LibraryEntry("a", ("drink", "can"), (0.07, 0.07, 0.12), "can")
+    views = []
+    for _ in range(3):
+        n = 20
+        pts = (np.rint(rng.uniform(0, 300, (n, 2)) * 8) / 8).astype(np.float32)
+        xyz = rng.uniform(-0.06, 0.06, (n, 3)).astype(np.float32)
+        xyz[::7] = np.nan
+        views.append((e, Features(pts, np.zeros(n, np.float32),
+                                  rng.integers(0, 256, (n, 128), dtype=np.uint8)), xyz))
+    return ObjectLibrary.from_features(views)
+
+
+def test_object_points_round_trip_at_a_tenth_of_a_millimetre() -> None:
+    lib = _library_3d()
+    known = np.isfinite(lib.object_points)
+    assert known.any() and not known.all()
+    back = ObjectLibrary.loads(lib.dumps())
+    _same(lib, back)
+    assert back.dumps() == lib.dumps()
+    _same(lib, ObjectLibrary.from_json_dict(lib.to_json_dict()))
+    assert "object_points" in lib.to_json_dict()["arrays"]
+    # a library of 2D views only has no object_points array (the file form of before)
+    assert "object_points" not in _library().to_json_dict()["arrays"]
+    assert np.isnan(ObjectLibrary.loads(_library().dumps()).object_points).all()
+    fewer = lib.without_views([1])
+    assert len(fewer.object_points) == len(fewer)
 
 
 def test_round_trip_bytes() -> None:
