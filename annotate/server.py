@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import io
+import json
 import threading
 from collections.abc import Collection, Mapping
 from importlib import resources
@@ -83,7 +84,11 @@ def _now() -> str:
 def _body(request: Any, allowed: set[str]) -> dict[str, Any]:
     if not request.is_json:
         raise _BadRequest("the body must be JSON (Content-Type: application/json)", 415)
-    data = request.get_json(silent=True)
+    try:
+        data = json.loads(request.get_data(cache=False))  # at most MAX_REQUEST_BYTES
+    except (ValueError, RecursionError) as err:
+        reason = "nested too deeply" if isinstance(err, RecursionError) else "not valid JSON"
+        raise _BadRequest(f"the body is {reason}") from err
     if not isinstance(data, dict):
         raise _BadRequest("the body must be a JSON object")
     unknown = sorted(set(data) - allowed)

@@ -109,7 +109,10 @@ def test_pages_images_and_the_api(reader: tuple[str, int, Path]) -> None:
 
 
 @pytest.mark.parametrize(("method", "path", "body", "ctype", "code", "reason"), [
-    ("POST", "/api/descriptions", b"{", "application/json", 400, "JSON object"),
+    ("POST", "/api/descriptions", b"{", "application/json", 400, "not valid JSON"),
+    ("POST", "/api/descriptions", b"\xff\xfe", "application/json", 400, "not valid JSON"),
+    ("POST", "/api/descriptions", b"[" * 30000 + b"]" * 30000, "application/json", 400,
+     "nested too deeply"),
     ("POST", "/api/descriptions", b"[]", "application/json", 400, "JSON object"),
     ("POST", "/api/descriptions", b"a=b", "application/x-www-form-urlencoded", 415, "JSON"),
     ("POST", "/api/descriptions", b"x" * (MAX_REQUEST_BYTES + 1), "application/json", 413,
