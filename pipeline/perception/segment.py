@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix, csgraph
+from scipy.sparse import csgraph, csr_matrix
 
 from pipeline.perception.geometry import column_range
 
@@ -34,8 +34,10 @@ def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     u = np.asarray(u, dtype=np.int64)
     v = np.asarray(v, dtype=np.int64)
-    graph = coo_matrix((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n)).tocsr()
-    k, lab = csgraph.connected_components(graph, directed=False)
+    graph = csr_matrix((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n))
+    # weakly connected components of the directed edges: those of the undirected graph,
+    # without building its symmetric matrix
+    k, lab = csgraph.connected_components(graph, directed=True, connection="weak")
     # the components are numbered in order of their smallest node
     first = np.full(k, n, dtype=np.int64)
     np.minimum.at(first, lab, np.arange(n, dtype=np.int64))
