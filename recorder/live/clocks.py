@@ -30,12 +30,17 @@ A hull edge steeper than ``max_drift_ppm`` (a backlog delivered faster than real
 not a clock) is clamped to it.
 
 Clock jumps (a device clock stepped by NTP, a device reset) are detected and the window
-restarted, keeping the drift: a stamp that goes backwards, a sample that would have been
-captured after it arrived by more than ``jump_threshold_s``, or ``jump_confirm``
-consecutive samples, over half a second of device time, later than ``late_jump_s``
-against the estimate (a backward step of the device clock). A backward step smaller
+restarted, keeping the drift: a stamp that goes backwards within one stream (a topic:
+stamps of several topics of one clock may interleave), ``jump_confirm`` consecutive
+samples that would have been captured more than ``jump_threshold_s`` after they arrived
+(a forward step; they wait out of the estimate until it is decided), or
+``jump_confirm`` consecutive samples, over ``DEFAULT_YOUNG_S`` of device time, later
+than ``late_jump_s`` against the estimate (a backward step of the device clock); the two
+residual rules wait until the estimate spans ``young_s`` (2 s) of device time. A
+backward step smaller
 than both a sample period and ``late_jump_s`` looks like a delay and is not detected:
-the capture times stay early by the step until the samples before it leave the window. Each jump is
+the capture times stay early by the step until the samples before it leave the window.
+Each jump is
 returned as a :class:`ClockJump`.
 
 All times are integers in nanoseconds; internally, ``x = d - d0`` and
@@ -47,7 +52,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import deque
+from collections import OrderedDict, deque
 from dataclasses import dataclass
 
 from recorder.errors import RecorderError
@@ -75,6 +80,13 @@ DEFAULT_JUMP_CONFIRM = 5
 DEFAULT_LATE_JUMP_S = 1.0
 """How late (seconds) ``DEFAULT_JUMP_CONFIRM`` samples in a row, spanning half a second
 of device time, must be to count as a backward jump rather than a backlog."""
+DEFAULT_RECENT = 256
+"""Recent device stamps remembered: a sample with the stamp of a recent one (a depth
+image and its colour image, transforms of one instant) gets the same capture time."""
+DEFAULT_YOUNG_S = 2.0
+"""An estimate whose samples span less device time than this is young: its line may
+still be high by its few samples' delays, so no jump is detected from its residuals
+(a stamp going backwards still is); a backward step needs this long to confirm."""
 DEFAULT_MAX_DRIFT_PPM = 1000.0
 """The largest drift believed (crystal clocks drift by tens of ppm): a steeper hull edge
 (e.g. a backlog published faster than real time) is clamped to it."""
@@ -172,10 +184,11 @@ class ClockSync:
                  jump_threshold_s: float = DEFAULT_JUMP_THRESHOLD_S,
                  jump_confirm: int = DEFAULT_JUMP_CONFIRM, warmup_s: float = 10.0,
                  latency_ns: int = 0, max_drift_ppm: float = DEFAULT_MAX_DRIFT_PPM,
-                 late_jump_s: float = DEFAULT_LATE_JUMP_S) -> None:
+                 late_jump_s: float = DEFAULT_LATE_JUMP_S,
+                 young_s: float = DEFAULT_YOUNG_S) -> None:
         for name, value in (("window_s", window_s), ("bin_s", bin_s),
                             ("jump_threshold_s", jump_threshold_s),
-                            ("late_jump_s", late_jump_s)):
+                            ("late_jump_s", late_jump_s), ("young_s", young_s)):
             if not (math.isfinite(value) and value > 0):
                 raise ClockSyncError(f"clock {name} must be a positive number of seconds, "
                                      f"not {value!r}")
@@ -192,6 +205,8 @@ class ClockSync:
         self._bin = bin_s * 1e9
         self._jump = jump_threshold_s * 1e9
         self._late_jump = late_jump_s * 1e9
+        self._young = young_s * 1e9
+        self._recent: OrderedDict[int, int] = OrderedDict()
         self._confirm = jump_confirm
         self._warmup = warmup_s * 1e9
         self._latency = int(latency_ns)
@@ -202,28 +217,48 @@ class ClockSync:
         self._bound = 0.0
         self._prior_slope = 0.0
         self._last_d: int | None = None
+        self._last_by: dict[str, int] = {}
+        self._early: list[tuple[int, int]] = []
         self._first_x = 0.0
         self._late: list[tuple[int, int]] = []
         self._samples = 0
         self._jumps = 0
 
     # ------------------------------------------------------------------ observing
-    def observe(self, device_ns: int, arrival_ns: int) -> tuple[int, ClockJump | None]:
+    def observe(self, device_ns: int, arrival_ns: int, stream: str = ""
+                ) -> tuple[int, ClockJump | None]:
         """The capture time of a sample on the recording clock, and the jump it revealed
-        (``None`` usually)."""
+        (``None`` usually). ``stream`` names the sample's series (a topic): stamps may
+        interleave across the streams of one clock, never go backwards within one. A
+        stamp seen among the last ``DEFAULT_RECENT`` gets the capture time it got then,
+        so that samples of one instant stay of one instant."""
         device_ns, arrival_ns = int(device_ns), int(arrival_ns)
-        jump = self._check_jump(device_ns, arrival_ns)
-        if jump is not None or self._ref is None:
+        if self._ref is None:
             self._restart(device_ns, arrival_ns)
-        x, y = self._xy(device_ns, arrival_ns)
-        if self._line is not None and y - self._line.at(x) > self._late_jump:
-            self._late.append((device_ns, arrival_ns))  # maybe a jump: wait for more
-        else:
-            self._late.clear()
-        self._add(x, y)
-        self._last_d = device_ns
-        self._samples += 1
-        return self._capture(device_ns, arrival_ns), jump
+        jump = self._check_jump(device_ns, arrival_ns, stream)
+        if jump is not None:
+            pending = self._early or [(device_ns, arrival_ns)]
+            self._restart(*pending[0])
+            for d, a in pending:
+                self._add(*self._xy(d, a))
+                self._samples += 1
+            self._early = []
+        elif not self._early or self._early[-1] != (device_ns, arrival_ns):
+            for d, a in self._early:  # not a jump after all: the line was high
+                self._add(*self._xy(d, a))
+                self._samples += 1
+            self._early = []
+            self._add(*self._xy(device_ns, arrival_ns))
+            self._samples += 1
+        self._last_by[stream] = device_ns
+        self._last_d = device_ns if self._last_d is None else max(self._last_d, device_ns)
+        capture = self._recent.get(device_ns) if jump is None else None
+        if capture is None:
+            capture = self._capture(device_ns, arrival_ns)
+            self._recent[device_ns] = capture
+            if len(self._recent) > DEFAULT_RECENT:
+                self._recent.popitem(last=False)
+        return capture, jump
 
     def capture_ns(self, device_ns: int, arrival_ns: int | None = None) -> int:
         """The capture time of ``device_ns`` under the current estimate (not later than
@@ -244,23 +279,38 @@ class ClockSync:
         d0, base = self._ref
         return float(device_ns - d0), float(arrival_ns - device_ns - base)
 
-    def _check_jump(self, device_ns: int, arrival_ns: int) -> ClockJump | None:
-        if self._ref is None or self._line is None or self._last_d is None:
+    def _check_jump(self, device_ns: int, arrival_ns: int, stream: str
+                    ) -> ClockJump | None:
+        if self._line is None:
             return None
         x, y = self._xy(device_ns, arrival_ns)
         residual = y - self._line.at(x)
-        if device_ns < self._last_d:
-            return self._jumped(device_ns, arrival_ns, residual, "device stamp went backwards")
-        if self._samples < self._confirm:
-            return None  # a young estimate may still be high by one sample's delay
-        if residual < -self._jump:
+        last = self._last_by.get(stream)
+        if last is not None and device_ns < last:
+            self._early = []
             return self._jumped(device_ns, arrival_ns, residual,
-                                f"sample captured {-residual / 1e6:.1f} ms after it arrived")
-        if (len(self._late) + 1 >= self._confirm and residual > self._late_jump
-                and self._late and device_ns - self._late[0][0] >= 500_000_000):
-            return self._jumped(device_ns, arrival_ns, residual,
-                                f"{len(self._late) + 1} samples in a row over "
-                                f"{self._late_jump / 1e9:g} s late")
+                                f"device stamp went backwards{' on ' + stream if stream else ''}")
+        span = (self._bins[-1][1][0] - self._bins[0][1][0]) if self._bins else 0.0
+        if self._samples < self._confirm or span < self._young:
+            return None  # a young estimate may still be high by its samples' delays
+        if residual < -self._jump:  # captured after it arrived: maybe a forward step
+            self._early.append((device_ns, arrival_ns))
+            if len(self._early) < self._confirm:
+                return None
+            d0, a0 = self._early[0]
+            first = self._xy(d0, a0)
+            step = first[1] - self._line.at(first[0])
+            return self._jumped(d0, a0, step, f"{len(self._early)} samples captured over "
+                                f"{-step / 1e6:.0f} ms after they arrived")
+        if residual > self._late_jump:
+            self._late.append((device_ns, arrival_ns))
+            if (len(self._late) >= self._confirm
+                    and device_ns - self._late[0][0] >= self._young):
+                return self._jumped(device_ns, arrival_ns, residual,
+                                    f"{len(self._late)} samples in a row over "
+                                    f"{self._late_jump / 1e9:g} s late")
+        else:
+            self._late.clear()
         return None
 
     def _jumped(self, device_ns: int, arrival_ns: int, residual: float,
@@ -273,6 +323,9 @@ class ClockSync:
     def _restart(self, device_ns: int, arrival_ns: int) -> None:
         if self._line is not None:
             self._prior_slope = self._line.slope
+        self._last_by.clear()
+        self._last_d = None
+        self._recent.clear()
         self._ref = (device_ns, arrival_ns - device_ns)
         self._bins.clear()
         self._line = None

@@ -40,7 +40,8 @@ __all__ = ["RobotConfig", "RobotConfigError", "load_robot"]
 
 _RECORDING_KEYS = ("rgb", "depth", "jpeg_quality", "compression", "zstd_level",
                    "chunk_duration_s", "queue")
-_CLOCK_KEYS = {"window_s": "clock_window_s", "warmup_s": "clock_warmup_s"}
+_CLOCK_KEYS = {"window_s": "clock_window_s", "warmup_s": "clock_warmup_s",
+               "young_s": "clock_young_s"}
 _FAULT_KEYS = ("stall_s", "stall_periods", "backoff_s", "backoff_max_s", "read_timeout_s",
                "clock_every_s", "status_every_s", "rate_window_s", "queue_readings")
 

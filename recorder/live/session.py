@@ -78,11 +78,12 @@ class LiveOptions:
     queue_readings: int = 4096
     clock_window_s: float = 30.0
     clock_warmup_s: float = 5.0
+    clock_young_s: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("stall_s", "stall_periods", "backoff_s", "backoff_max_s",
                      "read_timeout_s", "clock_every_s", "status_every_s", "rate_window_s",
-                     "clock_window_s"):
+                     "clock_window_s", "clock_young_s"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise RecorderError(f"live option {name} must be a positive number, not "
@@ -234,7 +235,8 @@ class _Session:
                                         f"{self.topics[topic].source} and {d.name}")
                 self.topics[topic] = _Topic(d.name, rate)
         self.syncs = {d.name: ClockSync(window_s=opts.clock_window_s,
-                                        warmup_s=opts.clock_warmup_s) for d in devices}
+                                        warmup_s=opts.clock_warmup_s,
+                                        young_s=opts.clock_young_s) for d in devices}
         self.events: list[LiveEvent] = []
         self.queue: queue.Queue[tuple[Any, ...]] = queue.Queue(opts.queue_readings)
         self.queue_dropped: dict[str, int] = {}
@@ -294,7 +296,8 @@ class _Session:
             return
         jump = None
         if r.stamped:
-            capture, jump = self.syncs[name].observe(int(r.sample.capture_ns), arrival)
+            capture, jump = self.syncs[name].observe(int(r.sample.capture_ns), arrival,
+                                                     r.topic)
         else:
             capture = arrival
         if jump is not None:

@@ -122,7 +122,9 @@ def test_stall_and_clock_jump_are_events(tmp_path: Path) -> None:
     out = tmp_path / "stall.mcap"
     events = Events()
     stop = threading.Event()
-    live = LiveOptions(stall_s=0.3, backoff_s=0.02, backoff_max_s=0.1, status_every_s=0.02)
+    # jumps are looked for once an estimate spans clock_young_s of device time
+    live = LiveOptions(stall_s=0.3, backoff_s=0.02, backoff_max_s=0.1, status_every_s=0.02,
+                       clock_young_s=0.1)
     with ScipEmulator(sim_scans()[:4], rate_hz=100.0) as emu:
         result: list = []
         th = threading.Thread(target=lambda: result.append(record_live(
@@ -130,7 +132,7 @@ def test_stall_and_clock_jump_are_events(tmp_path: Path) -> None:
             on_status=events.on_status)))
         th.start()
         try:
-            events.wait(lambda e: e.received("/laser/scan") >= 10, "scans")
+            events.wait(lambda e: e.received("/laser/scan") >= 60, "scans")  # 2+ bins
             emu.offset_s += 5.0  # the scanner's clock steps 5 s forward
             events.wait(lambda e: e.has("clock_jump", source="laser"), "the jump")
             emu.stall()  # the connection stays open, no more scans: reconnected
