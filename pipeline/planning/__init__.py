@@ -62,7 +62,15 @@ from pipeline.planning.placement_check import (
     find_placed_violation,
 )
 from pipeline.planning.plan import PLAN_FORMAT, Action, Goal, Plan, PlanStep, SolverStats
-from pipeline.planning.planners import PLANNERS, Planner, make_planner, plan, register_planner
+from pipeline.planning.planners import (
+    PLACEMENT_PLANNERS,
+    PLANNERS,
+    Planner,
+    make_placement_planner,
+    make_planner,
+    plan,
+    register_planner,
+)
 from pipeline.planning.target import TargetResolution, resolve_target
 from pipeline.planning.validate import Violation, apply_plan, check_plan, find_violation
 from pipeline.planning.workspace import Workspace
@@ -73,6 +81,7 @@ __all__ = [
     "MAX_MEMORY_LIMIT_MB",
     "MAX_TIME_LIMIT_S",
     "PLACED_PLAN_FORMAT",
+    "PLACEMENT_PLANNERS",
     "PLANNERS",
     "PLAN_FORMAT",
     "Action",
@@ -121,6 +130,7 @@ __all__ = [
     "check_time_limit",
     "find_placed_violation",
     "find_violation",
+    "make_placement_planner",
     "make_planner",
     "plan",
     "register_planner",

@@ -19,9 +19,23 @@ from pipeline.planning.asp import AspPlanner
 from pipeline.planning.bfs import BfsPlanner
 from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import PlanningError
+from pipeline.planning.greedy import GreedyPlacementPlanner
+from pipeline.planning.placed import PlacedPlan
+from pipeline.planning.placement import PlacementGoal
+from pipeline.planning.placement_asp import PlacementPlanner
 from pipeline.planning.plan import Goal, Plan
+from pipeline.planning.workspace import Workspace
 
-__all__ = ["PLANNERS", "Planner", "make_planner", "plan", "register_planner"]
+__all__ = [
+    "PLACEMENT_PLANNERS",
+    "PLANNERS",
+    "PlacementPlannerProtocol",
+    "Planner",
+    "make_placement_planner",
+    "make_planner",
+    "plan",
+    "register_planner",
+]
 
 
 @runtime_checkable
@@ -61,3 +75,31 @@ def plan(kb: KnowledgeBase, target: int, goal: Goal | str = Goal.HOLD,
     """A shortest plan for ``target`` (default: the registry's ``asp`` with the default
     :class:`PlannerConfig`)."""
     return (planner or make_planner("asp")).plan(kb, target, Goal(goal))
+
+
+@runtime_checkable
+class PlacementPlannerProtocol(Protocol):
+    """Plans that say where every removed object goes (placement mode)."""
+
+    name: str
+
+    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan: ...
+
+
+PlacementFactory = Callable[[Workspace, PlannerConfig | None], PlacementPlannerProtocol]
+
+PLACEMENT_PLANNERS: dict[str, PlacementFactory] = {
+    "asp": PlacementPlanner, "greedy": GreedyPlacementPlanner}
+
+
+def make_placement_planner(name: str, workspace: Workspace,
+                           config: PlannerConfig | None = None) -> PlacementPlannerProtocol:
+    """The registered placement planner ``name`` (``asp``: clingo, optimal; ``greedy``:
+    the baseline) for ``workspace``."""
+    try:
+        factory = PLACEMENT_PLANNERS[name]
+    except KeyError as err:
+        raise PlanningError(
+            f"unknown placement planner {name!r} (registered: "
+            f"{', '.join(sorted(PLACEMENT_PLANNERS))})") from err
+    return factory(workspace, config)

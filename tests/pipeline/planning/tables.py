@@ -40,6 +40,7 @@ class Item:
     size: tuple[float, float, float]
     xy: tuple[float, float]
     on: int | None = None
+    categories: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,7 +63,8 @@ def make_scene(items: list[Item], table_x: tuple[float, float],
         base = TABLE_Z if i.on is None else z(by_id[i.on]) + by_id[i.on].size[2] / 2
         return base + i.size[2] / 2
 
-    objs = [KBObject(i.id, i.name, (i.shape,), (i.xy[0], i.xy[1], z(i)), i.size)
+    objs = [KBObject(i.id, i.name, i.categories or (i.shape,), (i.xy[0], i.xy[1], z(i)),
+                     i.size)
             for i in items]
     kb = build_kb(objs)
     ws = Workspace(table_x=table_x, table_y=table_y, table_z=TABLE_Z, **workspace)  # type: ignore[arg-type]
@@ -75,14 +77,18 @@ def make_scene(items: list[Item], table_x: tuple[float, float],
 def table1() -> TableScene:
     """The paper's Table 1 on the simulator's table (0.6 x 1.0 m, centred 0.8 m ahead)."""
     items = [
-        Item(1, "amsa", "bottle", (0.075, 0.075, 0.22), (0.88, 0.13)),
-        Item(2, "ice tea", "box", (0.075, 0.08, 0.12), (0.88, 0.0), on=3),
-        Item(3, "porridge", "can", (0.085, 0.085, 0.11), (0.88, 0.0)),
-        Item(4, "acid milk", "box", (0.07, 0.08, 0.14), (0.88, -0.13)),
-        Item(5, "pretz", "box", (0.05, 0.10, 0.16), (0.68, 0.195)),
-        Item(6, "water", "bottle", (0.075, 0.075, 0.23), (0.68, 0.065)),
-        Item(7, "barbecue chip", "can", (0.08, 0.08, 0.18), (0.68, -0.065)),
-        Item(8, "mushroom sauce", "can", (0.08, 0.08, 0.09), (0.68, -0.195)),
+        Item(1, "amsa", "bottle", (0.075, 0.075, 0.22), (0.88, 0.13), None, ("drink", "bottle")),
+        Item(2, "ice tea", "box", (0.075, 0.08, 0.12), (0.88, 0.0), 3, ("drink", "box")),
+        Item(3, "porridge", "can", (0.085, 0.085, 0.11), (0.88, 0.0), None, ("food", "can")),
+        Item(4, "acid milk", "box", (0.07, 0.08, 0.14), (0.88, -0.13), None,
+             ("drink", "box")),
+        Item(5, "pretz", "box", (0.05, 0.10, 0.16), (0.68, 0.195), None, ("snack", "box")),
+        Item(6, "water", "bottle", (0.075, 0.075, 0.23), (0.68, 0.065), None,
+             ("drink", "bottle")),
+        Item(7, "barbecue chip", "can", (0.08, 0.08, 0.18), (0.68, -0.065), None,
+             ("snack", "can")),
+        Item(8, "mushroom sauce", "can", (0.08, 0.08, 0.09), (0.68, -0.195), None,
+             ("food", "can")),
     ]
     return make_scene(items, (0.50, 1.10), (-0.50, 0.50), "table1", target=3)
 
