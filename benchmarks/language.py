@@ -27,7 +27,14 @@
      training on the generator's own sentences.
 
    Exact-match accuracy (canonical LF equality) on the held-out examples before and after
-   training, and the training time.
+   training, and the training time. A third setting, *constructs*: the generator's
+   examples of negation, superlatives, between, gaps, counting, ... (issue 13 B; every
+   third one held out), training from the seed without the entries of those
+   constructs; with the paper's held-out examples (training on both, from the full
+   seed) to check that they did not regress.
+
+Section 1 also times the constructs of issue 13 B (``CONSTRUCTS``) with
+``Grounder.evaluate`` (possible and certain sets).
 
 Times are wall-clock (``time.perf_counter``) on this machine; the median of
 ``--repeat`` runs.
@@ -70,6 +77,24 @@ LONGER = [
     "the water",
     "give me the can behind the water and to the right of the amsa, please",
     "the box above the can which is in front of the bottle that is left of a food",
+]
+# issue 13 B: the constructs beyond the paper
+CONSTRUCTS = [
+    "the drink that is not a bottle",
+    "the food which is not below a box",
+    "anything but the water",
+    "the leftmost drink",
+    "the second bottle from the left",
+    "the can nearest to the water",
+    "the highest box",
+    "the bottle between the pretz and the barbecue chip",
+    "the can next to the water",
+    "the box that the water is in front of",
+    "a drink or a snack",
+    "left of the food and behind the snack",
+    "bring me all the drinks behind the can",
+    "how many drinks are behind the can?",
+    "is there a food under a box?",
 ]
 COMPARE = [
     "the drink to the right of a food",
@@ -155,6 +180,22 @@ def main(argv: list[str] | None = None) -> int:
     out["paper_max_ms"] = max(paper_ms)
     print(f"   paper sentences: median {out['paper_median_ms']:.2f} ms, "
           f"max {out['paper_max_ms']:.2f} ms (goal < 5 ms)")
+    print("1b. the constructs beyond the paper (issue 13 B), parse + evaluate (median ms)")
+    out["constructs"] = []
+    for sentence in CONSTRUCTS:
+        def evaluated(s: str = sentence) -> Any:
+            return grounder.evaluate(parser.parse(s, k=1)[0].lf)
+
+        ms = _median_ms(evaluated, args.repeat)
+        got = evaluated()
+        out["constructs"].append({"sentence": sentence, "ms": round(ms, 3),
+                                  "grounding": sorted(got.ids), "certain": sorted(got.certain),
+                                  "decided": got.decided})
+        print(f"   {ms:7.2f} ms  {sorted(got.ids)!s:22s} "
+              f"{'decided' if got.decided else 'undecided'}  {sentence}")
+    cms = [r["ms"] for r in out["constructs"]]
+    out["constructs_median_ms"] = statistics.median(cms)
+    print(f"   constructs: median {statistics.median(cms):.2f} ms, max {max(cms):.2f} ms")
 
     print("2. all parses: ours vs nltk.ccg on the same lexicon (median ms per sentence)")
     try:
@@ -249,7 +290,61 @@ def learning(n_scenes: int) -> list[dict[str, Any]]:
         print(f"   {name:13s} train {len(tr)}, held-out {len(te)}: exact match "
               f"{before.accuracy:.3f} -> {after.accuracy:.3f} ({len(report.induced)} entries "
               f"induced, {seconds:.1f} s)")
+    results.append(_constructs_setting(n_scenes, seed, records))
     return results
+
+
+def _constructs_setting(n_scenes: int, seed: SemanticParser, paper: list[Any]
+                        ) -> dict[str, Any]:
+    """Learning the constructs of issue 13 B from examples, and the paper's held-out
+    examples after training on both."""
+    from annotate.generate import CONSTRUCT_FAMILIES, GeneratorConfig, generate_examples
+    from pipeline.language import SentenceLF, TrainConfig, evaluate, predicates, train
+    from pipeline.language.ccg import Functor, Primitive
+    from pipeline.language.operators import SIGNATURES
+    from replay.scenes import simulated_kbs
+
+    config = GeneratorConfig(constructs=CONSTRUCT_FAMILIES)
+    records = [r for r in generate_examples(simulated_kbs(n_scenes, 0), seed=0, config=config)
+               if r.family in CONSTRUCT_FAMILIES]
+    pairs = [SentenceLF.of(r.sentence, r.lf, r.family) for r in records]
+    tr = [p for i, p in enumerate(pairs) if i % 3]
+    te = [p for i, p in enumerate(pairs) if not i % 3]
+
+    def prims(cat: Any) -> list[str]:
+        if isinstance(cat, Primitive):
+            return [cat.name + (f"[{cat.feature}]" if cat.feature else "")]
+        assert isinstance(cat, Functor)
+        return [*prims(cat.result), *prims(cat.arg)]
+
+    new_cats = {"CONJ", "DIR", "REL", "RC", "S[count]", "S[yn]"}
+    drop = {e.key for e in seed.lexicon.unique_entries()
+            if any(p.name in SIGNATURES for p in predicates(e.semantics))
+            or new_cats & set(prims(e.category))}
+    reduced = seed.with_lexicon(seed.lexicon.without(drop))
+    before = evaluate(reduced, te)
+    t0 = time.perf_counter()
+    report = train(tr, reduced, TrainConfig(epochs=3))
+    seconds = time.perf_counter() - t0
+    after = evaluate(report.parser, te)
+    print(f"   {'constructs':13s} train {len(tr)}, held-out {len(te)} (seed without "
+          f"{len(drop)} construct entries): exact match {before.accuracy:.3f} -> "
+          f"{after.accuracy:.3f} ({len(report.induced)} entries induced, {seconds:.1f} s)")
+    paper_tr = [SentenceLF.of(r.sentence, r.lf, r.family) for r in paper if r.split != "test"]
+    paper_te = [SentenceLF.of(r.sentence, r.lf, r.family) for r in paper if r.split == "test"]
+    both = train(paper_tr + tr, seed, TrainConfig(epochs=3)).parser
+    paper_before, paper_after = evaluate(seed, paper_te), evaluate(both, paper_te)
+    constructs_full = evaluate(both, te)
+    print(f"   {'':13s} from the full seed, trained on paper + constructs: paper held-out "
+          f"{paper_before.accuracy:.3f} -> {paper_after.accuracy:.3f}, constructs held-out "
+          f"{evaluate(seed, te).accuracy:.3f} -> {constructs_full.accuracy:.3f}")
+    return {"setting": "constructs", "train": len(tr), "test": len(te),
+            "before": round(before.accuracy, 4), "after": round(after.accuracy, 4),
+            "induced": len(report.induced), "train_seconds": round(seconds, 1),
+            "by_family": after.to_json_dict()["by_family"],
+            "paper_test_before": round(paper_before.accuracy, 4),
+            "paper_test_after_training_on_both": round(paper_after.accuracy, 4),
+            "constructs_test_full_seed_after": round(constructs_full.accuracy, 4)}
 
 
 if __name__ == "__main__":
