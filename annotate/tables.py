@@ -87,7 +87,9 @@ class TablesConfig:
             "recognition": {"instances_per_object": r.instances_per_object, "seed": r.seed,
                             "objects": list(r.objects) if r.objects is not None else None},
             "relations": _fields(self.relations),
-            "grounding": {**_fields(self.grounding), "holdout": list(self.grounding.holdout)},
+            "grounding": {**_fields(self.grounding), "holdout": list(self.grounding.holdout),
+                          "dataset": (list(self.grounding.dataset)
+                                      if self.grounding.dataset is not None else None)},
             "architecture": {**{k: v for k, v in _fields(arch).items() if k != "users"},
                              "users": [{"name": u.name, "style": u.style,
                                         "word_error_rate": u.asr.word_error_rate,

@@ -42,8 +42,8 @@ class GroundingConfig:
     """The generated dataset (``scenes`` scenes of ``min_objects``..``max_objects``
     objects from ``seed``, ``descriptions_per_object`` and ``paraphrases`` as in
     ``kejia annotate generate``, the ``holdout`` tag patterns) and the training
-    (``epochs``, ``genlex``, seeded by ``seed``). With ``dataset`` (a ``kejia.weg``
-    file, e.g. an annotated one) its confirmed examples are used instead of generated
+    (``epochs``, ``genlex``, seeded by ``seed``). With ``dataset`` (``kejia.weg`` files
+    or annotated scene folders) their confirmed examples are used instead of generated
     ones (see :func:`dataset_examples`)."""
 
     scenes: int = 20
@@ -55,7 +55,7 @@ class GroundingConfig:
     holdout: tuple[str, ...] = DEFAULT_HOLDOUT
     epochs: int = 5
     genlex: bool = True
-    dataset: str | None = None
+    dataset: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.scenes < 1 or self.epochs < 0:
@@ -118,17 +118,17 @@ def generated_examples(config: GroundingConfig) -> list[Example]:
     return list(generate_examples(scenes, config.seed, gen))
 
 
-def dataset_examples(path: str) -> tuple[list[Example], Callable[[Example], KnowledgeBase]]:
-    """The gold examples of the dataset at ``path`` (confirmed by their annotator, or of
-    version 1: ``Example.confirmed``) and the lookup of their KBs (inline or by reference,
-    :class:`annotate.kb_lookup.KBResolver`): what ``kejia annotate train`` reads."""
-    from annotate.dataset import read_dataset
-    from annotate.kb_lookup import KBResolver
+def dataset_examples(paths: Sequence[str]
+                     ) -> tuple[list[Example], Callable[[Example], KnowledgeBase]]:
+    """The confirmed examples of the datasets at ``paths`` (dataset files and extracted,
+    annotated scene folders) and the lookup of their KBs:
+    :func:`annotate.descriptions.load_training_data`, what ``kejia annotate train`` reads."""
+    from annotate.descriptions import load_training_data
 
-    examples = [e for e in read_dataset(path) if e.confirmed]
-    if not examples:
-        raise AnnotateError(f"{path}: no confirmed examples")
-    return examples, KBResolver.for_dataset(path)
+    data = load_training_data(list(paths))
+    if not data.examples:
+        raise AnnotateError(f"{', '.join(paths)}: no confirmed examples")
+    return list(data.examples), data.kb_of
 
 
 def evaluate_grounding(config: GroundingConfig | None = None,
@@ -148,7 +148,7 @@ def evaluate_grounding(config: GroundingConfig | None = None,
     start = base or SemanticParser.default()
     if examples is None and cfg.dataset is not None:
         examples, kb_of = dataset_examples(cfg.dataset)
-        source = source or cfg.dataset
+        source = source or ", ".join(cfg.dataset)
     data = list(examples) if examples is not None else generated_examples(cfg)
     where = source or (f"generated: {cfg.scenes} simulated scene"
                        f"{'s' if cfg.scenes != 1 else ''}, seed {cfg.seed}")

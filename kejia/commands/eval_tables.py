@@ -75,10 +75,11 @@ def add_tables(sub: Any) -> None:
                           "tables are the same bytes whatever N)")
     tab.add_argument("--no-genlex", action="store_true",
                      help="train weights only, induce no lexical entries (default: induce)")
-    tab.add_argument("--dataset", default=None, metavar="DATASET",
-                     help="Table 5's grounding on this kejia.weg dataset (.jsonl or .parquet; "
-                          "its confirmed examples, split 'test' held out) instead of the "
-                          "generated one (default: generated)")
+    tab.add_argument("--dataset", action="append", default=None, metavar="DATASET",
+                     help="Table 5's grounding on this kejia.weg dataset (.jsonl, .parquet or "
+                          "an annotated scene folder; its confirmed examples, split 'test' "
+                          "held out) instead of a generated one; repeatable (default: "
+                          "generated)")
     _architecture_options(tab)
     tab.set_defaults(_action=_tables)
     gro = sub.add_parser("grounding", help="held-out grounding and exact match before and "
@@ -86,9 +87,10 @@ def add_tables(sub: Any) -> None:
                          description="train the parser on a dataset's examples not held out "
                                      "and report grounding P/R/F1 and exact match on the "
                                      "held-out ones, before and after")
-    gro.add_argument("--dataset", default=None, metavar="DATASET",
-                     help="kejia.weg dataset (.jsonl or .parquet), e.g. an annotated one "
-                          "(default: a generated one, see --scenes)")
+    gro.add_argument("--dataset", action="append", default=None, metavar="DATASET",
+                     help="kejia.weg dataset (.jsonl, .parquet or an annotated scene folder "
+                          "from kejia annotate extract); repeatable (default: a generated "
+                          "one, see --scenes)")
     gro.add_argument("--scenes", type=int, default=20, metavar="N",
                      help="without --dataset: simulated scenes to generate (default 20)")
     gro.add_argument("--objects", dest="grounding_objects", default="6:12", metavar="MIN:MAX",
@@ -152,7 +154,8 @@ def tables_config(args: argparse.Namespace) -> Any:
                                       objects=names),
         relations=RelationConfig(scenes=args.relation_scenes),
         grounding=GroundingConfig(scenes=args.grounding_scenes, epochs=args.epochs,
-                                  min_objects=glo, max_objects=ghi, dataset=args.dataset,
+                                  min_objects=glo, max_objects=ghi,
+                                  dataset=tuple(args.dataset) if args.dataset else None,
                                   genlex=not args.no_genlex),
         architecture=_architecture_config(args))
 
@@ -178,7 +181,8 @@ def _grounding(args: argparse.Namespace) -> int:
 
     lo, hi = _objects_range(args.grounding_objects)
     config = GroundingConfig(scenes=args.scenes, seed=args.seed, epochs=args.epochs,
-                             min_objects=lo, max_objects=hi, dataset=args.dataset)
+                             min_objects=lo, max_objects=hi,
+                             dataset=tuple(args.dataset) if args.dataset else None)
     with progress(config.epochs + 1, "training") as tick:
         res = evaluate_grounding(config, progress=lambda _e, _m, _n: tick(1))
     s = res.summary

@@ -117,3 +117,20 @@ def test_files_written(tmp_path: Path) -> None:
     assert png.startswith(b"\x89PNG\r\n\x1a\n") and b"Software" not in png
     assert (tmp_path / "a" / "table4.csv").read_text().splitlines()[1] == \
         "recognition,RCO,3,1,5,0.7500,0.6000,0.6667,simulated"
+
+
+def test_an_annotated_dataset_gives_its_confirmed_examples(tmp_path: Path) -> None:
+    from annotate.dataset import write_dataset
+    from annotate.tables_grounding import dataset_examples
+
+    kb = scene_kb(load_scene("table1"))
+    lf = "lambda x. exists y. drink(x) & right_rel(x, y) & food(y)"
+    gold = Example.create(id="a", scene_id="table1", sentence="the drink right of a food",
+                          lf=lf, grounding=[4], kb=kb)
+    rejected = Example.create(id="b", scene_id="table1", sentence="the drink", lf="",
+                              grounding=[], kb=kb, status="rejected")
+    path = tmp_path / "annotated.jsonl"
+    write_dataset(path, [gold, rejected])
+    examples, kb_of = dataset_examples([str(path)])
+    assert [e.id for e in examples] == ["a"]
+    assert kb_of(examples[0]).ids == kb.ids
