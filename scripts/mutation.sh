@@ -2,14 +2,17 @@
 # Mutation testing of the core modules with mutmut (configured in pyproject.toml's
 # [tool.mutmut]; docs/testing.md explains the score and every survivor).
 #
-#   bash scripts/mutation.sh [REPORT]      # default REPORT: mutation-report.txt
+#   bash scripts/mutation.sh [REPORT [PATTERN...]]   # default REPORT: mutation-report.txt
 #
+# PATTERNs (mutmut's mutant names, with * wildcards, e.g. 'pipeline.grounding.*') limit the
+# run to some of the configured modules; without them every configured module is mutated.
 # mutmut rewrites the modules it mutates, so this runs in a temporary clone of HEAD, never
 # in the work tree; commit first. It uses this checkout's .venv (bash scripts/setup.sh).
 # Set MUTMUT_CHILDREN to the number of parallel workers (default: the number of cores).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 report="$(realpath -m "${1:-mutation-report.txt}")"
+shift || true
 python="$here/.venv/bin/python"
 mutmut="$here/.venv/bin/mutmut"
 [ -x "$mutmut" ] || { echo "mutmut is missing: run bash scripts/setup.sh" >&2; exit 1; }
@@ -22,7 +25,7 @@ cd "$work/kejia"
   echo "the clone's packages do not shadow the installed ones" >&2; exit 1; }
 children="${MUTMUT_CHILDREN:-$(nproc)}"
 start=$(date +%s)
-"$mutmut" run --max-children "$children" >"$work/run.log" 2>&1 || {
+"$mutmut" run --max-children "$children" "$@" >"$work/run.log" 2>&1 || {
   tail -n 30 "$work/run.log" >&2; exit 1; }
 "$mutmut" results --all true >"$work/results.txt" 2>&1 || true
 "$python" - "$work/results.txt" "$report" "$(( $(date +%s) - start ))" <<'EOF'
