@@ -417,6 +417,12 @@ def record_live(devices: Sequence[Device], path: str | os.PathLike[str],
     clock = now or RecordingClock()
     session = _Session(devices, opts, clock, on_event)
     base = options or RecorderOptions()
+    for topic, entry in session.topics.items():
+        spec = base.topic_table.get(topic)
+        if spec is None or spec.sample_type is None:
+            known = ", ".join(n for n, s in base.topic_table.items() if s.sample_type)
+            raise RecorderError(f"device {entry.source}: {topic!r} is not a recorded topic of "
+                                f"the topic table (recorded: {known})")
     rec_opts = replace(base, clock=session.log, topic_table=live_topic_table(base.topic_table))
     meta = {**{k: v for d in devices for k, v in d.metadata.items()}, **dict(metadata or {})}
     if duration_s is not None:

@@ -105,3 +105,13 @@ def test_status_lines_compare_rates() -> None:
     assert lines[1].endswith("1 gap  GAP")
     assert "(expected     -)" in lines[2] and lines[2].endswith("0 gaps")
     assert lines[3] == "  clock error bound: laser 0.012 ms, speech -"
+
+
+def test_a_device_topic_outside_the_table_is_refused_before_recording(tmp_path: Path) -> None:
+    from recorder.errors import RecorderError
+    from recorder.live.session import record_live
+
+    out = tmp_path / "x.mcap"
+    with pytest.raises(RecorderError, match="'/foo' is not a recorded topic"):
+        record_live([CameraDevice("0", topic="/foo")], out, 1.0)
+    assert not out.exists()
