@@ -2,7 +2,9 @@
 
 A thin use of the replay (:func:`replay.run.replay_recording`): the knowledge base, the
 recorded dialogue replied to turn by turn (recorded robot lines beside the replies given
-now), the plan of the fetch goal, validated.
+now), the plan of the fetch goal, validated. The knowledge base comes from perception of
+the recorded sensors by default (and the demo says where it differs from the ground
+truth's); ``--ground-truth`` takes the simulation's ground truth instead.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from typing import Any
 NAME = "demo"
 HELP = ("the paper's worked example on a recording: knowledge base, the recorded dialogue, "
         "the plan")
+DEMO_KB_SOURCE = "perception"
+"""The demo perceives the recorded sensors (the replay's own default is the ground truth)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from replay.names import DEFAULT_KB_SOURCE, KB_SOURCE_NAMES
+    from replay.names import KB_SOURCE_NAMES
 
     parser.add_argument("recording", nargs="*", type=Path,
                         help="MCAP file(s) of one recording (default: the sample table1.mcap, "
@@ -30,8 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--goal", choices=[g.value for g in Goal], default=Goal.GIVE.value,
                         help="what the plan achieves with the fetched object (default give)")
     parser.add_argument("--kb-source", "--kb", dest="kb",
-                        choices=KB_SOURCE_NAMES, default=DEFAULT_KB_SOURCE,
-                        help=f"where the knowledge base comes from (default {DEFAULT_KB_SOURCE})")
+                        choices=KB_SOURCE_NAMES, default=DEMO_KB_SOURCE,
+                        help=f"where the knowledge base comes from (default {DEMO_KB_SOURCE}: "
+                             "the recorded sensors, compared with the ground truth)")
     parser.add_argument("--ground-truth", dest="kb", action="store_const",
                         const="ground-truth", help="the same as --kb-source ground-truth")
     parser.add_argument("--skip-damaged", "--recover", dest="recover", action="store_true",

@@ -134,7 +134,8 @@ def test_demo_on_a_damaged_file_fails_unless_asked_and_then_says_what_it_skipped
     code, out, err = _run(capsys, "demo", str(cut))
     assert code == 1 and not out
     assert f"kejia demo: error: {cut}: damaged at byte" in err and "--skip-damaged" in err
-    code, out, err = _run(capsys, "demo", str(cut), "--skip-damaged")
+    # the ground truth's KB: this is about the damage, not perception (quicker)
+    code, out, err = _run(capsys, "demo", str(cut), "--skip-damaged", "--ground-truth")
     assert code == 0
     assert "kejia demo: recovered:" in err and "U: I want food" in out
 

@@ -25,6 +25,8 @@ _RENDERED = {topics.KINECT_RGB, topics.KINECT_DEPTH, topics.CAMERA1394_IMAGE, to
 def test_demo_command_runs_on_the_sample() -> None:
     out = subprocess.run([sys.executable, "-m", "kejia", "demo"], capture_output=True,
                          text=True, check=True, cwd=REPO).stdout
+    assert "knowledge base from perception (8 objects)" in out  # perception by default
+    assert "(the same objects and relations as the ground truth's KB)" in out
     assert "you want the porridge" in out
     assert "give(3,7)" in out
     assert "solver: asp: horizon 8 (lower bound 8)" in out
