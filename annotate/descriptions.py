@@ -39,6 +39,7 @@ __all__ = [
     "is_annotator_name",
     "load_descriptions",
     "load_training_data",
+    "split_by_scene",
     "with_kbs",
 ]
 
@@ -234,6 +235,11 @@ class TrainingData:
         kb: KnowledgeBase = resolver(example)
         return kb
 
+    def split_by_scene(self, test_fraction: float, seed: int = 0) -> TrainingData:
+        """The same data with :func:`split_by_scene` applied to its examples."""
+        return TrainingData(tuple(split_by_scene(self.examples, test_fraction, seed)),
+                            self._resolvers)
+
 
 def load_training_data(sources: Sequence[str | Path]) -> TrainingData:
     """The confirmed examples of every source (folders and dataset files, in order): a
@@ -253,3 +259,23 @@ def load_training_data(sources: Sequence[str | Path]) -> TrainingData:
             resolvers[ex.id] = resolver
             out.append(ex)
     return TrainingData(tuple(out), resolvers)
+
+
+def split_by_scene(examples: Iterable[Example], test_fraction: float, seed: int = 0
+                   ) -> list[Example]:
+    """``examples`` with split ``test`` for about ``test_fraction`` of their scenes and
+    ``train`` for the rest, where they have no split yet (a generated dataset keeps its
+    own). A scene is in ``test`` when the SHA-256 of ``"<seed>:<scene id>"`` read as a
+    fraction of 2**64 is below ``test_fraction``: stable whatever else is in the data, so
+    all descriptions of a scene stay on one side and no scene is seen in both."""
+    import hashlib
+
+    if not 0.0 <= test_fraction <= 1.0:
+        raise DatasetError(f"the test fraction must be in [0, 1], got {test_fraction}")
+
+    def side(scene_id: str) -> str:
+        digest = hashlib.sha256(f"{seed}:{scene_id}".encode()).digest()
+        return "test" if int.from_bytes(digest[:8], "big") / 2**64 < test_fraction else "train"
+
+    return [ex if ex.split is not None else replace(ex, split=side(ex.scene_id))
+            for ex in examples]

@@ -41,6 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--test-family", action="append", default=[], metavar="FAMILY",
                         help="hold out the examples of this template family as test data "
                              "(repeatable; adds to the dataset's own 'test' split; default: none)")
+    parser.add_argument("--test-scenes", type=float, default=0.0, metavar="FRACTION",
+                        help="hold out about this fraction of the scenes of examples without "
+                             "a split (annotated ones) as test data, all descriptions of a "
+                             "scene together, chosen by --seed (default 0: none)")
     parser.add_argument("--json", action="store_true",
                         help="print the report as JSON (see docs/language.md)")
 
@@ -57,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     if args.epochs < 0:
         raise AnnotateError(f"--epochs must be >= 0, got {args.epochs}")
     data = load_training_data(args.dataset)
+    if args.test_scenes:
+        data = data.split_by_scene(args.test_scenes, args.seed)
     source = ", ".join(map(str, args.dataset))
     base = load_parser(args.base)
     config = TrainConfig(epochs=args.epochs, seed=args.seed, genlex=not args.no_genlex)

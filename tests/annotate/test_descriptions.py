@@ -135,3 +135,23 @@ def test_the_parser_proposes(table1_kb: KnowledgeBase) -> None:
     assert none.lf is None and none.reason
     with pytest.raises(LFCheckError, match="at most"):
         propose(parser, "x" * 501, table1_kb)
+
+
+def test_split_by_scene_keeps_scenes_whole_and_is_stable() -> None:
+    from annotate.descriptions import split_by_scene
+
+    items = [Example(id=f"{s}.{k}", scene_id=f"scene-{s}", sentence="x", lf="lambda x. a(x)",
+                     grounding=(), split="dev" if s == 0 else None)
+             for s in range(40) for k in range(3)]
+    split = split_by_scene(items, 0.25, seed=1)
+    by_scene: dict[str, set[str | None]] = {}
+    for ex in split:
+        by_scene.setdefault(ex.scene_id, set()).add(ex.split)
+    assert all(len(v) == 1 for v in by_scene.values())  # a scene is on one side
+    assert by_scene["scene-0"] == {"dev"}  # a split already given is kept
+    tests = sum(v == {"test"} for v in by_scene.values())
+    assert 4 <= tests <= 18  # about a quarter of 39 scenes
+    assert split_by_scene(items[3:], 0.25, seed=1) == split[3:]  # stable
+    assert split_by_scene(items, 0.25, seed=2) != split
+    with pytest.raises(DatasetError, match=r"\[0, 1\]"):
+        split_by_scene(items, 1.5)

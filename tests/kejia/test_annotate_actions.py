@@ -76,6 +76,8 @@ def test_merge_agreement_and_train(ds: Path, tmp_path: Path,
     report = json.loads(capsys.readouterr().out)
     assert report["train_examples"] == 8  # confirmed ones of both sources, not the rejected
     assert (tmp_path / "m.json").exists()
+    with pytest.raises(AnnotateError, match="every example is held out"):
+        _run(annotate_train, str(ds), "-o", str(tmp_path / "m2.json"), "--test-scenes", "1")
 
 
 def test_errors_are_one_line_before_any_work(ds: Path, tmp_path: Path) -> None:
