@@ -200,6 +200,7 @@ def _grounding(args: argparse.Namespace) -> int:
 
 def _architecture(args: argparse.Namespace) -> int:
     from annotate.architecture import run_architecture
+    from annotate.tables import PAPER
     from kejia.commands._inputs import load_parser
     from kejia.progress import progress
 
@@ -222,7 +223,9 @@ def _architecture(args: argparse.Namespace) -> int:
                     print(f"    R: {t.reply}")
                 if d.plan:
                     print(f"    plan: {d.plan}")
+    paper = PAPER["architecture"]
+    groups, correct = sum(r[1] for r in paper), sum(r[2] for r in paper)
     print(f"correct groups {result.correct_groups}/{result.total_groups} = "
-          f"{result.group_rate:.2f} (paper: 25/30 = 0.83); mean correct/total queries "
-          f"{result.query_rate:.2f}")
+          f"{result.group_rate:.2f} (paper: {correct}/{groups} = {correct / groups:.2f}); mean "
+          f"correct/total queries {result.query_rate:.2f}")
     return 0
