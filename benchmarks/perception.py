@@ -10,10 +10,11 @@ then timed in memory). The process is pinned to one thread (``OMP_NUM_THREADS``,
 load), so the figures are those of one core.
 
 - **segmentation + relations**: :func:`pipeline.perception.perceiver.perceive` without a
-  library (back-projection, table plane, clustering, splits, boxes, ids, masks in both
-  images, relations with their probabilities), each frame ``--repeat`` times; median and
-  p95 of wall time and of process CPU time per frame, and the median of every stage
-  (``PerceptionFrame.timings``);
+  library (back-projection, table plane, clustering, splits, boxes, ids, Kinect masks and
+  labels, relations with their probabilities), each frame ``--repeat`` times; median and
+  p95 of wall time and of process CPU time per frame, and the median and p95 of every
+  stage (``PerceptionFrame.timings``, CPU seconds); the 1394 masks are painted when first
+  read, so their cost (reading every object's) is given apart;
 - **recognition of a new object**: for every object of the first frame, its region of
   the 1394 view recognised against the library (SIFT extraction once per region and
   matching with verification: what a new or changed object costs; tracked objects cost
@@ -83,7 +84,7 @@ def bench_segmentation(bundles: list[Any], repeat: int) -> dict[str, Any]:
     from pipeline.perception.perceiver import perceive
 
     perceive(bundles[0])  # warm-up: imports, caches
-    wall, cpu = [], []
+    wall, cpu, hires = [], [], []
     stages: dict[str, list[float]] = {}
     for b in bundles:
         for _ in range(repeat):
@@ -93,10 +94,16 @@ def bench_segmentation(bundles: list[Any], repeat: int) -> dict[str, Any]:
             cpu.append(time.process_time() - c0)
             for k, v in frame.timings.items():
                 stages.setdefault(k, []).append(v)
+            c0 = time.process_time()  # the 1394 masks, painted when first read
+            for o in frame.objects:
+                _ = o.hires_mask
+            hires.append(time.process_time() - c0)
     return {"wall": _stats(wall), "cpu": _stats(cpu),
             "stages_median_ms": {k: round(float(np.median(v)) * 1000, 1)
                                  for k, v in stages.items()},
-            "objects": len(frame.objects)}
+            "stages_p95_ms": {k: round(float(np.percentile(v, 95)) * 1000, 1)
+                              for k, v in stages.items()},
+            "hires_masks_cpu": _stats(hires), "objects": len(frame.objects)}
 
 
 def bench_recognition(bundle: Any, library: Any, repeat: int) -> dict[str, Any]:
@@ -155,8 +162,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"segmentation + relations per frame: wall median {s['wall']['median_ms']} ms, "
           f"p95 {s['wall']['p95_ms']} ms; CPU median {s['cpu']['median_ms']} ms, "
           f"p95 {s['cpu']['p95_ms']} ms ({s['objects']} objects)")
-    print("  stages (median ms): " + ", ".join(f"{k} {v}"
-                                              for k, v in s["stages_median_ms"].items()))
+    print("  stages (CPU ms, median / p95): " + ", ".join(
+        f"{k} {v} / {s['stages_p95_ms'][k]}" for k, v in s["stages_median_ms"].items()))
+    print(f"  the 1394 masks of all objects when read (not in the frame's time): CPU median "
+          f"{s['hires_masks_cpu']['median_ms']} ms, p95 {s['hires_masks_cpu']['p95_ms']} ms")
     if "recognition_per_new_object" in out:
         r = out["recognition_per_new_object"]
         print(f"recognition of a new object: wall median {r['wall']['median_ms']} ms, p95 "

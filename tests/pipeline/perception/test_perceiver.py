@@ -145,3 +145,17 @@ def test_deterministic() -> None:
     bundle, _ = render([((0.8, 0.0, 0.80), (0.08, 0.08, 0.10))])
     a, b = perceive(bundle), perceive(bundle)
     assert a.kb == b.kb and np.array_equal(a.labels, b.labels)
+
+
+@pytest.mark.xfail(strict=True, reason="flush boxes side by side: no geometric seam; two "
+                   "of different heights are cut as a stack by the height profile")
+def test_two_boxes_side_by_side_are_two_objects() -> None:
+    boxes = [((0.80, 0.0, 0.80), (0.08, 0.10, 0.10)),    # 10 cm tall
+             ((0.80, 0.09, 0.78), (0.08, 0.08, 0.06))]   # 6 cm tall, touching its left side
+    bundle, inst = render(boxes)
+    frame = perceive(bundle)
+    assert len(frame.objects) == 2
+    for k in (1, 2):  # each box is one object's mask
+        truth = inst == k
+        best = max((o.mask & truth).sum() / (o.mask | truth).sum() for o in frame.objects)
+        assert best >= 0.8
