@@ -20,6 +20,20 @@ blocking DAG; the target is the object with the most transitive blockers) and ``
 
 Both plan lengths are compared (they must be equal when pyperplan finishes) and every
 ASP plan is checked by the validator. Times are wall-clock milliseconds on this machine.
+
+Placement mode (``--placement``, ``docs/planning.md``):
+
+    .venv/bin/python benchmarks/planning.py --placement [--sizes 5 10 20 30 40]
+                                            [--cap 60] [--pyperplan] [--json]
+
+solves the seeded ``growing`` and ``crowded`` tables of
+``tests/pipeline/planning/tables.py`` (and the greedy trap) with clingo
+(:class:`~pipeline.planning.PlacementPlanner`: time to the first plan and to the proof of
+optimality), Fast Downward (A* with LM-cut, optimal; and LAMA's first plan, both through
+the ``up-fast-downward`` wheel's driver on the PDDL writer's files, wall time including
+its translator) and the greedy baseline, each stopped after ``--cap`` seconds, and
+reports plan length and cost (actions, arm travel in mm). Every plan is checked
+geometrically; the run fails if clingo's proven optimum and Fast Downward's differ.
 """
 
 from __future__ import annotations
@@ -160,6 +174,107 @@ def run_pyperplan(scene: Scene, goal: Goal, heuristic: str, cap_s: float,
     return elapsed, (len(solution) if solution is not None else None)
 
 
+@dataclass(frozen=True, slots=True)
+class PlacementRow:
+    family: str
+    objects: int
+    planner: str
+    first_s: float | None    # time to the first plan (None: none within the cap)
+    proven_s: float | None   # time to the proof of optimality (None: not proven)
+    actions: int | None
+    travel_mm: int | None
+    status: str
+
+
+def _placement_rows(scene: Any, cap: float, pyperplan: bool) -> list[PlacementRow]:
+    from pipeline.planning import (
+        GreedyPlacementPlanner,
+        PlacementGoal,
+        PlacementPlanner,
+        PlacementProblem,
+        PlanningError,
+        check_placed_plan,
+    )
+    from tests.pipeline.planning.external import solve_fd, solve_pyperplan
+
+    n = len(scene.kb.objects)
+    problem = PlacementProblem.build(scene.kb, scene.workspace, PlacementGoal.of(scene.target))
+    rows = []
+
+    def row(planner: str, first: float | None, proven: float | None, p: Any,
+            status: str) -> PlacementRow:
+        if p is not None:
+            check_placed_plan(scene.kb, scene.workspace, p)
+        return PlacementRow(scene.family, n, planner, first, proven,
+                            None if p is None else p.cost.actions,
+                            None if p is None else p.cost.travel_mm, status)
+
+    t0 = time.perf_counter()
+    try:
+        p = PlacementPlanner(scene.workspace, PlannerConfig(time_limit_s=cap)).solve(problem)
+        assert p.stats is not None
+        rows.append(row("clingo", p.stats.first_plan_s, p.stats.optimal_s, p,
+                        "optimal" if p.stats.proven_optimal else "not proven"))
+    except PlanningError as err:
+        rows.append(row("clingo", None, None, None, type(err).__name__))
+    for engine in ("fd-opt", "lama"):
+        r = solve_fd(problem, engine, time_limit_s=cap)
+        rows.append(row(engine, r.seconds if r.plan else None,
+                        r.seconds if r.plan and r.optimal else None, r.plan, r.status))
+    t0 = time.perf_counter()
+    try:
+        g = GreedyPlacementPlanner(scene.workspace).solve(problem)
+        rows.append(row("greedy", time.perf_counter() - t0, None, g, "solved"))
+    except PlanningError as err:
+        rows.append(row("greedy", None, None, None,
+                        "blocked itself" if "blocked itself" in str(err) else type(err).__name__))
+    if pyperplan:
+        r = solve_pyperplan(problem, time_limit_s=cap)
+        rows.append(row("pyperplan", r.seconds if r.plan else None,
+                        r.seconds if r.plan else None, r.plan, r.status + " (no costs)"))
+    return rows
+
+
+def placement_main(args: argparse.Namespace) -> int:
+    from tests.pipeline.planning.tables import crowded_table, greedy_trap, growing_table
+
+    sizes = args.sizes if args.sizes != list(SIZES) else [5, 10, 20, 30, 40]
+    scenes = [greedy_trap()]
+    for n in sorted(sizes):
+        scenes += [growing_table(n, args.seed), crowded_table(n, args.seed)]
+    out: list[PlacementRow] = []
+    if not args.json:
+        print(f"{'family':<12} {'objects':>7} {'planner':<9} {'first s':>8} {'optimal s':>9} "
+              f"{'actions':>7} {'travel mm':>9}  status", flush=True)
+    for scene in scenes:
+        rows = _placement_rows(scene, args.cap, args.pyperplan)
+        out += rows
+        if not args.json:
+            for r in rows:
+                print(f"{r.family:<12} {r.objects:>7} {r.planner:<9} {_s(r.first_s):>8} "
+                      f"{_s(r.proven_s):>9} {_v(r.actions):>7} {_v(r.travel_mm):>9}  "
+                      f"{r.status}", flush=True)
+        by = {r.planner: r for r in rows}
+        a, f = by["clingo"], by["fd-opt"]
+        if a.proven_s is not None and f.proven_s is not None and (
+                (a.actions, a.travel_mm) != (f.actions, f.travel_mm)):
+            print(f"MISMATCH {scene.family}: clingo {a.actions}/{a.travel_mm}, "
+                  f"Fast Downward {f.actions}/{f.travel_mm}", file=sys.stderr)
+            return 1
+    if args.json:
+        print(json.dumps([{k: getattr(r, k) for k in PlacementRow.__slots__} for r in out],
+                         indent=2))
+    return 0
+
+
+def _s(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _v(v: int | None) -> str:
+    return "-" if v is None else str(v)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
@@ -180,7 +295,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument("--no-symmetry", action="store_true",
                         help="ASP without symmetry breaking (PlannerConfig(break_symmetry=False))")
+    parser.add_argument("--placement", action="store_true",
+                        help="placement mode: clingo, Fast Downward and greedy on growing and "
+                             "crowded tables (sizes default 5 10 20 30 40; --cap per planner)")
+    parser.add_argument("--pyperplan", action="store_true",
+                        help="placement mode: also pyperplan (fewest actions, no costs)")
     args = parser.parse_args(argv)
+    if args.placement:
+        return placement_main(args)
     goal = Goal(args.goal)
     config = PlannerConfig(break_symmetry=not args.no_symmetry)
 

@@ -12,6 +12,8 @@
 %   conflict(L,M).  L and M overlap: not both occupied
 %   support(L,Y).   L is usable only while Y stands at home(Y) (a top, or a home on Y)
 %   travel(L,C).    the arm's travel to grasp or put down at L, millimetres
+%   earliest(X,E).  X may move (the movable objects), not before step E+1: E is the
+%                   number of its initial transitive blockers, each grasped before it
 %
 % Time: one *move* per step k (from state k-1 to state k): move(X,L,k) grasps X where it
 % is and puts it down at L; fetch(X,k) grasps the target X and hands it over (goal give)
@@ -22,7 +24,7 @@
 #program base.
 #defined obj/1.  #defined target/1.  #defined goal/1.  #defined returns/1.
 #defined fits/2. #defined reach/1.   #defined blocks/2. #defined conflict/2.
-#defined support/2.  #defined travel/2.
+#defined support/2.  #defined travel/2.  #defined earliest/2.
 
 at(X,home(X),0) :- obj(X).
 ontable(X,0) :- at(X,_,0).
@@ -30,7 +32,8 @@ occ(L,0) :- at(_,L,0).
 blockedloc(B,0) :- blocks(A,B), occ(A,0).
 
 #program step(k).
-1 { move(X,L,k) : fits(X,L) ; fetch(X,k) : target(X) } 1.
+1 { move(X,L,k) : fits(X,L), earliest(X,E), E < k ;
+    fetch(X,k) : target(X), earliest(X,E), E < k } 1.
 grasped(X,k) :- move(X,_,k).
 grasped(X,k) :- fetch(X,k).
 

@@ -75,13 +75,31 @@ class PlacementPlanner:
         return self.solve(problem, deadline)
 
     def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+        """Solve ``problem``. With ``config.prune`` (the default) only the targets and
+        their initial transitive blockers move first; a plan of the lower bound's length
+        then is optimal among all plans (any such plan moves exactly those objects);
+        otherwise the search is repeated with every object movable, from that length on."""
+        deadline = deadline or Deadline.start(self.config.time_limit_s)
+        began = time.perf_counter()  # diagnostics only
+        if not self.config.prune:
+            return self._solve(problem, deadline, False, None, began)
+        try:
+            p = self._solve(problem, deadline, True, None, began)
+        except HorizonLimitError:
+            p = None
+        if p is not None and len(p) == problem.lower_bound():
+            return p
+        return self._solve(problem, deadline, False, p, began)
+
+    def _solve(self, problem: PlacementProblem, deadline: Deadline, prune: bool,
+               known: PlacedPlan | None, began: float) -> PlacedPlan:
         import clingo
 
-        began = time.perf_counter()  # diagnostics only
         cfg = self.config
-        deadline = deadline or Deadline.start(cfg.time_limit_s)
         target = problem.goal.targets[0]
         first, last = move_bounds(problem, cfg)
+        if known is not None:  # a plan with every object movable is no longer than it
+            last = min(last, len(known.moves))
         if first > last:
             raise HorizonLimitError(target, cfg.max_horizon or 0, problem.lower_bound())
         units = _step_units(problem)
@@ -89,7 +107,8 @@ class PlacementPlanner:
                              logger=lambda _c, _m: None, message_limit=100)
         with resources.as_file(resources.files("pipeline.planning") / "placement.lp") as lp:
             ctl.load(str(lp))
-        _add_facts(ctl, problem)
+        movable = movable_objects(problem, prune)
+        _add_facts(ctl, problem, movable)
         ctl.ground([("base", [])])
         grounded = 0
         calls = 0
@@ -171,7 +190,22 @@ def loc_symbol(lc: Location) -> Any:
     return Function(lc.kind.value, [Number(lc.owner)])
 
 
-def _add_facts(ctl: Any, problem: PlacementProblem) -> None:
+def movable_objects(problem: PlacementProblem, prune: bool) -> dict[int, int]:
+    """The objects the planner may move, each with its earliest step (0-based count of
+    its initial transitive blockers: each is grasped before it). With ``prune`` only the
+    targets and their initial transitive blockers move."""
+    from pipeline.planning.blockers import BlockingGraph
+
+    graph = BlockingGraph.from_kb(problem.kb)
+    keep: set[int] = set(problem.objects)
+    if prune:
+        keep = set()
+        for t in problem.goal.targets:
+            keep |= graph.relevant(t)
+    return {x: len(graph.relevant(x)) - 1 for x in sorted(keep)}
+
+
+def _add_facts(ctl: Any, problem: PlacementProblem, movable: dict[int, int]) -> None:
     from clingo import Function, Number
 
     sym = {k: loc_symbol(lc) for k, lc in problem.locations.items()}
@@ -183,6 +217,8 @@ def _add_facts(ctl: Any, problem: PlacementProblem) -> None:
     with ctl.backend() as backend:
         for x in problem.objects:
             fact("obj", Number(x))
+        for x, e in movable.items():
+            fact("earliest", Number(x), Number(e))
             for key in problem.fits[x]:
                 fact("fits", Number(x), sym[key])
         for t in g.targets:

@@ -5,9 +5,10 @@ on the objects' boxes (the KB's positions and sizes, then the poses the steps ca
 checks what the robot would meet, without the planner's locations:
 
 - **reach**: every grasp and put-down pose within the workspace's reach of the shoulder;
-- **no collision**: a put-down footprint inside the table's edge margin and at least
-  ``gap_m`` from every footprint on the table (a pair of objects both still at their
-  original poses is the scene's own business), except its support;
+- **no collision**: a put-down footprint on the table inside the table's edge margin
+  and at least ``gap_m`` from every footprint on the table; one on a support inside the
+  support's footprint and overlapping no other (a pair of objects both still at their
+  original poses is the scene's own business);
 - **support**: standing on the table (box bottom at the table top) or on an object that
   is on the table with nothing else on it, whose footprint holds the put-down one whole
   and whose top is the box bottom;
@@ -224,9 +225,12 @@ def _put_problem(ws: Workspace, z0: float, bodies: dict[int, _Body], x: int,
         if body.original and other.original:
             continue
         clearance = _separation(body, other)
-        if clearance < ws.gap_m - _TOL:
+        # On the table: the gap to everything. On a support: inside its footprint, so
+        # only an overlap can touch (the support keeps its own distance to the others).
+        need = ws.gap_m if body.on is None else 0.0
+        if clearance < need - _TOL:
             return "collision", (f"{x} would be {clearance:.3f} m from {y} (at least "
-                                 f"{ws.gap_m:g} m of clearance)")
+                                 f"{need:g} m of clearance)")
     return None
 
 

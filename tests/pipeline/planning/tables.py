@@ -113,13 +113,15 @@ def greedy_trap() -> TableScene:
 def _rows(n: int, seed: int, cols: int, front: float) -> list[Item]:
     rng = random.Random(seed)
     items: list[Item] = []
-    pitch = 0.10
+    pitch = 0.10   # between rows (depth)
+    lateral = 0.075  # between neighbours of a row; odd rows shifted by half of it
     placed: list[Item] = []
     for k in range(n):
         r, c = divmod(k, cols)
         side = rng.choice((0.05, 0.06, 0.07))
-        jitter = rng.uniform(-0.012, 0.012)
-        xy = (front + 0.05 + r * pitch, (c - (cols - 1) / 2) * pitch + jitter)
+        shift = lateral / 2 if r % 2 else 0.0
+        xy = (front + 0.05 + r * pitch, (c - (cols - 1) / 2) * lateral + shift
+              + rng.uniform(-0.002, 0.002))
         # about one object in six stands on a larger one of the row in front of it
         bases = [b for b in placed if b.on is None and b.size[0] > side
                  and abs(b.xy[1] - xy[1]) < 0.05 and b.id not in {i.on for i in placed}]
@@ -134,14 +136,22 @@ def _rows(n: int, seed: int, cols: int, front: float) -> list[Item]:
     return items
 
 
+def _cols(n: int) -> int:
+    """Up to 6 objects a row, 8 from 31 objects on (five rows stay within reach)."""
+    return min(n, 6 if n <= 30 else 8)
+
+
 def growing_table(n: int, seed: int = 0) -> TableScene:
-    """``n`` objects in rows of up to 6 from the table's front, 0.10 m apart, with at
-    least two rows of free cells behind them and a free column at each side."""
-    cols = min(6, n)
+    """``n`` objects in rows of up to 6 (8 from 31 objects on) from the table's front,
+    0.10 m apart (0.075 m within a row, every other row shifted by half of that, so that
+    each object stands laterally behind two of the row in front: blocking chains fan
+    out), with at least two rows of free cells behind them and a free column at each
+    side."""
+    cols = _cols(n)
     rows = math.ceil(n / cols)
     front = 0.45
     items = _rows(n, seed, cols, front)
-    half = cols * 0.05 + 0.13
+    half = cols * 0.0375 + 0.17
     return make_scene(items, (front, front + rows * 0.10 + 0.26), (-half, half),
                       f"growing {n}")
 
@@ -149,11 +159,11 @@ def growing_table(n: int, seed: int = 0) -> TableScene:
 def crowded_table(n: int, seed: int = 0) -> TableScene:
     """The rows of :func:`growing_table` on a table only one narrow strip larger: few
     free cells, most put-downs land where they block something."""
-    cols = min(6, n)
+    cols = _cols(n)
     rows = math.ceil(n / cols)
     front = 0.45
     items = _rows(n, seed, cols, front)
-    half = cols * 0.05 + 0.02
+    half = cols * 0.0375 + 0.06
     return make_scene(items, (front, front + rows * 0.10 + 0.14), (-half, half),
                       f"crowded {n}")
 
