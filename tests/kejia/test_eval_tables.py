@@ -58,3 +58,20 @@ def test_the_doc_embeds_exactly_what_its_command_wrote() -> None:
     args = build_parser().parse_args(_documented_command())
     written = json.loads((folder / "config.json").read_text())
     assert written == json.loads(json.dumps(tables_config(args).to_json_dict()))
+
+
+def test_eval_architecture_prints_each_user_and_dialogue(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "architecture", "--users", "1", "--dialogues", "1",
+                 "--kb-source", "ground-truth", "--transcripts"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("user     groups correct   queries  style\nUser 1 ")
+    assert "  dialogue 1 in arch-0-u1-d01 " in out and "    U: " in out and "    R: " in out
+    assert "(paper: 25/30 = 0.83)" in out
+
+
+def test_eval_architecture_refuses_a_fourth_user(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", "architecture", "--users", "4"])
+    assert exc.value.code == 2
+    assert "need 1 to 3 users, got 4" in capsys.readouterr().err
