@@ -48,6 +48,12 @@ _ISSUE: dict[str, frozenset[int] | None] = {
     "the bottle between the pretz and the barbecue chip": frozenset({6}),
     "the food which is not below a box": frozenset({8}),
     "a drink or a snack": frozenset({1, 2, 4, 5, 6, 7}),
+    "not a bottle": frozenset({2, 3, 4, 5, 7, 8}),  # the bottles are 1 and 6
+    # behind a box (2, 4, 5): only the amsa 1, behind the pretz 5
+    "that is not behind the box": frozenset({2, 3, 4, 5, 6, 7, 8}),
+    "the can beside the water": Undecided({3, 7}),
+    "how many drinks are behind the can?": frozenset({2, 4}),
+    "is there a food under a box?": frozenset({3}),  # the porridge, under the ice tea
     "anything but the water": frozenset({1, 2, 3, 4, 5, 7, 8}),
     "the rightmost drink": Undecided({4, 6}),  # 1, 2 left of 4; nothing orders 4 and 6
     "the frontmost drink": Undecided({4, 6}),  # the water 6 is in front of 1 and 2
