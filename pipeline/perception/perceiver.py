@@ -226,16 +226,17 @@ def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
     if b.hires is None or b.hires_camera is None or b.hires_to_base is None \
             or b.camera_to_base is None:
         return None
-    idx = np.concatenate([s.idx for s, _, _ in final])
-    lab = np.concatenate([np.full(len(s.idx), ids[i], dtype=np.uint16)
-                          for i, (s, _, _) in enumerate(final)])
-    pts = ctx.points[idx]
+    parts = [s.idx for s, _, _ in final]
+    points = ctx.points
     cam, pose, radius = b.hires_camera, np.asarray(b.hires_to_base), splat_radius(b)
     shape = cam.shape
     painted_by_id: list[tuple[np.ndarray, np.ndarray]] = []
 
     def painted() -> tuple[np.ndarray, np.ndarray]:
         if not painted_by_id:
+            lab = np.concatenate([np.full(len(p), ids[i], dtype=np.uint16)
+                                  for i, p in enumerate(parts)])
+            pts = points[np.concatenate(parts)]
             pix, plab, _ = splat_pixels(pts, lab, cam, pose, radius_px=radius)
             # each object's mask from one sort of the painted pixels (not a pass over
             # the whole image per object)
