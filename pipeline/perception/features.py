@@ -130,9 +130,12 @@ def extract_features(image: np.ndarray, mask: np.ndarray | None = None,
         return Features.empty()
     pts = np.array([kp.pt for kp in keypoints], dtype=np.float32).reshape(-1, 2)
     resp = np.array([kp.response for kp in keypoints], dtype=np.float32)
+    angle = np.array([kp.angle for kp in keypoints], dtype=np.float32)
     d = np.clip(np.rint(desc), 0, 255).astype(np.uint8)
-    # strongest first; ties broken by position, then by descriptor bytes (deterministic)
-    order = np.lexsort((pts[:, 0], pts[:, 1], -resp))
+    # strongest first; ties broken by position, then by orientation and descriptor bytes:
+    # SIFT gives one keypoint per dominant orientation at the same place with the same
+    # response, in an order that OpenCV's threads may change (deterministic only so)
+    order = np.lexsort((*d.T[::-1], angle, pts[:, 0], pts[:, 1], -resp))
     if cfg.max_features:
         order = order[: cfg.max_features]
     pts = pts[order] + np.array([x0, y0], np.float32)

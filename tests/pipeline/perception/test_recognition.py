@@ -143,3 +143,22 @@ def test_pose_verification_with_the_camera(library: ObjectLibrary, queries: list
     q = next(q for q, a in zip(known, with_pose, strict=True) if a.name == q.name)
     again = recognize(library, q.image, q.mask, q.size_m, camera=tuple(q.camera))
     assert again == with_pose[known.index(q)]
+
+
+def test_features_do_not_depend_on_opencvs_threads() -> None:
+    import cv2
+
+    rng = np.random.default_rng(4)
+    img = (rng.random((90, 120)) * 255).astype(np.uint8)
+    img = cv2.GaussianBlur(cv2.resize(img, (240, 180)), (0, 0), 1.5)
+    threads = cv2.getNumThreads()
+    try:
+        cv2.setNumThreads(1)
+        one = extract_features(img)
+        cv2.setNumThreads(max(2, threads))
+        many = extract_features(img)
+    finally:
+        cv2.setNumThreads(threads)
+    assert len(one) > 20
+    assert np.array_equal(one.descriptors, many.descriptors)
+    assert np.array_equal(one.points, many.points)
