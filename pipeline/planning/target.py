@@ -74,7 +74,7 @@ def resolve_target(text: str, kb: KnowledgeBase,
         if oid in kb.ids:
             return TargetResolution(text, oid)
         return TargetResolution(text, None, reason=str(UnknownTargetError(oid, kb.ids)))
-    from pipeline.grounding import ground
+    from pipeline.grounding import Grounder
     from pipeline.language import SemanticParser
 
     parses = (parser or SemanticParser.default()).parse(text)
@@ -90,7 +90,16 @@ def resolve_target(text: str, kb: KnowledgeBase,
             f"did not understand {words} in {text!r} (the reading {best.lf_text} leaves "
             f"{'them' if len(best.skipped_content) > 1 else 'it'} out); not planning for a "
             "partial reading: rephrase, or give an object id")
-    ids = tuple(sorted(ground(best.lf, kb)))
+    result = Grounder(kb).evaluate(best.lf)
+    ids = tuple(sorted(result.ids))
+    if len(ids) == 1 and not result.decided:
+        # the only candidate, but the KB cannot tell that it is what was meant ("the can
+        # next to the water" on a KB without positions): ask, never plan on a guess
+        notes = "; ".join(result.notes) or "the knowledge base cannot decide it"
+        return TargetResolution(
+            text, None, ids, best.lf_text,
+            f"{text!r} may mean {ids[0]} ({kb.object(ids[0]).name}), but {notes}; not "
+            "planning on a guess: give its id or a more precise description")
     if len(ids) == 1:
         return TargetResolution(text, ids[0], ids, best.lf_text)
     if not ids:
