@@ -7,7 +7,8 @@ baseline, the PDDL writer), so that they all solve the same problem:
 
 - **locations**: ``home(X)``, the object's original place (its KB footprint, on what it
   stood on); ``cell(I,J)``, a square cell of the workspace's grid (a put-down object is
-  centred in it); ``on(Y)``, the top of object ``Y`` while ``Y`` stands at its home;
+  centred in it); ``on(Y)``, the top of object ``Y`` while ``Y`` stands at its home (on the table: stacks
+  grow one level at a time);
 - ``fits[X]``: where ``X`` may be put down: a cell its footprint fits with the gap on
   every side; its own home; the top of an object ``Y`` whose footprint holds ``X``'s
   (stacking); each within the arm's reach;
@@ -251,7 +252,8 @@ class PlacementProblem:
                                                          cy + half), None, (ci, cj))
         if ws.stacking:
             for i in objs:
-                if set(objs[i].categories) & set(ws.unstackable):
+                # a top holds an object only on one level: its owner stands on the table
+                if set(objs[i].categories) & set(ws.unstackable) or i in under:
                     continue
                 locs[f"on({i})"] = loc(f"on({i})", LocationKind.ON, feet[i], i)
 

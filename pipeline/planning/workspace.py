@@ -20,7 +20,8 @@ hold the table (perception's table plane gives it, or the caller):
   distance from ``robot_xy`` to the centre of an object it grasps or puts down (KeJia's
   arm on its lift: from just in front of the base to an outstretched arm);
 - ``stacking`` (True): an object may be put down on an object that stands at its
-  original place, has nothing on it and whose top holds the footprint whole;
+  original place on the table (not on another object), has nothing on it and whose top
+  holds the footprint whole;
 - ``unstackable`` (``("bottle",)``): categories whose objects support nothing (a
   bottle's neck holds no object).
 """
