@@ -7,8 +7,8 @@ baseline, the PDDL writer), so that they all solve the same problem:
 
 - **locations**: ``home(X)``, the object's original place (its KB footprint, on what it
   stood on); ``cell(I,J)``, a square cell of the workspace's grid (a put-down object is
-  centred in it); ``on(Y)``, the top of object ``Y`` while ``Y`` stands at its home (on the table: stacks
-  grow one level at a time);
+  centred in it); ``on(Y)``, the top of object ``Y`` while ``Y`` stands at its home
+  (on the table: stacks grow one level at a time);
 - ``fits[X]``: where ``X`` may be put down: a cell its footprint fits with the gap on
   every side; its own home; the top of an object ``Y`` whose footprint holds ``X``'s
   (stacking); each within the arm's reach;
