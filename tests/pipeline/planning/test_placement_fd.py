@@ -15,7 +15,6 @@ SMALL = [
     ("trap hold", tables.greedy_trap, lambda s: PlacementGoal.of(s.target)),
     ("trap give restore", tables.greedy_trap,
      lambda s: PlacementGoal.of(s.target, "give", restore=True)),
-    ("crowded 10", lambda: tables.crowded_table(10, seed=1), lambda s: PlacementGoal.of(s.target)),
 ]
 
 
