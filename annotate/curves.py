@@ -105,6 +105,7 @@ class PointEvaluation:
     pair_tp: int
     pair_fp: int
     pair_fn: int
+    by_family: tuple[tuple[str, int, int], ...] = ()  # (family, exact, n)
 
     @property
     def exact_match(self) -> float:
@@ -121,7 +122,8 @@ class PointEvaluation:
                 "table5_precision": rate(self.table5_tp, self.table5_tp + self.table5_fp),
                 "table5_recall": rate(self.table5_tp, self.n),
                 "pair_precision": rate(self.pair_tp, self.pair_tp + self.pair_fp),
-                "pair_recall": rate(self.pair_tp, self.pair_tp + self.pair_fn)}
+                "pair_recall": rate(self.pair_tp, self.pair_tp + self.pair_fn),
+                "exact_by_family": {f: [c, m] for f, c, m in self.by_family}}
 
 
 def evaluate_point(parser: SemanticParser, examples: Sequence[Example],
@@ -130,6 +132,7 @@ def evaluate_point(parser: SemanticParser, examples: Sequence[Example],
     grounders: dict[int, Grounder] = {}
     exact = partial = partial_ok = grounded = 0
     ptp = pfp = pfn = 0
+    fams: dict[str, list[int]] = {}
     for ex in examples:
         kb = kb_of(ex)
         grounder = grounders.setdefault(id(kb), Grounder(kb))
@@ -148,6 +151,9 @@ def evaluate_point(parser: SemanticParser, examples: Sequence[Example],
         ok = bool(parses) and ids == gold
         exact += is_exact
         grounded += ok
+        slot = fams.setdefault(ex.family or "-", [0, 0])
+        slot[0] += is_exact
+        slot[1] += 1
         if not is_exact:
             partial += 1
             partial_ok += ok
@@ -156,7 +162,8 @@ def evaluate_point(parser: SemanticParser, examples: Sequence[Example],
         pfn += len(gold - ids)
     counts = grounding_counts(parser, examples, kb_of)
     return PointEvaluation(len(examples), exact, partial, partial_ok, grounded,
-                           counts.tp, counts.fp, ptp, pfp, pfn)
+                           counts.tp, counts.fp, ptp, pfp, pfn,
+                           tuple((f, c, m) for f, (c, m) in sorted(fams.items())))
 
 
 @dataclass(frozen=True, slots=True)

@@ -47,30 +47,56 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", default="10,30,100,300,1000")
     ap.add_argument("--seeds", default="minimal,full")
     ap.add_argument("--epochs", type=int, default=5)
+    ap.add_argument("--max-test", type=int, default=0, metavar="N",
+                    help="evaluate on a seeded sample of N held-out examples (0: all)")
+    ap.add_argument("--domain", metavar="NAME",
+                    help="a transfer domain (annotate/domains/NAME.yaml): its generated grid "
+                         "scenes, trained from the minimal seed's function words and its nouns")
     ap.add_argument("--json", metavar="OUT")
     ap.add_argument("--plot", metavar="PNG")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    examples = curve_examples(args.scenes, args.seed)
-    split, manifest = make_split(examples, minimal_lexicon(), held_out=DEFAULT_HOLDOUT,
+    bases = {"minimal": minimal_parser(), "full": SemanticParser.default()}
+    seed_lex = minimal_lexicon()
+    if args.domain:
+        from annotate.domains import domain_kbs, domain_lexicon, load_domain
+        from annotate.generate import GeneratorConfig, generate_examples
+
+        domain = load_domain(args.domain)
+        seed_lex = domain_lexicon(domain, minimal_lexicon())
+        examples = list(generate_examples(domain_kbs(domain, args.scenes, args.seed),
+                                          args.seed, GeneratorConfig(holdout=None)))
+        bases = {f"minimal+{args.domain}": SemanticParser(seed_lex)}
+        args.seeds = ",".join(bases)
+    else:
+        examples = curve_examples(args.scenes, args.seed)
+    split, manifest = make_split(examples, seed_lex, held_out=DEFAULT_HOLDOUT,
                                  seed=args.seed)
     train_part = [e for e in split if e.split == "train"]
     test_part = [e for e in split if e.split == "test"]
-    bases = {"minimal": minimal_parser(), "full": SemanticParser.default()}
     bases = {k: bases[k] for k in args.seeds.split(",")}
     sizes = [int(s) for s in args.sizes.split(",")]
-    points = learning_curve(train_part, test_part, bases, inline_kb, sizes,
-                            TrainConfig(epochs=args.epochs, seed=args.seed),
-                            progress=lambda s, n: print(f"  {s} {n} ...", file=sys.stderr,
-                                                        flush=True))
+    if args.max_test and len(test_part) > args.max_test:
+        import random
+
+        test_part = random.Random(args.seed).sample(test_part, args.max_test)
     fams = Counter(e.family for e in test_part)
-    report = {"split": manifest.to_json_dict(), "test_families": dict(sorted(fams.items())),
-              "points": [p.to_json_dict() for p in points]}
-    text = json.dumps(report, indent=1)
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
-    else:
+    points = []
+    for name, base in bases.items():
+        for size in sizes:  # one run at a time: the report is rewritten after each
+            points += learning_curve(
+                train_part, test_part, {name: base}, inline_kb, [size],
+                TrainConfig(epochs=args.epochs, seed=args.seed),
+                progress=lambda s, n: print(f"  {s} {n} ...", file=sys.stderr, flush=True))
+            report = {"command": " ".join(["benchmarks/learning.py", *(argv or sys.argv[1:])]),
+                      "split": manifest.to_json_dict(),
+                      "test_families": dict(sorted(fams.items())),
+                      "points": [p.to_json_dict() for p in points]}
+            text = json.dumps(report, indent=1)
+            if args.json:
+                with open(args.json, "w", encoding="utf-8") as fh:
+                    fh.write(text + "\n")
+    if not args.json:
         print(text)
     for p in points:
         d = p.to_json_dict()
