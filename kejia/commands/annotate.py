@@ -24,6 +24,7 @@ ACTIONS: dict[str, str] = {
     "merge": "kejia.commands.annotate_merge",
     "agreement": "kejia.commands.annotate_agreement",
     "train": "kejia.commands.annotate_train",
+    "curves": "kejia.commands.annotate_curves",
 }
 
 
