@@ -49,6 +49,7 @@ __all__ = [
     "CurvePoint",
     "PointEvaluation",
     "curve_examples",
+    "curves_on_dataset",
     "evaluate_point",
     "inline_kb",
     "learning_curve",
@@ -221,3 +222,29 @@ def learning_curve(train_part: Sequence[Example], test_part: Sequence[Example],
                                                                  kb_of),
                                      tuple(mistakes), len(report.induced)))
     return points
+
+
+def curves_on_dataset(examples: Sequence[Example], kb_of: KBLookup,
+                      bases: Mapping[str, SemanticParser], sizes: Sequence[int] = DEFAULT_SIZES,
+                      held_out: Sequence[str] = (), test_fraction: float = 0.3, seed: int = 0,
+                      config: TrainConfig | None = None, max_test: int = 0,
+                      progress: Callable[[str, int], None] | None = None
+                      ) -> tuple[Any, list[CurvePoint]]:
+    """Split ``examples`` honestly (:func:`annotate.splits.make_split` against the
+    smallest vocabulary of ``bases``: a family unseen by it is unseen by all) and run
+    :func:`learning_curve`; ``max_test`` > 0 evaluates on a seeded sample of that many
+    held-out examples. Returns the split's manifest and the points."""
+    from annotate.splits import make_split
+
+    if not bases:
+        raise AnnotateError("a learning curve needs at least one starting parser")
+    smallest = min(bases.values(), key=lambda p: len(p.lexicon)).lexicon
+    split, manifest = make_split(examples, smallest, test_fraction=test_fraction,
+                                 held_out=held_out, seed=seed)
+    train_part = [e for e in split if e.split == "train"]
+    test_part = [e for e in split if e.split == "test"]
+    if max_test and len(test_part) > max_test:
+        test_part = random.Random(seed).sample(test_part, max_test)
+    cfg = config or TrainConfig(seed=seed)
+    return manifest, learning_curve(train_part, test_part, bases, kb_of, sizes, cfg,
+                                    order_seed=seed, progress=progress)
