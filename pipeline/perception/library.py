@@ -418,9 +418,12 @@ def _quantise(points: np.ndarray) -> np.ndarray:
 def _quantise_xyz(xyz: np.ndarray) -> np.ndarray:
     """Object-frame points rounded to the stored 0.1 mm (NaN stays NaN)."""
     p = np.asarray(xyz, np.float32).reshape(-1, 3)
-    if np.any(np.abs(p[np.isfinite(p)]) * OBJECT_POINT_SCALE > 32767):
+    known = np.isfinite(p)
+    if np.any(np.abs(p[known]) * OBJECT_POINT_SCALE > 32767):
         raise LibraryError("object points must lie within 3.2 m of the object's centre")
-    return (np.rint(p * OBJECT_POINT_SCALE) / OBJECT_POINT_SCALE).astype(np.float32)
+    q = (np.rint(p * OBJECT_POINT_SCALE) / OBJECT_POINT_SCALE).astype(np.float32)
+    # one NaN and no -0.0 (as a loaded library's, whose coordinates are integers)
+    return np.where(known, q + np.float32(0.0), np.float32(np.nan))
 
 
 def _check_header(header: Any) -> dict[str, tuple[int, ...]]:
