@@ -54,8 +54,17 @@ def main(argv: list[str] | None = None) -> int:
                          "scenes, trained from the minimal seed's function words and its nouns")
     ap.add_argument("--json", metavar="OUT")
     ap.add_argument("--plot", metavar="PNG")
+    ap.add_argument("--ambiguity", action="store_true",
+                    help="instead: attachment ambiguities of --scenes simulated scenes, the "
+                         "first 70 %% of scenes training the weights from uniform ones")
+    ap.add_argument("--plot-from", nargs="+", metavar="REPORT.json",
+                    help="instead: draw --plot from the points of earlier --json reports")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    if args.plot_from:
+        return _replot(args.plot_from, args.plot)
+    if args.ambiguity:
+        return _ambiguity(args, t0)
     bases = {"minimal": minimal_parser(), "full": SemanticParser.default()}
     seed_lex = minimal_lexicon()
     if args.domain:
@@ -105,6 +114,61 @@ def main(argv: list[str] | None = None) -> int:
               f" mistakes {d['mistakes_per_epoch']} induced {p.induced}", file=sys.stderr)
     if args.plot:
         plot_curves(points, args.plot)
+    print(f"total {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    return 0
+
+
+def _replot(reports: list[str], png: str | None) -> int:
+    from annotate.curves import CurvePoint, PointEvaluation
+    from annotate.curves_plot import plot_curves
+
+    if not png:
+        raise SystemExit("--plot-from needs --plot PNG")
+    points = []
+    for path in reports:
+        with open(path, encoding="utf-8") as fh:
+            for d in json.load(fh)["points"]:
+                n = d["n"]
+                ev = PointEvaluation(n, round(d["exact_match"] * n), d["partial"], 0,
+                                     round(d["grounding_accuracy"] * n), 0, 0, 0, 0, 0)
+                points.append(CurvePoint(d["seed"], d["train_examples"], ev, (), 0))
+    plot_curves(points, png)
+    return 0
+
+
+def _ambiguity(args: argparse.Namespace, t0: float) -> int:
+    from annotate.ambiguity import (
+        ambiguous_examples,
+        attachment_accuracy,
+        learn_attachment,
+        uniform_parser,
+    )
+    from pipeline.language import SemanticParser
+    from replay.scenes import simulated_kbs
+
+    exs = ambiguous_examples(simulated_kbs(args.scenes, args.seed, 6, 12), args.seed)
+    scenes = sorted({e.scene_id for e in exs})
+    train_scenes = set(scenes[: round(0.7 * len(scenes))])
+    train = [e for e in exs if e.scene_id in train_scenes]
+    test = [e for e in exs if e.scene_id not in train_scenes]
+    uniform = uniform_parser(SemanticParser.default())
+    learned, epochs = learn_attachment(uniform, train, args.epochs, args.seed)
+    report = {"train": len(train), "test": len(test),
+              "uniform": attachment_accuracy(uniform, test).to_json_dict(),
+              "learned": attachment_accuracy(learned, test).to_json_dict(),
+              "hand_set_default": attachment_accuracy(SemanticParser.default(),
+                                                      test).to_json_dict(),
+              "mistakes_per_epoch": [m for _, m, _ in epochs],
+              "attach_high_weight": learned.weight("attach:high")}
+    for kind in ("pp", "rc"):
+        part = [e for e in test if e.family == f"attach-{kind}"]
+        report[f"learned_{kind}"] = attachment_accuracy(learned, part).to_json_dict()
+        report[f"uniform_{kind}"] = attachment_accuracy(uniform, part).to_json_dict()
+    text = json.dumps(report, indent=1)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+    print(text)
     print(f"total {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     return 0
 
