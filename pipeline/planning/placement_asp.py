@@ -103,7 +103,9 @@ class PlacementPlanner:
         if first > last:
             raise HorizonLimitError(target, cfg.max_horizon or 0, problem.lower_bound())
         units = _step_units(problem)
-        ctl = clingo.Control(["--opt-mode=opt", "--stats", f"--parallel-mode={cfg.threads}"],
+        hint = _greedy_hint(problem, cfg) if cfg.search_control else None
+        ctl = clingo.Control(["--opt-mode=opt", "--stats", f"--parallel-mode={cfg.threads}",
+                              "--heuristic=Domain" if hint else "--heuristic=Berkmin"],
                              logger=lambda _c, _m: None, message_limit=100)
         with resources.as_file(resources.files("pipeline.planning") / "placement.lp") as lp:
             ctl.load(str(lp))
@@ -128,6 +130,8 @@ class PlacementPlanner:
                 PlanningTimeoutError, target, cfg.time_limit_s or 0.0, horizon, "grounding"))
             grounded = horizon
             query = clingo.Function("query", [clingo.Number(horizon)])
+            if hint is not None and len(hint) == horizon:
+                _add_hint(ctl, hint)
             ctl.assign_external(query, True)
             calls += 1
             sat, proven = _solve(ctl, found, began, deadline)
@@ -236,6 +240,45 @@ def _add_facts(ctl: Any, problem: PlacementProblem, movable: dict[int, int]) -> 
             fact("conflict", sym[a], sym[b])
         for key, y in sorted(problem.support.items()):
             fact("support", sym[key], Number(y))
+
+
+def _greedy_hint(problem: PlacementProblem, config: PlannerConfig) -> list[Move] | None:
+    """The greedy baseline's moves, if it finds a plan (a search hint only: the solver
+    is told to try these moves first; it still proves or improves everything)."""
+    from pipeline.planning.errors import PlanningError
+    from pipeline.planning.greedy import GreedyPlacementPlanner
+
+    try:
+        return list(GreedyPlacementPlanner(problem.workspace, config).solve(problem).moves)
+    except PlanningError:
+        return None
+
+
+def _add_hint(ctl: Any, moves: list[Move]) -> None:
+    """Domain heuristic: decide the greedy plan's move atoms first, true (clingo's
+    ``#heuristic ... [1@1, true]`` through the backend)."""
+    from clingo import Function, HeuristicType, Number
+
+    with ctl.backend() as backend:
+        for k, (kind, x, dest) in enumerate(moves, start=1):
+            if kind == "move":
+                assert dest is not None
+                lc = _parse_loc(dest)
+                sym = Function("move", [Number(x), lc, Number(k)])
+            else:
+                sym = Function("fetch", [Number(x), Number(k)])
+            atom = ctl.symbolic_atoms[sym]
+            if atom is None:
+                continue
+            backend.add_heuristic(atom.literal, HeuristicType.Sign, 1, 1, [])
+            backend.add_heuristic(atom.literal, HeuristicType.Level, 1, 1, [])
+
+
+def _parse_loc(key: str) -> Any:
+    from clingo import Function, Number
+
+    name, _, rest = key.partition("(")
+    return Function(name, [Number(int(v)) for v in rest.rstrip(")").split(",")])
 
 
 def _solve(ctl: Any, found: list[tuple[list[Any], float, tuple[int, ...]]], began: float,
