@@ -228,12 +228,15 @@ def curves_on_dataset(examples: Sequence[Example], kb_of: KBLookup,
                       bases: Mapping[str, SemanticParser], sizes: Sequence[int] = DEFAULT_SIZES,
                       held_out: Sequence[str] = (), test_fraction: float = 0.3, seed: int = 0,
                       config: TrainConfig | None = None, max_test: int = 0,
-                      progress: Callable[[str, int], None] | None = None
+                      progress: Callable[[str, int], None] | None = None,
+                      keep_split: Callable[[list[Example], Any], None] | None = None,
                       ) -> tuple[Any, list[CurvePoint]]:
     """Split ``examples`` honestly (:func:`annotate.splits.make_split` against the
     smallest vocabulary of ``bases``: a family unseen by it is unseen by all) and run
     :func:`learning_curve`; ``max_test`` > 0 evaluates on a seeded sample of that many
-    held-out examples. Returns the split's manifest and the points."""
+    held-out examples; ``keep_split(examples, manifest)`` receives the split before the
+    training (e.g. :func:`annotate.splits.write_split`). Returns the split's manifest
+    and the points."""
     from annotate.splits import make_split
 
     if not bases:
@@ -241,6 +244,8 @@ def curves_on_dataset(examples: Sequence[Example], kb_of: KBLookup,
     smallest = min(bases.values(), key=lambda p: len(p.lexicon)).lexicon
     split, manifest = make_split(examples, smallest, test_fraction=test_fraction,
                                  held_out=held_out, seed=seed)
+    if keep_split is not None:
+        keep_split(split, manifest)
     train_part = [e for e in split if e.split == "train"]
     test_part = [e for e in split if e.split == "test"]
     if max_test and len(test_part) > max_test:

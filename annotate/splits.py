@@ -29,6 +29,7 @@ import fnmatch
 import hashlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 from annotate.dataset import Example
@@ -44,6 +45,8 @@ __all__ = [
     "check_split",
     "family_words",
     "make_split",
+    "manifest_path",
+    "write_split",
 ]
 
 SPLIT_FORMAT = "kejia.split/1"
@@ -222,3 +225,24 @@ def check_split(examples: Iterable[Example], manifest: SplitManifest | Mapping[s
         if lf in train_lf:
             raise SplitLeakError(f"logical form {lf!r} is in both parts (test {ex.id!r}, "
                                  f"train {train_lf[lf]!r})")
+
+
+def manifest_path(dataset: str | Path) -> Path:
+    """Where a dataset's split manifest lives: ``<dataset>.split.json``."""
+    p = Path(dataset)
+    return p.with_name(p.name + ".split.json")
+
+
+def write_split(path: str | Path, examples: Sequence[Example], manifest: SplitManifest
+                ) -> int:
+    """Write the split ``examples`` (:func:`annotate.dataset.write_dataset`) and the
+    manifest beside them (:func:`manifest_path`); returns the number of examples."""
+    import json
+
+    from annotate.dataset import write_dataset
+    from recorder.atomic import atomic_output
+
+    n = write_dataset(path, examples)
+    with atomic_output(manifest_path(path)) as fh:
+        fh.write((json.dumps(manifest.to_json_dict(), indent=1) + "\n").encode())
+    return n

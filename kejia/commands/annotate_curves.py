@@ -12,6 +12,7 @@ not an exact match), Table 5's P/R, pair P/R and the perceptron's mistakes per e
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 NAME = "curves"
 HELP = "learning curves: held-out accuracy after 10, 30, 100, ... training examples"
@@ -42,6 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="perceptron epochs (default 5)")
     parser.add_argument("--seed", type=int, default=0, metavar="S",
                         help="seed of the split and of the example order (default 0)")
+    parser.add_argument("--split-out", metavar="DATASET",
+                        help="also write the split examples there (.jsonl/.parquet) and "
+                             "its manifest to DATASET.split.json (default: none)")
     parser.add_argument("--plot", metavar="PNG", help="also draw the curves (default: none)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
@@ -68,10 +72,21 @@ def run(args: argparse.Namespace) -> int:
     bases = {n: (minimal_parser() if n == "minimal" else SemanticParser.default()
                  if n == "full" else load_parser(n)) for n in names}
     data = load_training_data(args.dataset)
+    keep = None
+    if args.split_out:
+        from annotate.dataset import dataset_kind
+        from annotate.splits import write_split
+
+        dataset_kind(args.split_out)  # a bad suffix fails before the work
+        out = args.split_out
+
+        def keep(examples: list[Any], manifest: Any) -> None:
+            write_split(out, examples, manifest)
+
     manifest, points = curves_on_dataset(
         data.examples, data.kb_of, bases, sizes,
         tuple(args.holdout or DEFAULT_HOLDOUT), args.test_fraction, args.seed,
-        TrainConfig(epochs=args.epochs, seed=args.seed), args.max_test)
+        TrainConfig(epochs=args.epochs, seed=args.seed), args.max_test, keep_split=keep)
     if args.plot:
         from annotate.curves_plot import plot_curves
 

@@ -91,10 +91,17 @@ def test_cli_curves_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     data = tmp_path / "d.jsonl"
     write_jsonl(data, [*TRAIN, *TEST])
     plot = tmp_path / "c.png"
+    split = tmp_path / "split.jsonl"
     assert main(["annotate", "curves", str(data), "--base", "full", "--sizes", "2",
                  "--test-fraction", "0.5", "--epochs", "1", "--json", "--plot",
-                 str(plot)]) == 0
+                 str(plot), "--split-out", str(split)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["split"]["format"] == "kejia.split/1"
     assert out["points"][0]["train_examples"] == 2
     assert plot.read_bytes()[:4] == b"\x89PNG"
+    from annotate.dataset import read_jsonl
+    from annotate.splits import check_split
+
+    manifest = json.loads((tmp_path / "split.jsonl.split.json").read_text())
+    assert manifest == out["split"]
+    check_split(read_jsonl(split), manifest, SemanticParser.default().lexicon)
