@@ -105,3 +105,14 @@ def test_cli_curves_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     manifest = json.loads((tmp_path / "split.jsonl.split.json").read_text())
     assert manifest == out["split"]
     check_split(read_jsonl(split), manifest, SemanticParser.default().lexicon)
+
+
+def test_the_plot_is_deterministic(tmp_path: Path) -> None:
+    from annotate.curves import CurvePoint, PointEvaluation
+    from annotate.curves_plot import plot_curves
+
+    points = [CurvePoint(s, n, PointEvaluation(10, e, 10 - e, 0, e, 0, 0, 0, 0, 0), (), 0)
+              for s, n, e in (("minimal", 10, 3), ("minimal", 30, 6), ("full", 10, 9))]
+    plot_curves(points, tmp_path / "a.png")
+    plot_curves(points, tmp_path / "b.png")
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
