@@ -47,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", default="10,30,100,300,1000")
     ap.add_argument("--seeds", default="minimal,full")
     ap.add_argument("--epochs", type=int, default=5)
+    ap.add_argument("--no-holdout", action="store_true",
+                    help="split by scene and LF only (no held-out phrase family)")
     ap.add_argument("--max-test", type=int, default=0, metavar="N",
                     help="evaluate on a seeded sample of N held-out examples (0: all)")
     ap.add_argument("--domain", metavar="NAME",
@@ -79,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         args.seeds = ",".join(bases)
     else:
         examples = curve_examples(args.scenes, args.seed)
-    split, manifest = make_split(examples, seed_lex, held_out=DEFAULT_HOLDOUT,
+    split, manifest = make_split(examples, seed_lex,
+                                 held_out=() if args.no_holdout else DEFAULT_HOLDOUT,
                                  seed=args.seed)
     train_part = [e for e in split if e.split == "train"]
     test_part = [e for e in split if e.split == "test"]
