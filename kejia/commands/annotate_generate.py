@@ -50,6 +50,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"default: {' '.join(DEFAULT_HOLDOUT)}")
     parser.add_argument("--no-split", action="store_true",
                         help="assign no split at all (overrides --holdout)")
+    from annotate.generate import CONSTRUCT_FAMILIES
+
+    parser.add_argument("--constructs", default="", metavar="FAMILIES",
+                        help="also generate examples of the constructs beyond the paper: "
+                             "'all' or a comma-separated list of "
+                             f"{', '.join(str(f.value) for f in CONSTRUCT_FAMILIES)} "
+                             "(default: none, the paper's "
+                             "fragment only)")
+    parser.add_argument("--per-construct", type=int, default=2, metavar="N",
+                        help="examples of each construct per scene, with --constructs "
+                             "(default 2)")
     parser.add_argument("--kb-dir", metavar="DIR",
                         help="write each scene's KB to DIR/<scene>.json and refer to it "
                              "(kb_ref) instead of inlining it in every example (default: "
@@ -74,8 +85,22 @@ def run(args: argparse.Namespace) -> int:
         raise AnnotateError(f"--scenes must be >= 0, got {args.scenes}")
     dataset_kind(args.output)  # fail on a bad suffix before the work
     holdout = None if args.no_split else tuple(args.holdout or DEFAULT_HOLDOUT)
+    from annotate.generate import CONSTRUCT_FAMILIES
+
+    known = {str(f.value): f for f in CONSTRUCT_FAMILIES}
+    wanted = args.constructs.strip()
+    names = list(known) if wanted == "all" else [c.strip() for c in wanted.split(",")
+                                                  if c.strip()]
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise AnnotateError(f"--constructs: unknown construct {', '.join(map(repr, unknown))} "
+                            f"(known: all, {', '.join(known)})")
+    if args.per_construct < 1:
+        raise AnnotateError(f"--per-construct must be >= 1, got {args.per_construct}")
+    constructs = tuple(known[n] for n in names)
     config = GeneratorConfig(descriptions_per_object=args.per_object,
-                             paraphrases=args.paraphrases, holdout=holdout)
+                             paraphrases=args.paraphrases, holdout=holdout,
+                             constructs=constructs, per_construct=args.per_construct)
     given: list[tuple[str, KnowledgeBase]] = [(Path(p).stem, load_kb(p)) for p in args.kb]
     lo, hi = args.objects
     scenes = itertools.chain(given, simulated_kbs(args.scenes, args.seed, lo, hi))

@@ -87,3 +87,20 @@ def test_progress_bar_on_a_terminal_only(tmp_path: Path, monkeypatch, table1_kb_
     monkeypatch.setattr("sys.stderr", terminal)
     assert main(argv) == 0
     assert "generating [" in terminal.getvalue() and "1/1" in terminal.getvalue()
+
+
+def test_generate_constructs_beyond_the_paper(tmp_path: Path, table1_kb_path: Path) -> None:
+    # issue 13 B: the generator covers the new constructs from the command line too
+    plain, more = tmp_path / "p.jsonl", tmp_path / "c.jsonl"
+    _run("-o", str(plain), "--scenes", "1", "--seed", "5")
+    _run("-o", str(more), "--scenes", "1", "--seed", "5",
+         "--constructs", "negation,between", "--per-construct", "3")
+    families = [e.family for e in read_dataset(more)]
+    assert families.count("negation") == 3 and families.count("between") == 3
+    # without the option, the paper's fragment only, as before
+    base = [e.family for e in read_dataset(plain)]
+    assert not {"negation", "between"} & set(base)
+    assert [f for f in families if f not in ("negation", "between")] == base
+    with pytest.raises(AnnotateError, match="unknown construct 'bogus'"):
+        _run("-o", str(tmp_path / "x.jsonl"), "--scenes", "0", "--kb", str(table1_kb_path),
+             "--constructs", "bogus")
