@@ -218,8 +218,16 @@ class _Dialogue:
         reply = dm.turn(turn.text, turn.confidence)
         self.emit(DialogueOutput(log_ns, turn.capture_ns, turn.text, turn.confidence, reply,
                                  kb, self.kb_log_ns))
-        if reply.goal is not None:
-            self.emit(self._plan(log_ns, turn.capture_ns, number, kb, reply.goal.object_id))
+        goals = reply.goals or ((reply.goal,) if reply.goal is not None else ())
+        scene = kb
+        for goal in goals:  # several referents ("all the drinks behind the can"): in turn
+            out = self._plan(log_ns, turn.capture_ns, number, scene, goal.object_id)
+            self.emit(out)
+            if out.plan is None:
+                break  # the later fetches depend on this one
+            # the paper's mode puts what it clears away off the table: the next fetch
+            # plans on the table without them and without the object handed over
+            scene = _without(scene, {goal.object_id, *out.plan.moved})
 
     def _plan(self, log_ns: int, stamp_ns: int, number: int, kb: KnowledgeBase,
               target: int) -> PlanOutput:
@@ -424,3 +432,13 @@ def planner_config(options: Iterable[str]) -> PlannerConfig:
         return PlannerConfig(**values)
     except PlanningError as err:
         raise ReplayError(f"planner options: {err}") from err
+
+
+def _without(kb: KnowledgeBase, gone: set[int]) -> KnowledgeBase:
+    """``kb`` without the objects ``gone`` and their relations."""
+    from pipeline.kb import Relation
+
+    keep = [o for o in kb.objects if o.id not in gone]
+    relations = {r: [(x, y) for x, y in kb.pairs(r) if x not in gone and y not in gone]
+                 for r in Relation}
+    return KnowledgeBase.create(keep, relations)

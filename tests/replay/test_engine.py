@@ -165,3 +165,24 @@ def test_the_package_exports_its_verbs_and_records() -> None:
     assert replay.replay_recording is replay_recording
     with pytest.raises(AttributeError):
         _ = replay.no_such_name  # type: ignore[attr-defined]
+
+
+def test_a_plural_request_is_planned_for_each_referent_in_turn(table1_kb: KnowledgeBase) -> None:
+    # issue 13 B: "all the drinks behind the can" are fetched in turn (2, then 4); the
+    # replay plans each, the second on the table without what the first took away
+    from pipeline.language.parser import SemanticParser
+    from recorder.samples import DialogueTurn
+    from replay.engine import _Dialogue
+
+    outputs: list = []
+    stages = _Dialogue(ReplayConfig(), outputs.append, SemanticParser.default())
+    stages.set_kb(table1_kb, 0)
+    stages.user_turn(1, DialogueTurn(1, "user", "bring me all the drinks behind the can", 1.0),
+                     "")
+    plans = [o for o in outputs if isinstance(o, PlanOutput)]
+    assert [p.target for p in plans] == [2, 4]
+    first, second = (p.plan for p in plans)
+    assert first is not None and second is not None
+    taken = {2, *first.moved}
+    assert not taken & {s.object_id for s in second.steps}  # nothing fetched twice
+    assert second.target == 4
