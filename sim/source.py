@@ -472,6 +472,11 @@ def open_sim_source(scene: SceneSpec | str | Path = "table1", seed: int | None =
         raise SourceError(f"sim source: {err}") from err
 
 
+# what the source produces, for a registry user that must know before opening it
+# (``kejia record --robot``: a simulator device without a ``topics`` list)
+open_sim_source.default_topics = TOPIC_ORDER  # type: ignore[attr-defined]
+
+
 RATE_KEYS = ("kinect", "camera1394", "laser", "tf")
 """The sensors whose rate :func:`with_rates` sets."""
 

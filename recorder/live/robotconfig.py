@@ -106,10 +106,8 @@ def _device(name: str, spec: Any, where: str) -> Device:
             return made
         raise RobotConfigError(f"{where}: {kind} did not make a live device")
     # a plain source (the simulator): played at its capture pace
-    if topics is None:
-        from sim.source import TOPIC_ORDER
-
-        topic_list = list(TOPIC_ORDER) if kind == "sim" else []
+    if topics is None:  # a factory may say what its source produces (the simulator does)
+        topic_list = [str(t) for t in getattr(factory, "default_topics", ())]
     else:
         topic_list = [t.strip() for t in topics.split(",")] if isinstance(topics, str) \
             else [str(t) for t in topics]
