@@ -40,12 +40,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -62,29 +59,10 @@ from pipeline.planning import (  # noqa: E402
     PlannerConfig,
     check_plan,
 )
+from tests.pipeline.planning.external import TimeCapExceeded, time_cap  # noqa: E402
 from tests.pipeline.planning.synthetic import Scene, random_scene, wide_scene  # noqa: E402
 
 SIZES = (10, 20, 40, 80, 160)
-
-
-class _Timeout(Exception):
-    pass
-
-
-@contextmanager
-def _time_cap(seconds: float) -> Iterator[None]:
-    """Raise :class:`_Timeout` in this (main) thread after ``seconds``."""
-
-    def on_alarm(_sig: int, _frame: Any) -> None:
-        raise _Timeout
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def strips(kb: KnowledgeBase, target: int, goal: Goal) -> tuple[str, str]:
@@ -166,9 +144,9 @@ def run_pyperplan(scene: Scene, goal: Goal, heuristic: str, cap_s: float,
     heur = None if heuristic == "bfs" else HEURISTICS[heuristic]
     t0 = time.perf_counter()
     try:
-        with _time_cap(cap_s):
+        with time_cap(cap_s):
             solution = search_plan(str(d), str(p), search, heur)
-    except _Timeout:
+    except TimeCapExceeded:
         return None, None
     elapsed = (time.perf_counter() - t0) * 1e3
     return elapsed, (len(solution) if solution is not None else None)

@@ -113,14 +113,16 @@ def _solve_fd_up(problem: PlacementProblem, engine: str, time_limit_s: float) ->
     return Result(plan, res.status.name.lower(), seconds, res.status is S.SOLVED_OPTIMALLY)
 
 
-class _Timeout(Exception):
-    pass
+class TimeCapExceeded(Exception):
+    """Raised by :func:`time_cap` when its time is up."""
 
 
 @contextmanager
-def _alarm(seconds: float) -> Iterator[None]:
+def time_cap(seconds: float) -> Iterator[None]:
+    """Raise :class:`TimeCapExceeded` in this (main) thread after ``seconds``."""
+
     def fire(_sig: int, _frame: object) -> None:
-        raise _Timeout
+        raise TimeCapExceeded
 
     old = signal.signal(signal.SIGALRM, fire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -144,10 +146,10 @@ def solve_pyperplan(problem: PlacementProblem, time_limit_s: float = 60.0) -> Re
         d.write_text(task.domain)
         p.write_text(task.problem)
         try:
-            with _alarm(time_limit_s):
+            with time_cap(time_limit_s):
                 grounded = _ground(_parse(str(d), str(p)))
                 ops = _search(grounded, astar_search, LmCutHeuristic(grounded))
-        except _Timeout:
+        except TimeCapExceeded:
             return Result(None, "timeout", time.perf_counter() - began)
     seconds = time.perf_counter() - began
     if ops is None:
