@@ -17,8 +17,17 @@ boxes stand side by side on real tables). Two kinds of cue split them:
   split is kept when the part above and the part below are recognised as two different
   library objects whose heights agree with the parts' (the size filter).
 
-The functions return split heights (metres, in the frame's z); the caller cuts the
-cluster there.
+A footprint step found by the height profile is either a stack or two objects side by
+side (a tall box beside a low one: going down, the footprint grows where the low box's
+top is reached). :func:`side_by_side` tells them apart by where the lower part's extra
+footprint lies: a stack's lower object shows around the upper one (in front of it,
+behind it or on both sides), while a low object beside a tall one lies entirely beyond
+one edge of the tall one's footprint. One view cannot tell that from a stack whose
+upper object is flush with its lower one on three sides; that case is read as side by
+side.
+
+The functions return split heights (metres, in the frame's z), or the vertical plane of a
+side-by-side cut; the caller cuts the cluster there.
 """
 
 from __future__ import annotations
@@ -31,7 +40,8 @@ import numpy as np
 from pipeline.perception.frame import PerceptionConfig
 from pipeline.perception.geometry import column_percentiles
 
-__all__ = ["PROFILE_POINTS", "PartGuess", "layer_heights", "recognition_split", "size_consistent"]
+__all__ = ["PROFILE_POINTS", "SIDE_MARGIN_M", "SIDE_STRAY", "PartGuess", "SideCut",
+           "layer_heights", "recognition_split", "side_by_side", "size_consistent"]
 
 
 def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
@@ -96,6 +106,60 @@ def _grouped_range(group: np.ndarray, values: np.ndarray, count: np.ndarray,
     lo = sv[np.minimum(starts + np.floor(q * last).astype(np.int64), len(sv) - 1)]
     hi = sv[np.minimum(starts + np.ceil((1 - q) * last).astype(np.int64), len(sv) - 1)]
     return np.where(count > 0, hi - lo, np.nan)
+
+
+SIDE_MARGIN_M = 0.01
+"""A lower point lies outside the upper part's footprint when it is more than this
+(metres) beyond the footprint's box (its 1st to 99th percentiles in x and y): the Kinect's
+noise and the flying pixels at edges are well under it."""
+
+SIDE_STRAY = 0.03
+"""At most this fraction of the lower part's outside points may lie off the one side a
+side-by-side neighbour occupies (noise); more, and the lower object shows around the
+upper one: a stack."""
+
+
+@dataclass(frozen=True, slots=True)
+class SideCut:
+    """A vertical cut of a cluster's lower part: along ``axis`` (0 for x, 1 for y) at
+    ``at`` (metres, half :data:`SIDE_MARGIN_M` beyond the upper part's footprint, so that
+    the tall object's own points stay with it), the tall object on the side of
+    ``sign * (v - at) <= 0``; the upper part is the tall object's."""
+
+    axis: int
+    at: float
+    sign: int
+
+    def tall(self, xy: np.ndarray) -> np.ndarray:
+        """Which of the points (``(N, 2)`` or more columns) belong to the tall object."""
+        return self.sign * (np.asarray(xy)[:, self.axis] - self.at) <= 0
+
+
+def side_by_side(upper: np.ndarray, lower: np.ndarray, min_points: int,
+                 min_width_m: float) -> SideCut | None:
+    """Whether a cluster cut by its height profile into ``upper`` and ``lower`` points
+    (``(N, 3)``) is two objects side by side rather than a stack (see the module
+    docstring), and the vertical cut between them; ``None`` for a stack. The low
+    object must keep ``min_points`` points and be ``min_width_m`` wide beyond the edge."""
+    up = np.asarray(upper, dtype=np.float64)[:, :2]
+    low = np.asarray(lower, dtype=np.float64)[:, :2]
+    if len(up) < min_points or len(low) < min_points:
+        return None
+    ulo, uhi = column_percentiles(up, (1, 99))
+    outside = np.any((low < ulo - SIDE_MARGIN_M) | (low > uhi + SIDE_MARGIN_M), axis=1)
+    out = low[outside]
+    if len(out) < min_points:
+        return None
+    for axis in (0, 1):
+        for sign, edge in ((1, uhi[axis]), (-1, ulo[axis])):
+            beyond = sign * (out[:, axis] - edge) > 0
+            if beyond.mean() < 1 - SIDE_STRAY:
+                continue
+            v = out[beyond, axis]
+            width = float(np.max(v) - np.min(v)) if len(v) else 0.0
+            if width >= min_width_m:
+                return SideCut(axis, float(edge) + sign * SIDE_MARGIN_M / 2, sign)
+    return None
 
 
 def size_consistent(measured: Sequence[float], library_size: Sequence[float],

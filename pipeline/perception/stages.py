@@ -41,7 +41,7 @@ from pipeline.perception.segment import (
     euclidean_clusters,
     relabel,
 )
-from pipeline.perception.split import PROFILE_POINTS, PartGuess, layer_heights
+from pipeline.perception.split import PROFILE_POINTS, PartGuess, layer_heights, side_by_side
 from pipeline.perception.table import (
     above_table,
     find_table,
@@ -425,6 +425,14 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     low, up = seg.idx[pz < z], seg.idx[pz >= z]
     if min(len(low), len(up)) < ctx.config.min_part_points:
         return [seg]
+    side = side_by_side(ctx.points[up], ctx.points[low], ctx.config.min_part_points,
+                        ctx.config.min_object_size_m)
+    if side is not None:  # a low object beside a tall one: both stand on the table
+        tall = side.tall(ctx.points[low])
+        a, b = np.sort(np.concatenate([up, low[tall]])), low[~tall]
+        if min(len(a), len(b)) >= ctx.config.min_part_points:
+            return [Segment(a, seg.support_z, "side by side"),
+                    Segment(b, support_height(ctx, b), "side by side")]
     return [Segment(up, z, "layers"), Segment(low, seg.support_z, "layers")]
 
 

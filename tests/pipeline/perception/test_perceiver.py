@@ -147,15 +147,43 @@ def test_deterministic() -> None:
     assert a.kb == b.kb and np.array_equal(a.labels, b.labels)
 
 
-@pytest.mark.xfail(strict=True, reason="flush boxes side by side: no geometric seam; two "
-                   "of different heights are cut as a stack by the height profile")
-def test_two_boxes_side_by_side_are_two_objects() -> None:
-    boxes = [((0.80, 0.0, 0.80), (0.08, 0.10, 0.10)),    # 10 cm tall
-             ((0.80, 0.09, 0.78), (0.08, 0.08, 0.06))]   # 6 cm tall, touching its left side
-    bundle, inst = render(boxes)
-    frame = perceive(bundle)
-    assert len(frame.objects) == 2
-    for k in (1, 2):  # each box is one object's mask
+def _masks_match(frame, inst: np.ndarray, n: int) -> None:
+    assert len(frame.objects) == n, [o.size for o in frame.objects]
+    for k in range(1, n + 1):  # each box is one object's mask
         truth = inst == k
         best = max((o.mask & truth).sum() / (o.mask | truth).sum() for o in frame.objects)
-        assert best >= 0.8
+        assert best >= 0.8, k
+
+
+@pytest.mark.parametrize("boxes", [
+    # a 6 cm box touching the left side of a 10 cm one, fronts and backs flush
+    [((0.80, 0.0, 0.80), (0.08, 0.10, 0.10)), ((0.80, 0.09, 0.78), (0.08, 0.08, 0.06))],
+    # the same on the right
+    [((0.80, 0.0, 0.80), (0.08, 0.10, 0.10)), ((0.80, -0.09, 0.78), (0.08, 0.08, 0.06))],
+    # a shallower low box beside a deep tall one, fronts flush
+    [((0.80, 0.0, 0.81), (0.10, 0.08, 0.12)), ((0.78, 0.08, 0.775), (0.06, 0.08, 0.05))],
+], ids=["left", "right", "shallower"])
+def test_two_boxes_side_by_side_are_two_objects(boxes) -> None:
+    bundle, inst = render(boxes)
+    frame = perceive(bundle)
+    _masks_match(frame, inst, 2)
+    assert {o.split_by for o in frame.objects} == {"side by side"}
+    tall, low = sorted(frame.objects, key=lambda o: -o.size[2])
+    assert abs(tall.size[2] - boxes[0][1][2]) < 0.015
+    assert abs(low.size[2] - boxes[1][1][2]) < 0.015
+    assert not frame.kb.relations[Relation.ABOVE]  # both stand on the table
+
+
+@pytest.mark.parametrize("boxes", [
+    # a small box on a wide one, set back from its front edge and centred
+    [((0.80, 0.0, 0.78), (0.16, 0.16, 0.06)), ((0.82, 0.0, 0.86), (0.08, 0.08, 0.10))],
+    # a small box in the back-left corner of a wide one (flush on two sides)
+    [((0.80, 0.0, 0.78), (0.16, 0.16, 0.06)), ((0.84, 0.04, 0.86), (0.08, 0.08, 0.10))],
+], ids=["centred", "corner"])
+def test_stacks_stay_stacks(boxes) -> None:
+    bundle, inst = render(boxes)
+    frame = perceive(bundle)
+    _masks_match(frame, inst, 2)
+    top, low = sorted(frame.objects, key=lambda o: -o.center[2])
+    assert top.split_by == "layers"
+    assert (top.id, low.id) in frame.kb.relations[Relation.ABOVE]
