@@ -8,6 +8,13 @@ samples of :mod:`recorder.samples`; mirror topics (``/dialogue/log``) and messag
 schemas are passed over (and counted in :attr:`Recording.skipped`), so recordings written
 by other tools replay as far as they can.
 
+Compressed images (JPEG, PNG) are decoded lazily: their sample (a :class:`ColorImage` or
+:class:`DepthImage`, which one told by the image's header) decodes its pixels the first
+time ``.data`` is read, and keeps them; so the many frames a replay never perceives cost
+no decoding. The pixels are those the eager decoder gives (it is the one called); an image
+that cannot be decoded raises :class:`RecordingReadError` (naming the file, the message and
+the topic) when its pixels are read.
+
 Every chunk's CRC is checked (:mod:`recorder.reading`): a damaged recording is an error
 naming the file and the byte offset, unless ``skip_damaged=True``; then the damage is
 skipped and listed in :attr:`Recording.report` (``report.lines()``). Missing parts of a
@@ -21,18 +28,23 @@ from collections.abc import Collection, Iterator, Mapping
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
+
+import numpy as np
 
 from recorder.damage import DamagedRecordingError
 from recorder.errors import RecorderError
-from recorder.logformat import DECODERS, decode, parse_message
+from recorder.logformat import DECODERS, decode, from_timestamp, parse_message
 from recorder.reading import ReadReport, read_file_metadata, read_messages
-from recorder.samples import Sample
+from recorder.samples import ColorImage, DepthImage, Sample
 from recorder.scan import file_buffer
 from recorder.split import resolve_inputs
 from replay.errors import ReplayError
 
 __all__ = ["LogMessage", "Recording", "RecordingReadError", "open_recording"]
+
+_COMPRESSED = "foxglove.CompressedImage"
+_PNG = b"\x89PNG\r\n\x1a\n"
 
 
 class RecordingReadError(ReplayError):
@@ -90,11 +102,15 @@ class Recording:
                 if name not in DECODERS:  # mirrors (e.g. foxglove.Log) and foreign schemas
                     self.skipped[channel.topic] = self.skipped.get(channel.topic, 0) + 1
                     continue
+                where = f"{path}: message {message.sequence} on {channel.topic}"
                 try:
-                    sample = decode(parse_message(name, message.data), channel.metadata)
+                    parsed = parse_message(name, message.data)
+                    sample: Sample | None = (_lazy_image(parsed, channel.metadata, where)
+                                             if name == _COMPRESSED else None)
+                    if sample is None:
+                        sample = decode(parsed, channel.metadata)
                 except RecorderError as err:
-                    raise RecordingReadError(
-                        f"{path}: message {message.sequence} on {channel.topic}: {err}") from err
+                    raise RecordingReadError(f"{where}: {err}") from err
                 item = LogMessage(channel.topic, message.log_time, message.publish_time,
                                   message.sequence, name, sample)
                 # Equal log times come out in the stable (topic, sequence) order.
@@ -146,3 +162,91 @@ def open_recording(*paths: str | Path, skip_damaged: bool = False) -> Iterator[R
             streams.append(stream)
         yield Recording(inputs.files, metadata, {}, tuple(streams), skip_damaged, report,
                         inputs.warnings)
+
+
+# ---------------------------------------------------------------------- lazy images
+class _Pixels:
+    """The pixels of one compressed image, decoded on first use (then kept)."""
+
+    __slots__ = ("_array", "_message", "_metadata", "_where")
+
+    def __init__(self, message: Any, metadata: Mapping[str, str], where: str) -> None:
+        self._message: Any = message
+        self._metadata = metadata
+        self._where = where
+        self._array: np.ndarray | None = None
+
+    def get(self) -> np.ndarray:
+        if self._array is None:
+            try:
+                sample = decode(self._message, self._metadata)
+            except RecorderError as err:
+                raise RecordingReadError(f"{self._where}: {err}") from err
+            assert isinstance(sample, ColorImage | DepthImage)
+            self._array = sample.data
+            self._message = None  # the compressed bytes are no longer needed
+        return self._array
+
+
+class _LazyColorImage(ColorImage):
+    """A :class:`ColorImage` whose ``data`` is decoded when first read."""
+
+    __slots__ = ("_pixels",)
+    _pixels: _Pixels
+
+    def __init__(self, capture_ns: int, frame_id: str, pixels: _Pixels) -> None:
+        object.__setattr__(self, "capture_ns", capture_ns)
+        object.__setattr__(self, "frame_id", frame_id)
+        object.__setattr__(self, "_pixels", pixels)
+
+    @property  # type: ignore[override]
+    def data(self) -> np.ndarray:
+        return self._pixels.get()
+
+    def __reduce__(self) -> tuple[Any, ...]:  # pickles as the plain sample
+        return (ColorImage, (self.capture_ns, self.frame_id, self.data))
+
+
+class _LazyDepthImage(DepthImage):
+    """A :class:`DepthImage` whose ``data`` is decoded when first read."""
+
+    __slots__ = ("_pixels",)
+    _pixels: _Pixels
+
+    def __init__(self, capture_ns: int, frame_id: str, pixels: _Pixels) -> None:
+        object.__setattr__(self, "capture_ns", capture_ns)
+        object.__setattr__(self, "frame_id", frame_id)
+        object.__setattr__(self, "_pixels", pixels)
+
+    @property  # type: ignore[override]
+    def data(self) -> np.ndarray:
+        return self._pixels.get()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (DepthImage, (self.capture_ns, self.frame_id, self.data))
+
+
+def _lazy_image(message: Any, metadata: Mapping[str, str], where: str,
+                ) -> ColorImage | DepthImage | None:
+    """The lazily decoded sample of a ``foxglove.CompressedImage``, or ``None`` when its
+    header does not say which sample it decodes to (then it is decoded at once).
+
+    The eager decoder makes a :class:`DepthImage` of a 16-bit single-channel image and a
+    :class:`ColorImage` of anything else; a JPEG is 8-bit, a PNG says its bit depth and
+    colour type in its IHDR chunk (bytes 24 and 25). Only the common kinds are decoded
+    lazily: JPEG, and PNG grey, RGB or RGBA."""
+    data = bytes(message.data[:26])
+    if data[:3] == b"\xff\xd8\xff":
+        kind: type[_LazyColorImage] | type[_LazyDepthImage] = _LazyColorImage
+    elif data[:8] == _PNG and len(data) >= 26 and data[12:16] == b"IHDR":
+        depth, colour = data[24], data[25]
+        if colour == 0 and depth == 16:
+            kind = _LazyDepthImage
+        elif colour in (0, 2, 6) and depth in (1, 2, 4, 8, 16):
+            kind = _LazyColorImage
+        else:
+            return None
+    else:
+        return None
+    return kind(from_timestamp(message.timestamp), message.frame_id,
+                _Pixels(message, metadata, where))

@@ -41,6 +41,7 @@ from pipeline.perception.features import (
     Features,
     extract_features,
 )
+from pipeline.perception.index import CoarseIndex, build_index
 
 __all__ = [
     "LIBRARY_FEATURES",
@@ -153,8 +154,8 @@ class ObjectLibrary:
     (non-decreasing ``view_entry[view_of]``). Read-only once built.
     """
 
-    __slots__ = ("_by_name", "_matching", "descriptors", "entries", "entry_of", "entry_start",
-                 "object_points", "points", "view_entry", "view_of")
+    __slots__ = ("_by_name", "_indexes", "_matching", "descriptors", "entries", "entry_of",
+                 "entry_start", "object_points", "points", "view_entry", "view_of")
 
     def __init__(self, entries: Sequence[LibraryEntry], descriptors: np.ndarray,
                  points: np.ndarray, view_of: np.ndarray, view_entry: np.ndarray,
@@ -187,6 +188,7 @@ class ObjectLibrary:
         # where each entry's descriptors start (entries without any start where the next does)
         self.entry_start = np.searchsorted(entry_of, np.arange(len(self.entries) + 1))
         self._matching: MatchingArrays | None = None
+        self._indexes: dict[tuple[int, int, int], CoarseIndex] = {}
 
     def matching_arrays(self) -> MatchingArrays:
         """The descriptors as float32 with their squared norms, and where each entry's
@@ -199,6 +201,18 @@ class ObjectLibrary:
                                             starts[nonempty].astype(np.intp), nonempty,
                                             np.ascontiguousarray(d.T))
         return self._matching
+
+    def coarse_index(self, cells: int, iterations: int = 1, seed: int = 0) -> CoarseIndex:
+        """The inverted file of the descriptors (:mod:`pipeline.perception.index`) with
+        ``cells`` cells, ``iterations`` Lloyd steps and initial centres drawn with
+        ``seed``: built on first use, then kept with the library."""
+        key = (int(cells), int(iterations), int(seed))
+        index = self._indexes.get(key)
+        if index is None:
+            mat = self.matching_arrays()
+            index = build_index(mat.descriptors, self.entry_of, len(self.entries), *key)
+            self._indexes[key] = index
+        return index
 
     # ----------------------------------------------------------------- queries
     @property

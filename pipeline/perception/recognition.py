@@ -54,6 +54,7 @@ import cv2
 import numpy as np
 
 from pipeline.perception.features import FeatureConfig, Features, extract_features
+from pipeline.perception.index import dot_t
 from pipeline.perception.library import LibraryEntry, LibraryError, ObjectLibrary
 
 __all__ = [
@@ -94,6 +95,12 @@ class RecognitionConfig:
     - ``min_inliers``: verified matches an object needs to name the region (8: twice the
       four correspondences a homography is fitted from);
     - ``size_tolerance`` / ``size_slack_m``: the size filter (see the module docstring);
+    - ``index_cells`` / ``index_iterations`` / ``index_probes``: the first, approximate
+      pass of matching (:mod:`pipeline.perception.index`): the library's descriptors in 64
+      cells (1 Lloyd step), each query descriptor compared with those of its 8 nearest
+      cells; ``index_probes`` 0 (or >= ``index_cells``) compares it with all of them;
+    - ``index_min_descriptors``: libraries with fewer descriptors are always matched
+      exhaustively (8192: below that the index does not pay for itself);
     - ``features``: SIFT on the query region (all keypoints).
     """
 
@@ -107,6 +114,10 @@ class RecognitionConfig:
     min_inliers: int = 8
     size_tolerance: float = 0.5
     size_slack_m: float = 0.02
+    index_cells: int = 64
+    index_iterations: int = 1
+    index_probes: int = 8
+    index_min_descriptors: int = 8192
     features: FeatureConfig = field(default_factory=FeatureConfig)
 
     def __post_init__(self) -> None:
@@ -123,6 +134,12 @@ class RecognitionConfig:
                                "size_slack_m >= 0")
         if self.ransac_fraction <= 0 or self.ransac_min_px <= 0:
             raise LibraryError("RecognitionConfig: the RANSAC threshold must be positive")
+        if (self.index_cells < 1 or self.index_iterations < 0 or self.index_probes < 0
+                or self.index_min_descriptors < 0):
+            raise LibraryError(f"RecognitionConfig: index_cells >= 1, index_iterations >= 0, "
+                               f"index_probes >= 0 and index_min_descriptors >= 0 are "
+                               f"required, got {self.index_cells}, {self.index_iterations}, "
+                               f"{self.index_probes}, {self.index_min_descriptors}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,19 +208,30 @@ def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_
         why = "no features in the region" if n == 0 else "the library is empty"
         return Recognition(None, (), 0.0, None, 0.0, why, features=n)
     excluded = None if exclude_view is None else library.view_of == exclude_view
-    best_entry, passed, per_entry = _match(library, feats.descriptors, cfg.ratio, excluded)
-    votes = np.bincount(best_entry[passed], minlength=len(library.entries))
+    q = feats.descriptors.astype(np.float32)
+    qn = np.einsum("ij,ij->i", q, q)
+    per_entry = _first_pass(library, q, qn, cfg, excluded)
+    blocks: dict[int, np.ndarray] = {}
+    while True:  # the best candidates' columns exact, until the best candidates are stable
+        best_entry, passed = _ratio_test(per_entry, cfg.ratio)
+        votes = np.bincount(best_entry[passed], minlength=len(library.entries))
+        order = sorted(np.flatnonzero(votes), key=lambda k: (-int(votes[k]), int(k)))
+        todo = [int(k) for k in order[: cfg.candidates] if int(k) not in blocks]
+        if not todo:
+            break
+        for t in todo:
+            blocks[t] = block = _entry_distances(library, q, qn, t, excluded)
+            per_entry[:, t] = block.min(axis=1) if block.shape[1] else np.inf
     if not votes.any():
         return Recognition(None, (), 0.0, None, 0.0,
                            f"no match passed the ratio test ({cfg.ratio})", features=n)
-    order = sorted(np.flatnonzero(votes), key=lambda k: (-int(votes[k]), int(k)))
     threshold = max(cfg.ransac_min_px, cfg.ransac_fraction * region_diagonal_px)
     cands = []
     for k in order[: cfg.candidates]:
-        sel = np.flatnonzero(passed & (best_entry == k))
+        voters = np.flatnonzero(passed & (best_entry == k))
         cands.append(_Candidate(int(k), int(votes[k]),
-                                _verify(library, feats, int(k), sel, per_entry, threshold,
-                                        cfg, excluded, camera)))
+                                _verify(library, feats, int(k), voters, blocks[int(k)],
+                                        per_entry, threshold, cfg, excluded, camera)))
     cands.sort(key=lambda c: (-c.score, -c.votes, c.entry))
     best = cands[0]
     entry = library.entries[best.entry]
@@ -244,69 +272,106 @@ def size_check(entry: LibraryEntry, measured_size_m: tuple[float, float, float],
 
 # ---------------------------------------------------------------------------- matching
 
-def _match(library: ObjectLibrary, query: np.ndarray, ratio: float,
-           excluded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per query descriptor: the entry of its nearest library descriptor, whether it passes
-    the object-wise ratio test, and its squared distance to the nearest descriptor of every
-    entry (``(Q, E)``, inf for entries without descriptors)."""
+def _first_pass(library: ObjectLibrary, q: np.ndarray, qn: np.ndarray,
+                cfg: RecognitionConfig, excluded: np.ndarray | None) -> np.ndarray:
+    """Per query descriptor, the squared distance to the nearest descriptor of every entry
+    (``(Q, E)``): through the library's coarse index (upper bounds, ``inf`` where the
+    probed cells hold none of an entry), or exhaustively (exact) when the index is off
+    (``index_probes`` 0 or at least ``index_cells``) or the library is smaller than
+    ``index_min_descriptors``."""
+    if (cfg.index_probes == 0 or cfg.index_probes >= cfg.index_cells
+            or len(library) < cfg.index_min_descriptors):
+        return _exhaustive(library, q, qn, excluded)
+    index = library.coarse_index(cfg.index_cells, cfg.index_iterations)
+    return index.per_entry(q, qn, cfg.index_probes, excluded)
+
+
+def _exhaustive(library: ObjectLibrary, q: np.ndarray, qn: np.ndarray,
+                excluded: np.ndarray | None = None) -> np.ndarray:
+    """The exact ``(Q, E)`` squared distances to every entry's nearest descriptor (``inf``
+    for entries without descriptors): every query against every library descriptor."""
     mat = library.matching_arrays()
-    q = query.astype(np.float32)
-    qn = np.einsum("ij,ij->i", q, q)
     per_entry = np.full((len(q), len(library.entries)), np.inf, np.float32)
     for s in range(0, len(q), _CHUNK):
         # query-major (chunk, N): |l|^2 - 2 q.l, the minimum per entry, then + |q|^2
-        g = q[s:s + _CHUNK] @ mat.transposed
+        g = dot_t(q[s:s + _CHUNK], mat.descriptors)
         g *= np.float32(-2.0)
         g += mat.norms[None, :]
         if excluded is not None:
             g[:, excluded] = np.inf
         per_entry[s:s + _CHUNK, mat.entries] = (np.minimum.reduceat(g, mat.starts, axis=1)
                                                 + qn[s:s + _CHUNK, None])
+    return per_entry
+
+
+def _ratio_test(per_entry: np.ndarray, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per query descriptor: the entry of its nearest descriptor, and whether it passes the
+    object-wise ratio test (nearer than ``ratio`` times the nearest of any other entry)."""
     best = np.argmin(per_entry, axis=1)
     if per_entry.shape[1] > 1:
         two = np.partition(per_entry, 1, axis=1)
         passed = two[:, 0] < np.float32(ratio * ratio) * two[:, 1]
     else:  # one object: nothing to tell apart
-        passed = np.ones(len(q), bool)
-    return best, passed, per_entry
+        passed = np.ones(len(per_entry), bool)
+    return best, passed
+
+
+def _entry_distances(library: ObjectLibrary, q: np.ndarray, qn: np.ndarray, entry: int,
+                     excluded: np.ndarray | None) -> np.ndarray:
+    """The exact squared distances ``(Q, n)`` of the queries to ``entry``'s ``n``
+    descriptors (``inf`` for excluded ones)."""
+    mat = library.matching_arrays()
+    lo, hi = int(library.entry_start[entry]), int(library.entry_start[entry + 1])
+    d2 = dot_t(q, mat.descriptors[lo:hi])
+    d2 *= np.float32(-2.0)
+    d2 += mat.norms[None, lo:hi]
+    d2 += qn[:, None]
+    if excluded is not None:
+        d2[:, excluded[lo:hi]] = np.inf
+    return d2
 
 
 def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndarray,
-            per_entry: np.ndarray, threshold: float, cfg: RecognitionConfig,
-            excluded: np.ndarray | None = None, camera: Intrinsics | None = None) -> int:
-    """The most homography inliers between the query and one of ``entry``'s views.
+            block: np.ndarray, per_entry: np.ndarray, threshold: float,
+            cfg: RecognitionConfig, excluded: np.ndarray | None = None,
+            camera: Intrinsics | None = None) -> int:
+    """The most verified matches between the query and ``entry``: the inliers of its 3D
+    pose, or of a RANSAC homography onto one of its views.
 
-    The views tried are those holding the nearest descriptors of the most ``voters``; every
-    query descriptor is matched anew against each such view, and kept when it is nearer
-    than ``ratio`` times its distance to every other object.
+    ``block`` holds the exact squared distances of every query descriptor to ``entry``'s
+    descriptors, so ``per_entry[:, entry]`` is exact. The views tried are those holding
+    the nearest descriptors of the most ``voters``; every query descriptor is matched anew
+    against each such view, and kept when it is nearer than ``ratio`` times its distance to
+    every other object. Only voters can be kept so: another descriptor is nearer to some
+    other object than to any of ``entry``'s, or fails the ratio test against it. So the
+    matching is done on the voters' rows only, and fewer than ``min_view_matches`` voters
+    verify nothing.
     """
-    mat = library.matching_arrays()
+    if len(voters) < cfg.min_view_matches:
+        return 0  # no pose nor homography can have enough matches
     lo, hi = int(library.entry_start[entry]), int(library.entry_start[entry + 1])
-    q = feats.descriptors.astype(np.float32)
-    qn = np.einsum("ij,ij->i", q, q)
-    sub = mat.descriptors[lo:hi]
-    d2 = qn[voters, None] + mat.norms[None, lo:hi] - 2 * (q[voters] @ sub.T)
-    if excluded is not None:
-        d2[:, excluded[lo:hi]] = np.inf
-    views = library.view_of[lo + np.argmin(d2, axis=1)]
+    sub = block[voters]
+    view_of = library.view_of[lo:hi]
+    views = view_of[np.argmin(sub, axis=1)]
     uniq, counts = np.unique(views, return_counts=True)
     order = sorted(range(len(uniq)), key=lambda i: (-int(counts[i]), int(uniq[i])))
-    others = np.delete(per_entry, entry, axis=1)
-    d_other = others.min(axis=1) if others.shape[1] else np.full(len(q), np.inf, np.float32)
+    others = np.delete(per_entry[voters], entry, axis=1)
+    d_other = (others.min(axis=1) if others.shape[1]
+               else np.full(len(voters), np.inf, np.float32))
     limit = np.float32(cfg.ratio * cfg.ratio) * d_other
     best = 0
     if camera is not None:
-        best = _verify_pose(library, feats, entry, q, qn, limit, threshold, cfg, excluded,
-                            camera)
+        best = _verify_pose(library, feats, entry, voters, sub, limit, threshold, cfg,
+                            excluded, camera)
     for i in order[: cfg.views_per_candidate]:
-        cols = np.flatnonzero(library.view_of[lo:hi] == uniq[i]) + lo
-        dv = qn[:, None] + mat.norms[None, cols] - 2 * (q @ mat.descriptors[cols].T)
+        cols = np.flatnonzero(view_of == uniq[i])
+        dv = sub[:, cols]
         nn = np.argmin(dv, axis=1)
-        ok = dv[np.arange(len(q)), nn] < limit
+        ok = dv[np.arange(len(voters)), nn] < limit
         if ok.sum() < max(cfg.min_view_matches, best + 1):
             continue
-        qi = np.flatnonzero(ok)
-        li = cols[nn[qi]]
+        qi = voters[ok]
+        li = lo + cols[nn[ok]]
         h, inl = cv2.findHomography(library.points[li].astype(np.float64),
                                     feats.points[qi].astype(np.float64), cv2.RANSAC,
                                     threshold, maxIters=cfg.ransac_iterations,
@@ -318,27 +383,27 @@ def _verify(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndar
     return best
 
 
-def _verify_pose(library: ObjectLibrary, feats: Features, entry: int, q: np.ndarray,
-                 qn: np.ndarray, limit: np.ndarray, threshold: float, cfg: RecognitionConfig,
+def _verify_pose(library: ObjectLibrary, feats: Features, entry: int, voters: np.ndarray,
+                 sub: np.ndarray, limit: np.ndarray, threshold: float, cfg: RecognitionConfig,
                  excluded: np.ndarray | None, camera: Intrinsics) -> int:
     """The inliers of the object's 3D pose (RANSAC PnP) fitted to the query keypoints and
     the object-frame points of their nearest descriptors among *all* of the object's views
-    (each kept when nearer than ``ratio`` times its distance to every other object)."""
-    mat = library.matching_arrays()
+    (each kept when nearer than ``ratio`` times its distance to every other object);
+    ``sub`` the voters' exact squared distances to the entry's descriptors."""
     lo, hi = int(library.entry_start[entry]), int(library.entry_start[entry + 1])
     known = np.isfinite(library.object_points[lo:hi, 0])
     if excluded is not None:
         known &= ~excluded[lo:hi]
-    cols = np.flatnonzero(known) + lo
+    cols = np.flatnonzero(known)
     if len(cols) < cfg.min_view_matches:
         return 0
-    dv = qn[:, None] + mat.norms[None, cols] - 2 * (q @ mat.descriptors[cols].T)
+    dv = sub[:, cols] if len(cols) < hi - lo else sub
     nn = np.argmin(dv, axis=1)
-    ok = dv[np.arange(len(q)), nn] < limit
+    ok = dv[np.arange(len(voters)), nn] < limit
     if ok.sum() < cfg.min_view_matches:
         return 0
-    qi = np.flatnonzero(ok)
-    li = cols[nn[qi]]
+    qi = voters[ok]
+    li = lo + cols[nn[ok]]
     fx, fy, cx, cy = (float(v) for v in camera)
     k = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
     obj = library.object_points[li].astype(np.float64)

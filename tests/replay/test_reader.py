@@ -47,3 +47,55 @@ def test_unreadable_files_name_the_problem(tmp_path: Path) -> None:
     junk.write_bytes(b"this is not an mcap file at all")
     with pytest.raises(RecordingReadError, match="not a readable MCAP"), open_recording(junk):
         pass
+
+
+def test_images_decode_lazily_to_the_eager_decoders_pixels() -> None:
+    import pickle
+
+    import numpy as np
+
+    from recorder.logformat import decode, parse_message
+    from recorder.reading import read_messages
+    from recorder.samples import ColorImage, DepthImage
+    from recorder.scan import file_buffer
+    from recorder.topics import CAMERA1394_IMAGE, KINECT_DEPTH, KINECT_RGB
+
+    topics = [KINECT_RGB, KINECT_DEPTH, CAMERA1394_IMAGE]
+    with open_recording(SAMPLE) as rec:
+        lazy = [m for m in rec.messages(topics)]
+    chosen = {}
+    for m in lazy:  # the first three images of each topic
+        if sum(k[0] == m.topic for k in chosen) < 3:
+            chosen[(m.topic, m.sequence)] = m.sample
+    with SAMPLE.open("rb") as f:
+        eager = {(c.topic, m.sequence): decode(parse_message(s.name, m.data), c.metadata)
+                 for s, c, m in read_messages(file_buffer(f), SAMPLE, topics=topics)
+                 if (c.topic, m.sequence) in chosen}
+    assert len(eager) == len(chosen) == 9
+    kinds = set()
+    for key, s in chosen.items():
+        e = eager[key]
+        plain = type(e)
+        assert isinstance(s, plain) and plain in (ColorImage, DepthImage)
+        kinds.add(plain)
+        assert s.capture_ns == e.capture_ns and s.frame_id == e.frame_id
+        assert s.data.dtype == e.data.dtype and np.array_equal(s.data, e.data)
+        assert s.data is s.data  # decoded once, then kept
+        copy = pickle.loads(pickle.dumps(s))
+        assert type(copy) is plain and np.array_equal(copy.data, e.data)
+    assert kinds == {ColorImage, DepthImage}
+
+
+def test_an_undecodable_image_fails_when_its_pixels_are_read() -> None:
+    from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
+
+    from replay.reader import _lazy_image
+
+    msg = CompressedImage(frame_id="kinect_rgb", format="jpeg",
+                          data=b"\xff\xd8\xff\xe0" + b"not a jpeg" * 10)
+    msg.timestamp.seconds = 3
+    sample = _lazy_image(msg, {}, "rec.mcap: message 7 on /kinect/rgb")
+    assert sample is not None and sample.capture_ns == 3_000_000_000
+    with pytest.raises(RecordingReadError, match=r"message 7 on /kinect/rgb: .*decoded"):
+        _ = sample.data
+    assert _lazy_image(CompressedImage(data=b"GIF89a..."), {}, "x") is None  # decoded at once
