@@ -77,6 +77,9 @@ class PlacementStats:
     proven_optimal: bool
     first_plan_s: float = field(default=0.0, compare=False)
     optimal_s: float | None = field(default=None, compare=False)
+    # the cost no plan beats, as far as the search got (the plan's own cost when proven;
+    # below it when a time limit ended the proof, so it depends on the machine)
+    bound: PlanCost | None = field(default=None, compare=False)
 
     def summary(self, *, timings: bool = False) -> str:
         line = self.solver.summary(timings=timings)

@@ -42,7 +42,7 @@ from pipeline.kb import KnowledgeBase
 from pipeline.planning.budget import Deadline
 from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import HorizonLimitError, MemoryLimitError, PlanningTimeoutError
-from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, placed_plan
+from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, PlanCost, placed_plan
 from pipeline.planning.placement import PlacementGoal, PlacementProblem
 from pipeline.planning.placement_model import check_first_move
 from pipeline.planning.plan import Goal, SolverStats
@@ -478,4 +478,5 @@ class SearchPlacementPlanner:
                             lower_bound=problem.lower_bound(), movable=len(problem.objects),
                             solver_calls=1, models=1, choices=r.expanded,
                             solve_time_s=total, total_time_s=total)
-        return placed_plan(problem, r.moves, PlacementStats(stats, True, total, total))
+        return placed_plan(problem, r.moves, PlacementStats(
+            stats, r.proven, total, total if r.proven else None, PlanCost(*r.bound)))

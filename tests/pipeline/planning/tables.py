@@ -13,7 +13,9 @@ perception would build from them (``pipeline.perception.build_kb`` on the boxes)
 - :func:`growing_table`: ``n`` objects in rows at the front of a table with free space
   behind them (the target: the object with the most transitive blockers);
 - :func:`crowded_table`: the same rows on a table with almost no free space;
-- :func:`no_space`, :func:`stuck_stack`: bad input (nothing can move anywhere).
+- :func:`no_space`, :func:`stuck_stack`: bad input (nothing can move anywhere);
+- :func:`greedy_blocked`: the seeds of :func:`crowded_table` where the greedy baseline
+  blocks itself; :func:`sim_scene`: a scene as the simulator's ``SceneSpec``.
 """
 
 from __future__ import annotations
@@ -21,13 +23,17 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pipeline.kb import KBObject, KnowledgeBase
 from pipeline.perception import build_kb
 from pipeline.planning import BlockingGraph, Workspace
 
-__all__ = ["Item", "TableScene", "crowded_table", "greedy_trap", "growing_table",
-           "make_scene", "no_space", "stuck_stack", "table1"]
+__all__ = ["Item", "TableScene", "crowded_table", "greedy_blocked", "greedy_trap",
+           "growing_table", "make_scene", "no_space", "sim_scene", "stuck_stack", "table1"]
+
+if TYPE_CHECKING:
+    from sim import SceneSpec
 
 TABLE_Z = 0.75
 
@@ -183,3 +189,43 @@ def stuck_stack() -> TableScene:
              Item(2, "top", "box", (0.10, 0.10, 0.1), (0.62, 0.0), on=1),
              Item(3, "bottle", "bottle", (0.06, 0.06, 0.2), (0.62, 0.10))]
     return make_scene(items, (0.56, 0.68), (-0.06, 0.14), "stuck stack", target=1)
+
+
+def greedy_blocked(n: int, count: int, seed: int = 0, tries: int = 100) -> list[int]:
+    """The first ``count`` seeds from ``seed`` on (at most ``tries``) whose
+    :func:`crowded_table` of ``n`` objects makes the greedy baseline block itself."""
+    from pipeline.planning import (
+        GreedyFailure,
+        GreedyPlacementPlanner,
+        PlacementGoal,
+        PlacementProblem,
+        PlanningError,
+    )
+
+    out: list[int] = []
+    for s in range(seed, seed + tries):
+        scene = crowded_table(n, s)
+        try:
+            problem = PlacementProblem.build(scene.kb, scene.workspace,
+                                             PlacementGoal.of(scene.target))
+            GreedyPlacementPlanner(scene.workspace).solve(problem)
+        except GreedyFailure as err:
+            if "blocked itself" in str(err):
+                out.append(s)
+        except PlanningError:
+            continue
+        if len(out) == count:
+            break
+    return out
+
+
+def sim_scene(t: TableScene) -> SceneSpec:
+    """``t`` as the simulator's ``SceneSpec`` (a table of ``t``'s extent, its objects)."""
+    from sim import ObjectSpec, SceneSpec, TableSpec
+
+    (x0, x1), (y0, y1) = t.table_x, t.table_y
+    table = TableSpec(center=((x0 + x1) / 2, (y0 + y1) / 2), size=(x1 - x0, y1 - y0),
+                      height=TABLE_Z, leg_size=0.03, leg_inset=0.0)
+    objs = tuple(ObjectSpec(i.id, i.name, (i.shape,), i.shape, i.size, i.xy, on=i.on)
+                 for i in t.items)
+    return SceneSpec(t.family.replace(" ", "-"), objs, table=table)
