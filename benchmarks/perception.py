@@ -16,9 +16,12 @@ load), so the figures are those of one core.
   stage (``PerceptionFrame.timings``, CPU seconds); the 1394 masks are painted when first
   read, so their cost (reading every object's) is given apart;
 - **recognition of a new object**: for every object of the first frame, its region of
-  the 1394 view recognised against the library (SIFT extraction once per region and
-  matching with verification: what a new or changed object costs; tracked objects cost
-  nothing), median and p95 per object.
+  the 1394 view recognised against the library with the view's intrinsics, as perception
+  does (SIFT extraction once per region, the first pass through the library's coarse
+  index, exact matching against the best candidates, verification by pose and
+  homographies: what a new or changed object costs; tracked objects cost nothing), median
+  and p95 per object; the coarse index is built once per library before (its CPU time is
+  given apart).
 
 The machine is shared (the development machine has two cores and runs other jobs), so
 wall times vary with its load; CPU times vary much less.
@@ -109,8 +112,14 @@ def bench_segmentation(bundles: list[Any], repeat: int) -> dict[str, Any]:
 def bench_recognition(bundle: Any, library: Any, repeat: int) -> dict[str, Any]:
     from pipeline.perception import stages
     from pipeline.perception.frame import PerceptionConfig
-    from pipeline.perception.naming import RegionRecognizer, recognition_view
+    from pipeline.perception.naming import RegionRecognizer, recognition_view, view_intrinsics
+    from pipeline.perception.recognition import RecognitionConfig
 
+    rcfg = RecognitionConfig()
+    c0 = time.process_time()
+    if hasattr(library, "coarse_index"):  # built once per library, on first use
+        library.coarse_index(rcfg.index_cells, rcfg.index_iterations)
+    index_s = time.process_time() - c0
     cfg = PerceptionConfig()
     ctx = stages.prepare(bundle, cfg, [], {})
     assert not isinstance(ctx, str), ctx
@@ -122,7 +131,8 @@ def bench_recognition(bundle: Any, library: Any, repeat: int) -> dict[str, Any]:
     for _ in range(repeat):
         for k in range(len(segs)):
             t0, c0 = time.perf_counter(), time.process_time()
-            run = RegionRecognizer(library, image, lab == k + 1, cfg.crop_margin_px)
+            run = RegionRecognizer(library, image, lab == k + 1, cfg.crop_margin_px,
+                                   view_intrinsics(ctx))
             t1 = time.perf_counter()
             rec = run()
             wall.append(time.perf_counter() - t0)
@@ -131,7 +141,7 @@ def bench_recognition(bundle: Any, library: Any, repeat: int) -> dict[str, Any]:
             names.append(rec.name if rec is not None else None)
     return {"wall": _stats(wall), "cpu": _stats(cpu), "features_median_ms":
             round(float(np.median(extract)) * 1000, 1), "regions": len(segs),
-            "names": names[:len(segs)]}
+            "names": names[:len(segs)], "index_build_cpu_ms": round(index_s * 1000, 1)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,23 +152,40 @@ def main(argv: list[str] | None = None) -> int:
                     help="object library (default: the shipped one)")
     ap.add_argument("--no-recognition", action="store_true",
                     help="time segmentation + relations only (default: both)")
+    ap.add_argument("--recognition-only", action="store_true",
+                    help="time recognition only, on the first frame (default: both)")
     ap.add_argument("--json", action="store_true", help="print JSON")
     ap.add_argument("--recording", type=Path, default=REPO / "recordings" / "table1.mcap",
                     help="the recording whose Kinect frames are timed (default: the "
                          "sample, recordings/table1.mcap)")
     args = ap.parse_args(argv)
-    bundles = _bundles(args.frames, args.recording)
+    bundles = _bundles(1 if args.recognition_only else args.frames, args.recording)
     out: dict[str, Any] = {"frames": len(bundles),
-                           "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}",
-                           "segmentation_relations": bench_segmentation(bundles, args.repeat)}
+                           "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}"}
+    if not args.recognition_only:
+        out["segmentation_relations"] = bench_segmentation(bundles, args.repeat)
     lib = None if args.no_recognition else _library(args.library)
     if lib is not None:
         out["recognition_per_new_object"] = bench_recognition(bundles[0], lib, args.repeat)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    s = out["segmentation_relations"]
-    print(f"{out['frames']} frames of {out['size']}, one thread")
+    print(f"{out['frames']} frame{'s' if out['frames'] != 1 else ''} of {out['size']}, "
+          "one thread")
+    s = out.get("segmentation_relations")
+    if s is not None:
+        _print_segmentation(s)
+    if "recognition_per_new_object" in out:
+        r = out["recognition_per_new_object"]
+        print(f"recognition of a new object: wall median {r['wall']['median_ms']} ms, p95 "
+              f"{r['wall']['p95_ms']} ms; CPU median {r['cpu']['median_ms']} ms, p95 "
+              f"{r['cpu']['p95_ms']} ms (SIFT extraction {r['features_median_ms']} ms; "
+              f"{r['regions']} regions; the library's coarse index built once in "
+              f"{r['index_build_cpu_ms']} ms CPU)")
+    return 0
+
+
+def _print_segmentation(s: dict[str, Any]) -> None:
     print(f"segmentation + relations per frame: wall median {s['wall']['median_ms']} ms, "
           f"p95 {s['wall']['p95_ms']} ms; CPU median {s['cpu']['median_ms']} ms, "
           f"p95 {s['cpu']['p95_ms']} ms ({s['objects']} objects)")
@@ -166,13 +193,6 @@ def main(argv: list[str] | None = None) -> int:
         f"{k} {v} / {s['stages_p95_ms'][k]}" for k, v in s["stages_median_ms"].items()))
     print(f"  the 1394 masks of all objects when read (not in the frame's time): CPU median "
           f"{s['hires_masks_cpu']['median_ms']} ms, p95 {s['hires_masks_cpu']['p95_ms']} ms")
-    if "recognition_per_new_object" in out:
-        r = out["recognition_per_new_object"]
-        print(f"recognition of a new object: wall median {r['wall']['median_ms']} ms, p95 "
-              f"{r['wall']['p95_ms']} ms; CPU median {r['cpu']['median_ms']} ms, p95 "
-              f"{r['cpu']['p95_ms']} ms (SIFT extraction {r['features_median_ms']} ms; "
-              f"{r['regions']} regions)")
-    return 0
 
 
 if __name__ == "__main__":

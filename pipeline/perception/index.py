@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CoarseIndex", "build_index", "dot_t"]
+__all__ = ["CoarseIndex", "build_index", "dot", "dot_t"]
 
 
 def dot_t(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -43,13 +43,24 @@ def dot_t(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     spinning costs up to a hundred times the product's CPU time on a loaded machine;
     OpenCV's single-threaded kernel does not. On SIFT's integer descriptors every partial
     sum is an exact integer, so the result is the same bytes whatever the kernel."""
-    if len(a) == 0 or len(b) == 0:
-        return np.zeros((len(a), len(b)), np.float32)
+    return _gemm(a, b, transposed=True)
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` in float32 (``(m, d)`` and ``(d, n)``) through OpenCV's ``gemm`` (see
+    :func:`dot_t`)."""
+    return _gemm(a, b, transposed=False)
+
+
+def _gemm(a: np.ndarray, b: np.ndarray, transposed: bool) -> np.ndarray:
+    n = b.shape[0] if transposed else b.shape[1]
+    if len(a) == 0 or n == 0:
+        return np.zeros((len(a), n), np.float32)
     import cv2
 
     return np.asarray(cv2.gemm(np.ascontiguousarray(a, np.float32),  # type: ignore[call-overload]
                                np.ascontiguousarray(b, np.float32), 1.0, None, 0.0,
-                               flags=cv2.GEMM_2_T))
+                               flags=cv2.GEMM_2_T if transposed else 0))
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -58,16 +69,16 @@ class CoarseIndex:
 
     ``centres`` ``(C, 128)`` float32 (integers), ``centre_norms`` their squared norms;
     ``members`` the library indices sorted by cell (then by index, so by object within a
-    cell), cell ``c`` holding ``members[bounds[c]:bounds[c + 1]]``; ``cell_descriptors``
-    the members' float32 descriptors in that order (contiguous slices per cell),
-    ``cell_norms`` their squared norms, ``cell_entries`` their objects.
+    cell), cell ``c`` holding ``members[bounds[c]:bounds[c + 1]]``; ``cell_blocks`` each
+    cell's float32 descriptors transposed ``(128, m)`` (contiguous), ``cell_norms`` the
+    members' squared norms, ``cell_entries`` their objects.
     """
 
     centres: np.ndarray
     centre_norms: np.ndarray
     members: np.ndarray
     bounds: np.ndarray
-    cell_descriptors: np.ndarray
+    cell_blocks: tuple[np.ndarray, ...]
     cell_norms: np.ndarray
     cell_entries: np.ndarray
     entries: int
@@ -106,7 +117,7 @@ class CoarseIndex:
             if hi == lo:
                 continue
             rows = rows_by_cell[starts[c]:starts[c + 1]]
-            g = dot_t(query[rows], self.cell_descriptors[lo:hi])
+            g = dot(query[rows], self.cell_blocks[c])
             g *= np.float32(-2.0)
             g += self.cell_norms[None, lo:hi]
             if excluded is not None:
@@ -131,34 +142,38 @@ def build_index(descriptors: np.ndarray, entry_of: np.ndarray, entries: int, cel
         empty = np.zeros(0, np.intp)
         dim = d.shape[1] if d.ndim == 2 else 128
         return CoarseIndex(np.zeros((0, dim), np.float32), np.zeros(0, np.float32), empty,
-                           np.zeros(1, np.intp), np.zeros((0, dim), np.float32),
-                           np.zeros(0, np.float32), empty, entries, ())
+                           np.zeros(1, np.intp), (), np.zeros(0, np.float32), empty, entries,
+                           ())
     rng = np.random.Generator(np.random.PCG64(seed))
     centres = d[np.sort(rng.choice(n, c, replace=False))].copy()
     assign = _assign(d, centres)
     for _ in range(max(0, int(iterations))):
-        order = np.argsort(assign, kind="stable")
         counts = np.bincount(assign, minlength=c)
         filled = np.flatnonzero(counts)
-        starts = np.concatenate(([0], np.cumsum(counts[filled])[:-1]))
-        # float32 sums of integers below 2**24 are exact (cells hold < 65,793 descriptors)
-        sums = np.add.reduceat(d[order], starts, axis=0) if n < 65793 else \
-            np.add.reduceat(d[order].astype(np.float64), starts, axis=0)
+        if n < 65793:  # float32 sums of integers below 2**24 are exact
+            onehot = np.zeros((c, n), np.float32)
+            onehot[assign, np.arange(n)] = 1.0
+            sums = dot(onehot, d)[filled]
+        else:
+            sums = np.zeros((c, d.shape[1]))
+            np.add.at(sums, assign, d)
+            sums = sums[filled]
         centres[filled] = np.rint(sums / counts[filled, None]).astype(np.float32)
         assign = _assign(d, centres)
     members = np.argsort(assign, kind="stable").astype(np.intp)  # by cell, then by index
     bounds = np.searchsorted(assign[members], np.arange(c + 1)).astype(np.intp)
-    cell_d = np.ascontiguousarray(d[members])
     cell_e = np.asarray(entry_of, np.intp)[members]
-    segments = []
+    norms = np.einsum("ij,ij->i", d, d)[members]
+    blocks, segments = [], []
     for k in range(c):
-        ent = cell_e[bounds[k]:bounds[k + 1]]
+        lo, hi = int(bounds[k]), int(bounds[k + 1])
+        blocks.append(np.ascontiguousarray(d[members[lo:hi]].T))
+        ent = cell_e[lo:hi]
         seg = np.flatnonzero(np.concatenate(([True], ent[1:] != ent[:-1]))) if len(ent) \
             else np.zeros(0, np.intp)
         segments.append((seg, ent[seg]))
     return CoarseIndex(centres, np.einsum("ij,ij->i", centres, centres), members, bounds,
-                       cell_d, np.einsum("ij,ij->i", cell_d, cell_d), cell_e, entries,
-                       tuple(segments))
+                       tuple(blocks), norms, cell_e, entries, tuple(segments))
 
 
 def _assign(d: np.ndarray, centres: np.ndarray, chunk: int = 8192) -> np.ndarray:
