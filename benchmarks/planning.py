@@ -34,6 +34,19 @@ the ``up-fast-downward`` wheel's driver on the PDDL writer's files, wall time in
 its translator) and the greedy baseline, each stopped after ``--cap`` seconds, and
 reports plan length and cost (actions, arm travel in mm). Every plan is checked
 geometrically; the run fails if clingo's proven optimum and Fast Downward's differ.
+
+Crowded tables where the greedy baseline blocks itself (``--blocked``):
+
+    .venv/bin/python benchmarks/planning.py --blocked [--sizes 20 30 40] [--per-size 2]
+                                            [--seed 0] [--cap 30] [--json]
+
+takes, for each size, the first ``--per-size`` seeds from ``--seed`` on whose
+``crowded_table`` makes the greedy baseline block itself, and solves each with the A*
+planner (:class:`~pipeline.planning.SearchPlacementPlanner`) and clingo, each stopped
+after ``--cap`` seconds: time to the first plan and to the proof, cost, whether it is
+proven optimal (else the bound the search had proven), whether the validator passes it
+and whether the simulator executes it (``sim.execute_placed``) with the target held at
+the end. The run fails if two proven optima differ.
 """
 
 from __future__ import annotations
@@ -213,6 +226,92 @@ def _placement_rows(scene: Any, cap: float, pyperplan: bool) -> list[PlacementRo
     return rows
 
 
+@dataclass(frozen=True, slots=True)
+class BlockedRow:
+    objects: int
+    seed: int
+    planner: str
+    lower_bound: int          # the blockers' lower bound on the actions
+    first_s: float | None
+    proven_s: float | None
+    actions: int | None
+    travel_mm: int | None
+    proven: bool
+    bound: str                # the cost no plan beats, as far as the search got
+    valid: bool               # check_placed_plan passed
+    executed: bool            # the simulator ran it and holds the target at the end
+    status: str
+
+
+def blocked_main(args: argparse.Namespace) -> int:
+    """Crowded tables where the greedy baseline blocks itself: A* and clingo."""
+    from pipeline.planning import (
+        PlacementGoal,
+        PlacementPlanner,
+        PlacementProblem,
+        PlanningError,
+        SearchPlacementPlanner,
+        find_placed_violation,
+    )
+    from sim.errors import SimError
+    from sim.execute_placed import execute_placed_plan
+    from tests.pipeline.planning.tables import crowded_table, greedy_blocked, sim_scene
+
+    sizes = args.sizes if args.sizes != list(SIZES) else [20, 30, 40]
+    out: list[BlockedRow] = []
+    if not args.json:
+        print(f"{'objects':>7} {'seed':>4} {'planner':<7} {'lb':>3} {'first s':>8} "
+              f"{'optimal s':>9} {'actions':>7} {'travel mm':>9} {'proven':>6}  "
+              f"{'bound':<12} valid executed  status", flush=True)
+    planners = {"astar": SearchPlacementPlanner, "clingo": PlacementPlanner}
+    for n in sorted(sizes):
+        for seed in greedy_blocked(n, args.per_size, args.seed):
+            scene = crowded_table(n, seed)
+            problem = PlacementProblem.build(scene.kb, scene.workspace,
+                                             PlacementGoal.of(scene.target))
+            for name in args.blocked_planners:
+                planner = planners[name](scene.workspace, PlannerConfig(time_limit_s=args.cap))
+                try:
+                    p = planner.solve(problem)
+                except PlanningError as err:
+                    out.append(BlockedRow(n, seed, name, problem.lower_bound(), None, None,
+                                          None, None, False, "-", False, False,
+                                          type(err).__name__))
+                else:
+                    assert p.stats is not None
+                    valid = find_placed_violation(scene.kb, scene.workspace, p) is None
+                    try:
+                        run = execute_placed_plan(sim_scene(scene), p.poses)
+                        executed = (run.final.held is not None
+                                    and run.final.held.id == scene.target)
+                    except SimError:
+                        executed = False
+                    b = p.stats.bound
+                    proven = p.stats.proven_optimal
+                    out.append(BlockedRow(
+                        n, seed, name, problem.lower_bound(), p.stats.first_plan_s,
+                        p.stats.optimal_s, p.cost.actions, p.cost.travel_mm, proven,
+                        "-" if b is None else f"{b.actions}/{b.travel_mm}", valid, executed,
+                        "optimal" if proven else f"time limit {args.cap:g} s: not proven"))
+                if not args.json:
+                    r = out[-1]
+                    print(f"{r.objects:>7} {r.seed:>4} {r.planner:<7} {r.lower_bound:>3} "
+                          f"{_s(r.first_s):>8} {_s(r.proven_s):>9} {_v(r.actions):>7} "
+                          f"{_v(r.travel_mm):>9} {'yes' if r.proven else 'no':>6}  "
+                          f"{r.bound:<12} {'yes' if r.valid else 'no':>5} "
+                          f"{'yes' if r.executed else 'no':>8}  {r.status}", flush=True)
+            rows = [r for r in out if r.objects == n and r.seed == seed and r.proven]
+            if len({(r.actions, r.travel_mm) for r in rows}) > 1:
+                print(f"MISMATCH crowded {n} seed {seed}: "
+                      + ", ".join(f"{r.planner} {r.actions}/{r.travel_mm}" for r in rows),
+                      file=sys.stderr)
+                return 1
+    if args.json:
+        print(json.dumps([{k: getattr(r, k) for k in BlockedRow.__slots__} for r in out],
+                         indent=2))
+    return 0
+
+
 def placement_main(args: argparse.Namespace) -> int:
     from tests.pipeline.planning.tables import crowded_table, greedy_trap, growing_table
 
@@ -278,7 +377,19 @@ def main(argv: list[str] | None = None) -> int:
                              "crowded tables (sizes default 5 10 20 30 40; --cap per planner)")
     parser.add_argument("--pyperplan", action="store_true",
                         help="placement mode: also pyperplan (fewest actions, no costs)")
+    parser.add_argument("--blocked", action="store_true",
+                        help="placement mode on crowded tables where the greedy baseline "
+                             "blocks itself (sizes default 20 30 40): A* and clingo, each "
+                             "stopped after --cap seconds, validated and run in the simulator")
+    parser.add_argument("--per-size", type=int, default=2,
+                        help="--blocked: scenes per size, the first seeds from --seed on "
+                             "where greedy blocks itself (default 2)")
+    parser.add_argument("--blocked-planners", nargs="+", default=["astar", "clingo"],
+                        choices=["astar", "clingo"],
+                        help="--blocked: the planners (default astar clingo)")
     args = parser.parse_args(argv)
+    if args.blocked:
+        return blocked_main(args)
     if args.placement:
         return placement_main(args)
     goal = Goal(args.goal)

@@ -8,7 +8,9 @@ checks what the robot would meet, without the planner's locations:
 - **no collision**: a put-down footprint on the table inside the table's edge margin
   and at least ``gap_m`` from every footprint on the table; one on a support inside the
   support's footprint and overlapping no other (a pair of objects both still at their
-  original poses is the scene's own business);
+  original poses is the scene's own business, and an object put back at its original
+  pose keeps to an object standing on an original one the clearance it had to that
+  support);
 - **support**: standing on the table (box bottom at the table top) or on an object that
   is on the table with nothing else on it, whose footprint holds the put-down one whole
   and whose top is the box bottom;
@@ -228,6 +230,11 @@ def _put_problem(ws: Workspace, z0: float, bodies: dict[int, _Body], x: int,
         # On the table: the gap to everything. On a support: inside its footprint, so
         # only an overlap can touch (the support keeps its own distance to the others).
         need = ws.gap_m if body.on is None else 0.0
+        base = bodies.get(other.on) if other.on is not None else None
+        if body.original and base is not None and base.original:
+            # back at its original pose beside an object standing on an original one:
+            # as close as it stood to that support (the object on it is inside it)
+            need = min(need, max(0.0, _separation(body, base)))
         if clearance < need - _TOL:
             return "collision", (f"{x} would be {clearance:.3f} m from {y} (at least "
                                  f"{need:g} m of clearance)")

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import heapq
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -67,6 +67,7 @@ class SearchResult:
     lower_bound: tuple[int, int]   # h of the initial state
     proven: bool = True            # optimal (False: the time limit ended the proof)
     bound: tuple[int, int] = (0, 0)  # the cost no plan beats (= the cost when proven)
+    first_s: float = field(default=0.0, compare=False)  # diagnostics: to the first plan
 
 
 class _Tables:
@@ -185,31 +186,37 @@ def _heuristic(tb: _Tables, pos: tuple[int, ...], one_more: bool = True) -> tupl
     return actions + (4 if one_more else 2), base + sum(tb.min_put[x] for x in movers)
 
 
-def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list[int],
-            seen: set[int], extra: int | None = None, twice: bool = False,
-            target_moves: bool = False) -> int | None:
-    """The least travel of the final put-downs of ``movers`` (and of ``extra``, an
-    object that does not block but moves once), each to a distinct final place, when
-    nothing else moves (``None``: no such places). ``twice``: one mover may move twice
-    (it may end where it is now, or hold up another mover put on it). ``target_moves``
-    (goal hold): the target moves once before it is fetched (it is not in the way, and
-    nothing need keep clear of its place)."""
-    rows = list(movers) if extra is None else [*movers, extra]
-    moving = set(rows)
+def _static(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], moving: set[int],
+            seen: set[int], target_moves: bool) -> np.ndarray:
+    """The places no put-down may use while the objects outside ``moving`` stay where
+    they are (goal hold: the target too, unless it moves): occupied or overlapping."""
     static = np.zeros(len(tb.keys), dtype=bool)
     for loc, y in occ.items():
         if y in moving or (y in seen and (not tb.hold or target_moves)):
             continue
         static[loc] = True
-    bad = static | tb.conflict_np[:, static].any(axis=1)
+    return np.asarray(static | tb.conflict_np[:, static].any(axis=1))
+
+
+def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list[int],
+            seen: set[int], extra: int | None = None, twice: int | None = None,
+            target_moves: bool = False) -> int | None:
+    """The least travel of the final put-downs of ``movers`` (and of ``extra``, an
+    object that does not block but moves once), each to a distinct final place, when
+    nothing else moves (``None``: no such places). ``twice``: the mover that moves
+    twice (it may end where it is now, or hold up another mover put on it).
+    ``target_moves`` (goal hold): the target moves once before it is fetched (it is not
+    in the way, and nothing need keep clear of its place)."""
+    rows = list(movers) if extra is None else [*movers, extra]
+    moving = set(rows)
+    bad = _static(tb, pos, occ, moving, seen, target_moves)
     if tb.hold and not target_moves:
         for t in tb.targets:
             if pos[t] != _GONE:
                 bad[list(tb.blocked_by[pos[t]])] = True
     # a top (or any place) on an object that moves away for good is no final place
     for y in moving:
-        at_home = pos[y] == tb.home[y]
-        if at_home and (y == extra or not twice):
+        if pos[y] == tb.home[y] and y != twice:
             bad |= tb.on_np[y]
     for y in seen - moving:  # the targets left leave (give) or are grasped last (hold)
         bad |= tb.on_np[y]
@@ -218,22 +225,14 @@ def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list
             bad |= tb.on_np[y]   # a support that is not at its home (and stays so)
     allowed = tb.fits_np[rows] & ~bad
     for r, x in enumerate(rows):
-        allowed[r, pos[x]] = False
-    if not allowed.any(axis=1).all() and not twice:
+        # only the mover that moves twice may end where it is now
+        allowed[r, pos[x]] = x == twice and not bad[pos[x]] and tb.reach[pos[x]]
+    if not allowed.any(axis=1).all():
         return None
-    cost = np.where(allowed, tb.travel_np, _BIG)
-    if twice:   # one shared column: "ends where it is now" (at most one mover)
-        own = np.full((len(rows), 1), _BIG, dtype=np.int64)
-        for r, x in enumerate(rows):
-            if x != extra and not bad[pos[x]] and tb.reach[pos[x]]:
-                own[r, 0] = tb.travel[pos[x]]
-        cost = np.hstack([cost, own])
-    keep = (cost < _BIG).any(axis=0)
+    keep = allowed.any(axis=0)
     if keep.sum() < len(rows):
         return None
-    cost = cost[:, keep]
-    if (cost >= _BIG).all(axis=1).any():
-        return None
+    cost = np.where(allowed[:, keep], tb.travel_np[keep], _BIG)
     ri, ci = linear_sum_assignment(cost)
     total = int(cost[ri, ci].sum())
     return None if total >= _BIG else total
@@ -243,7 +242,8 @@ def _one_more(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: li
               seen: set[int]) -> int | None:
     """The least put-down travel (with the extra move's own travel) of a plan with one
     move more than the blockers' one each, or ``None`` when there is none: one blocker
-    moves twice, one other object moves once, or (goal hold) the target moves first."""
+    moves twice (its first put-down, and the grasp there, at a place free of what does
+    not move), one other object moves once, or (goal hold) the target moves first."""
     best: int | None = None
 
     def take(v: int | None, extra: int) -> None:
@@ -251,12 +251,24 @@ def _one_more(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: li
         if v is not None and (best is None or v + extra < best):
             best = v + extra
 
-    take(_assign(tb, pos, occ, movers, seen, twice=True),
-         min(2 * tb.min_put[x] for x in movers))
+    free = ~_static(tb, pos, occ, set(movers), seen, False)
+
+    def detour(x: int, free: np.ndarray = free) -> int | None:
+        """Twice the travel to the nearest place ``x`` can be put down at for a while."""
+        ok = tb.fits_np[x] & free
+        ok[pos[x]] = False
+        return 2 * int(tb.travel_np[ok].min()) if ok.any() else None
+
+    for x in movers:
+        d = detour(x)
+        if d is not None and (best is None or d < best):
+            take(_assign(tb, pos, occ, movers, seen, twice=x), d)
     if tb.hold:
         t = tb.targets[0]
-        if pos[t] != _GONE:
-            take(_assign(tb, pos, occ, movers, seen, target_moves=True), 2 * tb.min_put[t])
+        d = detour(t, ~_static(tb, pos, occ, set(movers), seen, True)) \
+            if pos[t] != _GONE else None
+        if d is not None:
+            take(_assign(tb, pos, occ, movers, seen, target_moves=True), d)
     reach: np.ndarray = np.asarray(tb.fits_np[movers].any(axis=0))
     for z, loc in enumerate(pos):
         if loc == _GONE or z in seen or not tb.reach[loc]:
@@ -378,7 +390,9 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     start = tuple(tb.home)
     h0 = _heuristic(tb, start)
     cap = cfg.max_horizon
+    began = time.perf_counter()  # diagnostics only
     best = _incumbent(tb, first_budget, deadline)
+    first_s = time.perf_counter() - began
     best_cost = None if best is None else _cost(tb, best)
     if best_cost is not None and cap is not None and best_cost[0] > cap:
         best, best_cost = None, None
@@ -406,7 +420,7 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
                 raise PlanningTimeoutError(target, cfg.time_limit_s or 0.0, bound[0],
                                            "A* search")
             return SearchResult(best, *best_cost, expanded, counter, h0, False,
-                                min(bound, best_cost))
+                                min(bound, best_cost), first_s)
         _fa, _ft, nga, ngt, _, pos = heapq.heappop(heap)
         ga, gt = -nga, -ngt
         if pos in closed or (ga, gt) != g[pos]:
@@ -424,7 +438,8 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
         closed.add(pos)
         if _is_goal(tb, pos):
             return SearchResult(_path(parent, pos), ga, gt, expanded, counter, h0, True,
-                                (ga, gt))
+                                (ga, gt), first_s if best is not None else
+                                time.perf_counter() - began)
         expanded += 1
         if len(g) > max_states:
             raise MemoryLimitError(
@@ -450,7 +465,8 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
             heapq.heappush(heap, (cand[0] + hn[0], cand[1] + hn[1], -cand[0], -cand[1],
                                   counter, nxt))
     if best is not None and best_cost is not None:   # nothing cheaper exists
-        return SearchResult(best, *best_cost, expanded, counter, h0, True, best_cost)
+        return SearchResult(best, *best_cost, expanded, counter, h0, True, best_cost,
+                            first_s)
     raise HorizonLimitError(target, cfg.max_horizon or 0, problem.lower_bound())
 
 
@@ -479,4 +495,4 @@ class SearchPlacementPlanner:
                             solver_calls=1, models=1, choices=r.expanded,
                             solve_time_s=total, total_time_s=total)
         return placed_plan(problem, r.moves, PlacementStats(
-            stats, r.proven, total, total if r.proven else None, PlanCost(*r.bound)))
+            stats, r.proven, r.first_s, total if r.proven else None, PlanCost(*r.bound)))
