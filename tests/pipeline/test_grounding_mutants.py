@@ -1,0 +1,133 @@
+"""Grounding cases that the mutation run (scripts/mutation.sh, docs/testing.md) found
+untested: the backtracking check of cyclic queries, which queries need it, computed
+relations and triples inside it, and two-place LFs on a KB that cannot decide nearness."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from pipeline.grounding import Grounder, ground
+from pipeline.grounding_space import Space, SpatialConfig
+from pipeline.kb import KBObject, KnowledgeBase, Relation
+from pipeline.language import parse_lf
+
+
+def _things(n: int) -> list[KBObject]:
+    return [KBObject(i, f"o{i}", ("thing",)) for i in range(1, n + 1)]
+
+
+def _triangle_kb() -> KnowledgeBase:
+    # x left of y, y left of z, x behind z: every pair of the triangle has support on its
+    # own (arc consistency keeps x in {1, 6}), but no x closes the triangle
+    return KnowledgeBase.create(_things(6), {
+        Relation.LEFT: [(1, 2), (2, 3), (6, 5), (5, 4)],
+        Relation.BEHIND: [(1, 4), (6, 3)]})
+
+
+_TRIANGLE = "lambda x. exists y. exists z. left_rel(x, y) & left_rel(y, z) & behind_rel(x, z)"
+
+
+def _brute_triangle(kb: KnowledgeBase) -> set[int]:
+    return {x for x, y, z in itertools.permutations(kb.ids, 3)
+            if y in kb.related(x, Relation.LEFT) and z in kb.related(y, Relation.LEFT)
+            and z in kb.related(x, Relation.BEHIND)}
+
+
+def test_a_triangle_whose_pairs_all_have_support_grounds_to_nothing() -> None:
+    kb = _triangle_kb()
+    assert _brute_triangle(kb) == set()
+    assert ground(parse_lf(_TRIANGLE), kb) == frozenset()
+    # closing one triangle (1 behind 3) makes 1 the answer, and only 1
+    kb2 = KnowledgeBase.create(_things(6), {
+        Relation.LEFT: [(1, 2), (2, 3), (6, 5), (5, 4)],
+        Relation.BEHIND: [(1, 4), (6, 3), (1, 3)]})
+    assert _brute_triangle(kb2) == {1}
+    assert ground(parse_lf(_TRIANGLE), kb2) == frozenset({1})
+
+
+@pytest.mark.parametrize("lf", [
+    "lambda x. exists y. exists z. left_rel(x, y) & behind_rel(y, z)",
+    "lambda x. exists y. exists z. left_rel(x, y) & behind_rel(x, z) & drink(z)",
+    "lambda x. exists y. left_rel(x, y) & left_rel(y, 3)",
+])
+def test_tree_shaped_queries_never_backtrack(lf: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    kb = _triangle_kb()
+    expected = Grounder(kb).ground(parse_lf(lf))
+
+    def no_backtracking(*_args: object) -> bool:
+        raise AssertionError(f"{lf} is tree-shaped: filtering alone is exact")
+
+    monkeypatch.setattr(Grounder, "_extend", no_backtracking)
+    assert Grounder(kb).ground(parse_lf(lf)) == expected
+
+
+def _crossing_kb() -> KnowledgeBase:
+    # 1 and 4 are each left of one object and behind another
+    return KnowledgeBase.create(_things(4), {Relation.LEFT: [(1, 2), (4, 3)],
+                                             Relation.BEHIND: [(1, 3), (4, 2)]})
+
+
+@pytest.mark.parametrize("lf, kb", [
+    ("lambda x. exists y. left_rel(x, y) & behind_rel(x, y)", _crossing_kb()),
+    (_TRIANGLE, _triangle_kb()),
+])
+def test_cyclic_queries_are_checked_by_backtracking(lf: str, kb: KnowledgeBase,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[object] = []
+    original = Grounder._extend
+
+    def counting(self: Grounder, *args: object) -> bool:
+        calls.append(args)
+        return original(self, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(Grounder, "_extend", counting)
+    assert Grounder(kb).ground(parse_lf(lf)) == frozenset()
+    assert calls
+
+
+def _geo_kb() -> KnowledgeBase:
+    # a row of boxes along y (0.06 m wide), some close together, one off the row
+    s = (0.06, 0.06, 0.12)
+    ys = (0.30, 0.20, 0.13, 0.00, -0.07, -0.30)
+    objs = [KBObject(i + 1, f"o{i + 1}", ("thing",), (0.60, y, 0.06), s)
+            for i, y in enumerate(ys)]
+    objs.append(KBObject(7, "o7", ("thing",), (0.85, 0.05, 0.06), s))
+    return KnowledgeBase.create(objs, {})
+
+
+def test_a_triple_inside_a_cycle_is_checked_on_the_whole_assignment() -> None:
+    # x between y and z, with y near z: the triple and the near edge close a cycle
+    kb = _geo_kb()
+    space = Space(kb, SpatialConfig())
+    triples, _ = space.between()
+    near, _ = space.near("near")
+    expected = {x for x, y, z in triples if (y, z) in near}
+    assert expected and expected != set(kb.ids)
+    lf = parse_lf("lambda x. exists y. exists z. between(x, y, z) & near_rel(y, z)")
+    assert set(ground(lf, kb)) == expected
+
+
+def test_two_place_forms_give_the_possible_pairs_of_an_undecided_relation() -> None:
+    # no positions: nearness is undecided, so the pairs are the possible ones, as ground's
+    kb = KnowledgeBase.create(_things(4), {Relation.LEFT: [(1, 2), (2, 3)]})
+    g = Grounder(kb)
+    pairs = g.ground_relation(parse_lf("lambda x. lambda y. near_rel(x, y)"))
+    for b in kb.ids:
+        one = g.ground(parse_lf(f"lambda x. near_rel(x, {b})"))
+        assert {a for a, bb in pairs if bb == b} == set(one)
+    assert pairs and g.evaluate(parse_lf("lambda x. near_rel(x, 1)")).certain == frozenset()
+
+
+@pytest.mark.parametrize("lf", [
+    "lambda x. left_rel(x, x)",
+    "lambda x. exists y. left_rel(x, y) & behind_rel(y, y)",
+    "lambda x. near_rel(x, x)",
+])
+def test_an_object_is_never_related_to_itself(lf: str) -> None:
+    # some objects have relations and some none; r(v, v) holds for none of them
+    kb = KnowledgeBase.create(_things(4), {Relation.LEFT: [(1, 2), (2, 3)],
+                                           Relation.BEHIND: [(2, 1)]})
+    assert ground(parse_lf(lf), kb) == frozenset()
+    assert ground(parse_lf(lf), _geo_kb()) == frozenset()

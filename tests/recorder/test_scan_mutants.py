@@ -1,0 +1,177 @@
+"""The MCAP scanner behind recovery and info, on one small file damaged by hand in each
+way it handles (issue 15: the mutation run found these paths tested only by the slow
+fuzz test). Each case knows which messages must come back and which region is reported."""
+
+from __future__ import annotations
+
+import io
+import struct
+
+import pytest
+from mcap.opcode import Opcode
+from mcap.records import Chunk, Message
+from mcap.writer import CompressionType, Writer
+
+from recorder.records import chunk_records
+from recorder.scan import NotMcapError, ScanState, scan
+
+_N = 20
+
+
+def _file() -> bytes:
+    """Six uncompressed chunks of 100-byte messages, then the summary and footer."""
+    out = io.BytesIO()
+    w = Writer(out, chunk_size=420, compression=CompressionType.NONE)
+    w.start("test", "kejia-tests")
+    sid = w.register_schema("s", "raw", b"")
+    cid = w.register_channel("/t", "raw", sid)
+    for i in range(_N):
+        w.add_message(cid, i * 1000, bytes([i]) * 100, i * 1000, sequence=i)
+    w.finish()
+    return out.getvalue()
+
+
+def _records(buf: bytes) -> list[tuple[int, int, int]]:
+    """(offset, opcode, length) of the top-level records of an intact file."""
+    out, pos = [], 8
+    while pos + 9 <= len(buf) - 8:
+        opcode, length = struct.unpack_from("<BQ", buf, pos)
+        out.append((pos, opcode, length))
+        pos += 9 + length
+    return out
+
+
+def _chunks(buf: bytes) -> list[tuple[int, int]]:
+    return [(pos, length) for pos, op, length in _records(buf) if op == Opcode.CHUNK]
+
+
+def _in_chunk(buf: bytes) -> list[list[int]]:
+    """The message sequences of each chunk of an intact file."""
+    chunks = [r for r in scan(buf, ScanState(), expand_chunks=False) if isinstance(r, Chunk)]
+    return [[m.sequence for m in chunk_records(c) if isinstance(m, Message)] for c in chunks]
+
+
+def _before(buf: bytes, k: int) -> list[int]:
+    return [s for seqs in _in_chunk(buf)[:k] for s in seqs]
+
+
+def _scan(buf: bytes, **kw: bool) -> tuple[list[int], ScanState]:
+    state = ScanState()
+    seqs = [r.sequence for r in scan(buf, state, **kw) if isinstance(r, Message)]
+    return seqs, state
+
+
+_ALL = list(range(_N))
+
+
+def test_the_file_has_six_chunks_and_scans_whole() -> None:
+    buf = _file()
+    assert len(_chunks(buf)) == 6 and all(len(seqs) >= 3 for seqs in _in_chunk(buf)[:5])
+    assert _before(buf, 6) == _ALL
+    seqs, state = _scan(buf)
+    assert seqs == _ALL
+    assert state.footer and not state.truncated and not state.regions
+    assert state.complete_chunks == 6 and state.complete_bytes == len(buf)
+
+
+def test_one_or_two_damaged_magic_bytes_are_a_harmless_region() -> None:
+    buf = bytearray(_file())
+    buf[1] ^= 0xFF
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL
+    assert [(r.what, r.fatal) for r in state.regions] == [("magic", False)]
+    buf[2] ^= 0xFF
+    buf[3] ^= 0xFF
+    with pytest.raises(NotMcapError, match="magic"):
+        list(scan(bytes(buf), ScanState()))
+    with pytest.raises(NotMcapError, match="empty"):
+        list(scan(b"", ScanState()))
+
+
+def test_a_damaged_chunk_length_is_read_with_the_chunks_own_sizes() -> None:
+    buf = bytearray(_file())
+    pos, length = _chunks(bytes(buf))[1]
+    struct.pack_into("<Q", buf, pos + 1, length + 1000)
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL
+    assert [(r.what, r.fatal, r.offset) for r in state.regions] == [("chunk", False, pos)]
+    assert "damaged length field" in state.regions[0].reason
+    assert state.complete_chunks == 6 and state.footer
+
+
+def test_garbage_between_chunks_is_skipped_to_the_next_record() -> None:
+    buf = _file()
+    pos, _length = _chunks(buf)[2]
+    junk = b"\xff" * 40
+    damaged = buf[:pos] + junk + buf[pos:]
+    seqs, state = _scan(damaged)
+    assert seqs == _ALL
+    assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
+    assert state.footer and not state.truncated
+
+
+def test_a_corrupt_chunk_loses_only_its_own_messages() -> None:
+    buf = bytearray(_file())
+    pos, length = _chunks(bytes(buf))[2]
+    buf[pos + 9 + length - 5] ^= 0xFF  # inside its records: the CRC no longer matches
+    seqs, state = _scan(bytes(buf))
+    lost = set(_in_chunk(bytes(_file()))[2])
+    assert seqs == [s for s in _ALL if s not in lost]
+    assert state.bad_chunks == 1 and len(state.regions) == 1
+    assert state.regions[0].what == "chunk" and state.regions[0].offset == pos
+    assert state.footer
+
+
+def test_a_file_cut_between_chunks_keeps_every_chunk_and_says_so() -> None:
+    buf = _file()
+    pos, length = _chunks(buf)[3]
+    seqs, state = _scan(buf[:pos + 9 + length])
+    assert seqs == _before(buf, 4)
+    assert state.truncated and "without a footer" in state.reason
+    assert [(r.what, r.counted, r.fatal) for r in state.regions] == [
+        ("end of file", False, False)]
+    assert state.complete_bytes == pos + 9 + length
+
+
+@pytest.mark.parametrize("cut", [1, 5, 8])
+def test_a_file_cut_inside_a_record_header(cut: int) -> None:
+    buf = _file()
+    pos, _length = _chunks(buf)[3]
+    seqs, state = _scan(buf[:pos + cut])
+    assert seqs == _before(buf, 3)
+    assert state.truncated and state.reason == f"record header cut off at byte {pos}"
+    assert [(r.what, r.offset, r.counted) for r in state.regions] == [
+        ("end of file", pos, False)]
+    assert state.complete_bytes == pos
+
+
+@pytest.mark.parametrize("salvage", [True, False])
+def test_a_file_cut_inside_a_chunk_salvages_its_complete_messages(salvage: bool) -> None:
+    buf = _file()
+    pos, length = _chunks(buf)[3]
+    cut = pos + 9 + length - 60  # part of the last message is missing
+    seqs, state = _scan(buf[:cut], salvage=salvage)
+    saved = _in_chunk(buf)[3][:-1] if salvage else []
+    assert seqs == _before(buf, 3) + saved
+    assert state.truncated and f"at byte {pos}" in state.reason
+    (region,) = state.regions
+    assert (region.what, region.offset, region.length) == ("end of file", pos, cut - pos)
+    assert region.salvaged == len(saved) and state.salvaged == len(saved)
+
+
+def test_a_footer_without_its_closing_magic() -> None:
+    buf = _file()
+    seqs, state = _scan(buf[:-8])
+    assert seqs == _ALL
+    assert state.footer and not state.truncated
+    assert [(r.what, r.fatal) for r in state.regions] == [("closing magic", False)]
+    assert state.complete_bytes == len(buf) - 8
+
+
+def test_corrupt_bytes_to_the_end_of_the_file() -> None:
+    buf = _file()
+    pos, _length = _chunks(buf)[4]
+    seqs, state = _scan(buf[:pos] + b"\xfe" * 300)
+    assert seqs == _before(buf, 4)
+    assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
+    assert [(r.what, r.offset, r.length) for r in state.regions] == [("data", pos, 300)]
