@@ -9,12 +9,15 @@
    ``mcap`` reader (``iter_decoded_messages`` with ``mcap-protobuf-support``) decoding the
    same messages of the sample's sensor topics to the same arrays (``cv2.imdecode`` of
    compressed images, ``numpy.frombuffer`` of raw ones): the ratio of the bare reader's
-   time to ours (goal: at least 0.8), best of ``--repeat`` interleaved runs.
+   time to ours (goal: at least 0.8), best of ``--repeat`` interleaved runs. Our reader
+   decodes compressed images lazily (when a stage reads their pixels), so here every
+   image's pixels are read, to compare the same work.
 2. The full pipeline on the sample (:func:`replay.replay_recording`: KB source, parser,
    grounding, dialogue, planner, the three sinks) as times real time, with the
    ground-truth KB and with perception (default schedule: at each user turn, perceiving a
    changed scene), with 1 worker and with 2 (decoding ahead), best of ``--repeat`` (goal:
-   at least 5x).
+   at least 5x); also the process's CPU time (all threads), which other jobs on a shared
+   machine inflate much less than the wall time.
 3. ``--full-rate S``: a full-rate recording of S seconds of the simulated KeJia (Kinect
    30 Hz, 1394 camera 15 Hz, laser 40 Hz; recorded first into a temporary folder, or
    ``--full-rate-file``) replayed with perception on every Kinect frame
@@ -58,6 +61,8 @@ def _ours(path: Path) -> tuple[float, int]:
     with open_recording(path) as rec:
         for msg in rec.messages(_sync_topics()):
             n += 1
+            pixels = getattr(msg.sample, "data", None)  # decode (lazy images) like the bare
+            del pixels
             for _ in sync.feed(msg):
                 pass
     for _ in sync.finish():
@@ -105,18 +110,22 @@ def _pipeline(path: Path, kb: str, repeat: int, schedule: str = "turn",
     from replay import ReplayConfig, replay_recording
 
     best: float | None = None
+    cpu = float("inf")
     digest = ""
     span = 0.0
     for _ in range(repeat):
+        c0 = time.process_time()
         run = replay_recording([path], ReplayConfig(kb_source=kb, schedule=schedule),
                                workers=workers)
+        cpu = min(cpu, time.process_time() - c0)
         wall = run.timings["wall_s"]
         span = run.timings.get("recording_s", 0.0)
         best = wall if best is None else min(best, wall)
         digest = run.digest
     assert best is not None
     return {"kb": kb, "schedule": schedule, "workers": workers, "recording_s": span,
-            "wall_s": best, "x_real_time": span / best, "digest": digest}
+            "wall_s": best, "x_real_time": span / best, "cpu_s": cpu,
+            "x_real_time_cpu": span / cpu if cpu > 0 else float("inf"), "digest": digest}
 
 
 def part3(seconds: float | None, file: Path | None) -> dict[str, Any]:
@@ -195,7 +204,7 @@ def main() -> int:
         out["pipeline"].append(p)
         print(f"2. full pipeline, KB from {kb}, {workers} worker{'s' if workers > 1 else ''}: "
               f"{p['recording_s']:.1f} s in {p['wall_s']:.2f} s = {p['x_real_time']:.1f}x real "
-              "time (goal >= 5x)")
+              f"time (goal >= 5x); CPU {p['cpu_s']:.2f} s = {p['x_real_time_cpu']:.1f}x")
     if args.full_rate is not None or args.full_rate_file is not None:
         out["full_rate"] = f = part3(args.full_rate, args.full_rate_file)
         for key, label in (("one_worker", "1 worker"), ("two_workers", "2 workers")):

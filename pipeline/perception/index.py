@@ -70,8 +70,10 @@ class CoarseIndex:
     ``centres`` ``(C, 128)`` float32 (integers), ``centre_norms`` their squared norms;
     ``members`` the library indices sorted by cell (then by index, so by object within a
     cell), cell ``c`` holding ``members[bounds[c]:bounds[c + 1]]``; ``cell_blocks`` each
-    cell's float32 descriptors transposed ``(128, m)`` (contiguous), ``cell_norms`` the
-    members' squared norms, ``cell_entries`` their objects.
+    cell's ``(129, m)`` float32 block: its descriptors transposed and times -2, then a
+    row of their squared norms (a query ``[q, 1]`` times it is ``|l|^2 - 2 q.l``, exact:
+    every partial sum is an integer of magnitude below 2**24); ``cell_norms`` the members'
+    squared norms, ``cell_entries`` their objects.
     """
 
     centres: np.ndarray
@@ -108,6 +110,9 @@ class CoarseIndex:
         if n == 0 or self.cells == 0:
             return out
         cells = self.probe(query, probes)
+        augmented = np.empty((n, query.shape[1] + 1), np.float32)
+        augmented[:, :-1] = query
+        augmented[:, -1] = 1.0
         flat = cells.ravel()
         order = np.argsort(flat, kind="stable")
         rows_by_cell = (order // cells.shape[1]).astype(np.intp)
@@ -117,9 +122,7 @@ class CoarseIndex:
             if hi == lo:
                 continue
             rows = rows_by_cell[starts[c]:starts[c + 1]]
-            g = dot(query[rows], self.cell_blocks[c])
-            g *= np.float32(-2.0)
-            g += self.cell_norms[None, lo:hi]
+            g = dot(augmented[rows], self.cell_blocks[c])
             if excluded is not None:
                 g[:, excluded[self.members[lo:hi]]] = np.inf
             seg, cols = self.segments[c]
@@ -167,7 +170,10 @@ def build_index(descriptors: np.ndarray, entry_of: np.ndarray, entries: int, cel
     blocks, segments = [], []
     for k in range(c):
         lo, hi = int(bounds[k]), int(bounds[k + 1])
-        blocks.append(np.ascontiguousarray(d[members[lo:hi]].T))
+        block = np.empty((d.shape[1] + 1, hi - lo), np.float32)
+        block[:-1] = d[members[lo:hi]].T * np.float32(-2.0)
+        block[-1] = norms[lo:hi]
+        blocks.append(block)
         ent = cell_e[lo:hi]
         seg = np.flatnonzero(np.concatenate(([True], ent[1:] != ent[:-1]))) if len(ent) \
             else np.zeros(0, np.intp)

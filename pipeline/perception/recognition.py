@@ -101,6 +101,9 @@ class RecognitionConfig:
       cells; ``index_probes`` 0 (or >= ``index_cells``) compares it with all of them;
     - ``index_min_descriptors``: libraries with fewer descriptors are always matched
       exhaustively (8192: below that the index does not pay for itself);
+    - ``index_min_queries``: a region with fewer descriptors is matched exhaustively too
+      (128: the index's cost is mostly one product per probed cell, which a few query
+      descriptors do not share; the exhaustive products cost less for them);
     - ``features``: SIFT on the query region (all keypoints).
     """
 
@@ -118,6 +121,7 @@ class RecognitionConfig:
     index_iterations: int = 1
     index_probes: int = 8
     index_min_descriptors: int = 8192
+    index_min_queries: int = 128
     features: FeatureConfig = field(default_factory=FeatureConfig)
 
     def __post_init__(self) -> None:
@@ -135,11 +139,13 @@ class RecognitionConfig:
         if self.ransac_fraction <= 0 or self.ransac_min_px <= 0:
             raise LibraryError("RecognitionConfig: the RANSAC threshold must be positive")
         if (self.index_cells < 1 or self.index_iterations < 0 or self.index_probes < 0
-                or self.index_min_descriptors < 0):
+                or self.index_min_descriptors < 0 or self.index_min_queries < 0):
             raise LibraryError(f"RecognitionConfig: index_cells >= 1, index_iterations >= 0, "
-                               f"index_probes >= 0 and index_min_descriptors >= 0 are "
-                               f"required, got {self.index_cells}, {self.index_iterations}, "
-                               f"{self.index_probes}, {self.index_min_descriptors}")
+                               f"index_probes >= 0, index_min_descriptors >= 0 and "
+                               f"index_min_queries >= 0 are required, got "
+                               f"{self.index_cells}, {self.index_iterations}, "
+                               f"{self.index_probes}, {self.index_min_descriptors}, "
+                               f"{self.index_min_queries}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,10 +283,10 @@ def _first_pass(library: ObjectLibrary, q: np.ndarray, qn: np.ndarray,
     """Per query descriptor, the squared distance to the nearest descriptor of every entry
     (``(Q, E)``): through the library's coarse index (upper bounds, ``inf`` where the
     probed cells hold none of an entry), or exhaustively (exact) when the index is off
-    (``index_probes`` 0 or at least ``index_cells``) or the library is smaller than
-    ``index_min_descriptors``."""
+    (``index_probes`` 0 or at least ``index_cells``), the library is smaller than
+    ``index_min_descriptors`` or the query than ``index_min_queries``."""
     if (cfg.index_probes == 0 or cfg.index_probes >= cfg.index_cells
-            or len(library) < cfg.index_min_descriptors):
+            or len(library) < cfg.index_min_descriptors or len(q) < cfg.index_min_queries):
         return _exhaustive(library, q, qn, excluded)
     index = library.coarse_index(cfg.index_cells, cfg.index_iterations)
     return index.per_entry(q, qn, cfg.index_probes, excluded)

@@ -91,8 +91,8 @@ def test_recognition_through_the_index_is_cached_and_agrees_with_exhaustive() ->
     assert len(lib) >= 2000
     rng = np.random.default_rng(9)
     exhaustive = RecognitionConfig(index_probes=0, ransac_iterations=50)
-    indexed = RecognitionConfig(index_min_descriptors=0, index_cells=16, index_probes=4,
-                                ransac_iterations=50)
+    indexed = RecognitionConfig(index_min_descriptors=0, index_min_queries=0, index_cells=16,
+                                index_probes=4, ransac_iterations=50)
     for view in (3, 17, 38):
         sel = np.flatnonzero(lib.view_of == view)
         desc = np.clip(lib.descriptors[sel].astype(int) + rng.integers(-3, 4, (len(sel), 128)),
