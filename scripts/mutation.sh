@@ -2,13 +2,15 @@
 # Mutation testing of the core modules with mutmut (shared settings in pyproject.toml's
 # [tool.mutmut]; docs/testing.md gives the score and accounts for every survivor).
 #
-#   bash scripts/mutation.sh [REPORT [GROUP...]]   # default REPORT: mutation-report.txt
+#   bash scripts/mutation.sh [REPORT [GROUP[:PATTERN,...]...]]   # REPORT: mutation-report.txt
 #
 # The core modules are mutated one GROUP at a time, each against its own focused tests
 # only (the table below): mutmut then maps each mutated function to the tests that call
 # it (its stats run) and runs just those per mutant, so a mutant of grounding.py never
 # waits for the language or recorder tests. GROUPs (names from the table) limit the run;
 # without them every group runs, the language group last (others edit that code most).
+# GROUP:PATTERN,... checks only the mutants named (mutmut's names, * wildcards), e.g. to
+# re-check survivors: 'grounding:pipeline.grounding.x__is_forest__mutmut_6'.
 # mutmut rewrites the modules it mutates, so this runs in a temporary clone of HEAD, never
 # in the work tree; commit first. It uses this checkout's .venv (bash scripts/setup.sh).
 # MUTMUT_CHILDREN: parallel workers (default 2); MUTATION_KEEP=DIR keeps the clone there
@@ -23,24 +25,41 @@ mutmut="$here/.venv/bin/mutmut"
 
 # GROUP | modules to mutate | focused tests (globs, relative to the repository) |
 # tests left out (node ids: they take seconds each and others kill the same mutants; they
-# still run in the suite) | mutant-name patterns to check (empty: all of the group's mutants)
+# still run in the suite) | the functions that matter: mutant-name patterns to check
+# (empty: all of the group's mutants). docs/testing.md says why each group's functions.
+G=pipeline.grounding.xǁGrounderǁ S=recorder.scan.xǁ_Scannerǁ W=recorder.writer.xǁ
 groups=(
-  "kb_format|pipeline/kb_format.py|tests/pipeline/test_kb_format*.py tests/pipeline/test_kb.py|\
-tests/pipeline/test_kb_format.py::test_schema_and_loader_agree_on_damaged_documents \
-tests/pipeline/test_kb_format.py::test_damaged_texts_load_or_fail_cleanly|"
-  "relations|pipeline/perception/relations.py|tests/pipeline/perception/test_relations*.py||"
   "grounding|pipeline/grounding.py|tests/pipeline/test_grounding*.py|\
-tests/pipeline/test_grounding_fragment.py::test_generated_sentences_ground_like_the_rows|"
-  "validate|sim/validate.py|tests/sim/test_limits.py tests/sim/test_validate*.py|\
-tests/sim/test_limits.py::test_kejia_record_reports_the_issue_cases|"
-  "scan|recorder/scan.py|tests/recorder/test_recover.py tests/recorder/test_scan*.py||"
+tests/pipeline/test_grounding_fragment.py::test_generated_sentences_ground_like_the_rows|\
+${G}_solve__* ${G}_extend__* pipeline.grounding.x__semijoin__* pipeline.grounding.x__is_forest__* \
+${G}ground_relation__* ${G}objects_with__*"
+  "scan|recorder/scan.py|tests/recorder/test_recover.py tests/recorder/test_scan*.py||\
+${S}run__* ${S}cut_off__* ${S}plausible__* ${S}head__* ${S}valid_at__*"
   "writer|recorder/writer.py|tests/recorder/test_writer*.py|\
 tests/recorder/test_writer.py::test_same_source_and_seed_give_a_byte_identical_file \
-tests/recorder/test_writer.py::test_threads_do_not_change_the_bytes|"
+tests/recorder/test_writer.py::test_threads_do_not_change_the_bytes|\
+${W}Recorderǁwrite__* ${W}Recorderǁ_full__* ${W}Recorderǁ_make_stats__* \
+${W}Recorderǁ_dropped_snapshot__* ${W}_Writerǁ_stats_record__* ${W}_Writerǁfinish_file__* \
+${W}_Writerǁ_maybe_split__*"
+  "kb_format|pipeline/kb_format.py|tests/pipeline/test_kb_format*.py tests/pipeline/test_kb.py|\
+tests/pipeline/test_kb_format.py::test_schema_and_loader_agree_on_damaged_documents \
+tests/pipeline/test_kb_format.py::test_damaged_texts_load_or_fail_cleanly|\
+pipeline.kb_format.x_kb_from_json_dict__* pipeline.kb_format.x__known__*"
+  "validate|sim/validate.py|tests/sim/test_limits.py tests/sim/test_scene.py tests/sim/test_validate*.py|\
+tests/sim/test_limits.py::test_kejia_record_reports_the_issue_cases|\
+sim.validate.x__check_overlaps__* sim.validate.x__check_support__*"
+  "relations|pipeline/perception/relations.py|tests/pipeline/perception/test_relations*.py||\
+pipeline.perception.relations.x_spatial_relations__* \
+pipeline.perception.relations.x__overlapping_pairs__* pipeline.perception.relations.x_relation_between__*"
   "logic|pipeline/language/variables.py pipeline/language/reduction.py|\
 tests/pipeline/language/test_logic*.py|tests/pipeline/language/test_logic.py::test_print_parse_round_trip|"
 )
-wanted=("$@")
+wanted=()
+declare -A only=()
+for arg in "$@"; do
+  wanted+=("${arg%%:*}")
+  [ "$arg" = "${arg#*:}" ] || only["${arg%%:*}"]="${arg#*:}"
+done
 for want in "${wanted[@]}"; do
   printf '%s\n' "${groups[@]}" | cut -d'|' -f1 | grep -qx "$want" || {
     echo "unknown group $want (known: $(printf '%s\n' "${groups[@]}" | cut -d'|' -f1 | tr '\n' ' '))" >&2
@@ -66,8 +85,9 @@ for row in "${groups[@]}"; do
   if [ "${#wanted[@]}" -gt 0 ] && ! printf '%s\n' "${wanted[@]}" | grep -qx "$name"; then
     continue
   fi
+  [ -z "${only[$name]:-}" ] || patterns="${only[$name]//,/ }"
   # shellcheck disable=SC2086  # the globs are meant to expand
-  files=$(ls -1 $tests 2>/dev/null | tr '\n' ' ')
+  files=$( (ls -1 $tests 2>/dev/null || true) | tr '\n' ' ')
   selection="$files$(for node in $deselect; do printf -- ' --deselect %s' "$node"; done)"
   # this group's modules and tests, in the clone's copy of [tool.mutmut]
   "$python" - "$work/pyproject.base.toml" pyproject.toml "mutants-$name" "$modules" "$selection" <<'EOF'
@@ -87,9 +107,11 @@ put("mutants_dir", mutants_dir)
 open(out, "w", encoding="utf-8").write(text)
 EOF
   t0=$(date +%s)
+  set -f  # the patterns are mutmut's, not the shell's
   # shellcheck disable=SC2086
   "$mutmut" run --max-children "$children" $patterns >"$work/run-$name.log" 2>&1 || {
     echo "mutmut failed on group $name:" >&2; tail -n 30 "$work/run-$name.log" >&2; exit 1; }
+  set +f
   seconds=$(( $(date +%s) - t0 ))
   echo "group $name: $seconds s" >&2
   # statuses and survivors' diffs, read while this group's configuration is in place

@@ -5,6 +5,7 @@ relations and triples inside it, and two-place LFs on a KB that cannot decide ne
 from __future__ import annotations
 
 import itertools
+import random
 
 import pytest
 
@@ -51,6 +52,7 @@ def test_a_triangle_whose_pairs_all_have_support_grounds_to_nothing() -> None:
     "lambda x. exists y. exists z. left_rel(x, y) & behind_rel(y, z)",
     "lambda x. exists y. exists z. left_rel(x, y) & behind_rel(x, z) & drink(z)",
     "lambda x. exists y. left_rel(x, y) & left_rel(y, 3)",
+    "lambda x. exists y. exists z. between(x, y, z) & left_rel(y, 2)",
 ])
 def test_tree_shaped_queries_never_backtrack(lf: str, monkeypatch: pytest.MonkeyPatch) -> None:
     kb = _triangle_kb()
@@ -131,3 +133,66 @@ def test_an_object_is_never_related_to_itself(lf: str) -> None:
                                            Relation.BEHIND: [(2, 1)]})
     assert ground(parse_lf(lf), kb) == frozenset()
     assert ground(parse_lf(lf), _geo_kb()) == frozenset()
+
+
+_RELS = (Relation.LEFT, Relation.BEHIND)
+
+
+def _sparse_kb(rng: random.Random, n: int = 6, pairs: int = 7) -> KnowledgeBase:
+    relations: dict[Relation, list[tuple[int, int]]] = {r: [] for r in Relation}
+    used: set[tuple[frozenset[int], Relation]] = set()
+    while sum(map(len, relations.values())) < pairs:
+        x, y = rng.sample(range(1, n + 1), 2)
+        rel = rng.choice(_RELS)
+        if (frozenset((x, y)), rel) not in used:
+            used.add((frozenset((x, y)), rel))
+            relations[rel].append((x, y))
+    objects = [KBObject(i, f"o{i}", (rng.choice(("a", "b")),)) for i in range(1, n + 1)]
+    return KnowledgeBase.create(objects, relations)
+
+
+def _chain(rng: random.Random) -> tuple[str, list[tuple[str, str, str]], str]:
+    """A random chain x - y - z - w (atoms in random order and directions) ending in a
+    category, and its atoms for the brute-force evaluation."""
+    names = ["x", "y", "z", "w"]
+    atoms = []
+    for u, v in itertools.pairwise(names):
+        rel = rng.choice(_RELS).predicate
+        atoms.append((rel, u, v) if rng.random() < 0.5 else (rel, v, u))
+    rng.shuffle(atoms)
+    cat = rng.choice(("a", "b"))
+    body = " & ".join(f"{r}({u}, {v})" for r, u, v in atoms)
+    return f"lambda x. exists y. exists z. exists w. {body} & {cat}(w)", atoms, cat
+
+
+def test_filtering_reaches_the_fixpoint_on_sparse_chains() -> None:
+    # each change of a domain must travel the whole chain, whichever end it starts from
+    rng = random.Random(15)
+    by_predicate = {r.predicate: r for r in Relation}
+    for _ in range(60):
+        kb = _sparse_kb(rng)
+        lf, atoms, cat = _chain(rng)
+        expected = set()
+        for xs in itertools.product(kb.ids, repeat=4):
+            env = dict(zip("xyzw", xs, strict=True))
+            if kb.object(env["w"]).has_category(cat) and all(
+                    env[v] in kb.related(env[u], by_predicate[r]) for r, u, v in atoms):
+                expected.add(env["x"])
+        assert set(ground(parse_lf(lf), kb)) == expected, lf
+
+
+def test_what_a_triple_removes_travels_on_along_the_relations() -> None:
+    # between(y, z, w) restricts y after the relation atoms have filtered x by y
+    rng = random.Random(16)
+    lf = parse_lf("lambda x. exists y. exists z. exists w. "
+                  "behind_rel(x, y) & between(y, z, w) & a(z) & b(w)")
+    checked = 0
+    for _ in range(40):
+        kb = _sparse_kb(rng, pairs=9)
+        triples, _ = Space(kb, SpatialConfig()).between()
+        expected = {x for x in kb.ids for y, z, w in triples
+                    if y in kb.related(x, Relation.BEHIND)
+                    and kb.object(z).has_category("a") and kb.object(w).has_category("b")}
+        checked += bool(expected)
+        assert set(ground(lf, kb)) == expected
+    assert checked >= 5
