@@ -153,7 +153,8 @@ def test_a_file_cut_inside_a_chunk_salvages_its_complete_messages(salvage: bool)
     seqs, state = _scan(buf[:cut], salvage=salvage)
     saved = _in_chunk(buf)[3][:-1] if salvage else []
     assert seqs == _before(buf, 3) + saved
-    assert state.truncated and f"at byte {pos}" in state.reason
+    assert state.truncated and state.reason == (
+        f"record (opcode 0x06) at byte {pos} needs {length} bytes, the file has {cut - pos - 9}")
     (region,) = state.regions
     assert (region.what, region.offset, region.length) == ("end of file", pos, cut - pos)
     assert region.salvaged == len(saved) and state.salvaged == len(saved)
@@ -175,3 +176,53 @@ def test_corrupt_bytes_to_the_end_of_the_file() -> None:
     assert seqs == _before(buf, 4)
     assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
     assert [(r.what, r.offset, r.length) for r in state.regions] == [("data", pos, 300)]
+
+
+def _top(buf: bytes, opcode: int) -> int:
+    """The offset of the last top-level record with ``opcode``."""
+    return [pos for pos, op, _length in _records(buf) if op == opcode][-1]
+
+
+def test_a_record_that_parses_is_no_resync_point_when_garbage_follows_it() -> None:
+    # a data-end record (any 4 bytes parse) inside the garbage, followed by more garbage
+    buf = _file()
+    pos, _length = _chunks(buf)[2]
+    decoy = bytes([Opcode.DATA_END]) + struct.pack("<Q", 4) + b"\0\0\0\0"
+    junk = b"\xff" * 10 + decoy + b"\xff" * 10
+    seqs, state = _scan(buf[:pos] + junk + buf[pos:])
+    assert seqs == _ALL
+    assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
+
+
+def test_a_top_level_message_in_a_chunked_file_is_no_resync_point() -> None:
+    buf = _file()
+    pos, _length = _chunks(buf)[2]
+    body = struct.pack("<HIQQ", 1, 999, 5, 5) + b"x" * 20
+    decoy = bytes([Opcode.MESSAGE]) + struct.pack("<Q", len(body)) + body
+    junk = b"\xff" * 10 + decoy
+    seqs, state = _scan(buf[:pos] + junk + buf[pos:])
+    assert seqs == _ALL
+    assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
+
+
+@pytest.mark.parametrize("magic", [True, False])
+def test_garbage_before_the_footer(magic: bool) -> None:
+    # resync lands on the footer, which ends at the closing magic or at the end of the file
+    buf = _file() if magic else _file()[:-8]
+    pos = _top(buf, Opcode.FOOTER)
+    junk = b"\xff" * 12
+    seqs, state = _scan(buf[:pos] + junk + buf[pos:])
+    assert seqs == _ALL and state.footer and not state.truncated
+    assert (state.regions[0].offset, state.regions[0].length) == (pos, len(junk))
+    assert len(state.regions) == (1 if magic else 2)
+
+
+def test_garbage_before_the_record_before_the_footer() -> None:
+    # no closing magic: the record resync finds is followed by a footer that ends the file
+    buf = _file()[:-8]
+    records = _records(buf + b"\0" * 8)
+    pos = records[-2][0]
+    junk = b"\xff" * 12
+    seqs, state = _scan(buf[:pos] + junk + buf[pos:])
+    assert seqs == _ALL and state.footer
+    assert (state.regions[0].offset, state.regions[0].length) == (pos, len(junk))
