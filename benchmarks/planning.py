@@ -42,11 +42,12 @@ Crowded tables where the greedy baseline blocks itself (``--blocked``):
 
 takes, for each size, the first ``--per-size`` seeds from ``--seed`` on whose
 ``crowded_table`` makes the greedy baseline block itself, and solves each with the A*
-planner (:class:`~pipeline.planning.SearchPlacementPlanner`) and clingo, each stopped
-after ``--cap`` seconds: time to the first plan and to the proof, cost, whether it is
-proven optimal (else the bound the search had proven), whether the validator passes it
-and whether the simulator executes it (``sim.execute_placed``) with the target held at
-the end. The run fails if two proven optima differ.
+planner (:class:`~pipeline.planning.SearchPlacementPlanner`), clingo and the portfolio
+of both (:class:`~pipeline.planning.PortfolioPlacementPlanner`: A* for a quarter of the cap, then
+clingo from A*'s proven bound), each stopped after ``--cap`` seconds: time to the first
+plan and to the proof, cost, whether it is proven optimal (else the bound the search had
+proven), whether the validator passes it and whether the simulator executes it
+(``sim.execute_placed``) with the target held at the end. The run fails if two proven optima differ.
 """
 
 from __future__ import annotations
@@ -250,6 +251,7 @@ def blocked_main(args: argparse.Namespace) -> int:
         PlacementPlanner,
         PlacementProblem,
         PlanningError,
+        PortfolioPlacementPlanner,
         SearchPlacementPlanner,
         find_placed_violation,
     )
@@ -263,7 +265,8 @@ def blocked_main(args: argparse.Namespace) -> int:
         print(f"{'objects':>7} {'seed':>4} {'planner':<7} {'lb':>3} {'first s':>8} "
               f"{'optimal s':>9} {'actions':>7} {'travel mm':>9} {'proven':>6}  "
               f"{'bound':<12} valid executed  status", flush=True)
-    planners = {"astar": SearchPlacementPlanner, "clingo": PlacementPlanner}
+    planners = {"astar": SearchPlacementPlanner, "clingo": PlacementPlanner,
+                "portfolio": PortfolioPlacementPlanner}
     for n in sorted(sizes):
         for seed in greedy_blocked(n, args.per_size, args.seed):
             scene = crowded_table(n, seed)
@@ -384,9 +387,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-size", type=int, default=2,
                         help="--blocked: scenes per size, the first seeds from --seed on "
                              "where greedy blocks itself (default 2)")
-    parser.add_argument("--blocked-planners", nargs="+", default=["astar", "clingo"],
-                        choices=["astar", "clingo"],
-                        help="--blocked: the planners (default astar clingo)")
+    parser.add_argument("--blocked-planners", nargs="+",
+                        default=["astar", "clingo", "portfolio"],
+                        choices=["astar", "clingo", "portfolio"],
+                        help="--blocked: the planners (default astar clingo portfolio)")
     args = parser.parse_args(argv)
     if args.blocked:
         return blocked_main(args)

@@ -61,6 +61,7 @@ from pipeline.planning.placement_check import (
     check_placed_plan,
     find_placed_violation,
 )
+from pipeline.planning.placement_portfolio import PortfolioPlacementPlanner
 from pipeline.planning.placement_search import SearchPlacementPlanner
 from pipeline.planning.plan import PLAN_FORMAT, Action, Goal, Plan, PlanStep, SolverStats
 from pipeline.planning.planners import (
@@ -115,6 +116,7 @@ __all__ = [
     "PlannerConfig",
     "PlanningError",
     "PlanningTimeoutError",
+    "PortfolioPlacementPlanner",
     "SearchLimitError",
     "SearchPlacementPlanner",
     "SolverStats",

@@ -74,30 +74,37 @@ class PlacementPlanner:
         check_first_move(problem)
         return self.solve(problem, deadline)
 
-    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None,
+              min_actions: int | None = None) -> PlacedPlan:
         """Solve ``problem``. With ``config.prune`` (the default) only the targets and
         their initial transitive blockers move first; a plan of the lower bound's length
         then is optimal among all plans (any such plan moves exactly those objects);
-        otherwise the search is repeated with every object movable, from that length on."""
+        otherwise the search is repeated with every object movable, from that length on.
+        ``min_actions``: a proven lower bound on the actions of any plan (the A*
+        planner's), so that the horizons below it are not tried."""
         deadline = deadline or Deadline.start(self.config.time_limit_s)
         began = time.perf_counter()  # diagnostics only
         if not self.config.prune:
-            return self._solve(problem, deadline, False, None, began)
+            return self._solve(problem, deadline, False, None, began, min_actions)
         try:
-            p = self._solve(problem, deadline, True, None, began)
+            p = self._solve(problem, deadline, True, None, began, min_actions)
         except HorizonLimitError:
             p = None
         if p is not None and len(p) == problem.lower_bound():
             return p
-        return self._solve(problem, deadline, False, p, began)
+        return self._solve(problem, deadline, False, p, began, min_actions)
 
     def _solve(self, problem: PlacementProblem, deadline: Deadline, prune: bool,
-               known: PlacedPlan | None, began: float) -> PlacedPlan:
+               known: PlacedPlan | None, began: float,
+               min_actions: int | None = None) -> PlacedPlan:
         import clingo
 
         cfg = self.config
         target = problem.goal.targets[0]
         first, last = move_bounds(problem, cfg)
+        if min_actions is not None:
+            first = max(first, (min_actions + (1 if problem.goal.goal is Goal.HOLD else 0))
+                        // 2)
         if known is not None:  # a plan with every object movable is no longer than it
             last = min(last, len(known.moves))
         if first > last:

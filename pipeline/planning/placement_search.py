@@ -48,7 +48,7 @@ from pipeline.planning.placement_model import check_first_move
 from pipeline.planning.plan import Goal, SolverStats
 from pipeline.planning.workspace import Workspace
 
-__all__ = ["SearchPlacementPlanner", "SearchResult", "search_placement"]
+__all__ = ["SearchPlacementPlanner", "SearchResult", "action_bound", "search_placement"]
 
 _GONE = -1            # a fetched target's place
 _BIG = 10**12         # a forbidden pair of the matching
@@ -328,10 +328,15 @@ def _path(parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None],
 def _incumbent(tb: _Tables, budget: int, deadline: Deadline) -> tuple[Move, ...] | None:
     """A first plan, not necessarily optimal: best-first search on half the cost so far
     plus the matching bound (``budget`` expansions at most)."""
+    return _best_first(tb, budget, deadline, False)
+
+
+def _best_first(tb: _Tables, budget: int, deadline: Deadline,
+                one_more: bool) -> tuple[Move, ...] | None:
     start = tuple(tb.home)
     parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None] = {start: None}
     g = {start: (0, 0)}
-    h0 = _heuristic(tb, start, one_more=False)
+    h0 = _heuristic(tb, start, one_more=one_more)
     heap = [(h0[0], h0[1], 0, start)]
     counter = 0
     for _ in range(budget):
@@ -346,7 +351,7 @@ def _incumbent(tb: _Tables, budget: int, deadline: Deadline) -> tuple[Move, ...]
                 continue
             g[nxt] = (ga + da, gt + dt)
             parent[nxt] = (pos, mv)
-            hn = _heuristic(tb, nxt, one_more=False)
+            hn = _heuristic(tb, nxt, one_more=one_more)
             counter += 1
             heapq.heappush(heap, ((ga + da) // 2 + hn[0], (gt + dt) // 2 + hn[1], counter, nxt))
     return None
@@ -371,9 +376,17 @@ def _cost(tb: _Tables, moves: tuple[Move, ...]) -> tuple[int, int]:
     return actions, travel
 
 
+def action_bound(problem: PlacementProblem) -> int:
+    """The fewest actions any plan of ``problem`` can have, by the A* bound of the start
+    (at least :meth:`PlacementProblem.lower_bound`; more when the blockers cannot all go
+    straight to final places)."""
+    tb = _Tables(problem)
+    return _heuristic(tb, tuple(tb.home))[0]
+
+
 def search_placement(problem: PlacementProblem, config: PlannerConfig | None = None,
                      deadline: Deadline | None = None,
-                     first_budget: int = 2000) -> SearchResult:
+                     first_budget: int = 300) -> SearchResult:
     """The optimal moves of ``problem`` (see the module doc). ``first_budget``: the
     expansions of the search for a first plan (an upper bound that prunes A*).
 

@@ -23,6 +23,7 @@ from pipeline.planning.greedy import GreedyPlacementPlanner
 from pipeline.planning.placed import PlacedPlan
 from pipeline.planning.placement import PlacementGoal
 from pipeline.planning.placement_asp import PlacementPlanner
+from pipeline.planning.placement_portfolio import PortfolioPlacementPlanner
 from pipeline.planning.placement_search import SearchPlacementPlanner
 from pipeline.planning.plan import Goal, Plan
 from pipeline.planning.workspace import Workspace
@@ -90,13 +91,15 @@ class PlacementPlannerProtocol(Protocol):
 PlacementFactory = Callable[[Workspace, PlannerConfig | None], PlacementPlannerProtocol]
 
 PLACEMENT_PLANNERS: dict[str, PlacementFactory] = {
-    "asp": PlacementPlanner, "astar": SearchPlacementPlanner, "greedy": GreedyPlacementPlanner}
+    "asp": PlacementPlanner, "astar": SearchPlacementPlanner, "greedy": GreedyPlacementPlanner,
+    "portfolio": PortfolioPlacementPlanner}
 
 
 def make_placement_planner(name: str, workspace: Workspace,
                            config: PlannerConfig | None = None) -> PlacementPlannerProtocol:
     """The registered placement planner ``name`` (``asp``: clingo, optimal; ``astar``:
-    A* search, optimal, for crowded tables; ``greedy``: the baseline) for ``workspace``."""
+    A* search, optimal, for crowded tables; ``portfolio``: A*, then clingo from A*'s
+    bound; ``greedy``: the baseline) for ``workspace``."""
     try:
         factory = PLACEMENT_PLANNERS[name]
     except KeyError as err:

@@ -1,0 +1,73 @@
+"""The A* planner, then clingo from the bound it proved: one optimal placement planner.
+
+:class:`PortfolioPlacementPlanner` runs the A* planner (:mod:`.placement_search`) with
+a quarter of ``config.time_limit_s`` (all of it without a limit: then A* alone decides). When
+A* proves its plan optimal, that is the answer. Otherwise clingo
+(:class:`~.placement_asp.PlacementPlanner`) gets the rest of the time, starting at the
+number of actions A* has proven no plan goes below (at least the bound of its start
+state, :func:`~.placement_search.action_bound`, even when A* found no plan; the horizons
+under it need no
+unsatisfiability proof); the cheaper of the two plans is returned, proven optimal when
+clingo proved it. When clingo finds nothing in time, A*'s plan comes back unproven,
+with the bound it proved (``PlacementStats.bound``). The two shares are a budget only:
+when the limit is hit the result says so (``proven_optimal=False``); never a wrong plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from pipeline.kb import KnowledgeBase
+from pipeline.planning.budget import Deadline
+from pipeline.planning.config import PlannerConfig
+from pipeline.planning.errors import PlanningError, PlanningTimeoutError
+from pipeline.planning.placed import PlacedPlan
+from pipeline.planning.placement import PlacementGoal, PlacementProblem
+from pipeline.planning.placement_asp import PlacementPlanner
+from pipeline.planning.placement_model import check_first_move
+from pipeline.planning.placement_search import SearchPlacementPlanner, action_bound
+from pipeline.planning.workspace import Workspace
+
+__all__ = ["PortfolioPlacementPlanner"]
+
+
+class PortfolioPlacementPlanner:
+    """A* first, clingo from A*'s proven bound when A* runs out of its share."""
+
+    name = "portfolio-placement"
+
+    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
+        self.workspace = workspace
+        self.config = config or PlannerConfig()
+
+    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
+        deadline = Deadline.start(self.config.time_limit_s)
+        problem = PlacementProblem.build(kb, self.workspace, goal)
+        check_first_move(problem)
+        return self.solve(problem, deadline)
+
+    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+        cfg = self.config
+        deadline = deadline or Deadline.start(cfg.time_limit_s)
+        left = deadline.remaining()
+        share = replace(cfg, time_limit_s=left / 4) if left is not None and left > 0 else cfg
+        star: PlacedPlan | None = None
+        try:
+            star = SearchPlacementPlanner(self.workspace, share).solve(problem)
+        except PlanningTimeoutError:
+            star = None
+        if star is not None and star.stats is not None and star.stats.proven_optimal:
+            return star
+        bound = action_bound(problem)
+        if star is not None and star.stats is not None and star.stats.bound is not None:
+            bound = max(bound, star.stats.bound.actions)
+        try:
+            asp = PlacementPlanner(self.workspace, cfg).solve(problem, deadline, bound)
+        except PlanningError:
+            if star is None:
+                raise
+            return star
+        if star is None or asp.cost <= star.cost or (asp.stats is not None
+                                                     and asp.stats.proven_optimal):
+            return asp
+        return star
