@@ -36,14 +36,18 @@
 Section 1 also times the constructs of issue 13 B (``CONSTRUCTS``) with
 ``Grounder.evaluate`` (possible and certain sets).
 
-Times are wall-clock (``time.perf_counter``) on this machine; the median of
-``--repeat`` runs.
+Times are the median of ``--repeat`` runs on this machine. Sections 1 and 1b give both
+wall-clock (``time.perf_counter``) and CPU time of this process (``time.process_time``):
+on a shared machine the wall time includes waiting for a core, the CPU time does not
+(it still rises somewhat under load: caches and cores are shared), so the 1-minute load
+average is printed beside them. The other sections are wall-clock.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import statistics
 import sys
@@ -113,12 +117,18 @@ QUERIES = {
 
 
 def _median_ms(fn: Callable[[], object], repeat: int) -> float:
-    times = []
+    return _medians_ms(fn, repeat)[0]
+
+
+def _medians_ms(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """Median wall-clock (``perf_counter``) and CPU (``process_time``) milliseconds."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append((time.perf_counter() - t0) * 1000)
-    return statistics.median(times)
+        cpu.append((time.process_time() - c0) * 1000)
+        wall.append((time.perf_counter() - t0) * 1000)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def random_kb(n: int, seed: int = 0) -> KnowledgeBase:
@@ -162,40 +172,52 @@ def main(argv: list[str] | None = None) -> int:
     parser.parse("warm up")
     out: dict[str, Any] = {"parse_and_ground": [], "nltk": [], "grounding": []}
 
-    print("1. parse + ground on the Table 1 KB (median ms per query)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    out["load_average_1min"] = round(load, 2)
+    print(f"1. parse + ground on the Table 1 KB (median ms per query: wall, CPU; load "
+          f"average {load:.2f} on {os.cpu_count()} CPUs)")
     for sentence in PAPER + LONGER:
         def query(s: str = sentence) -> frozenset[int]:
             return grounder.ground(parser.parse(s, k=1)[0].lf)
 
-        ms = _median_ms(query, args.repeat)
+        ms, cpu = _medians_ms(query, args.repeat)
         stats = parser.parse_chart(sentence).stats
         ids = sorted(query())
         out["parse_and_ground"].append({"sentence": sentence, "paper": sentence in PAPER,
-                                        "ms": round(ms, 3), "grounding": ids,
-                                        "combinations": stats.combinations,
+                                        "ms": round(ms, 3), "cpu_ms": round(cpu, 3),
+                                        "grounding": ids, "combinations": stats.combinations,
                                         "items": stats.items})
-        print(f"   {ms:7.2f} ms  {len(ids):2d} ids  {stats.combinations:5d} comb.  {sentence}")
-    paper_ms = [r["ms"] for r in out["parse_and_ground"] if r["paper"]]
-    out["paper_median_ms"] = statistics.median(paper_ms)
-    out["paper_max_ms"] = max(paper_ms)
-    print(f"   paper sentences: median {out['paper_median_ms']:.2f} ms, "
-          f"max {out['paper_max_ms']:.2f} ms (goal < 5 ms)")
-    print("1b. the constructs beyond the paper (issue 13 B), parse + evaluate (median ms)")
+        print(f"   {ms:7.2f} ms {cpu:7.2f} cpu  {len(ids):2d} ids  "
+              f"{stats.combinations:5d} comb.  {sentence}")
+    paper = [r for r in out["parse_and_ground"] if r["paper"]]
+    for key, suffix in (("ms", "ms"), ("cpu_ms", "cpu_ms")):
+        out[f"paper_median_{suffix}"] = statistics.median(r[key] for r in paper)
+        out[f"paper_max_{suffix}"] = max(r[key] for r in paper)
+    print(f"   paper sentences: median {out['paper_median_ms']:.2f} ms wall, "
+          f"{out['paper_median_cpu_ms']:.2f} ms CPU; max {out['paper_max_ms']:.2f} ms wall, "
+          f"{out['paper_max_cpu_ms']:.2f} ms CPU (goal < 5 ms)")
+    print("1b. the constructs beyond the paper (issue 13 B), parse + evaluate (median ms: "
+          "wall, CPU)")
     out["constructs"] = []
     for sentence in CONSTRUCTS:
         def evaluated(s: str = sentence) -> Any:
             return grounder.evaluate(parser.parse(s, k=1)[0].lf)
 
-        ms = _median_ms(evaluated, args.repeat)
+        ms, cpu = _medians_ms(evaluated, args.repeat)
         got = evaluated()
         out["constructs"].append({"sentence": sentence, "ms": round(ms, 3),
+                                  "cpu_ms": round(cpu, 3),
                                   "grounding": sorted(got.ids), "certain": sorted(got.certain),
                                   "decided": got.decided})
-        print(f"   {ms:7.2f} ms  {sorted(got.ids)!s:22s} "
+        print(f"   {ms:7.2f} ms {cpu:7.2f} cpu  {sorted(got.ids)!s:22s} "
               f"{'decided' if got.decided else 'undecided'}  {sentence}")
     cms = [r["ms"] for r in out["constructs"]]
+    ccpu = [r["cpu_ms"] for r in out["constructs"]]
     out["constructs_median_ms"] = statistics.median(cms)
-    print(f"   constructs: median {statistics.median(cms):.2f} ms, max {max(cms):.2f} ms")
+    out["constructs_median_cpu_ms"] = statistics.median(ccpu)
+    print(f"   constructs: median {statistics.median(cms):.2f} ms wall, "
+          f"{statistics.median(ccpu):.2f} ms CPU; max {max(cms):.2f} ms wall, "
+          f"{max(ccpu):.2f} ms CPU")
 
     print("2. all parses: ours vs nltk.ccg on the same lexicon (median ms per sentence)")
     try:

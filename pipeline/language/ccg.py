@@ -50,17 +50,34 @@ __all__ = [
 ]
 
 
+class _Memo:
+    """Per-category memos (slots, not fields: equality, ``repr`` and pickling see only
+    the fields): ``_h`` the hash, ``_s`` the text of :func:`format_category`. A category
+    is immutable; each memo is set once, on first use, with ``object.__setattr__``."""
+
+    __slots__ = ("_h", "_s")
+    _h: int
+    _s: str
+
+
 @dataclass(frozen=True, slots=True)
-class Primitive:
+class Primitive(_Memo):
     name: str
     feature: str | None = None
 
     def __str__(self) -> str:
         return self.name if self.feature is None else f"{self.name}[{self.feature}]"
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.name, self.feature))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 @dataclass(frozen=True, slots=True)
-class Functor:
+class Functor(_Memo):
     result: Category
     slash: str  # "/" (argument on the right) or "\\" (on the left)
     arg: Category
@@ -68,20 +85,33 @@ class Functor:
     def __str__(self) -> str:
         return format_category(self)
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.result, self.slash, self.arg))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 Category: TypeAlias = Primitive | Functor
 
 
 def format_category(cat: Category) -> str:
+    done: str | None = getattr(cat, "_s", None)
+    if done is not None:
+        return done
     if isinstance(cat, Primitive):
-        return str(cat)
-    left = format_category(cat.result)
-    right = format_category(cat.arg)
-    if isinstance(cat.result, Functor):
-        left = f"({left})"
-    if isinstance(cat.arg, Functor):
-        right = f"({right})"
-    return f"{left}{cat.slash}{right}"
+        text = str(cat)
+    else:
+        left = format_category(cat.result)
+        right = format_category(cat.arg)
+        if isinstance(cat.result, Functor):
+            left = f"({left})"
+        if isinstance(cat.arg, Functor):
+            right = f"({right})"
+        text = f"{left}{cat.slash}{right}"
+    object.__setattr__(cat, "_s", text)
+    return text
 
 
 _CAT_TOKEN = re.compile(r"\s*(?:([A-Za-z]+)(?:\[([A-Za-z0-9_]+)\])?|([/\\()]))")
@@ -140,6 +170,8 @@ def parse_category(text: str) -> Category:
 
 def unify(pattern: Category, actual: Category) -> bool:
     """Whether ``actual`` fills a slot of category ``pattern`` (features may be unspecified)."""
+    if pattern is actual:
+        return True
     if isinstance(pattern, Primitive):
         if not isinstance(actual, Primitive) or pattern.name != actual.name:
             return False

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 
 from pipeline.language.ccg import Category, Functor
 from pipeline.language.equality import alpha_normal
 from pipeline.language.errors import LanguageError
 from pipeline.language.lf_text import format_lf
 from pipeline.language.lf_types import FnType, binder_types
-from pipeline.language.terms import And, App, Exists, Lambda, Pred, Term, Var, children
+from pipeline.language.terms import Lambda, Term
 from pipeline.language.variables import free_vars
 
 __all__ = ["display_lf"]
@@ -19,19 +19,6 @@ __all__ = ["display_lf"]
 def _names(first: tuple[str, ...], stem: str) -> Iterator[str]:
     yield from first
     yield from (f"{stem}{i}" for i in itertools.count(len(first)))
-
-
-def _binder_order(term: Term, types: Mapping[str, object]) -> list[tuple[str, object]]:
-    out: list[tuple[str, object]] = []
-
-    def go(t: Term) -> None:
-        if isinstance(t, Lambda | Exists):
-            out.append((t.var, types.get(t.var, "e")))
-        for c in children(t):
-            go(c)
-
-    go(term)
-    return out
 
 
 def display_lf(term: Term, category: Category | None = None) -> str:
@@ -54,24 +41,10 @@ def display_lf(term: Term, category: Category | None = None) -> str:
     while isinstance(cat, Functor) and isinstance(head, Lambda):
         types[head.var] = FnType("e", "t")
         head, cat = head.body, cat.result
+    # the binders of ``placeholder`` have distinct names and ``types`` lists them in
+    # pre-order (the order type inference meets them)
     mapping = {v: next(fn_names) if isinstance(ty, FnType) else next(ent_names)
-               for v, ty in _binder_order(placeholder, types)}
-
-    def rename(t: Term) -> Term:
-        if isinstance(t, Var):
-            return Var(mapping.get(t.name, t.name))
-        if isinstance(t, Pred):
-            return Pred(t.name, tuple(rename(a) for a in t.args))
-        if isinstance(t, And):
-            return And(tuple(rename(c) for c in t.conjuncts))
-        if isinstance(t, App):
-            return App(rename(t.fn), rename(t.arg))
-        if isinstance(t, Lambda):
-            return Lambda(mapping[t.var], rename(t.body))
-        if isinstance(t, Exists):
-            return Exists(mapping[t.var], rename(t.body))
-        return t
-
+               for v, ty in types.items()}
     if len(set(mapping.values())) != len(mapping) or set(mapping.values()) & free_vars(term):
         return format_lf(term)
-    return format_lf(rename(placeholder))
+    return format_lf(placeholder, names=mapping)

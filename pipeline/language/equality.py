@@ -13,18 +13,20 @@ heuristic cannot tell apart).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 from pipeline.language.lf_text import format_lf
 from pipeline.language.operators import OR
 from pipeline.language.reduction import beta_reduce
-from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var, children, conj
+from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var, conj
 from pipeline.language.variables import free_vars, fresh_name, substitute
 
 __all__ = ["alpha_equal", "alpha_normal", "canonical", "lf_equal"]
 
 
 _NAMES = ("x", "y", "z", "w", "v", "u")
+_UNSET: Any = object()  # a memo not set yet
 
 
 def _canon_name(i: int) -> str:
@@ -33,39 +35,119 @@ def _canon_name(i: int) -> str:
 
 def _rename_binders(term: Term, new_name: Callable[[str], str]) -> Term:
     """``term`` with each binder's variable (and its bound occurrences) renamed to
-    ``new_name(var)``, called once per binder in pre-order."""
+    ``new_name(var)``, called once per binder in pre-order. The new names must avoid the
+    free variables of ``term`` (the result has the same ones). Subterms that renaming
+    leaves as they are stay the same objects; memos are carried over."""
+    normal: bool | None = getattr(term, "_bn", None)
+    out = _Renamer(new_name, bool(normal)).go(term, {})
+    if out is not term:
+        object.__setattr__(out, "_fv", free_vars(term))
+        if normal is not None:
+            object.__setattr__(out, "_bn", normal)
+    return out
 
-    def go(t: Term, env: dict[str, str]) -> Term:
-        if isinstance(t, Var):
-            return Var(env.get(t.name, t.name))
-        if isinstance(t, Const):
-            return t
+
+def _bound_names(free: frozenset[str]) -> Iterator[str]:
+    """x, y, z, w, v, u, x6, x7, ... without the names in ``free``."""
+    i = 0
+    while True:
+        name = _canon_name(i)
+        i += 1
+        if name not in free:
+            yield name
+
+
+def _placeholder_names(free: frozenset[str]) -> Iterator[str]:
+    """_b1, _b2, ... without the names in ``free``."""
+    i = 0
+    while True:
+        i += 1
+        name = f"_b{i}"
+        if name not in free:
+            yield name
+
+
+def _is_renamed(term: Term, names: Iterator[str]) -> bool:
+    """Whether the binders of ``term`` in pre-order are named ``names`` (then renaming
+    them so gives ``term`` back)."""
+    stack = [term]
+    while stack:
+        t = stack.pop()
         if isinstance(t, Pred):
-            return Pred(t.name, tuple(go(a, env) for a in t.args))
-        if isinstance(t, And):
-            return And(tuple(go(c, env) for c in t.conjuncts))
-        if isinstance(t, App):
-            return App(go(t.fn, env), go(t.arg, env))
-        new = new_name(t.var)
-        body = go(t.body, {**env, t.var: new})
-        return Lambda(new, body) if isinstance(t, Lambda) else Exists(new, body)
-
-    return go(term, {})
+            stack.extend(reversed(t.args))
+        elif isinstance(t, And):
+            stack.extend(reversed(t.conjuncts))
+        elif isinstance(t, App):
+            stack.append(t.arg)
+            stack.append(t.fn)
+        elif isinstance(t, Exists | Lambda):
+            if t.var != next(names):
+                return False
+            stack.append(t.body)
+    return True
 
 
 def _rename_bound(term: Term) -> Term:
-    """Bound variables renamed x, y, z, ... in pre-order of their binders."""
-    counter = [0]
+    """Bound variables renamed x, y, z, ... in pre-order of their binders.
+
+    Memoised on ``term`` (the ``_an`` memo: ``None`` when ``term`` is its own renaming,
+    else the renamed term, which is marked as its own). Subterms that renaming leaves as
+    they are stay the same objects (with their memos); the result has the free variables
+    of ``term`` and is beta-normal when ``term`` is (both recorded on it)."""
+    done: Term | None = getattr(term, "_an", _UNSET)
+    if done is not _UNSET:
+        return term if done is None else done
     free = free_vars(term)
+    if _is_renamed(term, _bound_names(free)):
+        object.__setattr__(term, "_an", None)
+        return term
+    names = _bound_names(free)
+    out = _rename_binders(term, lambda _var: next(names))
+    object.__setattr__(out, "_an", None)
+    object.__setattr__(term, "_an", out)
+    return out
 
-    def next_name() -> str:
-        while True:
-            name = _canon_name(counter[0])
-            counter[0] += 1
-            if name not in free:
-                return name
 
-    return _rename_binders(term, lambda _var: next_name())
+class _Renamer:
+    """The walk of :func:`_rename_binders`: each binder takes the name ``new_name(var)``;
+    rebuilt nodes of a beta-normal term are marked normal (renaming keeps normality)."""
+
+    __slots__ = ("new_name", "normal")
+
+    def __init__(self, new_name: Callable[[str], str], normal: bool) -> None:
+        self.new_name = new_name
+        self.normal = normal
+
+    def go(self, t: Term, env: dict[str, str]) -> Term:
+        out: Term
+        if isinstance(t, Var):
+            new = env.get(t.name)
+            if new is None or new == t.name:
+                return t
+            out = Var(new)
+        elif isinstance(t, Const):
+            return t
+        elif isinstance(t, Pred | And):
+            old = t.args if isinstance(t, Pred) else t.conjuncts
+            parts = [self.go(a, env) for a in old]
+            if all(a is b for a, b in zip(parts, old, strict=True)):
+                return t
+            out = Pred(t.name, tuple(parts)) if isinstance(t, Pred) else And(tuple(parts))
+        elif isinstance(t, App):
+            fn, arg = self.go(t.fn, env), self.go(t.arg, env)
+            if fn is t.fn and arg is t.arg:
+                return t
+            out = App(fn, arg)
+        else:
+            name = self.new_name(t.var)
+            inner = env if env.get(t.var, t.var) == name else {**env, t.var: name}
+            body = self.go(t.body, inner)
+            if name == t.var and body is t.body:
+                return t
+            out = Lambda(name, body) if isinstance(t, Lambda) else Exists(name, body)
+        if self.normal:
+            object.__setattr__(out, "_bn", True)
+        return out
 
 
 def alpha_normal(term: Term) -> Term:
@@ -78,6 +160,11 @@ def alpha_equal(a: Term, b: Term) -> bool:
     return _rename_bound(beta_reduce(a)) == _rename_bound(beta_reduce(b))
 
 
+def _same(new: list[Term], old: tuple[Term, ...]) -> bool:
+    """Whether ``new`` holds the very objects of ``old``, in order."""
+    return len(new) == len(old) and all(a is b for a, b in zip(new, old, strict=True))
+
+
 def _prenex(term: Term, avoid: set[str]) -> Term:
     """Flatten, pull existentials out of conjunctions, drop vacuous ones and duplicates.
 
@@ -88,16 +175,19 @@ def _prenex(term: Term, avoid: set[str]) -> Term:
     if isinstance(term, Pred):
         if all(isinstance(a, Var | Const) for a in term.args):
             return term
-        return Pred(term.name, tuple(_prenex(a, avoid) for a in term.args))
+        args = [_prenex(a, avoid) for a in term.args]
+        return term if _same(args, term.args) else Pred(term.name, tuple(args))
     if isinstance(term, Lambda):
-        return Lambda(term.var, _prenex(term.body, avoid))
+        body = _prenex(term.body, avoid)
+        return term if body is term.body else Lambda(term.var, body)
     if isinstance(term, App):
-        return App(_prenex(term.fn, avoid), _prenex(term.arg, avoid))
+        fn, arg = _prenex(term.fn, avoid), _prenex(term.arg, avoid)
+        return term if fn is term.fn and arg is term.arg else App(fn, arg)
     if isinstance(term, Exists):
         body = _prenex(term.body, avoid)
         if term.var not in free_vars(body):
             return body
-        return Exists(term.var, body)
+        return term if body is term.body else Exists(term.var, body)
     # And: lift every existential prefix of every conjunct, renaming apart
     binders: list[str] = []
     atoms: list[Term] = []
@@ -124,6 +214,9 @@ def _prenex(term: Term, avoid: set[str]) -> Term:
         if key not in seen:
             seen.add(key)
             unique.append(a)
+    if (not binders and len(unique) > 1 and _same(unique, term.conjuncts)
+            and not any(isinstance(a, And) for a in unique)):
+        return term  # conj(unique) would rebuild it
     out: Term = conj(unique)
     for var in reversed(binders):
         out = Exists(var, out)
@@ -173,7 +266,7 @@ def _skeleton(t: Term, order: dict[str, int]) -> str:
 
 def _order_conjuncts(term: Term, order: dict[str, int]) -> Term:
     """Sort every conjunction by (variables used, shape) and the existential prefixes;
-    the disjuncts of ``or`` too (it is commutative)."""
+    the disjuncts of ``or`` too (it is commutative). Unchanged subterms are kept."""
     if isinstance(term, Var | Const):
         return term
     if isinstance(term, Pred):
@@ -182,57 +275,65 @@ def _order_conjuncts(term: Term, order: dict[str, int]) -> Term:
         args = [_order_conjuncts(a, order) for a in term.args]
         if term.name == OR:
             args.sort(key=lambda c: (_var_key(c, order), _skeleton(c, order)))
-        return Pred(term.name, tuple(args))
+        return term if _same(args, term.args) else Pred(term.name, tuple(args))
     if isinstance(term, App):
-        return App(_order_conjuncts(term.fn, order), _order_conjuncts(term.arg, order))
+        fn, arg = _order_conjuncts(term.fn, order), _order_conjuncts(term.arg, order)
+        return term if fn is term.fn and arg is term.arg else App(fn, arg)
     if isinstance(term, Lambda):
-        return Lambda(term.var, _order_conjuncts(term.body, order))
+        body = _order_conjuncts(term.body, order)
+        return term if body is term.body else Lambda(term.var, body)
     if isinstance(term, Exists):
         prefix: list[str] = []
-        body: Term = term
-        while isinstance(body, Exists):
-            prefix.append(body.var)
-            body = body.body
-        body = _order_conjuncts(body, order)
-        prefix.sort(key=lambda v: (order.get(v, 1_000_000), v))
-        for var in reversed(prefix):
+        inner: Term = term
+        while isinstance(inner, Exists):
+            prefix.append(inner.var)
+            inner = inner.body
+        body = _order_conjuncts(inner, order)
+        ordered = sorted(prefix, key=lambda v: (order.get(v, 1_000_000), v))
+        if body is inner and ordered == prefix:
+            return term
+        for var in reversed(ordered):
             body = Exists(var, body)
         return body
     parts = [_order_conjuncts(c, order) for c in term.conjuncts]
     parts.sort(key=lambda c: (_var_key(c, order), _skeleton(c, order)))
-    return And(tuple(parts))
-
+    return term if _same(parts, term.conjuncts) else And(tuple(parts))
 
 
 def _first_occurrence(term: Term) -> dict[str, int]:
-    """Bound variables numbered by first occurrence (lambdas in binder order first)."""
+    """Bound variables numbered by first occurrence (lambdas in binder order first), then
+    the vacuous or unreached binders in pre-order."""
     order: dict[str, int] = {}
+    head = term
+    while isinstance(head, Lambda):
+        order.setdefault(head.var, len(order))
+        head = head.body
+    used: list[str] = []  # occurrences of bound variables, in pre-order
+    binders: list[str] = []  # binders, in pre-order
 
-    def bind(t: Term) -> None:
-        if isinstance(t, Lambda):
-            order.setdefault(t.var, len(order))
-            bind(t.body)
-
-    def use(t: Term, bound: frozenset[str]) -> None:
+    def walk(t: Term, bound: frozenset[str]) -> None:
         if isinstance(t, Var):
             if t.name in bound:
-                order.setdefault(t.name, len(order))
+                used.append(t.name)
+        elif isinstance(t, Pred | And):
+            for c in t.args if isinstance(t, Pred) else t.conjuncts:
+                if isinstance(c, Var):
+                    if c.name in bound:
+                        used.append(c.name)
+                elif not isinstance(c, Const):
+                    walk(c, bound)
+        elif isinstance(t, App):
+            walk(t.fn, bound)
+            walk(t.arg, bound)
         elif isinstance(t, Exists | Lambda):
-            use(t.body, bound | {t.var})
-        else:
-            for c in children(t):
-                use(c, bound)
+            binders.append(t.var)
+            walk(t.body, bound | {t.var})
 
-    bind(term)
-    use(term, frozenset())
-
-    def rest(t: Term) -> None:  # vacuous or unreached binders
-        if isinstance(t, Exists | Lambda):
-            order.setdefault(t.var, len(order))
-        for c in children(t):
-            rest(c)
-
-    rest(term)
+    walk(term, frozenset())
+    for v in used:
+        order.setdefault(v, len(order))
+    for v in binders:
+        order.setdefault(v, len(order))
     return order
 
 
@@ -254,29 +355,11 @@ def _rename_by(term: Term, order: dict[str, int]) -> Term:
 
 def _unique_binders(term: Term) -> Term:
     """Rename every binder to a distinct placeholder so that renaming maps are total."""
-    counter = [0]
     free = free_vars(term)
-
-    def go(t: Term, env: dict[str, str]) -> Term:
-        if isinstance(t, Var):
-            return Var(env.get(t.name, t.name))
-        if isinstance(t, Const):
-            return t
-        if isinstance(t, Pred):
-            return Pred(t.name, tuple(go(a, env) for a in t.args))
-        if isinstance(t, And):
-            return And(tuple(go(c, env) for c in t.conjuncts))
-        if isinstance(t, App):
-            return App(go(t.fn, env), go(t.arg, env))
-        counter[0] += 1
-        new = f"_b{counter[0]}"
-        while new in free:
-            counter[0] += 1
-            new = f"_b{counter[0]}"
-        body = go(t.body, {**env, t.var: new})
-        return Lambda(new, body) if isinstance(t, Lambda) else Exists(new, body)
-
-    return go(term, {})
+    if _is_renamed(term, _placeholder_names(free)):
+        return term
+    names = _placeholder_names(free)
+    return _rename_binders(term, lambda _var: next(names))
 
 
 def canonical(term: Term) -> Term:
@@ -291,7 +374,7 @@ def canonical(term: Term) -> Term:
     t = _unique_binders(beta_reduce(term))
     for _ in range(8):  # dropping duplicates can expose a redex in ill-typed terms
         t2 = _unique_binders(beta_reduce(_prenex(t, set())))
-        if t2 == t:
+        if t2 is t or t2 == t:
             break
         t = t2
     order: dict[str, int] = {}

@@ -61,8 +61,16 @@ __all__ = [
 ]
 
 
+class _KeyMemo:
+    """The memo of :attr:`LexEntry.key` (a slot, not a field: equality, ``repr`` and
+    pickling see only the fields); set once, on first use."""
+
+    __slots__ = ("_key",)
+    _key: str
+
+
 @dataclass(frozen=True, slots=True)
-class LexEntry:
+class LexEntry(_KeyMemo):
     """``words := category : semantics``; ``source`` tells where it came from."""
 
     words: tuple[str, ...]
@@ -73,7 +81,11 @@ class LexEntry:
     @property
     def key(self) -> str:
         """A stable identifier (the entry's text line), used as a feature name."""
-        return format_entry(self)
+        key: str | None = getattr(self, "_key", None)
+        if key is None:
+            key = format_entry(self)
+            object.__setattr__(self, "_key", key)
+        return key
 
 
 def format_entry(entry: LexEntry) -> str:

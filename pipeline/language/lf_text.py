@@ -22,6 +22,8 @@ whose free variables are not applied to arguments.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
+from types import MappingProxyType
 
 from pipeline.language.errors import LanguageError
 from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var
@@ -40,25 +42,31 @@ def _const_text(name: str) -> str:
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def format_lf(term: Term) -> str:
-    """The documented ASCII text of ``term`` (see the module docstring)."""
-    return _fmt(term, top=True)
+def format_lf(term: Term, *, names: Mapping[str, str] | None = None) -> str:
+    """The documented ASCII text of ``term`` (see the module docstring).
+
+    With ``names``, each variable and binder named in it is printed under its new name
+    (the text of the renamed term, without building it)."""
+    return _fmt(term, True, names or _NO_NAMES)
 
 
-def _fmt(term: Term, top: bool = False) -> str:
+_NO_NAMES: Mapping[str, str] = MappingProxyType({})
+
+
+def _fmt(term: Term, top: bool, names: Mapping[str, str]) -> str:
     if isinstance(term, Var):
-        return term.name
+        return names.get(term.name, term.name)
     if isinstance(term, Const):
         return _const_text(term.name)
     if isinstance(term, Pred):
-        return f"{term.name}(" + ", ".join(_fmt(a, True) for a in term.args) + ")"
+        return f"{term.name}(" + ", ".join(_fmt(a, True, names) for a in term.args) + ")"
     if isinstance(term, And):
         text = " & ".join(
-            _fmt(c, not isinstance(c, Lambda | Exists | And)) for c in term.conjuncts)
+            _fmt(c, not isinstance(c, Lambda | Exists | And), names) for c in term.conjuncts)
         return text if top else f"({text})"
     if isinstance(term, Lambda | Exists):
         kw = "lambda" if isinstance(term, Lambda) else "exists"
-        text = f"{kw} {term.var}. {_fmt(term.body, top=True)}"
+        text = f"{kw} {names.get(term.var, term.var)}. {_fmt(term.body, True, names)}"
         return text if top else f"({text})"
     # App: collect curried arguments, print them one parenthesised group each
     args: list[Term] = []
@@ -67,8 +75,8 @@ def _fmt(term: Term, top: bool = False) -> str:
         args.append(fn.arg)
         fn = fn.fn
     args.reverse()
-    head = fn.name if isinstance(fn, Var) else f"({_fmt(fn, top=True)})"
-    return head + "".join(f"({_fmt(a, True)})" for a in args)
+    head = names.get(fn.name, fn.name) if isinstance(fn, Var) else f"({_fmt(fn, True, names)})"
+    return head + "".join(f"({_fmt(a, True, names)})" for a in args)
 
 
 # ---------------------------------------------------------------------------- parsing

@@ -27,15 +27,25 @@ class FnType:
         return f"<{self.arg},{self.result}>"
 
 
-@dataclass(frozen=True, slots=True)
 class _TVar:
-    id: int
+    """A type variable while inferring; ``ref`` is what unification bound it to (equal
+    only to itself: each is made once)."""
+
+    __slots__ = ("id", "ref")
+
+    def __init__(self, id: int) -> None:
+        self.id = id
+        self.ref: Type | None = None
 
     def __str__(self) -> str:
         return f"?{self.id}"
 
 
 Type: TypeAlias = str | FnType | _TVar  # "e", "t", functions; _TVar only while inferring
+
+
+_ARG_TYPES: dict[str, Type] = {"e": "e", "t": "t", "*t": "t"}  # else a set: <e,t>
+_SET_TYPE = FnType("e", "t")
 
 
 def type_of(term: Term) -> Type:
@@ -59,7 +69,6 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
     type nothing constrains default to ``e``. Raises :class:`LanguageError` when the term
     is ill-typed (``drink(x) & x``, ``drink(lambda y. food(y))``).
     """
-    subst: dict[int, Type] = {}
     counter = [0]
 
     def new() -> _TVar:
@@ -67,8 +76,8 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
         return _TVar(counter[0])
 
     def walk(t: Type) -> Type:
-        while isinstance(t, _TVar) and t.id in subst:
-            t = subst[t.id]
+        while isinstance(t, _TVar) and t.ref is not None:
+            t = t.ref
         return t
 
     def occurs(v: _TVar, t: Type) -> bool:
@@ -84,7 +93,7 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
         if isinstance(a, _TVar):
             if occurs(a, b):
                 raise LanguageError(f"ill-typed logical form (infinite type) at {format_lf(where)}")
-            subst[a.id] = b
+            a.ref = b
             return
         if isinstance(b, _TVar):
             unify(b, a, where)
@@ -114,9 +123,7 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
                                     f"arguments, {format_lf(t)} has {len(t.args)}")
             for i, a in enumerate(t.args):
                 kind = "e" if sig is None else sig[0 if sig == ("*t",) else i]
-                want: Type = ({"e": "e", "t": "t", "*t": "t"}.get(kind)
-                              or FnType("e", "t"))
-                unify(infer(a, env), want, a)
+                unify(infer(a, env), _ARG_TYPES.get(kind) or _SET_TYPE, a)
             return "t"
         if isinstance(t, And):
             for c in t.conjuncts:

@@ -449,6 +449,16 @@ class SemanticParser:
                                            self._score(feats), feats, "lex", (), words))
         out: list[list[list[_Item]]] = [[[] for _ in range(n + 1)] for _ in range(n + 1)]
         skip_w = self.weight("skip:known")
+        # each combinator's features and their score, without and with "attach:high"
+        # (a modifier of an already modified noun: high attachment)
+        comb_feats = []
+        for comb in combinators:
+            plain: tuple[str, ...] = (f"rule:{comb.name}",)
+            high = (*plain, "attach:high")
+            comb_feats.append((comb, comb.name, plain, self._score(plain), high,
+                               self._score(high)))
+        rule_feats = [(rule, f"rule:{rule.name}", self.weight(f"rule:{rule.name}"))
+                      for rule in rules]
         for length in range(1, n + 1):
             for i in range(0, n - length + 1):
                 j = i + length
@@ -458,25 +468,22 @@ class SemanticParser:
                     right_items = out[k][j]
                     if not left_items or not right_items:
                         continue
+                    counters["comb"] += len(left_items) * len(right_items) * len(comb_feats)
                     for left in left_items:
                         for right in right_items:
-                            for comb in combinators:
-                                counters["comb"] += 1
+                            for comb, name, plain, plain_w, high, high_w in comb_feats:
                                 res = comb.combine(left.cat, left.sem, right.cat, right.sem)
                                 if res is None:
                                     continue
                                 cat, sem = res
-                                rfeats: tuple[str, ...] = (f"rule:{comb.name}",)
-                                modifying = comb.name == "<" and _is_modifier(right.cat)
-                                if modifying and left.modified:
-                                    # a modifier of an already modified noun: high attachment
-                                    rfeats = (*rfeats, "attach:high")
+                                modifying = name == "<" and _is_modifier(right.cat)
+                                rfeats, rw = ((high, high_w) if modifying and left.modified
+                                              else (plain, plain_w))
                                 made = _Item(cat, alpha_normal(sem),
-                                             left.score + right.score + self._score(rfeats),
-                                             (*left.feats, *right.feats, *rfeats), comb.name,
+                                             left.score + right.score + rw,
+                                             (*left.feats, *right.feats, *rfeats), name,
                                              (left, right), skipped=left.skipped + right.skipped)
-                                made.modified = modifying or (
-                                    comb.name == ">" and right.modified)
+                                made.modified = modifying or (name == ">" and right.modified)
                                 add(cell, made)
                 if skipping and length > 1:
                     for src, word in ((out[i + 1][j], tokens[i]), (out[i][j - 1], tokens[j - 1])):
@@ -491,14 +498,13 @@ class SemanticParser:
                 for _ in range(2):
                     new: list[_Item] = []
                     for it in frontier:
-                        for rule in rules:
+                        for rule, feat, weight in rule_feats:
                             res = rule.apply(it.cat, it.sem)
                             if res is None:
                                 continue
-                            feat = f"rule:{rule.name}"
-                            cand = _Item(res[0], alpha_normal(res[1]),
-                                         it.score + self.weight(feat), (*it.feats, feat),
-                                         rule.name, (it,), skipped=it.skipped)
+                            cand = _Item(res[0], alpha_normal(res[1]), it.score + weight,
+                                         (*it.feats, feat), rule.name, (it,),
+                                         skipped=it.skipped)
                             cand.modified = it.modified
                             before = cell.get(cand.key)
                             add(cell, cand)

@@ -52,9 +52,24 @@ __all__ = [
 
 
 class _Printed:
-    """Terms print in the ASCII syntax of :func:`format_lf`."""
+    """Terms print in the ASCII syntax of :func:`format_lf`.
 
-    __slots__ = ()
+    The slots below are per-term memos (not fields: equality, ``repr`` and pickling see
+    only the fields): ``_h`` the hash, ``_fv`` the free variables
+    (:func:`~pipeline.language.variables.free_vars`), ``_bn`` whether the term is in
+    beta-normal form (:func:`~pipeline.language.reduction.beta_reduce` returns it as it
+    is) and ``_an`` its :func:`~pipeline.language.equality.alpha_normal` form (``None``
+    when that is the term itself). A term is immutable, so each is computed at most
+    once, on first use, and set with ``object.__setattr__``; an unset memo is read with
+    ``getattr(term, name, default)``. They live as long as the term and are functions of
+    it: nothing is shared between parsers or calls.
+    """
+
+    __slots__ = ("_an", "_bn", "_fv", "_h")
+    _an: Term | None
+    _bn: bool
+    _fv: frozenset[str]
+    _h: int
 
     def __str__(self) -> str:
         from pipeline.language.lf_text import format_lf  # the text form builds on the terms
@@ -66,10 +81,24 @@ class _Printed:
 class Var(_Printed):
     name: str
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.name,))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 @dataclass(frozen=True, slots=True)
 class Const(_Printed):
     name: str
+
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.name,))
+            object.__setattr__(self, "_h", h)
+        return h
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,10 +106,24 @@ class Pred(_Printed):
     name: str
     args: tuple[Term, ...]
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.name, self.args))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 @dataclass(frozen=True, slots=True)
 class And(_Printed):
     conjuncts: tuple[Term, ...]
+
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.conjuncts,))
+            object.__setattr__(self, "_h", h)
+        return h
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,17 +131,38 @@ class Exists(_Printed):
     var: str
     body: Term
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.var, self.body))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 @dataclass(frozen=True, slots=True)
 class Lambda(_Printed):
     var: str
     body: Term
 
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.var, self.body))
+            object.__setattr__(self, "_h", h)
+        return h
+
 
 @dataclass(frozen=True, slots=True)
 class App(_Printed):
     fn: Term
     arg: Term
+
+    def __hash__(self) -> int:  # the dataclass's hash, memoised
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash((self.fn, self.arg))
+            object.__setattr__(self, "_h", h)
+        return h
 
 
 Term: TypeAlias = Var | Const | Pred | And | Exists | Lambda | App
