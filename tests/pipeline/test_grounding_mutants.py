@@ -196,3 +196,29 @@ def test_what_a_triple_removes_travels_on_along_the_relations() -> None:
         checked += bool(expected)
         assert set(ground(lf, kb)) == expected
     assert checked >= 5
+
+
+def test_random_triangles_on_sparse_kbs_match_a_brute_force_evaluation() -> None:
+    # every atom is checked once both its variables have values, in whatever order the
+    # canonical form lists the atoms
+    cycle = "xyz"
+    rng = random.Random(17)
+    by_predicate = {r.predicate: r for r in Relation}
+    nonempty = 0
+    for _ in range(60):
+        kb = _sparse_kb(rng, pairs=10)
+        atoms = []
+        for u, v in zip(cycle, cycle[1:] + cycle[0], strict=True):
+            rel = rng.choice(_RELS).predicate
+            atoms.append((rel, u, v) if rng.random() < 0.5 else (rel, v, u))
+        rng.shuffle(atoms)
+        lf = ("lambda x. " + "".join(f"exists {v}. " for v in cycle[1:])
+              + " & ".join(f"{r}({u}, {v})" for r, u, v in atoms))
+        expected = set()
+        for xs in itertools.product(kb.ids, repeat=len(cycle)):
+            env = dict(zip(cycle, xs, strict=True))
+            if all(env[v] in kb.related(env[u], by_predicate[r]) for r, u, v in atoms):
+                expected.add(env["x"])
+        nonempty += bool(expected)
+        assert set(ground(parse_lf(lf), kb)) == expected, lf
+    assert nonempty >= 10
