@@ -77,10 +77,13 @@ def test_the_file_has_six_chunks_and_scans_whole() -> None:
 def test_one_or_two_damaged_magic_bytes_are_a_harmless_region() -> None:
     buf = bytearray(_file())
     buf[1] ^= 0xFF
-    seqs, state = _scan(bytes(buf))
-    assert seqs == _ALL
-    assert [(r.what, r.fatal) for r in state.regions] == [("magic", False)]
-    buf[2] ^= 0xFF
+    for flip in (None, 6):
+        if flip is not None:
+            buf[flip] ^= 0xFF
+        seqs, state = _scan(bytes(buf))
+        assert seqs == _ALL and state.size == len(buf)
+        assert [(r.offset, r.length, r.what, r.reason, r.fatal) for r in state.regions] == [
+            (0, 8, "magic", "damaged magic bytes", False)]
     buf[3] ^= 0xFF
     with pytest.raises(NotMcapError, match="magic"):
         list(scan(bytes(buf), ScanState()))
@@ -94,9 +97,15 @@ def test_a_damaged_chunk_length_is_read_with_the_chunks_own_sizes() -> None:
     struct.pack_into("<Q", buf, pos + 1, length + 1000)
     seqs, state = _scan(bytes(buf))
     assert seqs == _ALL
-    assert [(r.what, r.fatal, r.offset) for r in state.regions] == [("chunk", False, pos)]
-    assert "damaged length field" in state.regions[0].reason
+    assert [(r.what, r.fatal, r.offset, r.length) for r in state.regions] == [
+        ("chunk", False, pos, 9)]
+    assert state.regions[0].reason.startswith(f"damaged length field ({length + 1000}); read "
+                                              f"with the length its own fields give ({length})")
     assert state.complete_chunks == 6 and state.footer
+    # the file cut right after that chunk: everything up to it is complete
+    end = pos + 9 + length
+    seqs, state = _scan(bytes(buf[:end]))
+    assert seqs == _before(_file(), 2) and state.complete_bytes == end and state.truncated
 
 
 def test_garbage_between_chunks_is_skipped_to_the_next_record() -> None:
@@ -128,9 +137,60 @@ def test_a_file_cut_between_chunks_keeps_every_chunk_and_says_so() -> None:
     seqs, state = _scan(buf[:pos + 9 + length])
     assert seqs == _before(buf, 4)
     assert state.truncated and "without a footer" in state.reason
-    assert [(r.what, r.counted, r.fatal) for r in state.regions] == [
-        ("end of file", False, False)]
+    assert [(r.offset, r.length, r.what, r.counted, r.fatal) for r in state.regions] == [
+        (pos + 9 + length, 0, "end of file", False, False)]
+    assert "an interrupted recording" in state.regions[0].reason
     assert state.complete_bytes == pos + 9 + length
+
+
+def test_a_file_of_the_magic_only() -> None:
+    seqs, state = _scan(_file()[:8])
+    assert seqs == [] and state.truncated and state.complete_bytes == 8
+    assert [(r.offset, r.length) for r in state.regions] == [(8, 0)]
+
+
+def test_a_file_cut_after_a_whole_record_header() -> None:
+    # nine bytes of the chunk remain: its header is whole, its body missing
+    buf = _file()
+    pos, length = _chunks(buf)[3]
+    seqs, state = _scan(buf[:pos + 9])
+    assert seqs == _before(buf, 3)
+    assert state.reason == (f"record (opcode 0x06) at byte {pos} needs {length} bytes, "
+                            "the file has 0")
+
+
+def test_a_file_cut_inside_the_first_chunk_which_holds_the_channel() -> None:
+    # the chunk's own (uncompressed) schema and channel records are no resync points
+    buf = _file()
+    pos, length = _chunks(buf)[0]
+    seqs, state = _scan(buf[:pos + 9 + length - 60])
+    assert seqs == _in_chunk(buf)[0][:-1]
+    assert [(r.offset, r.what) for r in state.regions] == [(pos, "end of file")]
+
+
+def test_a_file_cut_inside_a_summary_record() -> None:
+    buf = _file()
+    pos, _opcode, length = _records(buf)[-2]
+    seqs, state = _scan(buf[:pos + 9 + length // 2])
+    assert seqs == _ALL and state.truncated
+    assert state.reason.startswith(f"record (opcode 0x{_opcode:02x}) at byte {pos} needs")
+
+
+def test_a_damaged_length_of_a_summary_record_is_skipped() -> None:
+    buf = bytearray(_file())
+    pos, _opcode, length = _records(bytes(buf))[-2]
+    struct.pack_into("<Q", buf, pos + 1, 10**9)
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL and state.footer and not state.truncated
+    assert [(r.offset, r.length, r.what) for r in state.regions] == [(pos, 9 + length, "record")]
+
+
+def test_one_byte_of_garbage_before_a_chunk() -> None:
+    buf = _file()
+    pos, _length = _chunks(buf)[2]
+    seqs, state = _scan(buf[:pos] + b"\xff" + buf[pos:])
+    assert seqs == _ALL
+    assert [(r.offset, r.length) for r in state.regions] == [(pos, 1)]
 
 
 @pytest.mark.parametrize("cut", [1, 5, 8])
@@ -157,6 +217,8 @@ def test_a_file_cut_inside_a_chunk_salvages_its_complete_messages(salvage: bool)
         f"record (opcode 0x06) at byte {pos} needs {length} bytes, the file has {cut - pos - 9}")
     (region,) = state.regions
     assert (region.what, region.offset, region.length) == ("end of file", pos, cut - pos)
+    assert region.reason == (f"the file ends inside a chunk (cut off after {cut - pos} of its "
+                             f"{9 + length} bytes)") and not region.counted
     assert region.salvaged == len(saved) and state.salvaged == len(saved)
 
 
