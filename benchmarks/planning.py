@@ -262,7 +262,7 @@ def blocked_main(args: argparse.Namespace) -> int:
     sizes = args.sizes if args.sizes != list(SIZES) else [20, 30, 40]
     out: list[BlockedRow] = []
     if not args.json:
-        print(f"{'objects':>7} {'seed':>4} {'planner':<7} {'lb':>3} {'first s':>8} "
+        print(f"{'objects':>7} {'seed':>4} {'planner':<9} {'lb':>3} {'first s':>8} "
               f"{'optimal s':>9} {'actions':>7} {'travel mm':>9} {'proven':>6}  "
               f"{'bound':<12} valid executed  status", flush=True)
     planners = {"astar": SearchPlacementPlanner, "clingo": PlacementPlanner,
@@ -298,7 +298,7 @@ def blocked_main(args: argparse.Namespace) -> int:
                         "optimal" if proven else f"time limit {args.cap:g} s: not proven"))
                 if not args.json:
                     r = out[-1]
-                    print(f"{r.objects:>7} {r.seed:>4} {r.planner:<7} {r.lower_bound:>3} "
+                    print(f"{r.objects:>7} {r.seed:>4} {r.planner:<9} {r.lower_bound:>3} "
                           f"{_s(r.first_s):>8} {_s(r.proven_s):>9} {_v(r.actions):>7} "
                           f"{_v(r.travel_mm):>9} {'yes' if r.proven else 'no':>6}  "
                           f"{r.bound:<12} {'yes' if r.valid else 'no':>5} "

@@ -15,6 +15,7 @@ when the limit is hit the result says so (``proven_optimal=False``); never a wro
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 from pipeline.kb import KnowledgeBase
@@ -52,6 +53,7 @@ class PortfolioPlacementPlanner:
         left = deadline.remaining()
         share = replace(cfg, time_limit_s=left / 4) if left is not None and left > 0 else cfg
         star: PlacedPlan | None = None
+        began = time.perf_counter()
         try:
             star = SearchPlacementPlanner(self.workspace, share).solve(problem)
         except PlanningTimeoutError:
@@ -61,12 +63,18 @@ class PortfolioPlacementPlanner:
         bound = action_bound(problem)
         if star is not None and star.stats is not None and star.stats.bound is not None:
             bound = max(bound, star.stats.bound.actions)
+        spent = time.perf_counter() - began  # diagnostics only: A*'s share, then clingo's
         try:
             asp = PlacementPlanner(self.workspace, cfg).solve(problem, deadline, bound)
         except PlanningError:
             if star is None:
                 raise
             return star
+        if asp.stats is not None:
+            st = asp.stats
+            asp = replace(asp, stats=replace(
+                st, first_plan_s=st.first_plan_s + spent,
+                optimal_s=None if st.optimal_s is None else st.optimal_s + spent))
         if star is None or asp.cost <= star.cost or (asp.stats is not None
                                                      and asp.stats.proven_optimal):
             return asp

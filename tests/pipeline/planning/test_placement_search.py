@@ -18,6 +18,7 @@ from pipeline.planning import (
     make_placement_planner,
 )
 from pipeline.planning.placement_model import moves_violation
+from pipeline.planning.placement_search import action_bound
 from sim.execute_placed import execute_placed_plan
 from tests.pipeline.planning import tables
 
@@ -73,6 +74,17 @@ def test_crowded_optimum_agrees_with_clingo() -> None:
     assert asp.stats is not None and asp.stats.proven_optimal
     star = SearchPlacementPlanner(scene.workspace).solve(problem)
     assert star.cost == asp.cost
+    # the bound the portfolio hands clingo is proven, and here it is tight
+    assert problem.lower_bound() < action_bound(problem) == asp.cost.actions
+
+
+def test_portfolio_returns_the_proven_optimum() -> None:
+    scene = tables.greedy_trap()
+    goal = PlacementGoal.of(scene.target)
+    p = make_placement_planner("portfolio", scene.workspace,
+                               PlannerConfig(time_limit_s=60.0)).plan(scene.kb, goal)
+    q = PlacementPlanner(scene.workspace).plan(scene.kb, goal)
+    assert p.stats is not None and p.stats.proven_optimal and p.cost == q.cost
 
 
 def test_time_limit_gives_a_reason_or_a_valid_unproven_plan() -> None:
