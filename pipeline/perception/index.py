@@ -37,25 +37,39 @@ __all__ = ["CoarseIndex", "build_index", "dot", "dot_t"]
 
 
 def dot_t(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b.T`` in float32 (``(m, d)`` and ``(n, d)``) through OpenCV's ``gemm``.
+    """``a @ b.T`` in float32 (``(m, d)`` and ``(n, d)``), exact on integer descriptors.
 
-    Not NumPy's BLAS: OpenBLAS spreads even small products over its threads, whose
-    spinning costs up to a hundred times the product's CPU time on a loaded machine;
-    OpenCV's single-threaded kernel does not. On SIFT's integer descriptors every partial
-    sum is an exact integer, so the result is the same bytes whatever the kernel."""
+    Products of 16 rows or more go through OpenCV's ``gemm``, not NumPy's BLAS: OpenBLAS
+    spreads products above about 10**6 multiply-adds over its threads, whose spinning costs
+    up to a hundred times the product's CPU time on a loaded machine, and OpenCV's
+    single-threaded kernel does not. Fewer rows (where OpenCV's kernel is slow) go through
+    NumPy in column blocks small enough (at most 2**19 multiply-adds) for OpenBLAS to stay
+    on one thread. On SIFT's integer descriptors every partial sum is an exact integer, so
+    the result is the same bytes whatever the kernel."""
     return _gemm(a, b, transposed=True)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b`` in float32 (``(m, d)`` and ``(d, n)``) through OpenCV's ``gemm`` (see
-    :func:`dot_t`)."""
+    """``a @ b`` in float32 (``(m, d)`` and ``(d, n)``; see :func:`dot_t`)."""
     return _gemm(a, b, transposed=False)
 
 
+_SMALL_ROWS = 16
+_ONE_THREAD_MADDS = 1 << 19
+
+
 def _gemm(a: np.ndarray, b: np.ndarray, transposed: bool) -> np.ndarray:
+    m, k = a.shape
     n = b.shape[0] if transposed else b.shape[1]
-    if len(a) == 0 or n == 0:
-        return np.zeros((len(a), n), np.float32)
+    if m == 0 or n == 0:
+        return np.zeros((m, n), np.float32)
+    if m < _SMALL_ROWS:
+        step = max(1, _ONE_THREAD_MADDS // max(1, m * k))
+        out = np.empty((m, n), np.float32)
+        for s in range(0, n, step):
+            part = b[s:s + step].T if transposed else b[:, s:s + step]
+            np.matmul(a, part, out=out[:, s:s + step])
+        return out
     import cv2
 
     return np.asarray(cv2.gemm(np.ascontiguousarray(a, np.float32),  # type: ignore[call-overload]

@@ -102,8 +102,8 @@ class RecognitionConfig:
     - ``index_min_descriptors``: libraries with fewer descriptors are always matched
       exhaustively (8192: below that the index does not pay for itself);
     - ``index_min_queries``: a region with fewer descriptors is matched exhaustively too
-      (128: the index's cost is mostly one product per probed cell, which a few query
-      descriptors do not share; the exhaustive products cost less for them);
+      (32: the index costs about one small product per cell whatever the query's size,
+      which the exhaustive products of so few descriptors undercut);
     - ``features``: SIFT on the query region (all keypoints).
     """
 
@@ -121,7 +121,7 @@ class RecognitionConfig:
     index_iterations: int = 1
     index_probes: int = 8
     index_min_descriptors: int = 8192
-    index_min_queries: int = 128
+    index_min_queries: int = 32
     features: FeatureConfig = field(default_factory=FeatureConfig)
 
     def __post_init__(self) -> None:

@@ -103,3 +103,13 @@ def test_recognition_through_the_index_is_cached_and_agrees_with_exhaustive() ->
         assert a.candidate == b.candidate == lib.entries[int(lib.view_entry[view])].name
         assert b.votes > 0
     assert lib.coarse_index(16, 1) is lib.coarse_index(16, 1)
+
+
+def test_small_products_are_the_same_bytes() -> None:
+    from pipeline.perception.index import dot
+
+    d, _ = _descriptors(2000, 3)
+    for rows in (1, 5, 15, 16, 40):
+        q = d[:rows]
+        assert np.array_equal(dot_t(q, d), q @ d.T), rows
+        assert np.array_equal(dot(q, np.ascontiguousarray(d.T)), q @ d.T), rows
