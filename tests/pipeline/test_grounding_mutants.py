@@ -96,6 +96,7 @@ def _geo_kb() -> KnowledgeBase:
     objs = [KBObject(i + 1, f"o{i + 1}", ("thing",), (0.60, y, 0.06), s)
             for i, y in enumerate(ys)]
     objs.append(KBObject(7, "o7", ("thing",), (0.85, 0.05, 0.06), s))
+    objs.append(KBObject(8, "o8", ("thing",), (0.60, -0.90, 0.06), s))  # near nothing
     return KnowledgeBase.create(objs, {})
 
 
