@@ -72,9 +72,11 @@ class PortfolioPlacementPlanner:
             return star
         if asp.stats is not None:
             st = asp.stats
+            proven = None if star is None or star.stats is None else star.stats.bound
             asp = replace(asp, stats=replace(
                 st, first_plan_s=st.first_plan_s + spent,
-                optimal_s=None if st.optimal_s is None else st.optimal_s + spent))
+                optimal_s=None if st.optimal_s is None else st.optimal_s + spent,
+                bound=asp.cost if st.proven_optimal else proven))
         if star is None or asp.cost <= star.cost or (asp.stats is not None
                                                      and asp.stats.proven_optimal):
             return asp
