@@ -90,6 +90,11 @@ class _Tables:
         self.conflict_np = np.zeros((m, m), dtype=bool)
         for a, b in problem.conflicts:
             self.conflict_np[li[a], li[b]] = True
+        # (a, b): an object at ``a`` blocks one at ``b``, or ``a`` is ``b``, or they
+        # overlap: nothing may be put at ``a`` while an object stands at ``b``
+        self.keepout_np = self.conflict_np | np.eye(m, dtype=bool)
+        for a, b in problem.blocks:
+            self.keepout_np[li[a], li[b]] = True
         self.support = [oi[problem.support[k]] if k in problem.support else -1
                         for k in self.keys]
         self.home = tuple(li[f"home({x})"] for x in self.ids)
@@ -177,13 +182,44 @@ def _heuristic(tb: _Tables, pos: tuple[int, ...], one_more: bool = True) -> tupl
             + sum(tb.travel[pos[x]] for x in movers))
     if not movers:
         return actions, base
-    m0 = _assign(tb, pos, occ, movers, seen)
+    later = _later(tb, pos, occ, seen)
+    m0 = _assign(tb, pos, occ, movers, seen, later=later)
     if m0 is not None:
         return actions, base + m0
-    one = _one_more(tb, pos, occ, movers, seen) if one_more else None
+    one = _one_more(tb, pos, occ, movers, seen, later) if one_more else None
     if one is not None:
         return actions + 2, base + one
     return actions + (4 if one_more else 2), base + sum(tb.min_put[x] for x in movers)
+
+
+def _later(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], seen: set[int],
+           skip: frozenset[int] = frozenset()) -> dict[int, np.ndarray]:
+    """For each object of ``seen`` that blocks others of ``seen`` (transitively, from
+    the current places): the places its put-down must keep clear of, because each object
+    it blocks is still standing where it is now when it moves (it can only be grasped
+    after it): those places, what blocks them and what overlaps them. ``skip``: objects
+    left out (a target that may move first)."""
+    direct: dict[int, set[int]] = {}
+    for y in seen:
+        if y in skip:
+            continue
+        for loc in tb.blocked_by[pos[y]]:
+            x = occ.get(loc)
+            if x is not None and x in seen and x != y:
+                direct.setdefault(x, set()).add(y)
+    out: dict[int, np.ndarray] = {}
+    for x in direct:
+        down: set[int] = set()
+        todo = [x]
+        while todo:
+            for y in direct.get(todo.pop(), ()):
+                if y not in down:
+                    down.add(y)
+                    todo.append(y)
+        down.discard(x)
+        if down:
+            out[x] = np.asarray(tb.keepout_np[:, [pos[y] for y in sorted(down)]].any(axis=1))
+    return out
 
 
 def _static(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], moving: set[int],
@@ -200,10 +236,12 @@ def _static(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], moving: set[
 
 def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list[int],
             seen: set[int], extra: int | None = None, twice: int | None = None,
-            target_moves: bool = False) -> int | None:
+            target_moves: bool = False,
+            later: dict[int, np.ndarray] | None = None) -> int | None:
     """The least travel of the final put-downs of ``movers`` (and of ``extra``, an
     object that does not block but moves once), each to a distinct final place, when
-    nothing else moves (``None``: no such places). ``twice``: the mover that moves
+    nothing else moves (``None``: no such places); ``later`` (:func:`_later`): where
+    each mover moved once must not go. ``twice``: the mover that moves
     twice (it may end where it is now, or hold up another mover put on it).
     ``target_moves`` (goal hold): the target moves once before it is fetched (it is not
     in the way, and nothing need keep clear of its place)."""
@@ -224,6 +262,10 @@ def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list
         if loc != _GONE and loc != tb.home[y] and y not in moving:
             bad |= tb.on_np[y]   # a support that is not at its home (and stays so)
     allowed = tb.fits_np[rows] & ~bad
+    if later:
+        for r, x in enumerate(rows):
+            if x != twice and x != extra and x in later:
+                allowed[r] &= ~later[x]
     for r, x in enumerate(rows):
         # only the mover that moves twice may end where it is now
         allowed[r, pos[x]] = x == twice and not bad[pos[x]] and tb.reach[pos[x]]
@@ -239,7 +281,7 @@ def _assign(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list
 
 
 def _one_more(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: list[int],
-              seen: set[int]) -> int | None:
+              seen: set[int], later: dict[int, np.ndarray] | None = None) -> int | None:
     """The least put-down travel (with the extra move's own travel) of a plan with one
     move more than the blockers' one each, or ``None`` when there is none: one blocker
     moves twice (its first put-down, and the grasp there, at a place free of what does
@@ -262,13 +304,14 @@ def _one_more(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: li
     for x in movers:
         d = detour(x)
         if d is not None and (best is None or d < best):
-            take(_assign(tb, pos, occ, movers, seen, twice=x), d)
+            take(_assign(tb, pos, occ, movers, seen, twice=x, later=later), d)
     if tb.hold:
         t = tb.targets[0]
         d = detour(t, ~_static(tb, pos, occ, set(movers), seen, True)) \
             if pos[t] != _GONE else None
         if d is not None:
-            take(_assign(tb, pos, occ, movers, seen, target_moves=True), d)
+            take(_assign(tb, pos, occ, movers, seen, target_moves=True,
+                         later=_later(tb, pos, occ, seen, frozenset((t,)))), d)
     reach: np.ndarray = np.asarray(tb.fits_np[movers].any(axis=0))
     for z, loc in enumerate(pos):
         if loc == _GONE or z in seen or not tb.reach[loc]:
@@ -276,7 +319,7 @@ def _one_more(tb: _Tables, pos: tuple[int, ...], occ: dict[int, int], movers: li
         frees = bool(reach[loc]) or bool((tb.conflict_np[loc] & reach).any())
         if not frees:
             continue
-        take(_assign(tb, pos, occ, movers, seen, extra=z), tb.travel[loc])
+        take(_assign(tb, pos, occ, movers, seen, extra=z, later=later), tb.travel[loc])
     return best
 
 
