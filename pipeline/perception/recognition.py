@@ -6,9 +6,14 @@ differs too much from the object's. Here (SIFT stands in for SURF):
 
 1. **Features**: SIFT keypoints inside the object's mask
    (:func:`~pipeline.perception.features.extract_features`).
-2. **Matching**: every query descriptor against every library descriptor at once (one
-   float32 matrix product, exact on SIFT's integer descriptors, so bit-reproducible); per
-   query descriptor, the nearest descriptor of each library object.
+2. **Matching**: per query descriptor, the nearest descriptor of each library object. A
+   first, approximate pass goes through the library's coarse index
+   (:mod:`pipeline.perception.index`: the query descriptor against the descriptors of
+   its nearest cells only); the candidates with the most votes (step 3) are then
+   recomputed exactly (the query against all of their descriptors) until the best
+   ``candidates`` are all exact. Float32 products, exact on SIFT's integer descriptors,
+   and seeded or index-ordered choices: bit-reproducible. ``index_probes=0`` compares
+   every query descriptor with every library descriptor (exhaustive).
 3. **Ratio test** (Lowe): a query descriptor votes for the object of its nearest
    neighbour when that distance is below ``ratio`` times the distance to the nearest
    descriptor of any *other* object. (A plain second-nearest test would reject most good
@@ -29,6 +34,9 @@ differs too much from the object's. Here (SIFT stands in for SURF):
    keypoint and per 2 mm of the object's surface) score the object when they are more than
    the best homography's. A pose has 6 degrees of freedom where a homography has 8, and it
    fits a cylinder's curved label as well as a box's face.
+   Only a candidate's voters can pass these ratio tests, so its score is at most its
+   votes: verification matches the voters only, and stops at a candidate with fewer votes
+   than the second best score so far (it could be neither best nor runner-up).
 5. **Decision**: the object with the highest score names the region when the score is at
    least ``min_inliers``; otherwise the region stays unknown (``name is None``).
 6. **Size filter** (the paper's false-positive filter): with the measured box of the region
@@ -232,8 +240,10 @@ def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_
         return Recognition(None, (), 0.0, None, 0.0,
                            f"no match passed the ratio test ({cfg.ratio})", features=n)
     threshold = max(cfg.ransac_min_px, cfg.ransac_fraction * region_diagonal_px)
-    cands = []
+    cands: list[_Candidate] = []
     for k in order[: cfg.candidates]:
+        if len(cands) >= 2 and votes[k] < sorted(c.score for c in cands)[-2]:
+            break  # a score is at most the votes: neither this nor a later one is in the top 2
         voters = np.flatnonzero(passed & (best_entry == k))
         cands.append(_Candidate(int(k), int(votes[k]),
                                 _verify(library, feats, int(k), voters, blocks[int(k)],
