@@ -29,6 +29,24 @@ def display_lf(term: Term, category: Category | None = None) -> str:
     take the category's arguments count as functions (every category denotes a set).
     The term is alpha-equivalent to the input.
     """
+    memo: dict[object, str] | None = getattr(term, "_dl", None)
+    if memo is not None:
+        done = memo.get(category)
+        if done is not None:
+            return done
+    else:
+        memo = {}
+        object.__setattr__(term, "_dl", memo)
+    text = _display(term, category)
+    if len(memo) < _MEMO_CATEGORIES:
+        memo[category] = text
+    return text
+
+
+_MEMO_CATEGORIES = 4  # texts kept per term (a term is usually shown with one category)
+
+
+def _display(term: Term, category: Category | None) -> str:
     ent_names = _names(("x", "y", "z", "w", "v", "u"), "x")
     fn_names = _names(("f", "g", "h", "p", "q", "r"), "f")
     placeholder = alpha_normal(term)  # distinct binder names

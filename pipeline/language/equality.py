@@ -27,6 +27,7 @@ __all__ = ["alpha_equal", "alpha_normal", "canonical", "lf_equal"]
 
 _NAMES = ("x", "y", "z", "w", "v", "u")
 _UNSET: Any = object()  # a memo not set yet
+_set = object.__setattr__  # memos on frozen terms
 
 
 def _canon_name(i: int) -> str:
@@ -97,14 +98,11 @@ def _rename_bound(term: Term) -> Term:
     done: Term | None = getattr(term, "_an", _UNSET)
     if done is not _UNSET:
         return term if done is None else done
-    free = free_vars(term)
-    if _is_renamed(term, _bound_names(free)):
-        object.__setattr__(term, "_an", None)
-        return term
-    names = _bound_names(free)
+    names = _bound_names(free_vars(term))
     out = _rename_binders(term, lambda _var: next(names))
-    object.__setattr__(out, "_an", None)
-    object.__setattr__(term, "_an", out)
+    _set(out, "_an", None)
+    if out is not term:
+        _set(term, "_an", out)
     return out
 
 
@@ -120,33 +118,50 @@ class _Renamer:
 
     def go(self, t: Term, env: dict[str, str]) -> Term:
         out: Term
-        if isinstance(t, Var):
-            new = env.get(t.name)
-            if new is None or new == t.name:
-                return t
-            out = Var(new)
-        elif isinstance(t, Const):
-            return t
-        elif isinstance(t, Pred | And):
+        if isinstance(t, Pred | And):
             old = t.args if isinstance(t, Pred) else t.conjuncts
-            parts = [self.go(a, env) for a in old]
-            if all(a is b for a, b in zip(parts, old, strict=True)):
+            parts: list[Term] = []
+            changed = False
+            for a in old:
+                if isinstance(a, Var):  # inline: the most common argument
+                    new = env.get(a.name)
+                    if new is not None and new != a.name:
+                        b: Term = Var(new)
+                        if self.normal:
+                            _set(b, "_bn", True)
+                        changed = True
+                    else:
+                        b = a
+                elif isinstance(a, Const):
+                    b = a
+                else:
+                    b = self.go(a, env)
+                    changed = changed or b is not a
+                parts.append(b)
+            if not changed:
                 return t
             out = Pred(t.name, tuple(parts)) if isinstance(t, Pred) else And(tuple(parts))
-        elif isinstance(t, App):
-            fn, arg = self.go(t.fn, env), self.go(t.arg, env)
-            if fn is t.fn and arg is t.arg:
-                return t
-            out = App(fn, arg)
-        else:
+        elif isinstance(t, Lambda | Exists):
             name = self.new_name(t.var)
             inner = env if env.get(t.var, t.var) == name else {**env, t.var: name}
             body = self.go(t.body, inner)
             if name == t.var and body is t.body:
                 return t
             out = Lambda(name, body) if isinstance(t, Lambda) else Exists(name, body)
+        elif isinstance(t, Var):
+            new = env.get(t.name)
+            if new is None or new == t.name:
+                return t
+            out = Var(new)
+        elif isinstance(t, App):
+            fn, arg = self.go(t.fn, env), self.go(t.arg, env)
+            if fn is t.fn and arg is t.arg:
+                return t
+            out = App(fn, arg)
+        else:
+            return t  # a constant
         if self.normal:
-            object.__setattr__(out, "_bn", True)
+            _set(out, "_bn", True)
         return out
 
 

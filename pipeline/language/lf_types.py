@@ -87,6 +87,8 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
         return isinstance(t, FnType) and (occurs(v, t.arg) or occurs(v, t.result))
 
     def unify(a: Type, b: Type, where: Term) -> None:
+        if a is b:
+            return
         a, b = walk(a), walk(b)
         if a == b:
             return
@@ -118,11 +120,17 @@ def _infer(term: Term) -> tuple[Type, dict[str, Type]]:
             return "e"
         if isinstance(t, Pred):
             sig = SIGNATURES.get(t.name)
-            if sig is not None and sig != ("*t",) and len(sig) != len(t.args):
+            if sig is None:  # a KB predicate: entity arguments
+                for a in t.args:
+                    if isinstance(a, Const) or (isinstance(a, Var) and env.get(a.name) == "e"):
+                        continue  # an entity already
+                    unify(infer(a, env), "e", a)
+                return "t"
+            if sig != ("*t",) and len(sig) != len(t.args):
                 raise LanguageError(f"ill-typed logical form: {t.name} takes {len(sig)} "
                                     f"arguments, {format_lf(t)} has {len(t.args)}")
             for i, a in enumerate(t.args):
-                kind = "e" if sig is None else sig[0 if sig == ("*t",) else i]
+                kind = sig[0 if sig == ("*t",) else i]
                 unify(infer(a, env), _ARG_TYPES.get(kind) or _SET_TYPE, a)
             return "t"
         if isinstance(t, And):

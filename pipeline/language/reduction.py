@@ -44,10 +44,17 @@ def _normal(term: Term) -> bool:
     if isinstance(term, Var | Const):
         ok = True
     elif isinstance(term, Pred):
-        ok = all(_normal(a) for a in term.args)
+        ok = True
+        for a in term.args:
+            if not _normal(a):
+                ok = False
+                break
     elif isinstance(term, And):
-        ok = len(term.conjuncts) > 1 and all(
-            not isinstance(c, And) and _normal(c) for c in term.conjuncts)
+        ok = len(term.conjuncts) > 1
+        for c in term.conjuncts:
+            if isinstance(c, And) or not _normal(c):
+                ok = False
+                break
     elif isinstance(term, Lambda | Exists):
         ok = _normal(term.body)
     else:
@@ -60,9 +67,9 @@ def _beta(term: Term, budget: list[int]) -> Term:
     if _normal(term):
         return term
     if isinstance(term, Pred):
-        return Pred(term.name, tuple(_beta(a, budget) for a in term.args))
+        return Pred(term.name, tuple([_beta(a, budget) for a in term.args]))
     if isinstance(term, And):
-        return conj(_beta(c, budget) for c in term.conjuncts)
+        return conj([_beta(c, budget) for c in term.conjuncts])
     if isinstance(term, Lambda):
         return Lambda(term.var, _beta(term.body, budget))
     if isinstance(term, Exists):

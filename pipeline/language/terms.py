@@ -58,16 +58,20 @@ class _Printed:
     only the fields): ``_h`` the hash, ``_fv`` the free variables
     (:func:`~pipeline.language.variables.free_vars`), ``_bn`` whether the term is in
     beta-normal form (:func:`~pipeline.language.reduction.beta_reduce` returns it as it
-    is) and ``_an`` its :func:`~pipeline.language.equality.alpha_normal` form (``None``
-    when that is the term itself). A term is immutable, so each is computed at most
+    is), ``_an`` its :func:`~pipeline.language.equality.alpha_normal` form (``None``
+    when that is the term itself) and ``_dl`` its texts of
+    :func:`~pipeline.language.display.display_lf` by category (a lexical entry's
+    semantics is displayed in every derivation that uses the entry). A term is
+    immutable, so each is computed at most
     once, on first use, and set with ``object.__setattr__``; an unset memo is read with
     ``getattr(term, name, default)``. They live as long as the term and are functions of
     it: nothing is shared between parsers or calls.
     """
 
-    __slots__ = ("_an", "_bn", "_fv", "_h")
+    __slots__ = ("_an", "_bn", "_dl", "_fv", "_h")
     _an: Term | None
     _bn: bool
+    _dl: dict[object, str]
     _fv: frozenset[str]
     _h: int
 

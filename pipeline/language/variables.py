@@ -85,9 +85,9 @@ def _subst(term: Term, name: str, value: Term, fv: frozenset[str]) -> Term:
     if isinstance(term, Var):
         return value  # free and named ``name``
     if isinstance(term, Pred):
-        return Pred(term.name, tuple(_subst(a, name, value, fv) for a in term.args))
+        return Pred(term.name, tuple([_subst(a, name, value, fv) for a in term.args]))
     if isinstance(term, And):
-        return And(tuple(_subst(c, name, value, fv) for c in term.conjuncts))
+        return And(tuple([_subst(c, name, value, fv) for c in term.conjuncts]))
     if isinstance(term, App):
         return App(_subst(term.fn, name, value, fv), _subst(term.arg, name, value, fv))
     assert isinstance(term, Exists | Lambda)  # Const has no free variable
