@@ -65,6 +65,42 @@ def test_minimal_seed_learns_the_relation_from_three_examples() -> None:
     assert d["exact_match"] == 0.5 and d["mistakes_per_epoch"]
 
 
+def _rel(head: str, rel: str, landmark: str) -> str:
+    return f"lambda x. exists y. {head}(x) & {rel}_rel(x, y) & {landmark}(y)"
+
+
+def _two(head: str, r1: str, a: str, r2: str, b: str, nested: bool) -> str:
+    return (f"lambda x. exists y. exists z. {head}(x) & {r1}_rel(x, y) & {a}(y) & "
+            f"{r2}_rel({'y' if nested else 'x'}, z) & {b}(z)")
+
+
+def test_minimal_seed_composes_a_phrase_no_example_has() -> None:
+    from pipeline.language import SentenceLF, TrainConfig, evaluate, train
+
+    data = [("the drink left of the box", _rel("drink", "left", "box")),
+            ("the can right of the water", _rel("can", "right", "water")),
+            ("the food on the right side of the drink", _rel("food", "right", "drink")),
+            ("the snack on the left of the can", _rel("snack", "left", "can")),
+            ("the water is behind the box and left of the can",
+             _two("water", "behind", "box", "left", "can", nested=False)),
+            ("the box behind the can that is left of the water",
+             _two("box", "behind", "can", "left", "water", nested=True))]
+    report = train([SentenceLF.of(s, lf) for s, lf in data], minimal_parser(),
+                   TrainConfig(epochs=5))
+    unseen = [("the coke on the left side of the pretz", _rel("coke", "left", "pretz")),
+              ("the pretz is left of the can and behind the coke",
+               _two("pretz", "left", "can", "behind", "coke", nested=False)),
+              ("the coke left of the box that is behind the water",
+               _two("coke", "left", "box", "behind", "water", nested=True))]
+    assert not any("left side" in s for s, _ in data)
+    tests = [SentenceLF.of(s, lf) for s, lf in unseen]
+    assert evaluate(minimal_parser(), tests).correct == 0
+    # "left", "side", "on the" and "of" come from different examples; "and" coordinates
+    # (a second relation of the head), "that is" attaches to the nearest noun
+    assert evaluate(report.parser, tests).correct == 3
+    assert report.epochs[-1][1] == 0
+
+
 def test_grounding_is_counted_on_partly_right_readings() -> None:
     ev = evaluate_point(minimal_parser(), TEST, inline_kb)
     # the minimal seed skips the relation: "the can" grounds to every can, not the gold

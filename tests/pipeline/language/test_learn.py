@@ -134,6 +134,8 @@ def test_training_tolerates_unparseable_examples(sentence: str) -> None:
     if not sentence:  # nothing to learn from: the seed lexicon, unchanged
         assert report.induced == ()
         assert report.parser.lexicon.dumps() == SemanticParser.default().lexicon.dumps()
-    else:  # unknown words: GENLEX pairs the phrase with the logical form, and it parses
-        assert report.induced == (f"{sentence} := N : lambda x. drink(x)",)
-        assert report.parser.parse(f"the {sentence}")[0].lf == _lf("lambda x. drink(x)")
+    else:  # unknown words: GENLEX pairs them with the logical form, and it parses
+        # (short entries first: "qqq" the noun, "zzz" a determiner before it)
+        assert report.induced == ("qqq := N : lambda x. drink(x)", "zzz := NP/N : lambda f. f")
+        assert report.parser.parse(sentence)[0].lf == _lf("lambda x. drink(x)")
+        assert report.parser.parse("the qqq")[0].lf == _lf("lambda x. drink(x)")
