@@ -116,6 +116,7 @@ def test_garbage_between_chunks_is_skipped_to_the_next_record() -> None:
     seqs, state = _scan(damaged)
     assert seqs == _ALL
     assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
+    assert state.regions[0].reason == f"damaged record header (opcode 0xff, length {2**64 - 1})"
     assert state.footer and not state.truncated
 
 
@@ -200,8 +201,9 @@ def test_a_file_cut_inside_a_record_header(cut: int) -> None:
     seqs, state = _scan(buf[:pos + cut])
     assert seqs == _before(buf, 3)
     assert state.truncated and state.reason == f"record header cut off at byte {pos}"
-    assert [(r.what, r.offset, r.counted) for r in state.regions] == [
-        ("end of file", pos, False)]
+    assert [(r.what, r.offset, r.length, r.counted) for r in state.regions] == [
+        ("end of file", pos, cut, False)]
+    assert state.regions[0].reason == f"a record header is cut off at byte {pos}"
     assert state.complete_bytes == pos
 
 
@@ -218,7 +220,7 @@ def test_a_file_cut_inside_a_chunk_salvages_its_complete_messages(salvage: bool)
     (region,) = state.regions
     assert (region.what, region.offset, region.length) == ("end of file", pos, cut - pos)
     assert region.reason == (f"the file ends inside a chunk (cut off after {cut - pos} of its "
-                             f"{9 + length} bytes)") and not region.counted
+                             f"{9 + length} bytes)") and region.counted is False
     assert region.salvaged == len(saved) and state.salvaged == len(saved)
 
 
@@ -227,8 +229,12 @@ def test_a_footer_without_its_closing_magic() -> None:
     seqs, state = _scan(buf[:-8])
     assert seqs == _ALL
     assert state.footer and not state.truncated
-    assert [(r.what, r.fatal) for r in state.regions] == [("closing magic", False)]
+    assert [(r.offset, r.length, r.what, r.reason, r.fatal) for r in state.regions] == [
+        (len(buf) - 8, 0, "closing magic", "missing or damaged", False)]
     assert state.complete_bytes == len(buf) - 8
+    # bytes after the closing magic are not part of the recording
+    seqs, state = _scan(buf + b"trailing")
+    assert seqs == _ALL and not state.regions and state.complete_bytes == len(buf)
 
 
 def test_corrupt_bytes_to_the_end_of_the_file() -> None:
@@ -237,7 +243,48 @@ def test_corrupt_bytes_to_the_end_of_the_file() -> None:
     seqs, state = _scan(buf[:pos] + b"\xfe" * 300)
     assert seqs == _before(buf, 4)
     assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
-    assert [(r.what, r.offset, r.length) for r in state.regions] == [("data", pos, 300)]
+    assert [(r.what, r.offset, r.length, r.counted) for r in state.regions] == [
+        ("data", pos, 300, False)]
+    assert state.regions[0].reason == f"no valid record from byte {pos} to the end"
+
+
+def _summary_channel(buf: bytes) -> tuple[int, int]:
+    """(offset, length) of the channel record in the summary section."""
+    return [(pos, length) for pos, op, length in _records(buf) if op == Opcode.CHANNEL][-1]
+
+
+def test_a_record_that_does_not_parse_is_a_region_of_its_own_length() -> None:
+    buf = bytearray(_file())
+    pos, length = _summary_channel(bytes(buf))
+    struct.pack_into("<I", buf, pos + 9 + 2 + 2, 10**6)  # the topic's length: far too long
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL and state.footer and not state.truncated
+    assert [(r.offset, r.length, r.what, r.fatal) for r in state.regions] == [
+        (pos, 9 + length, "channel record", True)]
+    assert state.regions[0].reason and state.bad_chunks == 0
+
+
+def test_a_record_that_does_not_parse_and_whose_length_is_damaged() -> None:
+    buf = bytearray(_file())
+    pos, length = _summary_channel(bytes(buf))
+    struct.pack_into("<I", buf, pos + 9 + 2 + 2, 10**6)
+    struct.pack_into("<Q", buf, pos + 1, length + 3)  # its end is no record start
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL and state.footer and not state.truncated
+    (region,) = state.regions
+    assert (region.offset, region.what, region.counted) == (pos, "channel record", True)
+    assert region.length == 9 + length and region.reason.endswith("(and its length is damaged)")
+
+
+def test_a_damaged_chunk_header_that_cannot_be_repaired() -> None:
+    buf = bytearray(_file())
+    pos, length = _chunks(bytes(buf))[2]
+    struct.pack_into("<Q", buf, pos + 1, 10**9)
+    struct.pack_into("<I", buf, pos + 9 + 28, 99)  # its compression name's length, too
+    seqs, state = _scan(bytes(buf))
+    lost = set(_in_chunk(_file())[2])
+    assert seqs == [s for s in _ALL if s not in lost]
+    assert [(r.offset, r.length, r.what) for r in state.regions] == [(pos, 9 + length, "chunk")]
 
 
 def _top(buf: bytes, opcode: int) -> int:
@@ -250,7 +297,8 @@ def test_a_record_that_parses_is_no_resync_point_when_garbage_follows_it() -> No
     buf = _file()
     pos, _length = _chunks(buf)[2]
     decoy = bytes([Opcode.DATA_END]) + struct.pack("<Q", 4) + b"\0\0\0\0"
-    junk = b"\xff" * 10 + decoy + b"\xff" * 10
+    overrun = bytes([Opcode.MESSAGE]) + struct.pack("<Q", 10**9)  # a header, far too long
+    junk = b"\xff" * 10 + decoy + overrun + b"\xff" * 10
     seqs, state = _scan(buf[:pos] + junk + buf[pos:])
     assert seqs == _ALL
     assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
