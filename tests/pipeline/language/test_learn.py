@@ -139,3 +139,11 @@ def test_training_tolerates_unparseable_examples(sentence: str) -> None:
         assert report.induced == ("qqq := N : lambda x. drink(x)", "zzz := NP/N : lambda f. f")
         assert report.parser.parse(sentence)[0].lf == _lf("lambda x. drink(x)")
         assert report.parser.parse("the qqq")[0].lf == _lf("lambda x. drink(x)")
+
+
+def test_the_perceptron_stops_when_no_mistake_can_be_corrected() -> None:
+    # the seed cannot derive this gold LF: a mistake with nothing to update towards
+    wrong = [SentenceLF.of("the drink", "lambda x. box(x)")]
+    report = train(wrong, config=TrainConfig(epochs=5, genlex=False))
+    assert report.epochs == ((1, 1, 1),)
+    assert report.parser.weights == SemanticParser.default().weights
