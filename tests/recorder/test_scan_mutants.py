@@ -297,9 +297,13 @@ def test_a_record_that_parses_is_no_resync_point_when_garbage_follows_it() -> No
     buf = _file()
     pos, _length = _chunks(buf)[2]
     decoy = bytes([Opcode.DATA_END]) + struct.pack("<Q", 4) + b"\0\0\0\0"
-    overrun = bytes([Opcode.MESSAGE]) + struct.pack("<Q", 10**9)  # a header, far too long
-    junk = b"\xff" * 10 + decoy + overrun + b"\xff" * 10
-    seqs, state = _scan(buf[:pos] + junk + buf[pos:])
+    junk = b"\xff" * 10 + decoy + b"\xff" * 19
+    damaged = buf[:pos] + junk + buf[pos:]
+    # after the decoy, a message header whose record would end 9 bytes past the file's end
+    at = pos + 10 + len(decoy)
+    overrun = bytes([Opcode.MESSAGE]) + struct.pack("<Q", len(damaged) - at)
+    damaged = damaged[:at] + overrun + damaged[at + 9:]
+    seqs, state = _scan(damaged)
     assert seqs == _ALL
     assert [(r.offset, r.length) for r in state.regions] == [(pos, len(junk))]
 
@@ -336,3 +340,27 @@ def test_garbage_before_the_record_before_the_footer() -> None:
     seqs, state = _scan(buf[:pos] + junk + buf[pos:])
     assert seqs == _ALL and state.footer
     assert (state.regions[0].offset, state.regions[0].length) == (pos, len(junk))
+
+
+def test_a_chunk_whose_fields_do_not_fill_its_length() -> None:
+    buf = bytearray(_file())
+    pos, _length = _chunks(bytes(buf))[2]
+    struct.pack_into("<I", buf, pos + 9 + 28, 4)  # a 4-byte compression name: "none" is 0
+    seqs, state = _scan(bytes(buf))
+    lost = set(_in_chunk(_file())[2])
+    assert seqs == [s for s in _ALL if s not in lost]
+    assert state.bad_chunks == 1 and [(r.offset, r.what) for r in state.regions] == [
+        (pos, "chunk")]
+
+
+def test_a_record_that_does_not_parse_with_nothing_valid_after_it() -> None:
+    buf = bytearray(_file())
+    pos, length = _summary_channel(bytes(buf))
+    struct.pack_into("<I", buf, pos + 9 + 2 + 2, 10**6)
+    struct.pack_into("<Q", buf, pos + 1, length + 3)
+    cut = bytes(buf[:pos + 9 + length + 3]) + b"\xff" * 5  # no record fits after it
+    seqs, state = _scan(cut)
+    assert seqs == _ALL
+    assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
+    (region,) = state.regions
+    assert (region.offset, region.length, region.counted) == (pos, len(cut) - pos, False)
