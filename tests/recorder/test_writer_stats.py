@@ -88,6 +88,7 @@ def test_the_live_stats_count_the_open_file(tmp_path: Path) -> None:
             assert time.monotonic() < deadline, "the writer did not drain its queue"
             time.sleep(0.002)
         live = rec.stats  # the file is still open: its bytes and chunks so far count
+        assert dict(live.written) == {T.DIALOGUE: 3, T.DIALOGUE_LOG: 3}  # and its mirror
         assert live.bytes_written > 0 and live.chunks >= 1
     finally:
         final = rec.close()
@@ -101,3 +102,11 @@ def test_skipped_topics_are_counted_per_topic(tmp_path: Path) -> None:
         assert not rec.write(T.DIALOGUE, _turn(0))
         assert not rec.write(T.DIALOGUE, _turn(1))
     assert dict(rec.stats.skipped) == {T.DIALOGUE: 2}
+
+
+def test_an_empty_recording_lasts_zero_seconds(tmp_path: Path) -> None:
+    with Recorder(tmp_path / "e.mcap", options=RecorderOptions(clock=FixedLatency())):
+        pass
+    stats, per_topic, _times, _chunks = _file_facts(tmp_path / "e.mcap")
+    assert stats["duration_s"] == "0.000" and stats["messages_total"] == "0"
+    assert not per_topic
