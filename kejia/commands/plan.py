@@ -55,7 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", choices=sorted(set(PLANNERS) | set(PLACEMENT_PLANNERS)),
                         default="asp",
                         help="asp: clingo (default); bfs: exhaustive reference, small scenes "
-                             "(paper mode); greedy: the baseline (placement mode)")
+                             "(paper mode); greedy: the baseline, astar: A* with an admissible "
+                             "bound, portfolio: A* then clingo from A*'s bound (placement "
+                             "mode)")
     parser.add_argument("--time-limit", type=_number(check_time_limit), default=60.0,
                         metavar="S",
                         help="give up after S seconds of grounding and search (default 60; "
