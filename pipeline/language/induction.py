@@ -272,9 +272,8 @@ class Cooccurrence:
     def association(self, entry: LexEntry) -> float | None:
         """The smallest association of ``entry``'s phrase with its content predicates
         (``None`` for an entry without one: the constants of logic, ``object``)."""
-        preds = [p.name for p in predicates(entry.semantics)
-                 if p.name not in SIGNATURES and p.name not in ALWAYS_ALLOWED]
-        return min((self._of(entry.words, p) for p in preds), default=None)
+        return min((self._of(entry.words, p) for p in _content_predicates(entry.semantics)),
+                   default=None)
 
     def _of(self, words: tuple[str, ...], pred: str) -> float:
         key = (words, pred)
@@ -290,9 +289,15 @@ class Cooccurrence:
         return got
 
 
+def _content_predicates(sem: Term) -> list[str]:
+    """The predicates of ``sem`` that say something of the world: not the generic
+    ``object``, not the logical constants (but the relations ``near_rel``, ``next_rel``)."""
+    return [p.name for p in predicates(sem) if p.name not in ALWAYS_ALLOWED
+            and (p.name not in SIGNATURES or p.name in (NEAR, NEXT))]
+
+
 def _has_content(sem: Term) -> bool:
-    return any(p.name not in ALWAYS_ALLOWED and p.name not in SIGNATURES
-               for p in predicates(sem))
+    return bool(_content_predicates(sem))
 
 
 def _contains(tokens: tuple[str, ...], words: tuple[str, ...]) -> bool:
