@@ -1,0 +1,44 @@
+"""Capture-avoiding substitution where the first fresh name is taken, and under
+predicates, conjunctions and applications that hold binders (issue 15: the mutation run
+found these untested)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pipeline.language.equality import alpha_equal
+from pipeline.language.terms import And, App, Exists, Lambda, Pred, Term, Var
+from pipeline.language.variables import free_vars, substitute
+
+x, y, y1, z = Var("x"), Var("y"), Var("y1"), Var("z")
+
+
+@pytest.mark.parametrize("body, expected", [
+    # y1 occurs free in the body in each kind of term: renaming y to y1 would capture it
+    (Pred("p", (x, y, y1)), Pred("p", (y, Var("w"), y1))),
+    (And((Pred("p", (x, y)), Pred("q", (y1,)))), And((Pred("p", (y, Var("w"))), Pred("q", (y1,))))),
+    (App(y1, Pred("p", (x, y))), App(y1, Pred("p", (y, Var("w"))))),
+    (Lambda("z", Pred("p", (x, y, y1, z))), Lambda("z", Pred("p", (y, Var("w"), y1, z)))),
+    (Exists("z", Pred("p", (x, y, y1, z))), Exists("z", Pred("p", (y, Var("w"), y1, z)))),
+])
+def test_the_renamed_binder_avoids_every_name_of_the_body(body: Term, expected: Term) -> None:
+    got = substitute(Lambda("y", body), "x", y)
+    assert free_vars(got) == {"y", "y1"}
+    assert isinstance(got, Lambda) and got.var not in {"x", "y", "y1"}
+    assert alpha_equal(got, Lambda("w", expected))
+
+
+@pytest.mark.parametrize("make", [
+    lambda t: Pred("rank_left", (x, t, Var("k"))),
+    lambda t: And((Pred("drink", (x,)), Pred("or", (t,)))),
+    lambda t: App(t, x),
+    lambda t: App(x, t),
+])
+def test_substitution_renames_binders_inside_any_term(make: object) -> None:
+    # a lambda as a predicate's argument (ranks, not/or), inside a conjunction, on
+    # either side of an application: its binder y must not capture the y substituted
+    inner = Lambda("y", Pred("p", (y, x)))
+    got = substitute(make(inner), "x", y)  # type: ignore[operator]
+    assert "y" in free_vars(got)
+    want = make(Lambda("v", Pred("p", (Var("v"), y))))  # type: ignore[operator]
+    assert alpha_equal(got, substitute(want, "x", y))
