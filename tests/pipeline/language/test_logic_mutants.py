@@ -7,7 +7,9 @@ from __future__ import annotations
 import pytest
 
 from pipeline.language.equality import alpha_equal
-from pipeline.language.terms import And, App, Exists, Lambda, Pred, Term, Var
+from pipeline.language.errors import LanguageError
+from pipeline.language.reduction import _MAX_REDUCTION_STEPS, beta_reduce
+from pipeline.language.terms import And, App, Const, Exists, Lambda, Pred, Term, Var
 from pipeline.language.variables import free_vars, substitute
 
 x, y, y1, z = Var("x"), Var("y"), Var("y1"), Var("z")
@@ -42,3 +44,31 @@ def test_substitution_renames_binders_inside_any_term(make: object) -> None:
     assert "y" in free_vars(got)
     want = make(Lambda("v", Pred("p", (Var("v"), y))))  # type: ignore[operator]
     assert alpha_equal(got, substitute(want, "x", y))
+
+
+def _redex(arg: Term) -> Term:
+    return App(Lambda("v", Pred("p", (Var("v"),))), arg)
+
+
+def test_redexes_inside_predicates_and_conjunctions_are_reduced() -> None:
+    c = Const("c")
+    assert beta_reduce(Pred("rank_left", (x, _redex(c), z))) == Pred(
+        "rank_left", (x, Pred("p", (c,)), z))
+    assert beta_reduce(And((_redex(x), Pred("q", (x,))))) == And(
+        (Pred("p", (x,)), Pred("q", (x,))))
+    # the normal form of a normal form is itself, and reducing twice changes nothing
+    once = beta_reduce(And((_redex(x), _redex(y))))
+    assert beta_reduce(once) == once == And((Pred("p", (x,)), Pred("p", (y,))))
+
+
+def test_a_reduction_that_drops_a_free_variable_knows_it() -> None:
+    got = beta_reduce(App(Lambda("v", Const("c")), y))
+    assert got == Const("c") and free_vars(got) == frozenset()
+
+
+def test_the_step_bound_is_exact() -> None:
+    # flat conjunctions of independent redexes: n steps, no deep recursion
+    assert beta_reduce(And(tuple(_redex(Const(f"c{i}")) for i in range(_MAX_REDUCTION_STEPS))))
+    with pytest.raises(LanguageError, match="step bound exceeded"):
+        beta_reduce(And(tuple(_redex(Const(f"c{i}"))
+                              for i in range(_MAX_REDUCTION_STEPS + 1))))
