@@ -159,6 +159,9 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
     tokens = tokenize(sentence, limit=parser.config.max_chars)[: parser.config.max_tokens * 2]
     focus_set = set(focus) if focus is not None else {
         t for t in tokens if not parser.lexicon.known_word(t)}
+    # a known noun keeps its category ("item" in "food item" as a filler would let a
+    # relative clause after it attach to either noun)
+    focus_set = {t for t in focus_set if not _known_noun(parser.lexicon, t)}
     if not focus_set:
         return []
     unary, binary = _gold_predicates(lf)
@@ -180,11 +183,13 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
     n = len(tokens)
     # a known function word next to a focus word may take a new category ("of" in "left
     # of", known from "one of the", as what makes the relation word "left" a preposition);
-    # a known content word keeps its meaning
+    # a known content word keeps its meaning, and so does a known noun of generic meaning
+    # ("item" in "food item": a filler reading of it would make "food item that ..."
+    # attach its relative clause to either noun)
     neighbours = set() if max_known == 0 else {
         i for i, t in enumerate(tokens) for d in (-1, 1)
         if 0 <= i + d < n and tokens[i + d] in focus_set and t not in focus_set
-        and lex.known_word(t) and not lex.content_word(t)}
+        and lex.known_word(t) and not lex.content_word(t) and not _known_noun(lex, t)}
     for i in range(n):
         for j in range(i + 1, min(n, i + max_ngram) + 1):
             words = tuple(tokens[i:j])
@@ -212,6 +217,11 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
                     seen.add(e.key)
                     out.append(e)
     return out
+
+
+def _known_noun(lexicon: Lexicon, word: str) -> bool:
+    """Whether the lexicon knows ``word`` alone as a noun (category ``N``)."""
+    return any(str(c) == "N" for c in lexicon.categories_of((word,)))
 
 
 def _deletions(words: tuple[str, ...]) -> list[tuple[str, ...]]:

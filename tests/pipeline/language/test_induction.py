@@ -55,3 +55,19 @@ def test_association_prefers_the_word_that_comes_with_the_predicate_and_only_wit
         f"front of {pp.format('front_rel')}")
     # an entry without a predicate has no association: only the base cost
     assert weight("in := PP/PP : lambda p. p") == weight("back := PP/PP : lambda p. p")
+
+
+def test_a_known_noun_keeps_its_category_even_as_a_focus_word() -> None:
+    """A noun of generic meaning ("item": object) is not a function word: proposing a
+    filler category for it let "a food item that ..." attach the clause to either noun."""
+    parser = SemanticParser(Lexicon.loads(SMALL + "item := N : lambda x. object(x)\n"))
+    assert not parser.lexicon.content_word("item")  # generic, yet a noun
+    gold = _rel("coke", "left_rel", "water")
+    sentence = "the coke item left of the water"
+    keys = {c.key for c in genlex(sentence, gold, parser,
+                                  focus={"coke", "item", "left", "of"})}
+    assert keys and not any(k.startswith("item := ") for k in keys)
+    assert any(k.startswith("left := ") for k in keys)  # the other focus words still learn
+    # next to an unknown word, too
+    keys = {c.key for c in genlex(sentence, gold, parser, max_known=2)}
+    assert not any(k.startswith("item := ") for k in keys)
