@@ -75,6 +75,15 @@ class _Printed:
     _fv: frozenset[str]
     _h: int
 
+    def _memo_hash(self) -> int:
+        """The dataclass's hash (of the tuple of the fields), memoised in ``_h``; each
+        term class sets ``__hash__`` to it in its body (so that ``dataclass`` keeps it)."""
+        h: int | None = getattr(self, "_h", None)
+        if h is None:
+            h = hash(tuple([getattr(self, f) for f in self.__match_args__]))  # type: ignore[attr-defined]
+            object.__setattr__(self, "_h", h)
+        return h
+
     def __str__(self) -> str:
         from pipeline.language.lf_text import format_lf  # the text form builds on the terms
 
@@ -85,24 +94,14 @@ class _Printed:
 class Var(_Printed):
     name: str
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.name,))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
 class Const(_Printed):
     name: str
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.name,))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,24 +109,14 @@ class Pred(_Printed):
     name: str
     args: tuple[Term, ...]
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.name, self.args))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
 class And(_Printed):
     conjuncts: tuple[Term, ...]
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.conjuncts,))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,12 +124,7 @@ class Exists(_Printed):
     var: str
     body: Term
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.var, self.body))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,12 +132,7 @@ class Lambda(_Printed):
     var: str
     body: Term
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.var, self.body))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,12 +140,7 @@ class App(_Printed):
     fn: Term
     arg: Term
 
-    def __hash__(self) -> int:  # the dataclass's hash, memoised
-        h: int | None = getattr(self, "_h", None)
-        if h is None:
-            h = hash((self.fn, self.arg))
-            object.__setattr__(self, "_h", h)
-        return h
+    __hash__ = _Printed._memo_hash
 
 
 Term: TypeAlias = Var | Const | Pred | And | Exists | Lambda | App
