@@ -20,6 +20,7 @@ x, y, y1, z = Var("x"), Var("y"), Var("y1"), Var("z")
     (Pred("p", (x, y, y1)), Pred("p", (y, Var("w"), y1))),
     (And((Pred("p", (x, y)), Pred("q", (y1,)))), And((Pred("p", (y, Var("w"))), Pred("q", (y1,))))),
     (App(y1, Pred("p", (x, y))), App(y1, Pred("p", (y, Var("w"))))),
+    (App(Pred("p", (x, y)), y1), App(Pred("p", (y, Var("w"))), y1)),
     (Lambda("z", Pred("p", (x, y, y1, z))), Lambda("z", Pred("p", (y, Var("w"), y1, z)))),
     (Exists("z", Pred("p", (x, y, y1, z))), Exists("z", Pred("p", (y, Var("w"), y1, z)))),
 ])
