@@ -73,3 +73,11 @@ def test_the_step_bound_is_exact() -> None:
     with pytest.raises(LanguageError, match="step bound exceeded"):
         beta_reduce(And(tuple(_redex(Const(f"c{i}"))
                               for i in range(_MAX_REDUCTION_STEPS + 1))))
+
+
+def test_a_redex_as_the_first_argument_and_a_conjunction_of_one() -> None:
+    c = Const("c")
+    assert beta_reduce(Pred("q", (_redex(c), x))) == Pred("q", (Pred("p", (c,)), x))
+    assert beta_reduce(And((Pred("q", (x,)),))) == Pred("q", (x,))
+    # a redex inside the argument of an application that does not reduce
+    assert beta_reduce(App(x, _redex(c))) == App(x, Pred("p", (c,)))
