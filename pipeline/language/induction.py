@@ -159,9 +159,6 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
     tokens = tokenize(sentence, limit=parser.config.max_chars)[: parser.config.max_tokens * 2]
     focus_set = set(focus) if focus is not None else {
         t for t in tokens if not parser.lexicon.known_word(t)}
-    # a known noun keeps its category ("item" in "food item" as a filler would let a
-    # relative clause after it attach to either noun)
-    focus_set = {t for t in focus_set if not _known_noun(parser.lexicon, t)}
     if not focus_set:
         return []
     unary, binary = _gold_predicates(lf)
@@ -195,6 +192,11 @@ def genlex(sentence: str, lf: Term, parser: SemanticParser, max_ngram: int = 6,
             words = tuple(tokens[i:j])
             hits = sum(w in focus_set for w in words)
             if not hits and not (j == i + 1 and i in neighbours):
+                continue
+            if j == i + 1 and _known_noun(lex, words[0]):
+                # a known noun keeps its category alone ("item" as a filler would let a
+                # relative clause after "food item" attach to either noun); in a longer
+                # phrase ("food item") it may take one
                 continue
             # a known phrase with one or two inserted words: "to the left hand side of"
             for core in _deletions(words):
