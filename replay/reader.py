@@ -176,6 +176,13 @@ class _Pixels:
         self._where = where
         self._array: np.ndarray | None = None
 
+    @classmethod
+    def decoded(cls, array: np.ndarray) -> _Pixels:
+        """Pixels already decoded."""
+        out = cls(None, {}, "")
+        out._array = array
+        return out
+
     def get(self) -> np.ndarray:
         if self._array is None:
             try:
@@ -188,42 +195,45 @@ class _Pixels:
         return self._array
 
 
-class _LazyColorImage(ColorImage):
-    """A :class:`ColorImage` whose ``data`` is decoded when first read."""
+class _Lazy:
+    """What the two lazy samples share: ``data`` decoded on first read, pickling as the
+    plain sample, and ``dataclasses.replace`` (which calls the class with every field,
+    ``data`` decoded) giving a sample with those pixels."""
 
-    __slots__ = ("_pixels",)
+    __slots__ = ()
     _pixels: _Pixels
+    _plain: type
 
-    def __init__(self, capture_ns: int, frame_id: str, pixels: _Pixels) -> None:
+    def __init__(self, capture_ns: int, frame_id: str, data: np.ndarray | None = None,
+                 pixels: _Pixels | None = None) -> None:
+        if pixels is None:  # from dataclasses.replace: the pixels given
+            if data is None:
+                raise TypeError("a lazy image needs its data or its pixels")
+            pixels = _Pixels.decoded(data)
         object.__setattr__(self, "capture_ns", capture_ns)
         object.__setattr__(self, "frame_id", frame_id)
         object.__setattr__(self, "_pixels", pixels)
 
-    @property  # type: ignore[override]
+    @property
     def data(self) -> np.ndarray:
         return self._pixels.get()
 
     def __reduce__(self) -> tuple[Any, ...]:  # pickles as the plain sample
-        return (ColorImage, (self.capture_ns, self.frame_id, self.data))
+        return (self._plain, (self.capture_ns, self.frame_id, self.data))  # type: ignore[attr-defined]
 
 
-class _LazyDepthImage(DepthImage):
+class _LazyColorImage(_Lazy, ColorImage):  # type: ignore[misc]
+    """A :class:`ColorImage` whose ``data`` is decoded when first read."""
+
+    __slots__ = ("_pixels",)
+    _plain = ColorImage
+
+
+class _LazyDepthImage(_Lazy, DepthImage):  # type: ignore[misc]
     """A :class:`DepthImage` whose ``data`` is decoded when first read."""
 
     __slots__ = ("_pixels",)
-    _pixels: _Pixels
-
-    def __init__(self, capture_ns: int, frame_id: str, pixels: _Pixels) -> None:
-        object.__setattr__(self, "capture_ns", capture_ns)
-        object.__setattr__(self, "frame_id", frame_id)
-        object.__setattr__(self, "_pixels", pixels)
-
-    @property  # type: ignore[override]
-    def data(self) -> np.ndarray:
-        return self._pixels.get()
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        return (DepthImage, (self.capture_ns, self.frame_id, self.data))
+    _plain = DepthImage
 
 
 def _lazy_image(message: Any, metadata: Mapping[str, str], where: str,
@@ -249,4 +259,4 @@ def _lazy_image(message: Any, metadata: Mapping[str, str], where: str,
     else:
         return None
     return kind(from_timestamp(message.timestamp), message.frame_id,
-                _Pixels(message, metadata, where))
+                pixels=_Pixels(message, metadata, where))

@@ -50,6 +50,7 @@ def test_unreadable_files_name_the_problem(tmp_path: Path) -> None:
 
 
 def test_images_decode_lazily_to_the_eager_decoders_pixels() -> None:
+    import dataclasses
     import pickle
 
     import numpy as np
@@ -83,6 +84,11 @@ def test_images_decode_lazily_to_the_eager_decoders_pixels() -> None:
         assert s.data is s.data  # decoded once, then kept
         copy = pickle.loads(pickle.dumps(s))
         assert type(copy) is plain and np.array_equal(copy.data, e.data)
+        moved = dataclasses.replace(s, capture_ns=s.capture_ns + 1)  # as user code does
+        assert isinstance(moved, plain) and moved.capture_ns == s.capture_ns + 1
+        assert moved.frame_id == s.frame_id and np.array_equal(moved.data, e.data)
+        flipped = dataclasses.replace(s, data=e.data[::-1])
+        assert np.array_equal(flipped.data, e.data[::-1]) and np.array_equal(s.data, e.data)
     assert kinds == {ColorImage, DepthImage}
 
 
