@@ -13,20 +13,17 @@ returns satisfies the same rules as the ASP planner's (:mod:`.placement_model`).
 
 from __future__ import annotations
 
-from pipeline.kb import KnowledgeBase
 from pipeline.planning.budget import Deadline
-from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import PlacementError, PlanningTimeoutError
 from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, placed_plan
-from pipeline.planning.placement import PlacementGoal, PlacementProblem
+from pipeline.planning.placement import PlacementProblem
 from pipeline.planning.placement_model import (
-    check_first_move,
+    PlacementPlannerBase,
     free_destinations,
     grasp_violation,
     put_violation,
 )
 from pipeline.planning.plan import SolverStats
-from pipeline.planning.workspace import Workspace
 
 __all__ = ["GreedyFailure", "GreedyPlacementPlanner"]
 
@@ -35,22 +32,13 @@ class GreedyFailure(PlacementError):
     """The greedy baseline found no plan (it does not search; a plan may still exist)."""
 
 
-class GreedyPlacementPlanner:
+class GreedyPlacementPlanner(PlacementPlannerBase):
     """Topological order with greedy placement (see the module doc)."""
 
     name = "greedy"
 
-    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
-        self.workspace = workspace
-        self.config = config or PlannerConfig()
-
-    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
-        problem = PlacementProblem.build(kb, self.workspace, goal)
-        check_first_move(problem)
-        return self.solve(problem)
-
-    def solve(self, problem: PlacementProblem) -> PlacedPlan:
-        deadline = Deadline.start(self.config.time_limit_s)
+    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+        deadline = deadline or Deadline.start(self.config.time_limit_s)
         at = {x: f"home({x})" for x in problem.objects}
         moves: list[Move] = []
         moved: list[int] = []

@@ -21,7 +21,6 @@ from functools import partial
 from importlib import resources
 from typing import Any
 
-from pipeline.kb import KnowledgeBase
 from pipeline.planning.budget import BYTES_PER_UNIT, Deadline, chunked, ground_bounded
 from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import HorizonLimitError, MemoryLimitError, PlanningTimeoutError
@@ -29,12 +28,10 @@ from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, placed_pl
 from pipeline.planning.placement import (
     Location,
     LocationKind,
-    PlacementGoal,
     PlacementProblem,
 )
-from pipeline.planning.placement_model import check_first_move
+from pipeline.planning.placement_model import PlacementPlannerBase
 from pipeline.planning.plan import Goal, SolverStats
-from pipeline.planning.workspace import Workspace
 
 __all__ = ["PlacementPlanner", "move_bounds"]
 
@@ -53,26 +50,12 @@ def move_bounds(problem: PlacementProblem, config: PlannerConfig) -> tuple[int, 
     return first, last
 
 
-class PlacementPlanner:
-    """Placement plans from clingo (see the module doc)."""
+class PlacementPlanner(PlacementPlannerBase):
+    """Placement plans from clingo (see the module doc): the fewest actions and, among
+    those, the shortest arm travel. :meth:`plan` raises, beyond the base's errors,
+    :class:`HorizonLimitError`, :class:`PlanningTimeoutError`, :class:`MemoryLimitError`."""
 
     name = "asp-placement"
-
-    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
-        self.workspace = workspace
-        self.config = config or PlannerConfig()
-
-    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
-        """A plan with the fewest actions and, among those, the shortest arm travel.
-
-        Raises the errors of :meth:`PlacementProblem.build` and :func:`check_first_move`
-        (with their reasons), :class:`HorizonLimitError`, :class:`PlanningTimeoutError`,
-        :class:`MemoryLimitError`.
-        """
-        deadline = Deadline.start(self.config.time_limit_s)
-        problem = PlacementProblem.build(kb, self.workspace, goal)
-        check_first_move(problem)
-        return self.solve(problem, deadline)
 
     def solve(self, problem: PlacementProblem, deadline: Deadline | None = None,
               min_actions: int | None = None) -> PlacedPlan:

@@ -16,12 +16,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from pipeline.kb import KnowledgeBase
+from pipeline.planning.budget import Deadline
+from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import NoFreeSpaceError
-from pipeline.planning.placed import Move
-from pipeline.planning.placement import PlacementProblem
+from pipeline.planning.placed import Move, PlacedPlan
+from pipeline.planning.placement import PlacementGoal, PlacementProblem
 from pipeline.planning.plan import Goal
+from pipeline.planning.workspace import Workspace
 
 __all__ = [
+    "PlacementPlannerBase",
     "check_first_move",
     "free_destinations",
     "grasp_violation",
@@ -138,3 +143,27 @@ def check_first_move(problem: PlacementProblem) -> None:
         f"go: every cell of {ws.cell_m:g} m within reach that holds it is occupied"
         + (" and no object's top supports it" if ws.stacking else "")
         + "; give the table's extent, a different cell size or another robot pose")
+
+
+class PlacementPlannerBase:
+    """What every placement planner shares: a workspace and a configuration, and
+    :meth:`plan`, which builds the problem (with its reasons for bad input), checks that
+    a first move exists and calls the planner's :meth:`solve` under the configured time
+    limit (started before the problem is built)."""
+
+    name = "placement"
+
+    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
+        self.workspace = workspace
+        self.config = config or PlannerConfig()
+
+    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
+        """A plan for ``goal`` on ``kb``: the errors of :meth:`PlacementProblem.build` and
+        :func:`check_first_move` (with their reasons), then those of :meth:`solve`."""
+        deadline = Deadline.start(self.config.time_limit_s)
+        problem = PlacementProblem.build(kb, self.workspace, goal)
+        check_first_move(problem)
+        return self.solve(problem, deadline)
+
+    def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
+        raise NotImplementedError

@@ -18,34 +18,21 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
-from pipeline.kb import KnowledgeBase
 from pipeline.planning.budget import Deadline
-from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import PlanningError, PlanningTimeoutError
 from pipeline.planning.placed import PlacedPlan
-from pipeline.planning.placement import PlacementGoal, PlacementProblem
+from pipeline.planning.placement import PlacementProblem
 from pipeline.planning.placement_asp import PlacementPlanner
-from pipeline.planning.placement_model import check_first_move
+from pipeline.planning.placement_model import PlacementPlannerBase
 from pipeline.planning.placement_search import SearchPlacementPlanner, action_bound
-from pipeline.planning.workspace import Workspace
 
 __all__ = ["PortfolioPlacementPlanner"]
 
 
-class PortfolioPlacementPlanner:
+class PortfolioPlacementPlanner(PlacementPlannerBase):
     """A* first, clingo from A*'s proven bound when A* runs out of its share."""
 
     name = "portfolio-placement"
-
-    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
-        self.workspace = workspace
-        self.config = config or PlannerConfig()
-
-    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
-        deadline = Deadline.start(self.config.time_limit_s)
-        problem = PlacementProblem.build(kb, self.workspace, goal)
-        check_first_move(problem)
-        return self.solve(problem, deadline)
 
     def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
         cfg = self.config

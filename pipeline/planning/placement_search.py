@@ -38,15 +38,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from pipeline.kb import KnowledgeBase
 from pipeline.planning.budget import Deadline
 from pipeline.planning.config import PlannerConfig
 from pipeline.planning.errors import HorizonLimitError, MemoryLimitError, PlanningTimeoutError
 from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, PlanCost, placed_plan
-from pipeline.planning.placement import PlacementGoal, PlacementProblem
-from pipeline.planning.placement_model import check_first_move
+from pipeline.planning.placement import PlacementProblem
+from pipeline.planning.placement_model import PlacementPlannerBase
 from pipeline.planning.plan import Goal, SolverStats
-from pipeline.planning.workspace import Workspace
 
 __all__ = ["SearchPlacementPlanner", "SearchResult", "action_bound", "search_placement"]
 
@@ -526,21 +524,11 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     raise HorizonLimitError(target, cfg.max_horizon or 0, problem.lower_bound())
 
 
-class SearchPlacementPlanner:
+class SearchPlacementPlanner(PlacementPlannerBase):
     """Placement plans from A* search (see the module doc); optimal like the ASP
     planner's, proven by the search itself."""
 
     name = "astar-placement"
-
-    def __init__(self, workspace: Workspace, config: PlannerConfig | None = None) -> None:
-        self.workspace = workspace
-        self.config = config or PlannerConfig()
-
-    def plan(self, kb: KnowledgeBase, goal: PlacementGoal) -> PlacedPlan:
-        deadline = Deadline.start(self.config.time_limit_s)
-        problem = PlacementProblem.build(kb, self.workspace, goal)
-        check_first_move(problem)
-        return self.solve(problem, deadline)
 
     def solve(self, problem: PlacementProblem, deadline: Deadline | None = None) -> PlacedPlan:
         began = time.perf_counter()  # diagnostics only
