@@ -11,10 +11,18 @@ Damaged input: a file that cannot be read raises :class:`RecordingDamagedError` 
 the file and the byte offset of the damage (:mod:`recorder.reading` checks every CRC);
 with ``recover=True`` the damaged parts are skipped, what is intact is replayed, and
 what was skipped is listed in :attr:`ReplayRun.notes`.
+
+Threads: a replay runs the BLAS libraries (NumPy's, SciPy's and the OpenBLAS inside OpenCV,
+which does recognition's descriptor products) on :data:`DEFAULT_BLAS_THREADS` thread, through
+``threadpoolctl``. Their products here are small and many: a second BLAS thread saves
+about 0.1 s of the sample's 0.8 s and costs 0.45 s of CPU spinning, and a batch of
+``--jobs N`` already uses the cores. ``blas_threads=None`` leaves the libraries' own
+default. The outputs do not depend on it (the digest is the same).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import os
@@ -24,15 +32,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2  # noqa: F401  (loaded before the BLAS cap, which sees only loaded libraries)
+from threadpoolctl import threadpool_limits
+
 from recorder.atomic import atomic_output
 from replay.engine import ReplayConfig, ReplayResult, run_replay
 from replay.errors import ReplayError
-from replay.kbsource import KBSource
+from replay.kbsource import KBSource, make_kb_source
 from replay.player import recording_summary
 from replay.reader import RecordingReadError, open_recording
 from replay.sinks import DerivedMcapSink, RowSink, SinkContext, SummarySink
 
-__all__ = ["RecordingDamagedError", "ReplayRun", "replay_recording"]
+__all__ = ["DEFAULT_BLAS_THREADS", "RecordingDamagedError", "ReplayRun", "replay_recording"]
+
+DEFAULT_BLAS_THREADS = 1
+"""BLAS threads of a replay (see the module docstring)."""
 
 
 class RecordingDamagedError(RecordingReadError):
@@ -93,21 +107,29 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
                      summary_path: str | os.PathLike[str] | None = None,
                      recover: bool = False, tick: Callable[[int], None] | None = None,
                      rate: float | None = None, source: KBSource | None = None,
-                     workers: int = 1, sinks: Sequence[Any] = ()) -> ReplayRun:
+                     workers: int = 1, sinks: Sequence[Any] = (),
+                     blas_threads: int | None = DEFAULT_BLAS_THREADS) -> ReplayRun:
     """Replay the files of one recording (see the module docstring); ``workers`` 2 or
     more reads and decodes ahead on a second thread (the outputs are the same); ``sinks``
-    also receive every output (e.g. :class:`replay.rerun_sink.RerunSink`)."""
+    also receive every output (e.g. :class:`replay.rerun_sink.RerunSink`);
+    ``blas_threads`` caps the BLAS thread pools while it runs (``None``: no cap)."""
     cfg = config or ReplayConfig()
     files = [Path(p) for p in paths]
     if not files:
         raise ReplayError("no recording given")
+    if blas_threads is not None and blas_threads < 1:
+        raise ReplayError(f"blas_threads must be >= 1 or None, not {blas_threads}")
     names = tuple(p.name for p in files)
     notes: list[str] = []
+    if source is None:  # made before the cap: it loads the native libraries the cap must see
+        source = make_kb_source(cfg.kb_source, **dict(cfg.kb_source_options))
+    limits = (threadpool_limits(limits=blas_threads, user_api="blas")
+              if blas_threads is not None else contextlib.nullcontext())
     t0 = time.perf_counter()
-    result, derived, summary_bytes, summary, row, span = _run(files, cfg, tick, rate, source,
-                                                             names, recover, notes,
-                                                             64 if workers > 1 else 0,
-                                                             sinks)
+    with limits:
+        result, derived, summary_bytes, summary, row, span = _run(
+            files, cfg, tick, rate, source, names, recover, notes, 64 if workers > 1 else 0,
+            sinks)
     elapsed = time.perf_counter() - t0
     digest = _digest(derived, summary_bytes)
     if derived_path is not None:
