@@ -380,13 +380,14 @@ class Recorder:
     source options, ...); the software version and the recorder options are added.
     ``overwrite=False`` refuses an existing output file; ``make_parents`` creates
     missing parent folders. ``stats_extra`` returns keys added to every file's
-    ``recorder_stats`` record when the file is closed.
+    ``recorder_stats`` record when the file is closed. ``monotonic_ns`` (nanoseconds,
+    default :func:`time.monotonic_ns`) times a producer blocked by ``backpressure="block"``.
     """
 
     def __init__(self, output: str | os.PathLike[str] | IO[bytes],
                  metadata: Mapping[str, str] | None = None,
                  options: RecorderOptions | None = None, *, overwrite: bool = True,
-                 make_parents: bool = False,
+                 make_parents: bool = False, monotonic_ns: Callable[[], int] = time.monotonic_ns,
                  stats_extra: Callable[[], Mapping[str, str]] | None = None) -> None:
         self.options = options or RecorderOptions()
         meta = {str(k): str(v) for k, v in (metadata or {}).items()}
@@ -411,6 +412,7 @@ class Recorder:
         self._dropped: dict[str, int] = {}
         self._skipped: dict[str, int] = {}
         self._blocked_ns = 0
+        self._monotonic_ns = monotonic_ns
         self._stats: RecordingStats | None = None
         self._writer = _Writer(path, stream, self.options, meta, overwrite=overwrite,
                                dropped=self._dropped_snapshot, stats_extra=stats_extra)
@@ -514,10 +516,10 @@ class Recorder:
                 if self.options.backpressure == "drop":
                     self._dropped[topic] = self._dropped.get(topic, 0) + 1
                     return False
-                start = time.monotonic_ns()
+                start = self._monotonic_ns()
                 while self._full(nbytes) and self._error is None:
                     self._cond.wait(0.1)
-                self._blocked_ns += time.monotonic_ns() - start
+                self._blocked_ns += self._monotonic_ns() - start
                 if self._error is not None:
                     raise self._error
             self._queue.append(item)

@@ -364,3 +364,48 @@ def test_a_record_that_does_not_parse_with_nothing_valid_after_it() -> None:
     assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
     (region,) = state.regions
     assert (region.offset, region.length, region.counted) == (pos, len(cut) - pos, False)
+
+
+def test_only_the_real_closing_magic_makes_a_records_end_believable() -> None:
+    # a record that does not parse, then 8 bytes that are not the closing magic: its
+    # length is not confirmed by them, so the region runs to the end of the file
+    buf = bytearray(_file())
+    pos, length = _summary_channel(bytes(buf))
+    struct.pack_into("<I", buf, pos + 9 + 2 + 2, 10**6)
+    damaged = bytes(buf[:pos + 9 + length]) + b"\x89MCAP0\r\x00"
+    seqs, state = _scan(damaged)
+    assert seqs == _ALL
+    assert state.truncated and state.reason == f"corrupt bytes from byte {pos}"
+    (region,) = state.regions
+    assert (region.offset, region.length, region.what, region.counted) == (
+        pos, len(damaged) - pos, "channel record", False)
+    assert region.reason.endswith("(and its length is damaged)")
+
+
+@pytest.mark.parametrize(("opcode", "what", "field"), [
+    (Opcode.STATISTICS, "statistics", 42), (Opcode.MESSAGE_INDEX, "message index", 2)])
+def test_a_damaged_index_or_statistics_record_is_not_fatal(opcode: int, what: str,
+                                                           field: int) -> None:
+    # the reader can do without indexes and statistics: their damage loses no data
+    buf = bytearray(_file())
+    pos = next(p for p, op, _length in _records(bytes(buf)) if op == opcode)
+    length = struct.unpack_from("<Q", buf, pos + 1)[0]
+    struct.pack_into("<I", buf, pos + 9 + field, 10**6)  # an array's length: far too long
+    seqs, state = _scan(bytes(buf))
+    assert seqs == _ALL and state.footer and not state.truncated
+    assert [(r.offset, r.length, r.what, r.counted, r.fatal) for r in state.regions] == [
+        (pos, 9 + length, what, True, False)]
+    assert state.bad_chunks == 0
+
+
+def test_each_chunk_that_does_not_parse_is_counted() -> None:
+    buf = bytearray(_file())
+    chunks = _chunks(bytes(buf))
+    for k in (2, 4):
+        struct.pack_into("<I", buf, chunks[k][0] + 9 + 28, 4)  # fields short of its length
+    seqs, state = _scan(bytes(buf))
+    lost = set(_in_chunk(_file())[2]) | set(_in_chunk(_file())[4])
+    assert seqs == [s for s in _ALL if s not in lost]
+    assert state.bad_chunks == 2 and state.complete_chunks == 4
+    assert [(r.offset, r.what, r.fatal) for r in state.regions] == [
+        (chunks[2][0], "chunk", True), (chunks[4][0], "chunk", True)]
