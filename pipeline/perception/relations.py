@@ -112,8 +112,9 @@ def _overlapping_pairs(lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndar
     order = np.argsort(lo, kind="stable")
     slo, shi = lo[order], hi[order]
     # Sorted by start, interval b after a overlaps a by min(hi_a, hi_b) - lo_b, so only the
-    # b starting before hi_a - margin can qualify.
-    end = np.searchsorted(slo, shi - margin, side="left")
+    # b starting at or before hi_a - margin can qualify (at: in floating point, hi_a - lo_b
+    # can exceed the margin when lo_b is the rounded hi_a - margin; `keep` decides).
+    end = np.searchsorted(slo, shi - margin, side="right")
     first = np.arange(1, n + 1)
     counts = np.maximum(end - first, 0)
     if counts.sum() == 0:
