@@ -223,3 +223,29 @@ def test_random_triangles_on_sparse_kbs_match_a_brute_force_evaluation() -> None
         nonempty += bool(expected)
         assert set(ground(parse_lf(lf), kb)) == expected, lf
     assert nonempty >= 10
+
+
+def _crossing_near_kb(extra: list[tuple[int, int]]) -> KnowledgeBase:
+    """1 and 3 are left of 2 and 4 crosswise: 1 left of 2 but near 4, 3 left of 4 but near
+    2 (boxes of 10 cm, gaps of 15 cm, the next object a metre away); 2 and 4 are both left
+    of 5. ``near_rel`` is computed from the positions (``SpatialConfig.near_m`` 0.20 m)."""
+    size = (0.1, 0.1, 0.1)
+    at = {1: (1.0, 0.25, 0.8), 2: (0.0, 0.0, 0.8), 3: (0.0, 0.25, 0.8),
+          4: (1.0, 0.0, 0.8), 5: (0.5, -3.0, 0.8)}
+    objects = [KBObject(i, f"o{i}", ("thing",), p, size) for i, p in at.items()]
+    return KnowledgeBase.create(objects, {Relation.LEFT: [(1, 2), (3, 4), (2, 5), (4, 5),
+                                                          *extra]})
+
+
+def test_an_edge_to_a_later_variable_does_not_hide_the_edges_after_it() -> None:
+    # y's atoms: left_rel(y, 5) reaches the constant 5, which gets its value last, and
+    # near_rel(x, y) is a computed relation, listed after every atom: skipping the rest of
+    # y's atoms at the first one whose other end has no value yet would never check
+    # near_rel(x, y). Every pair passes arc consistency (1 has a y left of it and a y
+    # near it, each left of 5), only the joint check removes 1 and 3.
+    lf = parse_lf("lambda x. exists y. left_rel(x, y) & near_rel(x, y) & left_rel(y, 5)")
+    assert Space(_crossing_near_kb([]), SpatialConfig()).near("near")[0] == {
+        (1, 4), (4, 1), (2, 3), (3, 2)}
+    assert ground(lf, _crossing_near_kb([])) == frozenset()
+    # 1 left of 4 too: now 4 is a y for 1, and only 1 is an answer
+    assert ground(lf, _crossing_near_kb([(1, 4)])) == frozenset({1})

@@ -369,6 +369,19 @@ def test_too_many_relation_pairs_and_characters(monkeypatch: pytest.MonkeyPatch)
                 KnowledgeBase.loads(text)
 
 
+def test_exactly_the_limit_of_closed_relation_pairs_loads(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # 1 left of 2 is one pair in the document and two once closed (2 right of 1): the
+    # limit counts what the KB's own JSON form lists, and a KB at the limit is within it
+    monkeypatch.setattr(kb_format, "MAX_RELATION_PAIRS", 2)
+    kb = kb_from_json_dict(_pair())
+    assert sum(len(kb.pairs(r)) for r in Relation) == 2
+    monkeypatch.setattr(kb_format, "MAX_RELATION_PAIRS", 1)
+    with pytest.raises(KBError, match=r"^objects: 2 relation pairs with their inverses, more "
+                                      r"than the limit of 1 "):
+        kb_from_json_dict(_pair())
+
+
 @settings(max_examples=200, deadline=None)
 @given(data=st.data())
 def test_damaged_texts_load_or_fail_cleanly(data: st.DataObject) -> None:

@@ -81,3 +81,23 @@ def test_a_redex_as_the_first_argument_and_a_conjunction_of_one() -> None:
     assert beta_reduce(And((Pred("q", (x,)),))) == Pred("q", (x,))
     # a redex inside the argument of an application that does not reduce
     assert beta_reduce(App(x, _redex(c))) == App(x, Pred("p", (c,)))
+
+
+def test_a_predicate_whose_only_argument_is_a_redex_is_reduced() -> None:
+    c = Const("c")
+    assert beta_reduce(Pred("not", (_redex(c),))) == Pred("not", (Pred("p", (c,)),))
+    assert beta_reduce(Pred("q", (_redex(c), _redex(x)))) == Pred(
+        "q", (Pred("p", (c,)), Pred("p", (x,))))
+
+
+def test_two_nested_binders_renamed_in_one_substitution_stay_distinct() -> None:
+    # x := y(z) under lambda y. lambda z.: both binders would capture, both are renamed,
+    # and the inner new name must not capture the outer one
+    got = substitute(Lambda("y", Lambda("z", Pred("p", (x, y, z)))), "x", App(y, z))
+    a, b = Var("a"), Var("b")
+    assert alpha_equal(got, Lambda("a", Lambda("b", Pred("p", (App(y, z), a, b)))))
+    assert free_vars(got) == {"y", "z"}
+    assert isinstance(got, Lambda) and isinstance(got.body, Lambda)
+    names = {got.var, got.body.var}
+    assert len(names) == 2 and all(isinstance(n, str) and n for n in names)
+    assert not names & {"x", "y", "z"}
