@@ -127,18 +127,21 @@ def back_project_grid(depth_m: np.ndarray, camera: PinholeCamera, stride: int,
     """The points ``(h * w, 3)`` float32 of ``depth_m`` (h, w), every ``stride``-th row
     and column of the camera's depth image (``depth[::stride, ::stride]``), mapped by
     ``pose``; each coordinate is ``z (a[u] + b[v] + c) + t``, the pose folded into the
-    rays (three broadcast sums, no per-point matrix product)."""
+    rays (three broadcast sums, no per-point matrix product).
+
+    The array is column-major (a transposed ``(3, h * w)`` array): each coordinate is
+    contiguous, so the table's per-coordinate passes over it read memory in order."""
     d = np.asarray(depth_m, dtype=np.float32)
     rx, ry = pixel_rays(camera)
     rx, ry = rx[::stride][:d.shape[1]], ry[::stride][:d.shape[0]]
     m = np.eye(4) if pose is None else np.asarray(pose, dtype=np.float64)
-    out = np.empty((*d.shape, 3), dtype=np.float32)
+    out = np.empty((3, *d.shape), dtype=np.float32)
     for k in range(3):
         r = m[k, :3].astype(np.float32)
         ray = rx[None, :] * r[0] + (ry[:, None] * r[1] + r[2])
-        np.multiply(ray, d, out=out[..., k])
-        out[..., k] += np.float32(m[k, 3])
-    return out.reshape(-1, 3)
+        np.multiply(ray, d, out=out[k])
+        out[k] += np.float32(m[k, 3])
+    return out.reshape(3, -1).T
 
 
 def back_project_pixels(depth_m: np.ndarray, pixels: np.ndarray, camera: PinholeCamera,

@@ -57,6 +57,7 @@ from pipeline.perception.stages import (
     measured_size,
     object_box,
     prepare,
+    segment_points,
     segments,
     splat_radius,
     vec3,
@@ -196,7 +197,7 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
                 measured_size(ctx, seg), lib.entry(rec.name).size_m, ctx.config.size_tolerance):
             name, cats, conf = rec.name, tuple(rec.categories), confidence(rec)
         c, s = boxes[i]
-        pts = ctx.points[seg.idx]
+        pts = segment_points(ctx, seg)
         if ctx.organised:
             mask, (y0, y1, x0, x1) = fill_dropouts_idx(seg.idx, ctx.depth)
         else:

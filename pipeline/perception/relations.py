@@ -249,30 +249,46 @@ def relation_probabilities(boxes: Iterable[Box],
     if not np.isfinite(temperature) or temperature <= 0:
         raise RelationError(f"temperature must be > 0 metres, got {temperature}")
     items = {b.id: b for b in boxes}
-    out: dict[tuple[Relation, int, int], float] = {}
-    for rel, pairs in relations.items():
-        for a, b in pairs:
-            ba, bb = items[a], items[b]
-            ca, cb = np.asarray(ba.center), np.asarray(bb.center)
-            ha, hb = np.asarray(ba.size) / 2, np.asarray(bb.size) / 2
-            overlap = (np.minimum(ca + ha, cb + hb) - np.maximum(ca - ha, cb - hb)
-                       > overlap_margin)
-            gates = {2: overlap[0] and overlap[1], 0: bool(overlap[1]), 1: bool(overlap[0])}
-            off = ca - cb
-            scores: dict[Relation, float] = {}
-            for axis, positive, negative in _AXES:
-                if gated and not gates[axis]:
-                    continue
-                scores[positive] = float(off[axis])
-                scores[negative] = float(-off[axis])
-            if Relation(rel) not in scores:
-                out[(Relation(rel), int(a), int(b))] = 0.0
-                continue
-            vals = np.array(list(scores.values())) / temperature
-            vals -= vals.max()
-            w = np.exp(vals)
-            p = dict(zip(scores, w / w.sum(), strict=True))
-            out[(Relation(rel), int(a), int(b))] = float(p[Relation(rel)])
+    keys = [(Relation(rel), int(a), int(b)) for rel, pairs in relations.items()
+            for a, b in pairs]
+    if not keys:
+        return MappingProxyType({})
+    # every pair at once: the six scores in the order of _AXES, those of open gates first
+    # (the order in which one pair's softmax adds them up), closed ones after with weight 0
+    row = {k: i for i, k in enumerate(items)}
+    ctr = np.array([items[k].center for k in items], dtype=np.float64).reshape(-1, 3)
+    half = np.array([items[k].size for k in items], dtype=np.float64).reshape(-1, 3) / 2
+    ia = np.array([row[a] for _, a, _ in keys])
+    ib = np.array([row[b] for _, _, b in keys])
+    ca, cb, ha, hb = ctr[ia], ctr[ib], half[ia], half[ib]
+    overlap = (np.minimum(ca + ha, cb + hb) - np.maximum(ca - ha, cb - hb)) > overlap_margin
+    gates = {2: overlap[:, 0] & overlap[:, 1], 0: overlap[:, 1], 1: overlap[:, 0]}
+    off = ca - cb
+    cols: list[Relation] = []
+    score_cols, open_cols = [], []
+    for axis, positive, negative in _AXES:
+        g = gates[axis] if gated else np.ones(len(keys), dtype=bool)
+        cols += [positive, negative]
+        score_cols += [off[:, axis], -off[:, axis]]
+        open_cols += [g, g]
+    scores = np.stack(score_cols, axis=1)
+    is_open = np.stack(open_cols, axis=1)
+    order = np.argsort(~is_open, axis=1, kind="stable")
+    vals = np.take_along_axis(scores, order, axis=1) / temperature
+    is_open = np.take_along_axis(is_open, order, axis=1)
+    vals[~is_open] = -np.inf
+    top = vals.max(axis=1)
+    some = np.isfinite(top)
+    vals[some] -= top[some, None]
+    w = np.exp(vals)
+    total = w.sum(axis=1)
+    want = np.array([cols.index(r) for r, _, _ in keys])
+    where = np.argmax(order == want[:, None], axis=1)
+    pick = np.arange(len(keys))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prob = w[pick, where] / total
+    ok = is_open[pick, where]
+    out = {k: float(prob[i]) if ok[i] else 0.0 for i, k in enumerate(keys)}
     return MappingProxyType(out)
 
 

@@ -29,12 +29,22 @@ __all__ = ["connected_components", "depth_edge_components", "depth_edge_parts",
 
 def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Component label (the smallest node index of its component) of each of ``n`` nodes,
-    for the undirected edges ``(u[k], v[k])`` (``scipy.sparse.csgraph``)."""
+    for the undirected edges ``(u[k], v[k])`` (``scipy.sparse.csgraph``; a small graph,
+    at most :data:`SMALL_GRAPH` nodes, by a union-find in Python, which is cheaper than
+    building a sparse matrix)."""
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     u = np.asarray(u, dtype=np.int64)
     v = np.asarray(v, dtype=np.int64)
-    graph = csr_matrix((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n))
+    if n <= SMALL_GRAPH:
+        return _small_components(n, u.tolist(), v.tolist())
+    if len(u) > 1 and bool(np.any(u[1:] < u[:-1])):
+        order = np.argsort(u, kind="stable")
+        u, v = u[order], v[order]
+    # the compressed rows straight from the sorted edges (no COO conversion, no casts)
+    itype = np.int32 if max(n, len(u)) < 2**31 - 1 else np.int64
+    indptr = np.searchsorted(u, np.arange(n + 1)).astype(itype)
+    graph = csr_matrix((np.ones(len(u)), v.astype(itype), indptr), shape=(n, n))
     # weakly connected components of the directed edges: those of the undirected graph,
     # without building its symmetric matrix
     k, lab = csgraph.connected_components(graph, directed=True, connection="weak")
@@ -42,6 +52,28 @@ def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     first = np.full(k, n, dtype=np.int64)
     np.minimum.at(first, lab, np.arange(n, dtype=np.int64))
     return first[lab]
+
+
+SMALL_GRAPH = 64
+"""Graphs of at most this many nodes are labelled by :func:`_small_components`."""
+
+
+def _small_components(n: int, u: list[int], v: list[int]) -> np.ndarray:
+    """:func:`connected_components` by union-find (the root of a union is the smaller
+    node, so every root is its component's smallest node)."""
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in zip(u, v, strict=True):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    return np.array([root(i) for i in range(n)], dtype=np.int64)
 
 
 def relabel(labels: np.ndarray, valid: np.ndarray | None = None) -> tuple[np.ndarray, int]:
@@ -75,7 +107,12 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
                        ) -> tuple[np.ndarray, int]:
     """``(labels, k)``: cluster ``0..k-1`` of each point (N, 3), by the voxel-grid
     Euclidean clustering of the module docstring; clusters are numbered in order of
-    their first point."""
+    their first point.
+
+    The occupied voxels are the distinct codes of one sort; when the grid around the
+    points is small (at most :data:`LOOKUP_CELLS_PER_POINT` cells per point) a voxel's
+    number and its neighbours are read from a lookup table of every cell, else found by
+    binary search of the sorted codes (the same voxels and edges either way)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) == 0:
         return np.zeros(0, dtype=np.int64), 0
@@ -85,26 +122,51 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     dims = column_range(ijk)[1] + 2 * r + 1
     ijk += r
     codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    vox, inv = np.unique(codes, return_inverse=True)
+    srt = np.sort(codes)
+    new = np.ones(len(srt), dtype=bool)
+    np.not_equal(srt[1:], srt[:-1], out=new[1:])
+    vox = srt[new]  # the occupied voxels' codes, ascending
+    nv = len(vox)
     offs = _offsets(voxel_m, distance_m)
     oc = (offs[:, 0] * dims[1] + offs[:, 1]) * dims[2] + offs[:, 2]
-    target = (vox[None, :] + oc[:, None]).reshape(-1)
-    pos = np.minimum(np.searchsorted(vox, target), len(vox) - 1)
-    hit = np.flatnonzero(vox[pos] == target)
-    u = hit % len(vox)
-    v = pos[hit]
-    vlab = connected_components(len(vox), u, v)
+    # each voxel's neighbours (voxel-major: the edges come sorted by their first voxel);
+    # the padding of r cells keeps every neighbour's code inside the grid
+    target = (vox[:, None] + oc[None, :]).reshape(-1)
+    cells = int(np.prod(dims))
+    if cells <= max(LOOKUP_MIN_CELLS, LOOKUP_CELLS_PER_POINT * len(pts)) \
+            and cells <= LOOKUP_MAX_CELLS:
+        lut = np.full(cells, -1, dtype=np.int32)
+        lut[vox] = np.arange(nv, dtype=np.int32)
+        inv = lut[codes]
+        nb = lut[target]
+        hit = np.flatnonzero(nb >= 0)
+        v = nb[hit]
+    else:
+        inv = np.searchsorted(vox, codes)
+        pos = np.minimum(np.searchsorted(vox, target), nv - 1)
+        hit = np.flatnonzero(vox[pos] == target)
+        v = pos[hit]
+    u = hit // len(oc)
+    vlab = connected_components(nv, u, v)
     # relabel(vlab[inv]) at the voxels' level: a cluster's rank is that of its first
     # point (the first point of each voxel, then of each component)
     n = len(pts)
-    first = np.full(len(vox), n, dtype=np.int64)
+    first = np.full(nv, n, dtype=np.int64)
     np.minimum.at(first, inv, np.arange(n, dtype=np.int64))
-    comp_first = np.full(len(vox), n, dtype=np.int64)
+    comp_first = np.full(nv, n, dtype=np.int64)
     np.minimum.at(comp_first, vlab, first)
     roots = np.flatnonzero(comp_first < n)
-    rank = np.empty(len(vox), dtype=np.int64)
+    rank = np.empty(nv, dtype=np.int64)
     rank[roots[np.argsort(comp_first[roots], kind="stable")]] = np.arange(len(roots))
     return rank[vlab[inv]], len(roots)
+
+
+LOOKUP_CELLS_PER_POINT = 32
+"""Voxel clustering uses a lookup table of the grid's cells when there are at most this
+many cells per point (or :data:`LOOKUP_MIN_CELLS`), and never more than
+:data:`LOOKUP_MAX_CELLS` (16 MB of int32)."""
+LOOKUP_MIN_CELLS = 1 << 20
+LOOKUP_MAX_CELLS = 1 << 22
 
 
 def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,
@@ -137,11 +199,15 @@ def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.nda
     grp = np.asarray(group, dtype=np.int64)
     if len(spix) == 0:
         return np.zeros(0, dtype=np.int64)
-    ys, xs = np.divmod(spix, depth_m.shape[1])
+    w = depth_m.shape[1]
+    ys = spix // w
+    xs = spix - ys * w
     y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
     bh, bw = y1 - y0, x1 - x0
-    g = np.full((bh, bw), -1, dtype=np.int64)
-    g[ys - y0, xs - x0] = grp
+    ys -= y0
+    xs -= x0
+    g = np.full((bh, bw), -1, dtype=np.int32 if len(grp) < 2**31 else np.int64)
+    g.reshape(-1)[ys * bw + xs] = grp
     z = np.asarray(depth_m, dtype=np.float32)[y0:y1, x0:x1]
     tol = np.float32(jump_m)
     graph = np.zeros((2 * bh - 1, 2 * bw - 1), dtype=np.uint8)
@@ -154,4 +220,4 @@ def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.nda
         graph[1::2, ::2] = ((g[:-1] >= 0) & (g[:-1] == g[1:])
                             & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
     _, lab = cv2.connectedComponents(graph, connectivity=4, ltype=cv2.CV_32S)
-    return lab[2 * (ys - y0), 2 * (xs - x0)].astype(np.int64)
+    return lab.reshape(-1)[2 * ys * (2 * bw - 1) + 2 * xs].astype(np.int64)

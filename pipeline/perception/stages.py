@@ -64,6 +64,8 @@ __all__ = [
     "object_box",
     "prepare",
     "sample_points",
+    "segment_points",
+    "segment_sample",
     "segments",
     "splat_radius",
     "support_height",
@@ -107,6 +109,27 @@ class Segment:
     guess: PartGuess | None = None
     box: tuple[np.ndarray, np.ndarray] | None = None
     parent: tuple[np.ndarray, np.ndarray] | None = None
+    sample: np.ndarray | None = None
+    """Its points' :func:`sample_points` once computed (:func:`segment_sample`)."""
+    points: np.ndarray | None = None
+    """Its points once gathered (:func:`segment_points`)."""
+
+
+def segment_sample(ctx: Context, seg: Segment) -> np.ndarray:
+    """``sample_points(ctx.points, seg.idx)``, gathered once per segment."""
+    if seg.sample is None:
+        seg.sample = sample_points(ctx.points, seg.idx)
+    return seg.sample
+
+
+def segment_points(ctx: Context, seg: Segment) -> np.ndarray:
+    """``ctx.points[seg.idx]``, gathered once per segment (its sample too, when it is all
+    of them)."""
+    if seg.points is None:
+        seg.points = ctx.points[seg.idx]
+        if seg.sample is None and len(seg.idx) <= STAT_POINTS:
+            seg.sample = seg.points
+    return seg.points
 
 
 @dataclass(slots=True)
@@ -124,6 +147,8 @@ class Context:
     view: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
     candidates: np.ndarray | None = None
     """The indices of the points above the table (``None``: not computed yet)."""
+    candidate_points: np.ndarray | None = None
+    """``points[candidates]`` when it is at hand (``None``: gather it)."""
 
     def tick(self, stage: str, t0: float) -> float:
         t = time.process_time()
@@ -280,7 +305,7 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     cloud[idx] = pts
     tick(timings, "table", t0)
     return Context(bundle, config, None, cloud, depth, pose, plane, rejections, timings,
-                   organised=True, candidates=idx)
+                   organised=True, candidates=idx, candidate_points=pts)
 
 
 def tick(timings: dict[str, float], stage: str, t0: float) -> float:
@@ -299,9 +324,11 @@ def segments(ctx: Context) -> list[Segment]:
         mask, _ = above_table(ctx.points, ctx.plane, cfg)
         ctx.candidates = np.flatnonzero(mask)
     idx = ctx.candidates
-    labels, k = euclidean_clusters(ctx.points[idx], cfg.voxel_m, cfg.cluster_distance_m)
+    cand_pts = ctx.points[idx] if ctx.candidate_points is None else ctx.candidate_points
+    labels, k = euclidean_clusters(cand_pts, cfg.voxel_m, cfg.cluster_distance_m)
     t0 = ctx.tick("clustering", t0)
-    order = np.argsort(labels, kind="stable")
+    # a stable sort of small integers is a radix sort
+    order = np.argsort(labels.astype(np.uint16) if k <= 1 << 16 else labels, kind="stable")
     counts = np.bincount(labels, minlength=k)
     starts = np.concatenate([[0], np.cumsum(counts)])
     small = int(np.count_nonzero(counts < cfg.min_cluster_points))
@@ -312,7 +339,7 @@ def segments(ctx: Context) -> list[Segment]:
     pieces: list[tuple[np.ndarray, str]] = []
     for g, members in enumerate(merged):
         split = [members]
-        if comp is not None:
+        if comp is not None and comp[g].min() != comp[g].max():
             parts, np_ = relabel(comp[g])
             if np_ > 1:
                 sizes = np.bincount(parts)
@@ -330,14 +357,16 @@ def segments(ctx: Context) -> list[Segment]:
     out: list[Segment] = []
     for piece, how in pieces:
         if len(piece):
-            out.extend(layer_split(ctx, Segment(piece, support_height(ctx, piece), how)))
+            sample = sample_points(ctx.points, piece)
+            out.extend(layer_split(ctx, Segment(piece, support_height(ctx, piece, sample),
+                                                how, sample=sample)))
     if small:
         ctx.rejections.append(Rejection(
             "clustering", f"{small} cluster{'s' if small != 1 else ''}",
             f"fewer than {cfg.min_cluster_points} points (noise)"))
     kept: list[Segment] = []
     for seg in out:
-        p = ctx.points[seg.idx]
+        p = segment_points(ctx, seg)
         plo, phi = column_range(p)
         ext = phi - plo
         ext[2] = phi[2] - seg.support_z
@@ -408,16 +437,19 @@ def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
     return False
 
 
-def support_height(ctx: Context, idx: np.ndarray) -> float:
-    """The table's height under the points (what they stand on)."""
-    c = np.mean(sample_points(ctx.points, idx), axis=0)
+def support_height(ctx: Context, idx: np.ndarray, sample: np.ndarray | None = None,
+                   ) -> float:
+    """The table's height under the points (what they stand on); ``sample`` is their
+    :func:`sample_points` when at hand."""
+    c = np.mean(sample_points(ctx.points, idx) if sample is None else sample, axis=0)
     nx, ny, nz = ctx.plane.normal
     return float(-(ctx.plane.offset + nx * c[0] + ny * c[1]) / nz)
 
 
 def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
-    cuts = layer_heights(sample_points(ctx.points, seg.idx, PROFILE_POINTS), ctx.config,
-                         seg.support_z, MIN_PART_HEIGHT_M)
+    profile = (segment_sample(ctx, seg) if PROFILE_POINTS == STAT_POINTS
+               else sample_points(ctx.points, seg.idx, PROFILE_POINTS))
+    cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M)
     if not cuts:
         return [seg]
     z = float(cuts[0])
@@ -431,13 +463,14 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
         tall = side.tall(ctx.points[low])
         a, b = np.sort(np.concatenate([up, low[tall]])), low[~tall]
         if min(len(a), len(b)) >= ctx.config.min_part_points:
+            sb = sample_points(ctx.points, b)
             return [Segment(a, seg.support_z, "side by side"),
-                    Segment(b, support_height(ctx, b), "side by side")]
+                    Segment(b, support_height(ctx, b, sb), "side by side", sample=sb)]
     return [Segment(up, z, "layers"), Segment(low, seg.support_z, "layers")]
 
 
 def measured_size(ctx: Context, seg: Segment) -> tuple[float, float, float]:
-    lo, hi = column_percentiles(sample_points(ctx.points, seg.idx), (1, 99))
+    lo, hi = column_percentiles(segment_sample(ctx, seg), (1, 99))
     return (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - seg.support_z))
 
 
@@ -446,7 +479,7 @@ def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
     few flying pixels at depth edges do not stretch it), its bottom on what it stands
     on. Computed once per segment."""
     if seg.box is None:
-        lo, hi = column_percentiles(sample_points(ctx.points, seg.idx), (0.5, 99.5))
+        lo, hi = column_percentiles(segment_sample(ctx, seg), (0.5, 99.5))
         lo[2] = min(lo[2], seg.support_z)
         seg.box = ((lo + hi) / 2, hi - lo)
     return seg.box
@@ -474,21 +507,25 @@ def fill_dropouts_idx(pixels: np.ndarray, depth: np.ndarray,
     box of the image is touched)."""
     h, w = depth.shape
     out = np.zeros((h, w), dtype=bool)
-    pix = np.asarray(pixels, dtype=np.int64)
+    pix = np.asarray(pixels, dtype=np.int64).reshape(-1)
     if len(pix) == 0:
         return out, (0, 0, 0, 0)
-    ys, xs = np.divmod(pix, w)
-    y0, y1, x0, x1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
-    ys -= y0
-    xs -= x0
+    if len(pix) > 1 and bool(np.any(pix[1:] < pix[:-1])):
+        pix = np.sort(pix)  # raster order (a mask is a set of pixels)
+    out.reshape(-1)[pix] = True
+    ys = pix // w
+    xs = pix - ys * w
+    # each row's first and last pixel, from where the row changes in raster order
+    change = np.flatnonzero(ys[1:] != ys[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    stops = np.concatenate([change - 1, [len(pix) - 1]])
+    rows, first, last = ys[starts], xs[starts], xs[stops]
+    y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(first.min()), int(last.max()) + 1
     sub = out[y0:y1, x0:x1]
-    sub[ys, xs] = True
     # the convex hull of the pixels is that of each row's first and last pixel
-    first = np.argmax(sub, axis=1)
-    last = sub.shape[1] - 1 - np.argmax(sub[:, ::-1], axis=1)
-    rows = np.arange(sub.shape[0])
-    ends = np.stack([np.concatenate([first, last]), np.concatenate([rows, rows])], axis=1)
-    ends = ends[np.concatenate([sub[rows, first]] * 2)]
+    r = rows - y0
+    ends = np.stack([np.concatenate([first - x0, last - x0]), np.concatenate([r, r])],
+                    axis=1)
     hull = cv2.convexHull(ends.astype(np.int32).reshape(-1, 1, 2))
     filled = np.zeros(sub.shape, np.uint8)
     cv2.fillConvexPoly(filled, hull, 1)

@@ -261,8 +261,10 @@ def _near_plane(points: np.ndarray, n: np.ndarray, d: float, distance: float) ->
     rows are not), column by column in float32."""
     p = np.asarray(points, dtype=np.float32)
     h = p[:, 0] * np.float32(n[0])
-    h += p[:, 1] * np.float32(n[1])
-    h += p[:, 2] * np.float32(n[2])
+    t = p[:, 1] * np.float32(n[1])
+    h += t
+    np.multiply(p[:, 2], np.float32(n[2]), out=t)
+    h += t
     h += np.float32(d)
     with np.errstate(invalid="ignore"):
         return np.abs(h, out=h) <= distance
@@ -285,15 +287,29 @@ def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.n
     coplanar clutter are dropped)."""
     if image_shape is None or mask.size != image_shape[0] * image_shape[1]:
         return mask
-    img = cv2.morphologyEx(mask.reshape(image_shape).astype(np.uint8), cv2.MORPH_CLOSE,
-                           np.ones((5, 5), np.uint8))
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(img, connectivity=8)
+    img = cv2.morphologyEx(mask.reshape(image_shape).view(np.uint8), cv2.MORPH_CLOSE,
+                           _CLOSE_KERNEL)
+    # the labels alone and their areas by one count (OpenCV's statistics cost three
+    # times the labelling)
+    n, lab = cv2.connectedComponents(img, connectivity=8, ltype=cv2.CV_32S)
     if n <= 1:
         return mask
-    areas = stats[1:, cv2.CC_STAT_AREA]
+    if n == 2:  # one region: the closing only adds pixels, every inlier is in it
+        return mask
+    areas = np.bincount(lab.reshape(-1), minlength=n)[1:]
     keep = np.zeros(n, dtype=bool)
     keep[1:] = areas >= _MIN_REGION * areas.max()
+    if keep[1:].all():
+        return mask
+    if n <= 256:  # a lookup table of the labels as bytes (OpenCV), not a gather
+        lut = np.zeros(256, dtype=np.uint8)
+        lut[:n] = keep
+        return mask & cv2.LUT(lab.astype(np.uint8), lut).reshape(-1).view(bool)
     return mask & keep[lab.reshape(-1)]
+
+
+_CLOSE_KERNEL = np.ones((5, 5), np.uint8)
+"""The closing of the table's inlier image (5x5 pixels) before its regions are labelled."""
 
 
 def hull_xy(points: np.ndarray) -> np.ndarray:
