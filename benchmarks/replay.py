@@ -210,7 +210,8 @@ def main() -> int:
         for key, label in (("one_worker", "1 worker"), ("two_workers", "2 workers")):
             p = f[key]
             print(f"3. perception on every Kinect frame, {label}: {p['recording_s']:.1f} s in "
-                  f"{p['wall_s']:.1f} s = {p['x_real_time']:.2f}x real time")
+                  f"{p['wall_s']:.1f} s = {p['x_real_time']:.2f}x real time; CPU "
+                  f"{p['cpu_s']:.1f} s = {p['x_real_time_cpu']:.2f}x")
         print(f"   same digest with 1 and 2 workers: {f['same_digest']}")
     return _part4(args, out)
 
