@@ -214,9 +214,12 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
                 return None
             return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
 
+        # a verified name the size filter rejected: that object is one end of a stack
+        expected = (PartGuess(rec.name, float(rec.score), float(lib.entry(rec.name).size_m[2]))
+                    if rec is not None and rec.name is not None else None)
         cut = recognition_split(seg.support_z, top, heights, geometric, guess,
                                 min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
-                                max_candidates=_MAX_SPLIT_CANDIDATES)
+                                max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected)
         if cut is not None:
             z, up, low = cut
             pz = ctx.points[seg.idx, 2]

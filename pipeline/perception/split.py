@@ -15,7 +15,10 @@ boxes stand side by side on real tables). Two kinds of cue split them:
   object it looks like is tried at the heights where a library object would end (its
   bottom plus a library height, its top minus one, and the geometric candidates); a
   split is kept when the part above and the part below are recognised as two different
-  library objects whose heights agree with the parts' (the size filter).
+  library objects whose heights agree with the parts' (the size filter). A cluster
+  recognised as one library object but taller than it is cut where that object ends
+  when only one of the two parts is recognised (the other object of the stack shows no
+  features: hidden, clipped by the image border, or plain).
 
 A footprint step found by the height profile is either a stack or two objects side by
 side (a tall box beside a low one: going down, the footprint grows where the low box's
@@ -189,7 +192,8 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
                       geometric: Sequence[float], guess: Callable[[float, bool],
                                                                   PartGuess | None],
                       *, min_part_height_m: float, tolerance: float,
-                      max_candidates: int = 12) -> tuple[float, PartGuess, PartGuess] | None:
+                      max_candidates: int = 12, expected: PartGuess | None = None,
+                      ) -> tuple[float, PartGuess | None, PartGuess | None] | None:
     """The best height at which to cut a cluster spanning ``[bottom, top]`` into two
     recognised objects, or ``None``.
 
@@ -199,6 +203,14 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
     ``max_candidates`` distinct ones (1 cm apart) are tried; a cut is accepted when both
     parts are recognised as different objects whose library heights agree with the
     parts' heights within ``tolerance``; the first accepted cut (the likeliest) wins.
+
+    ``expected`` is what recognition made of the whole cluster when the size filter
+    rejected it (verified, but the cluster is taller than that object): when no cut gives
+    two recognised objects, the cluster is cut where that object would end, at its top
+    (``top - h``) or its bottom (``bottom + h``), if the part on that side is recognised as
+    that object again and the other part is not (the other object of the stack, hidden or
+    featureless: its guess is ``None``). Of the two ends, the part with more verified
+    matches wins.
     """
     span = top - bottom
     cands: list[float] = list(geometric)
@@ -219,4 +231,30 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
             continue
         if span > 0:
             return (z, up, low)
-    return None
+    if expected is None or span <= 0:
+        return None
+    return _one_sided(bottom, top, expected, guess, min_part_height_m, tolerance)
+
+
+def _one_sided(bottom: float, top: float, expected: PartGuess,
+               guess: Callable[[float, bool], PartGuess | None], min_part_height_m: float,
+               tolerance: float) -> tuple[float, PartGuess | None, PartGuess | None] | None:
+    """The cut of :func:`recognition_split` that leaves ``expected`` at one end of the
+    cluster and an unrecognised object at the other (see there), or ``None``."""
+    h = expected.height_m
+    best: tuple[float, float, PartGuess | None, PartGuess | None] | None = None
+    for z, upper in ((top - h, True), (bottom + h, False)):
+        if z - bottom < min_part_height_m or top - z < min_part_height_m:
+            continue
+        mine = guess(z, upper)
+        if mine is None or mine.name != expected.name:
+            continue
+        other = guess(z, not upper)
+        if other is not None and other.name == expected.name:
+            continue  # the same object on both sides: one object, no stack
+        if other is not None and abs(((z - bottom) if upper else (top - z))
+                                     - other.height_m) > tolerance * other.height_m:
+            other = None  # a name whose height does not fit the part: unknown
+        if best is None or mine.score > best[0]:
+            best = (mine.score, z, mine if upper else other, other if upper else mine)
+    return None if best is None else best[1:]

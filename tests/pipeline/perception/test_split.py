@@ -52,3 +52,42 @@ def test_recognition_split_finds_the_cut_two_objects_explain() -> None:
     # the same object above and below is no stack
     assert recognition_split(0.0, 0.23, [0.12], [], lambda z, u: PartGuess("box", 9, 0.12),
                              min_part_height_m=0.03, tolerance=0.5) is None
+
+
+def test_a_verified_name_too_short_for_its_cluster_is_one_end_of_a_stack() -> None:
+    # a 0.30 m cluster recognised as a 0.18 m can (the size filter rejected it): the can's
+    # features are in the lower part; the object on it shows none
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        if not upper and z >= 0.17:
+            return PartGuess("can", 30, 0.18)
+        return None
+
+    can = PartGuess("can", 30, 0.18)
+    assert recognition_split(0.0, 0.30, [0.18, 0.12], [], guess, min_part_height_m=0.03,
+                             tolerance=0.5) is None  # without the whole's name: no cut
+    cut = recognition_split(0.0, 0.30, [0.18, 0.12], [], guess, min_part_height_m=0.03,
+                            tolerance=0.5, expected=can)
+    assert cut is not None and abs(cut[0] - 0.18) < 1e-9
+    assert cut[1] is None and cut[2] is not None and cut[2].name == "can"
+
+
+def test_the_same_name_at_both_ends_is_one_tall_object() -> None:
+    can = PartGuess("can", 30, 0.18)
+    assert recognition_split(0.0, 0.30, [0.18], [], lambda z, u: can,
+                             min_part_height_m=0.03, tolerance=0.5, expected=can) is None
+
+
+def test_a_named_other_end_whose_height_fits_is_kept() -> None:
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        return PartGuess("box", 12, 0.12) if upper else PartGuess("can", 30, 0.18)
+
+    cut = recognition_split(0.0, 0.30, [], [], guess, min_part_height_m=0.03,
+                            tolerance=0.5, expected=PartGuess("can", 30, 0.18))
+    assert cut is not None and cut[1] is not None and cut[1].name == "box"
+    # a name whose height does not fit its part leaves that part unknown
+    def short(z: float, upper: bool) -> PartGuess | None:
+        return PartGuess("cap", 12, 0.02) if upper else PartGuess("can", 30, 0.18)
+
+    cut = recognition_split(0.0, 0.30, [], [], short, min_part_height_m=0.03,
+                            tolerance=0.5, expected=PartGuess("can", 30, 0.18))
+    assert cut is not None and cut[1] is None and cut[2] is not None
