@@ -151,7 +151,8 @@ def back_project_pixels(depth_m: np.ndarray, pixels: np.ndarray, camera: Pinhole
     pix = np.asarray(pixels, dtype=np.int64)
     rx, ry = pixel_rays(camera)
     z = np.asarray(depth_m, dtype=np.float32).reshape(-1)[pix]
-    v, u = np.divmod(pix, camera.width)
+    v = pix // camera.width
+    u = pix - v * camera.width
     out = np.empty((len(pix), 3), dtype=np.float32)
     out[:, 0] = rx[u] * z
     out[:, 1] = ry[v] * z

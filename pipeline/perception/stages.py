@@ -39,7 +39,6 @@ from pipeline.perception.segment import (
     connected_components,
     depth_edge_components,
     euclidean_clusters,
-    relabel,
 )
 from pipeline.perception.split import PROFILE_POINTS, PartGuess, layer_heights, side_by_side
 from pipeline.perception.table import (
@@ -262,8 +261,7 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     check_bundle(bundle)
     cam = bundle.camera
     raw = np.asarray(bundle.depth_m, dtype=np.float32)
-    with np.errstate(invalid="ignore"):
-        valid = (raw >= config.min_depth_m) & (raw <= config.max_depth_m)
+    valid = _in_range(raw, config.min_depth_m, config.max_depth_m)
     if not valid.any():
         finite = np.isfinite(raw) & (raw > 0)
         if not finite.any():
@@ -293,8 +291,7 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
              + np.float32(n_cam[2]))
     height = depth * slope
     height += np.float32(d_cam)
-    with np.errstate(invalid="ignore"):
-        cand = (height >= config.min_height_m) & (height <= config.max_height_m)
+    cand = _in_range(height, config.min_height_m, config.max_height_m)
     # the table's inliers at full resolution, as the grid's count them
     plane = replace(plane, inliers=int(np.count_nonzero(res.inliers)) * s * s)
     idx = np.flatnonzero(cand)
@@ -306,6 +303,17 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     tick(timings, "table", t0)
     return Context(bundle, config, None, cloud, depth, pose, plane, rejections, timings,
                    organised=True, candidates=idx, candidate_points=pts)
+
+
+def _in_range(image: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``(lo <= image) & (image <= hi)`` of a float32 image (NaN is out), in one pass
+    (OpenCV's ``inRange``, the bounds in float32 as numpy compares them)."""
+    if image.ndim != 2 or image.size == 0:
+        with np.errstate(invalid="ignore"):
+            return (image >= lo) & (image <= hi)
+    m = cv2.inRange(image, lo, hi)
+    m &= 1
+    return m.view(bool)
 
 
 def tick(timings: dict[str, float], stage: str, t0: float) -> float:
@@ -339,20 +347,23 @@ def segments(ctx: Context) -> list[Segment]:
     pieces: list[tuple[np.ndarray, str]] = []
     for g, members in enumerate(merged):
         split = [members]
-        if comp is not None and comp[g].min() != comp[g].max():
-            parts, np_ = relabel(comp[g])
-            if np_ > 1:
-                sizes = np.bincount(parts)
-                # a part is an object only when it is substantial: small islands behind
-                # a depth edge are self-occlusions of one object (a can's rim, a handle)
-                big = np.flatnonzero(sizes >= max(cfg.min_part_points,
-                                                  _DEPTH_PART_FRACTION * len(members)))
-                if len(big) > 1:
-                    cand = [members[parts == b] for b in big]
-                    # the inside of a bowl or cup is behind its rim but within its
-                    # footprint: parts whose footprints mostly overlap are one object
-                    if not _footprints_overlap(ctx.points, cand):
-                        split = cand
+        if comp is not None:
+            c = comp[g]
+            lo = int(c.min())
+            sizes = np.bincount(c - lo)
+            # a part is an object only when it is substantial: small islands behind
+            # a depth edge are self-occlusions of one object (a can's rim, a handle)
+            big = np.flatnonzero(sizes >= max(cfg.min_part_points,
+                                              _DEPTH_PART_FRACTION * len(members)))
+            if len(big) > 1:
+                # the big parts in order of their first pixel (as relabel numbers them)
+                firsts = [int(np.argmax(c == lo + b)) for b in big]
+                big = big[np.argsort(firsts, kind="stable")]
+                cand = [members[c == lo + b] for b in big]
+                # the inside of a bowl or cup is behind its rim but within its
+                # footprint: parts whose footprints mostly overlap are one object
+                if not _footprints_overlap(ctx.points, cand):
+                    split = cand
         pieces.extend((piece, "depth" if len(split) > 1 else "") for piece in split)
     out: list[Segment] = []
     for piece, how in pieces:

@@ -115,7 +115,11 @@ def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: in
     for start in range(0, len(normal), _RANSAC_BLOCK):
         nb = normal[start:start + _RANSAC_BLOCK].astype(np.float32)
         ob = offset[start:start + _RANSAC_BLOCK].astype(np.float32)
-        counts = np.count_nonzero(np.abs(p32 @ nb.T + ob) <= distance, axis=0)
+        res = p32 @ nb.T
+        res += ob
+        np.abs(res, out=res)
+        # the inliers of each hypothesis counted as bytes in int32 (no int64 copy)
+        counts = np.add.reduce((res <= distance).view(np.uint8), axis=0, dtype=np.int32)
         k = int(np.argmax(counts))
         if counts[k] > best_count:
             best, best_count = start + k, int(counts[k])
@@ -228,7 +232,7 @@ def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: 
     mask = np.zeros(len(sp), dtype=bool)
     for _ in range(2):  # least-squares refit on every inlier, then the final inliers
         mask = _near_plane(sp, n, d, config.plane_distance_m)
-        if mask.sum() * len(pts) / len(sp) < config.plane_min_points:
+        if np.count_nonzero(mask) * len(pts) / len(sp) < config.plane_min_points:
             return None, np.zeros(len(pts), dtype=bool)
         mask = _main_regions(mask, sub_shape)
         sel = np.flatnonzero(mask)
@@ -248,7 +252,7 @@ def _refine(pts: np.ndarray, finite: np.ndarray, n: np.ndarray, d: float, tilt: 
     plane = TablePlane(normal=(float(n[0]), float(n[1]), float(n[2])), offset=float(d),
                        extent_min=(float(lo[0]), float(lo[1]), float(lo[2])),
                        extent_max=(float(hi[0]), float(hi[1]), float(hi[2])),
-                       inliers=int(full.sum()), tilt_deg=tilt, hull=hull)
+                       inliers=int(np.count_nonzero(full)), tilt_deg=tilt, hull=hull)
     return plane, full
 
 
@@ -343,10 +347,11 @@ def inside_hull(points: np.ndarray, hull: np.ndarray, margin_m: float) -> np.nda
     """``(N,)`` bool: which points (N, >= 2), seen from above, are inside the convex
     ``hull`` (K, 2; either orientation) grown by ``margin_m`` (all of them when the hull
     has fewer than three corners)."""
-    xy = np.asarray(points)[:, :2].astype(np.float64)
-    inside = np.ones(len(xy), dtype=bool)
+    p = np.asarray(points)
+    inside = np.ones(len(p), dtype=bool)
     if len(hull) < 3:
         return inside
+    x, y = p[:, 0].astype(np.float64), p[:, 1].astype(np.float64)  # contiguous columns
     a = hull
     b = np.roll(hull, -1, axis=0)
     edge = b - a
@@ -354,7 +359,7 @@ def inside_hull(points: np.ndarray, hull: np.ndarray, margin_m: float) -> np.nda
     area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
     sign = 1.0 if area2 >= 0 else -1.0
     for k in range(len(a)):
-        cross = (edge[k, 0] * (xy[:, 1] - a[k, 1]) - edge[k, 1] * (xy[:, 0] - a[k, 0]))
+        cross = (edge[k, 0] * (y - a[k, 1]) - edge[k, 1] * (x - a[k, 0]))
         inside &= sign * cross / length[k] >= -margin_m
     return inside
 
