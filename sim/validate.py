@@ -246,7 +246,9 @@ def _check_overlaps(resolved: tuple[ResolvedObject, ...], where: str) -> None:
         if cand.size == 0:
             continue
         d = np.hypot(xy[cand, 0] - xy[i, 0], xy[cand, 1] - xy[i, 1])
-        close = cand[(d < rad[cand] + rad[i] - TOUCH_M)
+        # a necessary condition only, loose by TOUCH_M: numpy's hypot and footprints_overlap's
+        # (math.hypot) may differ in the last bit, so the prefilter must not decide the limit
+        close = cand[(d < rad[cand] + rad[i])
                      & (np.minimum(z1[cand], z1[i]) - np.maximum(z0[cand], z0[i]) > TOUCH_M)]
         for j in sorted(int(v) for v in close):
             a, b = resolved[min(i, j)].spec, resolved[max(i, j)].spec

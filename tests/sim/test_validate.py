@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from sim import ObjectSpec, SceneError, SceneSpec, Shape, TableSpec
-from sim.world import TOUCH_M
+from sim.world import TOUCH_M, footprints_overlap
 
 # x 0.75..1.25, y -0.5..0.5: edges, and half-sizes below, that are exact binary fractions
 TABLE = TableSpec(center=(1.0, 0.0), size=(0.5, 1.0))
@@ -138,3 +139,42 @@ def test_overlapping_objects_are_found_wherever_they_stand(
 def test_objects_side_by_side_along_either_axis_do_not_overlap() -> None:
     _scene(_can(1, (0.82, -0.4)), _can(2, (1.0, 0.1)), _can(3, (1.125, 0.1)),
            _can(4, (1.0, 0.225)), _box(5, (1.0 + 0.0625 + 0.0625, 0.1 + 0.0625 + 0.125)))
+
+
+def _at_the_limit(theta: float) -> tuple[float, float] | None:
+    """A centre for a second can at angle ``theta`` from a can at (1.0, 0.0) whose centre
+    distance, as numpy's ``hypot`` computes it, is exactly the overlap limit
+    (two radii less ``TOUCH_M``), or ``None`` if rounding skips it."""
+    limit = 0.0625 + 0.0625 - TOUCH_M
+    x = 1.0 + limit * math.cos(theta)
+    y = limit * math.sin(theta)
+    for _ in range(8):
+        d = float(np.hypot(x - 1.0, y))
+        if d == limit:
+            return (x, y)
+        y = math.nextafter(y, -math.inf if d > limit else math.inf)
+    return None
+
+
+def test_two_cans_at_the_limit_are_refused_exactly_when_their_footprints_overlap() -> None:
+    # at exactly the limit the last bit decides, and numpy's and Python's hypot (the sweep's
+    # prefilter and footprints_overlap) differ in it for some angles: the prefilter must
+    # never refuse a pair that footprints_overlap would call overlapping
+    first = _can(1, (1.0, 0.0))
+    cases: dict[bool, list[ObjectSpec]] = {True: [], False: []}
+    for k in range(3000):
+        at = _at_the_limit(0.1 + k * 1e-4)
+        if at is None:
+            continue
+        second = _can(2, at)
+        bucket = cases[footprints_overlap(first, second)]
+        if len(bucket) < 4:
+            bucket.append(second)
+    assert cases[False]  # the usual outcome at the limit: touching, not overlapping
+    for overlapping, seconds in cases.items():
+        for second in seconds:
+            if overlapping:
+                with pytest.raises(SceneError, match="overlap"):
+                    _scene(first, second)
+            else:
+                _scene(first, second)
