@@ -17,6 +17,8 @@ cluster becomes and records what it drops and why.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import cv2
 import numpy as np
 from scipy.sparse import csgraph, csr_matrix
@@ -43,7 +45,8 @@ def connected_components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         u, v = u[order], v[order]
     # the compressed rows straight from the sorted edges (no COO conversion, no casts)
     itype = np.int32 if max(n, len(u)) < 2**31 - 1 else np.int64
-    indptr = np.searchsorted(u, np.arange(n + 1)).astype(itype)
+    indptr = np.zeros(n + 1, dtype=itype)
+    np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
     graph = csr_matrix((np.ones(len(u)), v.astype(itype), indptr), shape=(n, n))
     # weakly connected components of the directed edges: those of the undirected graph,
     # without building its symmetric matrix
@@ -91,6 +94,7 @@ def relabel(labels: np.ndarray, valid: np.ndarray | None = None) -> tuple[np.nda
     return out, len(uniq)
 
 
+@lru_cache(maxsize=8)
 def _offsets(voxel_m: float, distance_m: float) -> np.ndarray:
     r = int(np.ceil(distance_m / voxel_m))
     rng = np.arange(-r, r + 1)
@@ -100,7 +104,9 @@ def _offsets(voxel_m: float, distance_m: float) -> np.ndarray:
     # half of the neighbourhood (lexicographically positive): each edge once
     pos = (g[:, 0] > 0) | ((g[:, 0] == 0) & (g[:, 1] > 0)) | (
         (g[:, 0] == 0) & (g[:, 1] == 0) & (g[:, 2] > 0))
-    return g[pos]
+    out = g[pos]
+    out.flags.writeable = False
+    return out
 
 
 def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
@@ -116,11 +122,14 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) == 0:
         return np.zeros(0, dtype=np.int64), 0
-    ijk = np.floor(pts / voxel_m).astype(np.int64)
-    ijk -= column_range(ijk)[0]
     r = int(np.ceil(distance_m / voxel_m))
-    dims = column_range(ijk)[1] + 2 * r + 1
-    ijk += r
+    # the grid's corners from the points' extremes (floor of a quotient is monotonic)
+    plo, phi = column_range(pts)
+    lo, hi = np.floor(plo / voxel_m), np.floor(phi / voxel_m)
+    dims = (hi - lo).astype(np.int64) + 2 * r + 1
+    f = np.floor(pts / voxel_m)
+    f -= lo - r
+    ijk = f.astype(np.int64)
     codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
     srt = np.sort(codes)
     new = np.ones(len(srt), dtype=bool)
@@ -135,8 +144,9 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     cells = int(np.prod(dims))
     if cells <= max(LOOKUP_MIN_CELLS, LOOKUP_CELLS_PER_POINT * len(pts)) \
             and cells <= LOOKUP_MAX_CELLS:
-        lut = np.full(cells, -1, dtype=np.int32)
-        lut[vox] = np.arange(nv, dtype=np.int32)
+        ltype = np.int16 if nv < 2**15 else np.int32
+        lut = np.full(cells, -1, dtype=ltype)
+        lut[vox] = np.arange(nv, dtype=ltype)
         inv = lut[codes]
         nb = lut[target]
         hit = np.flatnonzero(nb >= 0)
@@ -161,12 +171,13 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     return rank[vlab[inv]], len(roots)
 
 
-LOOKUP_CELLS_PER_POINT = 32
+LOOKUP_CELLS_PER_POINT = 128
 """Voxel clustering uses a lookup table of the grid's cells when there are at most this
 many cells per point (or :data:`LOOKUP_MIN_CELLS`), and never more than
-:data:`LOOKUP_MAX_CELLS` (16 MB of int32)."""
+:data:`LOOKUP_MAX_CELLS` (32 MB of int32): filling a cell costs far less than a binary
+search (table tops of 20,000 to 80,000 points span 0.2 to 6 million cells of 5 mm)."""
 LOOKUP_MIN_CELLS = 1 << 20
-LOOKUP_MAX_CELLS = 1 << 22
+LOOKUP_MAX_CELLS = 1 << 23
 
 
 def depth_edge_parts(pixels: np.ndarray, depth_m: np.ndarray, jump_m: float,

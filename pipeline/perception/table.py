@@ -110,16 +110,16 @@ def _ransac_numpy(points: np.ndarray, distance: float, iterations: int, seed: in
     offset = -np.sum(normal * a[ok], axis=1)
     if len(normal) == 0:
         return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
-    p32 = points.astype(np.float32)
+    p32t = np.ascontiguousarray(points.T, dtype=np.float32)
     best, best_count = 0, -1
     for start in range(0, len(normal), _RANSAC_BLOCK):
         nb = normal[start:start + _RANSAC_BLOCK].astype(np.float32)
         ob = offset[start:start + _RANSAC_BLOCK].astype(np.float32)
-        res = p32 @ nb.T
-        res += ob
+        res = nb @ p32t  # a hypothesis per row: its distances are contiguous
+        res += ob[:, None]
         np.abs(res, out=res)
         # the inliers of each hypothesis counted as bytes in int32 (no int64 copy)
-        counts = np.add.reduce((res <= distance).view(np.uint8), axis=0, dtype=np.int32)
+        counts = np.add.reduce((res <= distance).view(np.uint8), axis=1, dtype=np.int32)
         k = int(np.argmax(counts))
         if counts[k] > best_count:
             best, best_count = start + k, int(counts[k])
@@ -300,15 +300,21 @@ def _main_regions(mask: np.ndarray, image_shape: tuple[int, int] | None) -> np.n
         return mask
     if n == 2:  # one region: the closing only adds pixels, every inlier is in it
         return mask
-    areas = np.bincount(lab.reshape(-1), minlength=n)[1:]
+    small = n <= 256 and lab.size < 1 << 24  # labels as bytes: histogram, lookup table
+    lab8 = lab.astype(np.uint8) if small else None
+    if lab8 is not None:
+        areas = cv2.calcHist([lab8], [0], None, [256], [0, 256]).reshape(-1)[1:n].astype(
+            np.int64)  # exact counts (float32 holds integers up to 2**24)
+    else:
+        areas = np.bincount(lab.reshape(-1), minlength=n)[1:]
     keep = np.zeros(n, dtype=bool)
     keep[1:] = areas >= _MIN_REGION * areas.max()
     if keep[1:].all():
         return mask
-    if n <= 256:  # a lookup table of the labels as bytes (OpenCV), not a gather
+    if lab8 is not None:
         lut = np.zeros(256, dtype=np.uint8)
         lut[:n] = keep
-        return mask & cv2.LUT(lab.astype(np.uint8), lut).reshape(-1).view(bool)
+        return mask & cv2.LUT(lab8, lut).reshape(-1).view(bool)
     return mask & keep[lab.reshape(-1)]
 
 
