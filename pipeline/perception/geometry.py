@@ -38,13 +38,37 @@ __all__ = [
     "pixel_rays",
     "plane_in_camera",
     "project",
+    "put_rows",
     "register_image",
     "splat_mask",
     "splat_pixels",
+    "take_rows",
     "transform_points",
     "valid_depth",
     "zbuffer",
 ]
+
+
+def take_rows(points: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``points[idx]`` for the rows of a C-contiguous ``(N, K)`` array, each row moved
+    as one item (a void view): two to three times faster than numpy's row indexing."""
+    p = np.asarray(points)
+    if p.ndim != 2 or not p.flags.c_contiguous or p.shape[1] == 0:
+        return p[idx]
+    row = np.dtype((np.void, p.shape[1] * p.itemsize))
+    return p.view(row).reshape(-1)[idx].view(p.dtype).reshape(-1, p.shape[1])
+
+
+def put_rows(points: np.ndarray, idx: np.ndarray, values: np.ndarray) -> None:
+    """``points[idx] = values`` for the rows of a C-contiguous ``(N, K)`` array (each row
+    moved as one item, as :func:`take_rows`)."""
+    v = np.ascontiguousarray(values, dtype=points.dtype)
+    if points.ndim != 2 or not points.flags.c_contiguous or points.shape[1] == 0 \
+            or v.shape != (len(v), points.shape[1]):
+        points[idx] = values
+        return
+    row = np.dtype((np.void, points.shape[1] * points.itemsize))
+    points.view(row).reshape(-1)[idx] = v.view(row).reshape(-1)
 
 
 def finite_rows(points: np.ndarray) -> np.ndarray:

@@ -45,7 +45,7 @@ from pipeline.perception.frame import (
     Rejection,
     SensorBundle,
 )
-from pipeline.perception.geometry import splat_pixels
+from pipeline.perception.geometry import splat_pixels, take_rows
 from pipeline.perception.naming import confidence, name_segment
 from pipeline.perception.relations import Box, relation_probabilities, spatial_relations
 from pipeline.perception.split import size_consistent
@@ -139,6 +139,7 @@ def _perceive(bundle: SensorBundle, config: PerceptionConfig, library: Any,
             final.extend((p, r, None) for p, r in zip(parts, recs, strict=True))
     t0 = ctx.tick("recognition", t0)
     objects, labels = _objects(ctx, final, tracker)
+    t0 = ctx.tick("masks", t0)
     kb_objects = [KBObject(o.id, o.name, o.categories, o.center, o.size, o.confidence)
                   for o in objects]
     rel_boxes = [Box(o.id, o.center, o.size) for o in objects]
@@ -237,7 +238,7 @@ def _hires_labels(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         if not painted_by_id:
             lab = np.concatenate([np.full(len(p), ids[i], dtype=np.uint16)
                                   for i, p in enumerate(parts)])
-            pts = points[np.concatenate(parts)]
+            pts = take_rows(points, np.concatenate(parts))
             pix, plab, _ = splat_pixels(pts, lab, cam, pose, radius_px=radius)
             # each object's mask from one sort of the painted pixels (not a pass over
             # the whole image per object)

@@ -33,6 +33,8 @@ from pipeline.perception.geometry import (
     column_range,
     pixel_rays,
     plane_in_camera,
+    put_rows,
+    take_rows,
     transform_points,
 )
 from pipeline.perception.segment import (
@@ -90,7 +92,7 @@ def sample_points(points: np.ndarray, idx: np.ndarray, limit: int = STAT_POINTS,
                   ) -> np.ndarray:
     """``points[idx]``, or a regular subsample of at most ``limit`` of them."""
     n = len(idx)
-    return points[idx if n <= limit else idx[::-(-n // limit)]]
+    return take_rows(points, idx if n <= limit else idx[::-(-n // limit)])
 
 
 _DEPTH_PART_FRACTION = 0.15
@@ -125,7 +127,7 @@ def segment_points(ctx: Context, seg: Segment) -> np.ndarray:
     """``ctx.points[seg.idx]``, gathered once per segment (its sample too, when it is all
     of them)."""
     if seg.points is None:
-        seg.points = ctx.points[seg.idx]
+        seg.points = take_rows(ctx.points, seg.idx)
         if seg.sample is None and len(seg.idx) <= STAT_POINTS:
             seg.sample = seg.points
     return seg.points
@@ -284,6 +286,7 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
         pose = table_frame(plane)
         plane = _plane_in_table_frame(plane, transform_points(grid[res.inliers], pose))
     pose = np.asarray(pose, dtype=np.float64)
+    t0 = tick(timings, "table", t0)
     # every pixel's height above the table, from its depth along its ray
     n_cam, d_cam = plane_in_camera(plane.normal, plane.offset, pose)
     rx, ry = pixel_rays(cam)
@@ -299,8 +302,8 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     inside = inside_hull(pts, plane.hull, config.table_margin_m)
     idx, pts = idx[inside], pts[inside]
     cloud = np.full((cam.height * cam.width, 3), np.nan, dtype=np.float32)
-    cloud[idx] = pts
-    tick(timings, "table", t0)
+    put_rows(cloud, idx, pts)
+    tick(timings, "points_above", t0)
     return Context(bundle, config, None, cloud, depth, pose, plane, rejections, timings,
                    organised=True, candidates=idx, candidate_points=pts)
 
@@ -342,9 +345,10 @@ def segments(ctx: Context) -> list[Segment]:
     small = int(np.count_nonzero(counts < cfg.min_cluster_points))
     clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
                 if counts[c] >= cfg.min_cluster_points]
-    merged = _merge_nested(ctx.points, clusters)
+    merged, samples = _merge_nested(ctx.points, clusters,
+                                    [sample_points(ctx.points, c) for c in clusters])
     comp = _depth_components(ctx, merged) if ctx.organised else None
-    pieces: list[tuple[np.ndarray, str]] = []
+    pieces: list[tuple[np.ndarray, str, np.ndarray | None]] = []
     for g, members in enumerate(merged):
         split = [members]
         if comp is not None:
@@ -364,11 +368,14 @@ def segments(ctx: Context) -> list[Segment]:
                 # footprint: parts whose footprints mostly overlap are one object
                 if not _footprints_overlap(ctx.points, cand):
                     split = cand
-        pieces.extend((piece, "depth" if len(split) > 1 else "") for piece in split)
+        if len(split) == 1:
+            pieces.append((members, "", samples[g]))
+        else:
+            pieces.extend((piece, "depth", None) for piece in split)
     out: list[Segment] = []
-    for piece, how in pieces:
+    for piece, how, smp in pieces:
         if len(piece):
-            sample = sample_points(ctx.points, piece)
+            sample = sample_points(ctx.points, piece) if smp is None else smp
             out.extend(layer_split(ctx, Segment(piece, support_height(ctx, piece, sample),
                                                 how, sample=sample)))
     if small:
@@ -406,15 +413,21 @@ def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarr
     return np.split(lab, np.cumsum([len(c) for c in clusters])[:-1])
 
 
-def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.ndarray]:
+def _merge_nested(points: np.ndarray, clusters: list[np.ndarray],
+                  samples: list[np.ndarray | None] | None = None,
+                  ) -> tuple[list[np.ndarray], list[np.ndarray | None]]:
     """Clusters that occupy one footprint at the same heights are one object: the inside
     of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
     objects cannot share a footprint at the same height; a stack's parts are at different
-    heights and stay apart.)"""
+    heights and stay apart.) With the clusters' :func:`sample_points` (``samples``), the
+    merged clusters come with theirs (``None`` for a merger)."""
     n = len(clusters)
+    smp: list[np.ndarray | None] = (list(samples) if samples is not None
+                                    else [None] * n)
     if n < 2:
-        return clusters
-    q = np.array([column_percentiles(sample_points(points, c), (5, 95)) for c in clusters])
+        return clusters, smp
+    q = np.array([column_percentiles(sample_points(points, c) if sm is None else sm,
+                                     (5, 95)) for c, sm in zip(clusters, smp, strict=True)])
     lo, hi = q[:, 0], q[:, 1]
     iu, ju = np.triu_indices(n, 1)
     inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
@@ -424,10 +437,11 @@ def _merge_nested(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.nda
     level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
     both = flat & level
     if not both.any():
-        return clusters
+        return clusters, smp
     lab = connected_components(n, iu[both], ju[both])
-    return [np.concatenate([clusters[i] for i in np.flatnonzero(lab == r)])
-            for r in np.unique(lab)]
+    groups = [np.flatnonzero(lab == r) for r in np.unique(lab)]
+    return ([np.concatenate([clusters[i] for i in g]) for g in groups],
+            [smp[g[0]] if len(g) == 1 else None for g in groups])
 
 
 def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
@@ -468,10 +482,11 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     low, up = seg.idx[pz < z], seg.idx[pz >= z]
     if min(len(low), len(up)) < ctx.config.min_part_points:
         return [seg]
-    side = side_by_side(ctx.points[up], ctx.points[low], ctx.config.min_part_points,
+    low_pts = take_rows(ctx.points, low)
+    side = side_by_side(take_rows(ctx.points, up), low_pts, ctx.config.min_part_points,
                         ctx.config.min_object_size_m)
     if side is not None:  # a low object beside a tall one: both stand on the table
-        tall = side.tall(ctx.points[low])
+        tall = side.tall(low_pts)
         a, b = np.sort(np.concatenate([up, low[tall]])), low[~tall]
         if min(len(a), len(b)) >= ctx.config.min_part_points:
             sb = sample_points(ctx.points, b)
