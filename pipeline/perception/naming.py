@@ -220,9 +220,11 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
         cut = recognition_split(seg.support_z, top, heights, geometric, guess,
                                 min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
                                 max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected)
-        if cut is not None:
+        pz = ctx.points[seg.idx, 2]
+        if cut is not None and min(np.count_nonzero(pz >= cut[0]), np.count_nonzero(
+                pz < cut[0])) >= ctx.config.min_part_points:
+            # (both parts must hold points: the front row may hide a region's lower part)
             z, up, low = cut
-            pz = ctx.points[seg.idx, 2]
             whole = object_box(ctx, seg)
             a = Segment(seg.idx[pz >= z], z, "recognition", up, parent=whole)
             b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
