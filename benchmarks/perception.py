@@ -13,8 +13,15 @@ load), so the figures are those of one core.
   library (back-projection, table plane, clustering, splits, boxes, ids, Kinect masks and
   labels, relations with their probabilities), each frame ``--repeat`` times; median and
   p95 of wall time and of process CPU time per frame, and the median and p95 of every
-  stage (``PerceptionFrame.timings``, CPU seconds); the 1394 masks are painted when first
-  read, so their cost (reading every object's) is given apart;
+  stage (``PerceptionFrame.timings``, CPU seconds: ``back_projection`` of the 2x2 grid,
+  ``table`` the RANSAC plane with its refinement and extent, ``points_above`` the height
+  of every pixel and the back-projection of those above the table inside its outline,
+  ``clustering`` the voxel grid's components, ``splitting`` the nested merge, depth-edge
+  parts and height profiles, ``recognition`` the boxes, tracking and recognition of new
+  objects, ``masks`` the Kinect masks with their depth holes and the label image,
+  ``relations`` the relations, their probabilities and the KB); the 1394 masks (the
+  z-buffered registration to the 1394 view) are painted when first read, so their cost
+  (reading every object's) is given apart;
 - **recognition of a new object**: for every object of the first frame, its region of
   the 1394 view recognised against the library with the view's intrinsics, as perception
   does (SIFT extraction once per region, the first pass through the library's coarse
@@ -31,7 +38,8 @@ from __future__ import annotations
 
 import os
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+for _var in _THREAD_VARS:
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
@@ -161,7 +169,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     bundles = _bundles(1 if args.recognition_only else args.frames, args.recording)
     out: dict[str, Any] = {"frames": len(bundles),
-                           "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}"}
+                           "size": f"{bundles[0].camera.width}x{bundles[0].camera.height}",
+                           "threads": {"cv2": cv2.getNumThreads(),
+                                       **{v: os.environ[v] for v in _THREAD_VARS}},
+                           "load_average": [round(x, 2) for x in os.getloadavg()]}
     if not args.recognition_only:
         out["segmentation_relations"] = bench_segmentation(bundles, args.repeat)
     lib = None if args.no_recognition else _library(args.library)
@@ -171,7 +182,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out, indent=2))
         return 0
     print(f"{out['frames']} frame{'s' if out['frames'] != 1 else ''} of {out['size']}, "
-          "one thread")
+          "one thread (OMP/OPENBLAS/MKL_NUM_THREADS=1, cv2.setNumThreads(1)); CPU time is "
+          "time.process_time(); load average "
+          + " ".join(f"{x:g}" for x in out["load_average"]))
     s = out.get("segmentation_relations")
     if s is not None:
         _print_segmentation(s)
