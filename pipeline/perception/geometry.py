@@ -177,11 +177,24 @@ def back_project_pixels(depth_m: np.ndarray, pixels: np.ndarray, camera: Pinhole
     z = np.asarray(depth_m, dtype=np.float32).reshape(-1)[pix]
     v = pix // camera.width
     u = pix - v * camera.width
+    x, y = rx[u] * z, ry[v] * z
     out = np.empty((len(pix), 3), dtype=np.float32)
-    out[:, 0] = rx[u] * z
-    out[:, 1] = ry[v] * z
-    out[:, 2] = z
-    return out if pose is None else transform_points(out, pose)
+    if pose is None:
+        out[:, 0], out[:, 1], out[:, 2] = x, y, z
+        return out
+    # transform_points on the contiguous columns (the same sums in the same order)
+    r, t = _pose_parts(pose)
+    for k in range(3):
+        out[:, k] = x * r[k, 0] + y * r[k, 1] + z * r[k, 2] + t[k]
+    return out
+
+
+def _pose_parts(pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation and translation of a 4x4 pose in float32 (checked finite)."""
+    m = np.asarray(pose, dtype=np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise PerceptionError(f"a pose must be a finite 4x4 matrix, got shape {m.shape}")
+    return m[:3, :3].astype(np.float32), m[:3, 3].astype(np.float32)
 
 
 def plane_in_camera(normal: tuple[float, float, float] | np.ndarray, offset: float,
@@ -198,12 +211,8 @@ def plane_in_camera(normal: tuple[float, float, float] | np.ndarray, offset: flo
 
 def transform_points(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """``points`` (N, 3) mapped by the 4x4 ``pose`` (float32 out)."""
-    m = np.asarray(pose, dtype=np.float64)
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise PerceptionError(f"a pose must be a finite 4x4 matrix, got shape {m.shape}")
+    r, t = _pose_parts(pose)
     p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    r = m[:3, :3].astype(np.float32)
-    t = m[:3, 3].astype(np.float32)
     out = np.empty_like(p)
     x, y, z = p[:, 0], p[:, 1], p[:, 2]
     for k in range(3):  # three fused multiply-adds beat a (N, 3) x (3, 3) BLAS call

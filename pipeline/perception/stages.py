@@ -292,7 +292,7 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     rx, ry = pixel_rays(cam)
     slope = (np.float32(n_cam[0]) * rx[None, :] + np.float32(n_cam[1]) * ry[:, None]
              + np.float32(n_cam[2]))
-    height = depth * slope
+    height = np.multiply(slope, depth, out=slope)  # in place: one image fewer
     height += np.float32(d_cam)
     cand = _in_range(height, config.min_height_m, config.max_height_m)
     # the table's inliers at full resolution, as the grid's count them
@@ -300,7 +300,8 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     idx = np.flatnonzero(cand)
     pts = back_project_pixels(depth, idx, cam, pose)
     inside = inside_hull(pts, plane.hull, config.table_margin_m)
-    idx, pts = idx[inside], pts[inside]
+    if not inside.all():
+        idx, pts = idx[inside], take_rows(pts, inside)
     cloud = np.full((cam.height * cam.width, 3), np.nan, dtype=np.float32)
     put_rows(cloud, idx, pts)
     tick(timings, "points_above", t0)
@@ -549,13 +550,16 @@ def fill_dropouts_idx(pixels: np.ndarray, depth: np.ndarray,
     y0, y1, x0, x1 = int(rows[0]), int(rows[-1]) + 1, int(first.min()), int(last.max()) + 1
     sub = out[y0:y1, x0:x1]
     # the convex hull of the pixels is that of each row's first and last pixel
-    r = rows - y0
-    ends = np.stack([np.concatenate([first - x0, last - x0]), np.concatenate([r, r])],
-                    axis=1)
-    hull = cv2.convexHull(ends.astype(np.int32).reshape(-1, 1, 2))
+    m = len(rows)
+    ends = np.empty((2 * m, 2), dtype=np.int32)
+    ends[:m, 0], ends[m:, 0] = first - x0, last - x0
+    ends[:m, 1] = ends[m:, 1] = rows - y0
+    hull = cv2.convexHull(ends.reshape(-1, 1, 2))
     filled = np.zeros(sub.shape, np.uint8)
     cv2.fillConvexPoly(filled, hull, 1)
-    sub |= filled.astype(bool) & ~np.isfinite(depth[y0:y1, x0:x1])
+    holes = ~np.isfinite(depth[y0:y1, x0:x1])
+    holes &= filled.view(bool)
+    sub |= holes
     return out, (y0, y1, x0, x1)
 
 
