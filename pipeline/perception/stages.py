@@ -315,8 +315,8 @@ def _in_range(image: np.ndarray, lo: float, hi: float) -> np.ndarray:
     if image.ndim != 2 or image.size == 0:
         with np.errstate(invalid="ignore"):
             return (image >= lo) & (image <= hi)
-    m = cv2.inRange(image, lo, hi)
-    m &= 1
+    m = np.asarray(cv2.inRange(image, lo, hi), dtype=np.uint8)
+    np.bitwise_and(m, 1, out=m)  # 255 -> 1: a valid bool view
     return m.view(bool)
 
 
