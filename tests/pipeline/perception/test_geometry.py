@@ -11,8 +11,10 @@ from pipeline.perception.geometry import (
     invert_pose,
     plane_in_camera,
     project,
+    put_rows,
     register_image,
     splat_mask,
+    take_rows,
     transform_points,
 )
 from tests.pipeline.perception._scenes import camera_pose
@@ -116,3 +118,18 @@ def test_column_percentiles_are_numpy_percentiles() -> None:
     np.testing.assert_allclose(column_percentiles(p, q), np.percentile(p, q, axis=0),
                                rtol=1e-6)
     assert column_percentiles(p[:1], (5, 95)).tolist() == [p[0].tolist()] * 2
+
+
+def test_take_and_put_rows_are_row_indexing() -> None:
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(50, 3)).astype(np.float32)
+    pts[7] = np.nan
+    idx = np.array([3, 7, 7, 49, 0])
+    assert np.array_equal(take_rows(pts, idx), pts[idx], equal_nan=True)
+    mask = rng.random(50) < 0.5
+    assert np.array_equal(take_rows(pts, mask), pts[mask], equal_nan=True)
+    assert np.array_equal(take_rows(pts.T, [2, 0]), pts.T[[2, 0]], equal_nan=True)  # F-order
+    out, ref = np.zeros((50, 3), np.float32), np.zeros((50, 3), np.float32)
+    put_rows(out, idx[[0, 1, 3, 4]], pts[:4])
+    ref[idx[[0, 1, 3, 4]]] = pts[:4]
+    assert np.array_equal(out, ref, equal_nan=True)

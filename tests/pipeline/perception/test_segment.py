@@ -65,3 +65,33 @@ def test_depth_edge_components_respect_clusters_and_edges() -> None:
     sub = np.array([0 * 8 + 6, 1 * 8 + 6, 2 * 8 + 6, 4 * 8 + 6])
     lab2 = depth_edge_components(sub, np.zeros(4, np.int64), depth, 0.02)
     assert lab2[0] == lab2[1] == lab2[2] != lab2[3]
+
+
+def test_small_and_sparse_component_paths_agree() -> None:
+    # the union-find of small graphs and scipy's path give the same labels: a graph just
+    # above the small bound, and the same graph cut to the bound
+    from pipeline.perception import segment
+
+    rng = np.random.default_rng(3)
+    n = segment.SMALL_GRAPH + 1
+    u, v = rng.integers(0, n, 40), rng.integers(0, n, 40)
+    sparse = connected_components(n, u, v)
+    keep = (u < n - 1) & (v < n - 1)
+    small = connected_components(n - 1, u[keep], v[keep])
+    ref = segment._small_components(n, u.tolist(), v.tolist())
+    assert sparse.tolist() == ref.tolist()
+    assert small.tolist() == segment._small_components(
+        n - 1, u[keep].tolist(), v[keep].tolist()).tolist()
+    assert all(sparse[i] <= i for i in range(n))  # a label is its component's first node
+
+
+def test_euclidean_clusters_lookup_and_search_agree(monkeypatch) -> None:
+    from pipeline.perception import segment
+
+    rng = np.random.default_rng(4)
+    pts = np.vstack([rng.uniform(0, 0.05, (800, 3)), rng.uniform(0, 0.05, (800, 3)) + 0.1,
+                     rng.uniform(0, 0.3, (300, 3))])
+    lut = euclidean_clusters(pts, 0.005, 0.0075)
+    monkeypatch.setattr(segment, "LOOKUP_MAX_CELLS", 0)  # force the binary search
+    search = euclidean_clusters(pts, 0.005, 0.0075)
+    assert lut[1] == search[1] > 2 and np.array_equal(lut[0], search[0])
