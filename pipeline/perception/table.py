@@ -330,8 +330,45 @@ def hull_xy(points: np.ndarray) -> np.ndarray:
     xy = np.ascontiguousarray(points[:, :2], dtype=np.float32)
     if len(xy) < 3:
         return xy.astype(np.float64)
-    rect = cv2.minAreaRect(xy.reshape(-1, 1, 2))
+    rect = cv2.minAreaRect(_hull_candidates(xy).reshape(-1, 1, 2))
     return cv2.boxPoints(rect).astype(np.float64)
+
+
+_HULL_FILTER_MIN = 1000
+"""Point sets larger than this are thinned to their hull candidates before
+``cv2.minAreaRect`` (:func:`_hull_candidates`)."""
+
+
+def _hull_candidates(xy: np.ndarray) -> np.ndarray:
+    """The points of ``xy`` (N, 2) float32 that can be corners of their convex hull: those
+    not strictly inside the octagon of their extremes along x, y, x + y and x - y
+    (Akl-Toussaint), kept in their order. The hull, and so OpenCV's rectangle around it,
+    is that of all the points; the octagon is shrunk by a margin far above the rounding
+    of the tests, so only points well inside are dropped."""
+    if len(xy) <= _HULL_FILTER_MIN:
+        return xy
+    x, y = xy[:, 0].astype(np.float64), xy[:, 1].astype(np.float64)
+    dirs = ((1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (-1.0, 1.0), (-1.0, 0.0), (-1.0, -1.0),
+            (0.0, -1.0), (1.0, -1.0))
+    corners = []
+    for dx, dy in dirs:
+        k = int(np.argmax(dx * x + dy * y))
+        corners.append((x[k], y[k]))
+    c = np.array(corners)
+    span = float(max(x.max() - x.min(), y.max() - y.min(), 1e-9))
+    eps = 1e-6 * span
+    # inside the (convex, counter-clockwise) octagon by more than eps from every edge
+    inside = np.ones(len(xy), dtype=bool)
+    for i in range(len(c)):
+        a, b = c[i], c[(i + 1) % len(c)]
+        e = b - a
+        length = float(np.hypot(e[0], e[1]))
+        if length <= eps:
+            continue
+        inside &= (e[0] * (y - a[1]) - e[1] * (x - a[0])) / length > eps
+    if inside.all():  # degenerate octagon
+        return xy
+    return xy[~inside]
 
 
 def above_table(points: np.ndarray, plane: TablePlane, config: PerceptionConfig,

@@ -5,7 +5,7 @@ import pytest
 
 from pipeline.perception.frame import PerceptionConfig, PerceptionError
 from pipeline.perception.geometry import back_project
-from pipeline.perception.table import above_table, find_table, table_frame
+from pipeline.perception.table import above_table, find_table, hull_xy, table_frame
 from tests.pipeline.perception._scenes import render
 
 
@@ -77,3 +77,15 @@ def test_ransac_stops_when_the_plane_is_certain() -> None:
     assert _needed_iterations(0.0, 0.999) == float("inf")
     with pytest.raises(PerceptionError, match="plane_confidence"):
         PerceptionConfig(plane_confidence=1.0)
+
+
+def test_table_outline_of_many_points_is_that_of_all_of_them() -> None:
+    # the hull candidates' rectangle is OpenCV's rectangle of every point
+    import cv2
+
+    rng = np.random.default_rng(8)
+    for k in range(20):
+        pts = rng.uniform(-1, 1, (3000, 2)) * (0.3 + k / 10, 1.0)
+        pts = np.round(pts, 2 if k % 2 else 6).astype(np.float32)  # lattice ties too
+        ref = cv2.boxPoints(cv2.minAreaRect(pts.reshape(-1, 1, 2)))
+        assert np.array_equal(hull_xy(pts).astype(np.float32), ref)
