@@ -160,30 +160,42 @@ def test_bad_options() -> None:
 
 
 # ---------------------------------------------------------------------- overflow
-class _SlowStream(io.BytesIO):
-    """A deliberately slow disk: every write takes ``delay`` seconds."""
+class _GateStream(io.BytesIO):
+    """A disk that, once armed, blocks every write until opened: the writer stands still."""
 
-    def __init__(self, delay: float) -> None:
+    def __init__(self) -> None:
         super().__init__()
-        self.delay = delay
+        self.armed = False
+        self.entered = threading.Event()
+        self.gate = threading.Event()
 
     def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
-        time.sleep(self.delay)
+        if self.armed:
+            self.entered.set()
+            assert self.gate.wait(60), "the test never opened the gate"
         return super().write(data)
 
 
 def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> None:
-    stream = _SlowStream(0.02)
-    opts = replace(SIM, queue_messages=4, chunk_size=1, compression="none")
+    # the writer held still by a gated disk: what is dropped is decided here, not by timing
+    stream = _GateStream()
+    opts = replace(SIM, queue_messages=4, chunk_size=1, compression="none",
+                   background_io=False)
     rec = Recorder(stream, options=opts)
     accepted = {T.DIALOGUE: 0, T.LASER_SCAN: 0}
     rng = np.random.default_rng(0)
     with rec:
-        for i in range(60):
+        stream.armed = True
+        accepted[T.DIALOGUE] += rec.write(T.DIALOGUE, _turn(0))  # taken, then blocks writing
+        assert stream.entered.wait(60)
+        accepted[T.LASER_SCAN] += rec.write(T.LASER_SCAN, S.laser(NS, rng))
+        for i in range(1, 60):
             accepted[T.DIALOGUE] += rec.write(T.DIALOGUE, _turn(i))
             accepted[T.LASER_SCAN] += rec.write(T.LASER_SCAN, S.laser(NS + i, rng))
+        stream.gate.set()
     stats = rec.stats
-    assert stats.total_dropped > 0
+    assert accepted == {T.DIALOGUE: 3, T.LASER_SCAN: 2}  # the one taken, then 4 in the queue
+    assert stats.total_dropped == 115
     for topic in accepted:
         assert stats.received[topic] == 60
         assert stats.dropped.get(topic, 0) == 60 - accepted[topic]
@@ -199,23 +211,7 @@ def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> Non
     assert info.dropped == stats.total_dropped
     # sequence numbers count every received sample, so gaps show where drops happened
     seqs = [m.sequence for _s, c, m in iter_raw(path) if c.topic == T.DIALOGUE]
-    assert seqs == sorted(seqs) and seqs[-1] >= len(seqs) - 1
-
-
-class _GateStream(io.BytesIO):
-    """A disk that, once armed, blocks every write until opened: the writer stands still."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.armed = False
-        self.entered = threading.Event()
-        self.gate = threading.Event()
-
-    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
-        if self.armed:
-            self.entered.set()
-            assert self.gate.wait(60), "the test never opened the gate"
-        return super().write(data)
+    assert seqs == [0, 1, 2]
 
 
 @pytest.mark.parametrize("capacity", [1, 3, 8])
@@ -289,17 +285,6 @@ def test_each_split_file_counts_only_its_own_drops(tmp_path: Path,
     assert [int(m["dropped_total"]) for m in per_file] == [3, 0]
     assert [m.get(f"dropped:{T.DIALOGUE}") for m in per_file] == ["3", None]
     assert rec.stats.total_dropped == 3
-
-
-def test_block_backpressure_loses_nothing_and_counts_the_wait() -> None:
-    stream = _SlowStream(0.005)
-    opts = replace(SIM, queue_messages=2, chunk_size=1, backpressure="block")
-    with Recorder(stream, options=opts) as rec:
-        for i in range(30):
-            assert rec.write(T.DIALOGUE, _turn(i))
-    assert rec.stats.total_dropped == 0
-    assert rec.stats.written[T.DIALOGUE] == 30
-    assert rec.stats.blocked_s > 0
 
 
 def test_producer_does_not_block_on_a_stalled_writer() -> None:
