@@ -43,11 +43,12 @@ Crowded tables where the greedy baseline blocks itself (``--blocked``):
 takes, for each size, the first ``--per-size`` seeds from ``--seed`` on whose
 ``crowded_table`` makes the greedy baseline block itself, and solves each with the A*
 planner (:class:`~pipeline.planning.SearchPlacementPlanner`), clingo and the portfolio
-of both (:class:`~pipeline.planning.PortfolioPlacementPlanner`: A* for a quarter of the cap, then
-clingo from A*'s proven bound), each stopped after ``--cap`` seconds: time to the first
-plan and to the proof, cost, whether it is proven optimal (else the bound the search had
-proven), whether the validator passes it and whether the simulator executes it
-(``sim.execute_placed``) with the target held at the end. The run fails if two proven optima differ.
+of both (:class:`~pipeline.planning.PortfolioPlacementPlanner`: A* for three quarters of
+the cap, then clingo from A*'s proven bound), each stopped after ``--cap`` seconds: time to
+the first plan and to the proof (wall) and the planner's CPU time, cost, whether it is
+proven optimal (else the bound the search had proven), whether the validator passes it
+and whether the simulator executes it (``sim.execute_placed``) with the target held at the
+end. The run fails if two proven optima differ.
 """
 
 from __future__ import annotations
@@ -242,6 +243,7 @@ class BlockedRow:
     valid: bool               # check_placed_plan passed
     executed: bool            # the simulator ran it and holds the target at the end
     status: str
+    cpu_s: float = 0.0        # the planner's CPU time (time.process_time), whole call
 
 
 def blocked_main(args: argparse.Namespace) -> int:
@@ -263,7 +265,7 @@ def blocked_main(args: argparse.Namespace) -> int:
     out: list[BlockedRow] = []
     if not args.json:
         print(f"{'objects':>7} {'seed':>4} {'planner':<9} {'lb':>3} {'first s':>8} "
-              f"{'optimal s':>9} {'actions':>7} {'travel mm':>9} {'proven':>6}  "
+              f"{'optimal s':>9} {'cpu s':>6} {'actions':>7} {'travel mm':>9} {'proven':>6}  "
               f"{'bound':<12} valid executed  status", flush=True)
     planners = {"astar": SearchPlacementPlanner, "clingo": PlacementPlanner,
                 "portfolio": PortfolioPlacementPlanner}
@@ -274,13 +276,15 @@ def blocked_main(args: argparse.Namespace) -> int:
                                              PlacementGoal.of(scene.target))
             for name in args.blocked_planners:
                 planner = planners[name](scene.workspace, PlannerConfig(time_limit_s=args.cap))
+                cpu0 = time.process_time()
                 try:
                     p = planner.solve(problem)
                 except PlanningError as err:
                     out.append(BlockedRow(n, seed, name, problem.lower_bound(), None, None,
                                           None, None, False, "-", False, False,
-                                          type(err).__name__))
+                                          type(err).__name__, time.process_time() - cpu0))
                 else:
+                    cpu = time.process_time() - cpu0
                     assert p.stats is not None
                     valid = find_placed_violation(scene.kb, scene.workspace, p) is None
                     try:
@@ -295,11 +299,13 @@ def blocked_main(args: argparse.Namespace) -> int:
                         n, seed, name, problem.lower_bound(), p.stats.first_plan_s,
                         p.stats.optimal_s, p.cost.actions, p.cost.travel_mm, proven,
                         "-" if b is None else f"{b.actions}/{b.travel_mm}", valid, executed,
-                        "optimal" if proven else f"time limit {args.cap:g} s: not proven"))
+                        "optimal" if proven else f"time limit {args.cap:g} s: not proven",
+                        cpu))
                 if not args.json:
                     r = out[-1]
                     print(f"{r.objects:>7} {r.seed:>4} {r.planner:<9} {r.lower_bound:>3} "
-                          f"{_s(r.first_s):>8} {_s(r.proven_s):>9} {_v(r.actions):>7} "
+                          f"{_s(r.first_s):>8} {_s(r.proven_s):>9} {r.cpu_s:>6.2f} "
+                          f"{_v(r.actions):>7} "
                           f"{_v(r.travel_mm):>9} {'yes' if r.proven else 'no':>6}  "
                           f"{r.bound:<12} {'yes' if r.valid else 'no':>5} "
                           f"{'yes' if r.executed else 'no':>8}  {r.status}", flush=True)

@@ -1,7 +1,8 @@
 """The A* planner, then clingo from the bound it proved: one optimal placement planner.
 
 :class:`PortfolioPlacementPlanner` runs the A* planner (:mod:`.placement_search`) with
-a quarter of ``config.time_limit_s`` (all of it without a limit: then A* alone decides). When
+three quarters of ``config.time_limit_s`` (all of it without a limit: then A* alone decides;
+its fewest-actions phase and order-aware bound prove most crowded tables itself). When
 A* proves its plan optimal, that is the answer. Otherwise clingo
 (:class:`~.placement_asp.PlacementPlanner`) gets the rest of the time, starting at the
 number of actions A* has proven no plan goes below (at least the bound of its start
@@ -28,6 +29,8 @@ from pipeline.planning.placement_search import SearchPlacementPlanner, action_bo
 
 __all__ = ["PortfolioPlacementPlanner"]
 
+_SEARCH_SHARE = 0.75   # of the time limit, for the A* planner (the rest: clingo)
+
 
 class PortfolioPlacementPlanner(PlacementPlannerBase):
     """A* first, clingo from A*'s proven bound when A* runs out of its share."""
@@ -38,7 +41,8 @@ class PortfolioPlacementPlanner(PlacementPlannerBase):
         cfg = self.config
         deadline = deadline or Deadline.start(cfg.time_limit_s)
         left = deadline.remaining()
-        share = replace(cfg, time_limit_s=left / 4) if left is not None and left > 0 else cfg
+        share = (replace(cfg, time_limit_s=left * _SEARCH_SHARE)
+                 if left is not None and left > 0 else cfg)
         star: PlacedPlan | None = None
         began = time.perf_counter()
         try:
@@ -60,8 +64,11 @@ class PortfolioPlacementPlanner(PlacementPlannerBase):
         if asp.stats is not None:
             st = asp.stats
             proven = None if star is None or star.stats is None else star.stats.bound
+            first = st.first_plan_s + spent
+            if star is not None and star.stats is not None:
+                first = min(first, star.stats.first_plan_s)
             asp = replace(asp, stats=replace(
-                st, first_plan_s=st.first_plan_s + spent,
+                st, first_plan_s=first,
                 optimal_s=None if st.optimal_s is None else st.optimal_s + spent,
                 bound=asp.cost if st.proven_optimal else proven))
         if star is None or asp.cost <= star.cost or (asp.stats is not None
