@@ -207,10 +207,13 @@ def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
     return False
 
 
-def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True) -> tuple[int, int]:
+def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
+              cutoff: int | None = None) -> tuple[int, int]:
     """A lower bound on the (actions, travel) of any way from ``pos`` to the goal (the
     module doc). ``one_more=False``: no bound for plans with one extra move (2 more
-    actions and the nearest places when the movers cannot all go straight home)."""
+    actions and the nearest places when the movers cannot all go straight home).
+    ``cutoff``: when the actions exceed it, the travel may be a weaker bound (the
+    one-more shapes are not searched for a state the caller prunes anyway)."""
     if tb.returning:
         return cheap_bound(tb, pos)
     occ = occupied(pos)
@@ -227,6 +230,8 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True) -> tuple[
     m0 = None if a is None else _ordered_match(tb, st, *a)
     if m0 is not None:
         return actions, base + m0
+    if cutoff is not None and actions + 2 > cutoff:
+        return actions + 2, base + sum(tb.min_put[x] for x in movers)
     one = _one_more(tb, st, later) if one_more else None
     if one is not None:
         return actions + 2, base + one

@@ -263,8 +263,10 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
         if pos in closed or (ga, gt) != g[pos]:
             continue  # stale: reached more cheaply since
         if pos not in exact:
-            exact.add(pos)
-            full = heuristic(tb, pos)
+            cutoff = None if best_cost is None else best_cost[0] - ga
+            full = heuristic(tb, pos, cutoff=cutoff)
+            if cutoff is None or full[0] <= cutoff:
+                exact.add(pos)
             if full > h[pos]:
                 h[pos] = full
                 f = (ga + full[0], gt + full[1])
