@@ -52,22 +52,26 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     """Heights where the cluster's footprint grows abruptly going down (candidate stack
     boundaries), most pronounced first. ``floor_z`` is the height the cluster stands on
     (the table)."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    pts = np.asarray(points).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
         return []
     if len(pts) > PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
         pts = pts[::len(pts) // PROFILE_POINTS + 1]
-    z = pts[:, 2]
-    top = float(column_percentiles(z[:, None], (99.5,))[0, 0])
+    cols = np.array(pts.T, dtype=np.float64)  # x, y, z as contiguous rows
+    z = cols[2]
+    top = _sorted_percentile(np.sort(z), 99.5)
     bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
     if len(bins) < 4:
         return []
-    which = np.clip(np.digitize(z, bins) - 1, 0, len(bins) - 2)
+    # np.digitize of increasing bins is this search; the clip keeps the top slice's
+    # points (and any below the floor) in the end slices
+    which = np.searchsorted(bins, z, side="right")
+    which -= 1
+    np.clip(which, 0, len(bins) - 2, out=which)
     nb = len(bins) - 1
     count = np.bincount(which, minlength=nb)
     min_bin_points = 8
-    width = np.maximum(_grouped_range(which, pts[:, 0], count),
-                       _grouped_range(which, pts[:, 1], count))
+    width = np.max(_grouped_range(which, cols[:2], count), axis=0)
     width[count < min_bin_points] = np.nan
     # every boundary b (2 <= b < nb - 2) at once: the two slices below it, [b-2, b),
     # against the two above it, [b, b+2); a NaN slice (too few points) rules it out
@@ -93,22 +97,40 @@ PROFILE_POINTS = 4000
 """At most this many of a cluster's points (a regular subsample) make its height profile."""
 
 
+def _sorted_percentile(sorted_values: np.ndarray, q: float) -> float:
+    """The ``q`` percentile (0-100) of sorted float64 values, as :func:`numpy.percentile`
+    (and :func:`~pipeline.perception.geometry.column_percentiles`) computes it."""
+    n = len(sorted_values)
+    pos = q / 100.0 * (n - 1)
+    lo = int(np.floor(pos))
+    a, b = float(sorted_values[lo]), float(sorted_values[min(lo + 1, n - 1)])
+    return a + (b - a) * (pos - lo)
+
+
 def _grouped_range(group: np.ndarray, values: np.ndarray, count: np.ndarray,
                    q: float = 0.03) -> np.ndarray:
-    """Per group, the spread between the ``q`` and ``1 - q`` quantiles of ``values``
-    (nearest rank; vectorised by one sort of the key ``group * span + value``, which
-    orders by group, then by value)."""
-    if len(values) == 0:
-        return np.full(len(count), np.nan)
-    vmin = float(values.min())
-    span = float(values.max()) - vmin + 1.0
-    offset = np.arange(len(count), dtype=np.float64) * span
-    sv = np.sort(group * span + (values - vmin)) - np.repeat(offset, count)
+    """Per row of ``values`` (``(K, N)`` float64) and per group, the spread between the
+    ``q`` and ``1 - q`` quantiles of the row's values in that group (nearest rank; NaN for
+    an empty group): ``(K, len(count))``. Vectorised by one sort per row of the key
+    ``group * span + value``, which orders by group, then by value."""
+    if values.shape[1] == 0:
+        return np.full((values.shape[0], len(count)), np.nan)
     starts = np.concatenate([[0], np.cumsum(count)[:-1]])
     last = np.maximum(count - 1, 0)
-    lo = sv[np.minimum(starts + np.floor(q * last).astype(np.int64), len(sv) - 1)]
-    hi = sv[np.minimum(starts + np.ceil((1 - q) * last).astype(np.int64), len(sv) - 1)]
-    return np.where(count > 0, hi - lo, np.nan)
+    n = values.shape[1] - 1
+    at_lo = np.minimum(starts + np.floor(q * last).astype(np.int64), n)
+    at_hi = np.minimum(starts + np.ceil((1 - q) * last).astype(np.int64), n)
+    groups = np.arange(len(count), dtype=np.float64)
+    out = np.full((values.shape[0], len(count)), np.nan)
+    for k, row in enumerate(values):  # row by row: numpy's 2-D sorts and reductions
+        vmin = float(row.min())       # along rows are several times slower
+        span = float(row.max()) - vmin + 1.0
+        key = group * span
+        key += row - vmin
+        key.sort()
+        offset = groups * span
+        np.subtract(key[at_hi] - offset, key[at_lo] - offset, out=out[k], where=count > 0)
+    return out
 
 
 SIDE_MARGIN_M = 0.01

@@ -91,3 +91,24 @@ def test_a_named_other_end_whose_height_fits_is_kept() -> None:
     cut = recognition_split(0.0, 0.30, [], [], short, min_part_height_m=0.03,
                             tolerance=0.5, expected=PartGuess("can", 30, 0.18))
     assert cut is not None and cut[1] is None and cut[2] is not None
+
+
+def test_grouped_range_is_each_groups_nearest_rank_spread_row_by_row() -> None:
+    from pipeline.perception.split import _grouped_range
+
+    rng = np.random.default_rng(3)
+    group = rng.integers(0, 6, 500)
+    group[group == 4] = 5  # an empty group
+    count = np.bincount(group, minlength=8)  # and two empty ones at the end
+    values = rng.normal(0, 1, (2, 500))
+    got = _grouped_range(group, values, count)
+    assert got.shape == (2, 8)
+    for k in range(2):
+        for g in range(8):
+            v = np.sort(values[k, group == g])
+            if len(v) == 0:
+                assert np.isnan(got[k, g])
+                continue
+            last = len(v) - 1
+            want = v[int(np.ceil((1 - 0.03) * last))] - v[int(np.floor(0.03 * last))]
+            assert abs(got[k, g] - want) < 1e-9
