@@ -31,6 +31,7 @@ __all__ = [
     "back_project",
     "back_project_grid",
     "back_project_pixels",
+    "column_mean",
     "column_percentiles",
     "column_range",
     "finite_rows",
@@ -85,6 +86,18 @@ def column_range(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([p[:, k].min() for k in range(p.shape[1])], dtype=p.dtype)
     hi = np.array([p[:, k].max() for k in range(p.shape[1])], dtype=p.dtype)
     return lo, hi
+
+
+def column_mean(points: np.ndarray) -> np.ndarray:
+    """``np.mean(points, axis=0)`` of ``points`` (N, K), bit for bit (numpy sums the rows
+    of a C-contiguous array with K >= 2 in order, as a running sum does; float dtypes keep
+    theirs; one column is summed pairwise), column by column: faster on narrow arrays."""
+    p = np.asarray(points)
+    if p.ndim != 2 or len(p) == 0 or p.shape[1] < 2 or not p.flags.c_contiguous \
+            or p.dtype not in (np.float32, np.float64):
+        return np.asarray(np.mean(p, axis=0))
+    s = np.array([np.cumsum(p[:, k])[-1] for k in range(p.shape[1])], dtype=p.dtype)
+    return np.true_divide(s, len(p), out=s, casting="unsafe")
 
 
 def column_percentiles(points: np.ndarray, q: tuple[float, ...] | list[float],

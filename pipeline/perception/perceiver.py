@@ -45,7 +45,7 @@ from pipeline.perception.frame import (
     Rejection,
     SensorBundle,
 )
-from pipeline.perception.geometry import splat_pixels, take_rows
+from pipeline.perception.geometry import column_mean, splat_pixels, take_rows
 from pipeline.perception.naming import confidence, name_segment
 from pipeline.perception.relations import Box, relation_probabilities, spatial_relations
 from pipeline.perception.split import size_consistent
@@ -209,7 +209,7 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         lsub[sub & (lsub == 0)] = ids[i]
         hmask = None if hires_lab is None else partial(hires_lab, ids[i])
         objs.append(PerceivedObject(
-            ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(pts.mean(axis=0)), len(seg.idx),
+            ids[i], name, tuple(cats), vec3(c), vec3(s), vec3(column_mean(pts)), len(seg.idx),
             mask, hmask, rec, conf, seg.split_by))
         seen.append(Track(ids[i], c, s, name, tuple(cats), conf, rec, parent=seg.parent,
                           support_z=seg.support_z))

@@ -29,6 +29,7 @@ from pipeline.perception.frame import (
 from pipeline.perception.geometry import (
     back_project_grid,
     back_project_pixels,
+    column_mean,
     column_percentiles,
     column_range,
     pixel_rays,
@@ -269,7 +270,9 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
         if not finite.any():
             return "the depth image has no valid reading (all 0 or NaN)"
         return _out_of_range(config, raw[finite])
-    depth = np.where(valid, raw, np.float32(np.nan))
+    # np.where(valid, raw, NaN) as one masked copy (OpenCV: several times faster)
+    depth = np.full(raw.shape, np.nan, dtype=np.float32)
+    cv2.copyTo(raw, valid.view(np.uint8), depth)
     pose = bundle.camera_to_base
     s = TABLE_STRIDE
     gdepth = depth[::s, ::s]
@@ -467,7 +470,7 @@ def support_height(ctx: Context, idx: np.ndarray, sample: np.ndarray | None = No
                    ) -> float:
     """The table's height under the points (what they stand on); ``sample`` is their
     :func:`sample_points` when at hand."""
-    c = np.mean(sample_points(ctx.points, idx) if sample is None else sample, axis=0)
+    c = column_mean(sample_points(ctx.points, idx) if sample is None else sample)
     nx, ny, nz = ctx.plane.normal
     return float(-(ctx.plane.offset + nx * c[0] + ny * c[1]) / nz)
 

@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig, PerceptionError, Rejection, TablePlane
-from pipeline.perception.geometry import column_range, finite_rows
+from pipeline.perception.geometry import column_mean, column_range, finite_rows
 
 __all__ = ["PLANE_FITTERS", "TableResult", "above_table", "find_table", "hull_xy",
            "inside_hull", "plane_heights", "table_frame"]
@@ -63,7 +63,7 @@ def plane_heights(points: np.ndarray, plane: TablePlane) -> np.ndarray:
 def _fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
     """Least-squares plane: the normal is the covariance's least eigenvector."""
     p = points.astype(np.float64)
-    c = p.mean(axis=0)
+    c = column_mean(p)
     q = p - c
     _, vecs = np.linalg.eigh(q.T @ q)
     n = vecs[:, 0]

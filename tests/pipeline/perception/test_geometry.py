@@ -133,3 +133,17 @@ def test_take_and_put_rows_are_row_indexing() -> None:
     put_rows(out, idx[[0, 1, 3, 4]], pts[:4])
     ref[idx[[0, 1, 3, 4]]] = pts[:4]
     assert np.array_equal(out, ref, equal_nan=True)
+
+
+def test_column_mean_is_numpy_mean_bit_for_bit() -> None:
+    from pipeline.perception.geometry import column_mean
+
+    rng = np.random.default_rng(7)
+    for n, k, dtype in ((1, 3, np.float32), (5000, 3, np.float32), (70000, 3, np.float64),
+                        (999, 2, np.float64), (300, 1, np.float32)):
+        p = (rng.normal(0, 1, (n, k)) * 3 + rng.normal(0, 5, k)).astype(dtype)
+        want = np.mean(p, axis=0)
+        got = column_mean(p)
+        assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
+    strided = rng.normal(0, 1, (400, 6)).astype(np.float32)[:, ::2]  # not contiguous
+    assert column_mean(strided).tobytes() == np.mean(strided, axis=0).tobytes()
