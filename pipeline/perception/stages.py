@@ -293,8 +293,8 @@ def _prepare_organised(bundle: SensorBundle, config: PerceptionConfig,
     # every pixel's height above the table, from its depth along its ray
     n_cam, d_cam = plane_in_camera(plane.normal, plane.offset, pose)
     rx, ry = pixel_rays(cam)
-    slope = (np.float32(n_cam[0]) * rx[None, :] + np.float32(n_cam[1]) * ry[:, None]
-             + np.float32(n_cam[2]))
+    slope = np.add(np.float32(n_cam[0]) * rx[None, :], np.float32(n_cam[1]) * ry[:, None])
+    slope += np.float32(n_cam[2])  # in place: (a + b) + c as before, one image fewer
     height = np.multiply(slope, depth, out=slope)  # in place: one image fewer
     height += np.float32(d_cam)
     cand = _in_range(height, config.min_height_m, config.max_height_m)
