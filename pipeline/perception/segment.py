@@ -119,15 +119,19 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     points is small (at most :data:`LOOKUP_CELLS_PER_POINT` cells per point) a voxel's
     number and its neighbours are read from a lookup table of every cell, else found by
     binary search of the sorted codes (the same voxels and edges either way)."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    src = np.asarray(points).reshape(-1, 3)
+    pts = np.asarray(src, dtype=np.float64)
     if len(pts) == 0:
         return np.zeros(0, dtype=np.int64), 0
     r = int(np.ceil(distance_m / voxel_m))
-    # the grid's corners from the points' extremes (floor of a quotient is monotonic)
-    plo, phi = column_range(pts)
+    # the grid's corners from the points' extremes (floor of a quotient is monotonic;
+    # float32 extremes are those of the float64 copy: the conversion is exact)
+    plo, phi = column_range(src if src.dtype == np.float32 else pts)
+    plo, phi = plo.astype(np.float64), phi.astype(np.float64)
     lo, hi = np.floor(plo / voxel_m), np.floor(phi / voxel_m)
     dims = (hi - lo).astype(np.int64) + 2 * r + 1
-    f = np.floor(pts / voxel_m)
+    f = pts / voxel_m
+    np.floor(f, out=f)
     f -= lo - r
     ijk = f.astype(np.int64)
     codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
@@ -222,13 +226,14 @@ def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.nda
     z = np.asarray(depth_m, dtype=np.float32)[y0:y1, x0:x1]
     tol = np.float32(jump_m)
     graph = np.zeros((2 * bh - 1, 2 * bw - 1), dtype=np.uint8)
-    graph[::2, ::2] = g >= 0
+    occ = g >= 0
+    graph[::2, ::2] = occ
     with np.errstate(invalid="ignore"):
         za, zb = z[:, :-1], z[:, 1:]
-        graph[::2, 1::2] = ((g[:, :-1] >= 0) & (g[:, :-1] == g[:, 1:])
+        graph[::2, 1::2] = (occ[:, :-1] & (g[:, :-1] == g[:, 1:])
                             & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
         za, zb = z[:-1], z[1:]
-        graph[1::2, ::2] = ((g[:-1] >= 0) & (g[:-1] == g[1:])
+        graph[1::2, ::2] = (occ[:-1] & (g[:-1] == g[1:])
                             & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
     _, lab = cv2.connectedComponents(graph, connectivity=4, ltype=cv2.CV_32S)
     return lab.reshape(-1)[2 * ys * (2 * bw - 1) + 2 * xs].astype(np.int64)
