@@ -401,9 +401,16 @@ def inside_hull(points: np.ndarray, hull: np.ndarray, margin_m: float) -> np.nda
     length = np.maximum(np.linalg.norm(edge, axis=1), 1e-12)
     area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
     sign = 1.0 if area2 >= 0 else -1.0
-    for k in range(len(a)):
-        cross = (edge[k, 0] * (y - a[k, 1]) - edge[k, 1] * (x - a[k, 0]))
-        inside &= sign * cross / length[k] >= -margin_m
+    cross, t = np.empty_like(x), np.empty_like(x)
+    for k in range(len(a)):  # sign * (e0 (y - a1) - e1 (x - a0)) / |e| >= -margin, in place
+        np.subtract(y, a[k, 1], out=cross)
+        cross *= edge[k, 0]
+        np.subtract(x, a[k, 0], out=t)
+        t *= edge[k, 1]
+        cross -= t
+        cross *= sign
+        cross /= length[k]
+        inside &= cross >= -margin_m
     return inside
 
 
