@@ -197,8 +197,13 @@ def back_project_pixels(depth_m: np.ndarray, pixels: np.ndarray, camera: Pinhole
         return out
     # transform_points on the contiguous columns (the same sums in the same order)
     r, t = _pose_parts(pose)
-    for k in range(3):
-        out[:, k] = x * r[k, 0] + y * r[k, 1] + z * r[k, 2] + t[k]
+    acc, tmp = np.empty_like(z), np.empty_like(z)
+    for k in range(3):  # ((x r0 + y r1) + z r2) + t, in place
+        np.multiply(x, r[k, 0], out=acc)
+        acc += np.multiply(y, r[k, 1], out=tmp)
+        acc += np.multiply(z, r[k, 2], out=tmp)
+        acc += t[k]
+        out[:, k] = acc
     return out
 
 
