@@ -49,9 +49,9 @@ class Tables:
 
     def __init__(self, problem: PlacementProblem) -> None:
         self.ids = tuple(problem.objects)
-        oi = {x: i for i, x in enumerate(self.ids)}
+        oi = self.index = {x: i for i, x in enumerate(self.ids)}
         self.keys = tuple(problem.locations)
-        li = {k: i for i, k in enumerate(self.keys)}
+        li = self.loc_index = {k: i for i, k in enumerate(self.keys)}
         m = len(self.keys)
         locs = [problem.locations[k] for k in self.keys]
         self.travel = [lc.travel_mm for lc in locs]

@@ -100,6 +100,65 @@ def _successors(tb: Tables, pos: tuple[int, ...]) -> list[tuple[Move, tuple[int,
     return out
 
 
+def _step(tb: Tables, pos: tuple[int, ...], mv: Move) -> tuple[int, ...] | None:
+    """The state after ``mv`` from ``pos`` (``None``: not legal there), by the rules of
+    :func:`_successors`."""
+    kind, xid, dest = mv
+    x = tb.index[xid]
+    src = pos[x]
+    if (src == GONE or not tb.reach[src]
+            or (tb.hold and any(pos[t] == GONE for t in tb.targets))):
+        return None
+    occ = occupied(pos)
+    if any(loc in occ for loc in tb.blocked_by[src]):
+        return None
+    if kind == "fetch":
+        return (*pos[:x], GONE, *pos[x + 1:]) if x in tb.targets else None
+    d = tb.loc_index[str(dest)]
+    if d == src or d in occ or d not in tb.fits[x]:
+        return None
+    if any(occ.get(m, x) != x for m in tb.conflicting[d]):
+        return None
+    sup = tb.support[d]
+    if sup != GONE and pos[sup] != tb.home[sup]:
+        return None
+    return (*pos[:x], d, *pos[x + 1:])
+
+
+def _shorten(tb: Tables, moves: tuple[Move, ...], deadline: Deadline) -> tuple[Move, ...]:
+    """``moves`` without the detours it can do without: an object's move dropped (it
+    waits for its next one) or sent straight to its next destination, wherever the plan
+    stays legal and reaches the goal (the first plan of phase 1 has no action budget)."""
+    def legal(plan: list[Move]) -> bool:
+        pos = tuple(tb.home)
+        for mv in plan:
+            nxt = _step(tb, pos, mv)
+            if nxt is None:
+                return False
+            pos = nxt
+        return _is_goal(tb, pos)
+
+    out = list(moves)
+    changed = True
+    while changed and not deadline.expired():
+        changed = False
+        i = 0
+        while i < len(out) and not deadline.expired():
+            x = out[i][1]
+            j = next((k for k in range(i + 1, len(out)) if out[k][1] == x), None)
+            if out[i][0] == "move" and j is not None:
+                for cand in ([*out[:i], *out[i + 1:]],
+                             [*out[:i], out[j], *out[i + 1:j], *out[j + 1:]]):
+                    if legal(cand):
+                        out, changed = cand, True
+                        break
+                else:
+                    i += 1
+            else:
+                i += 1
+    return tuple(out)
+
+
 def _is_goal(tb: Tables, pos: tuple[int, ...]) -> bool:
     if any(pos[t] != GONE for t in tb.targets):
         return False
@@ -222,6 +281,8 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
                                      first_budget if limit is None else limit)
         if best is not None or deadline.expired():
             break
+    if best is not None and _cost(tb, best)[0] > h0[0]:
+        best = _shorten(tb, best, deadline)
     first_s = time.perf_counter() - began
     best_cost = None if best is None else _cost(tb, best)
     # phase 2: the fewest actions, budget by budget (each exhausted one is a proof)
