@@ -12,7 +12,8 @@ places).
 Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
 
 1. a first plan: the depth-first search of phase 2 with the budget 4, then 8 actions
-   over the start's bound (100 expansions each), then any number of actions;
+   over the start's bound (100 expansions each), then any number of actions (that plan
+   shortened: detours dropped wherever it stays legal);
 2. the fewest actions: depth-first search with the bound's actions as the budget, from
    the bound of the start state up to the first plan's actions (each budget searched to
    the end without a plan is a proof that no plan has that few actions; a plan found
