@@ -134,7 +134,10 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     np.floor(f, out=f)
     f -= lo - r
     ijk = f.astype(np.int64)
-    codes = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    codes = ijk[:, 0] * dims[1]  # (i d1 + j) d2 + k, in place
+    codes += ijk[:, 1]
+    codes *= dims[2]
+    codes += ijk[:, 2]
     srt = np.sort(codes)
     new = np.ones(len(srt), dtype=bool)
     np.not_equal(srt[1:], srt[:-1], out=new[1:])
@@ -222,7 +225,9 @@ def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.nda
     ys -= y0
     xs -= x0
     g = np.full((bh, bw), -1, dtype=np.int32 if len(grp) < 2**31 else np.int64)
-    g.reshape(-1)[ys * bw + xs] = grp
+    at = ys * bw
+    at += xs
+    g.reshape(-1)[at] = grp
     z = np.asarray(depth_m, dtype=np.float32)[y0:y1, x0:x1]
     tol = np.float32(jump_m)
     graph = np.zeros((2 * bh - 1, 2 * bw - 1), dtype=np.uint8)
@@ -236,4 +241,6 @@ def depth_edge_components(pixels: np.ndarray, group: np.ndarray, depth_m: np.nda
         graph[1::2, ::2] = (occ[:-1] & (g[:-1] == g[1:])
                             & (np.abs(za - zb) <= tol + np.float32(0.02) * np.minimum(za, zb)))
     _, lab = cv2.connectedComponents(graph, connectivity=4, ltype=cv2.CV_32S)
-    return lab.reshape(-1)[2 * ys * (2 * bw - 1) + 2 * xs].astype(np.int64)
+    at = ys * (2 * (2 * bw - 1))  # the pixel (y, x) at (2y, 2x) of the graph's image
+    at += 2 * xs
+    return lab.reshape(-1)[at].astype(np.int64)
