@@ -36,6 +36,7 @@ from recorder.writer import (
 
 from . import synthetic as S
 from .conftest import iter_raw, read_messages
+from .gated import GatedDisk, GatedFile
 
 NS = S.START_NS
 SIM = RecorderOptions(clock=FixedLatency())
@@ -160,39 +161,23 @@ def test_bad_options() -> None:
 
 
 # ---------------------------------------------------------------------- overflow
-class _GateStream(io.BytesIO):
-    """A disk that, once armed, blocks every write until opened: the writer stands still."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.armed = False
-        self.entered = threading.Event()
-        self.gate = threading.Event()
-
-    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
-        if self.armed:
-            self.entered.set()
-            assert self.gate.wait(60), "the test never opened the gate"
-        return super().write(data)
-
-
 def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> None:
     # the writer held still by a gated disk: what is dropped is decided here, not by timing
-    stream = _GateStream()
+    stream = GatedDisk()
     opts = replace(SIM, queue_messages=4, chunk_size=1, compression="none",
                    background_io=False)
     rec = Recorder(stream, options=opts)
     accepted = {T.DIALOGUE: 0, T.LASER_SCAN: 0}
     rng = np.random.default_rng(0)
     with rec:
-        stream.armed = True
+        stream.hold()
         accepted[T.DIALOGUE] += rec.write(T.DIALOGUE, _turn(0))  # taken, then blocks writing
         assert stream.entered.wait(60)
         accepted[T.LASER_SCAN] += rec.write(T.LASER_SCAN, S.laser(NS, rng))
         for i in range(1, 60):
             accepted[T.DIALOGUE] += rec.write(T.DIALOGUE, _turn(i))
             accepted[T.LASER_SCAN] += rec.write(T.LASER_SCAN, S.laser(NS + i, rng))
-        stream.gate.set()
+        stream.release()
     stats = rec.stats
     assert accepted == {T.DIALOGUE: 3, T.LASER_SCAN: 2}  # the one taken, then 4 in the queue
     assert stats.total_dropped == 115
@@ -218,35 +203,19 @@ def test_queue_overflow_is_counted_per_topic_and_recorded(tmp_path: Path) -> Non
 def test_the_queue_holds_exactly_queue_messages(capacity: int) -> None:
     # issue 15: a queue of N+1 instead of N went unnoticed; with the writer held still, the
     # queue takes exactly `queue_messages` samples and drops the rest, counting each
-    stream = _GateStream()
+    stream = GatedDisk()
     opts = replace(SIM, queue_messages=capacity, chunk_size=1, compression="none",
                    background_io=False)
     rec = Recorder(stream, options=opts)
     with rec:
-        stream.armed = True
+        stream.hold()
         assert rec.write(T.DIALOGUE, _turn(0))  # the writer takes it and blocks writing it
         assert stream.entered.wait(60)
         accepted = [rec.write(T.DIALOGUE, _turn(i)) for i in range(1, capacity + 6)]
-        stream.gate.set()
+        stream.release()
     assert accepted == [True] * capacity + [False] * 5
     assert rec.stats.dropped[T.DIALOGUE] == 5
     assert rec.stats.written[T.DIALOGUE] == capacity + 1
-
-
-class _GatedFile:
-    """A real output file whose writes block, once armed, until the gate opens."""
-
-    def __init__(self, f, gate: _GateStream) -> None:  # type: ignore[no-untyped-def]
-        self._f, self._gate = f, gate
-
-    def write(self, data) -> int:  # type: ignore[no-untyped-def]
-        if self._gate.armed:
-            self._gate.entered.set()
-            assert self._gate.gate.wait(60), "the test never opened the gate"
-        return int(self._f.write(data))
-
-    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
-        return getattr(self._f, name)
 
 
 def test_each_split_file_counts_only_its_own_drops(tmp_path: Path,
@@ -255,20 +224,19 @@ def test_each_split_file_counts_only_its_own_drops(tmp_path: Path,
     # files became cumulative and nothing noticed
     import recorder.writer as writer_module
 
-    gate = _GateStream()
+    gate = GatedDisk()
     real_open = writer_module.open_locked
     monkeypatch.setattr(writer_module, "open_locked",
-                        lambda *a, **k: _GatedFile(real_open(*a, **k), gate))
+                        lambda *a, **k: GatedFile(real_open(*a, **k), gate))
     opts = replace(SIM, queue_messages=2, chunk_size=1, compression="none",
                    background_io=False, split_duration_s=1.0)
     path = tmp_path / "s.mcap"
     with Recorder(path, options=opts) as rec:
-        gate.armed = True
+        gate.hold()
         assert rec.write(T.DIALOGUE, _turn(0))
         assert gate.entered.wait(60)
         first = [rec.write(T.DIALOGUE, _turn(i)) for i in range(1, 6)]  # 2 fit, 3 dropped
-        gate.armed = False
-        gate.gate.set()
+        gate.release()
         accepted = 3
         for i in range(6):  # 2 s later, each once the queue is empty: a second file, no drops
             deadline = time.monotonic() + 60

@@ -35,6 +35,7 @@ from recorder.writer import (
 
 from . import synthetic as S
 from .conftest import read_messages
+from .gated import GatedDisk
 
 NS = S.START_NS
 S_NS = 1_000_000_000
@@ -46,31 +47,6 @@ DEPTH_BYTES = 480 * 640 * 2  # what a depth frame takes in the queue: its pixels
 
 def _turn(i: int, text: str = "") -> DialogueTurn:
     return DialogueTurn(NS + i * 10_000_000, "user", text or f"utterance {i:03d}", 0.9)
-
-
-class _Gate(io.BytesIO):
-    """A disk whose writes block, once held, until released: the writer stands still."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.held = False
-        self.entered = threading.Event()
-        self.gate = threading.Event()
-
-    def hold(self) -> None:
-        self.entered.clear()
-        self.gate.clear()
-        self.held = True
-
-    def release(self) -> None:
-        self.held = False
-        self.gate.set()
-
-    def write(self, data) -> int:  # type: ignore[no-untyped-def, override]
-        if self.held:
-            self.entered.set()
-            assert self.gate.wait(60), "the test never released the disk"
-        return super().write(data)
 
 
 def _stats_of(data: bytes) -> dict[str, str]:
@@ -91,7 +67,7 @@ def _wait_written(rec: Recorder, n: int) -> None:
 def test_the_queue_holds_exactly_queue_bytes(queue_bytes: int, fits: int) -> None:
     # a sample fits while the queued bytes with it stay within queue_bytes; one sample
     # always fits in an empty queue, however large
-    stream = _Gate()
+    stream = GatedDisk()
     rng = np.random.default_rng(0)
     rec = Recorder(stream, options=replace(STILL, queue_messages=100, queue_bytes=queue_bytes))
     with rec:
@@ -124,7 +100,7 @@ def test_block_backpressure_counts_exactly_the_time_the_producer_waited() -> Non
     # printed milliseconds), read on the injected clock: the recorder adds them up
     waits = (1_500_000_000, 600_000 * S_NS)
     clock = _Readings(10 * S_NS, 10 * S_NS + waits[0], 50 * S_NS, 50 * S_NS + waits[1])
-    stream = _Gate()
+    stream = GatedDisk()
     opts = replace(STILL, queue_messages=2, backpressure="block")
     rec = Recorder(stream, options=opts, monotonic_ns=clock)
     results: list[bool] = []
