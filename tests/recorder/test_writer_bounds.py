@@ -131,6 +131,36 @@ def test_block_backpressure_counts_exactly_the_time_the_producer_waited() -> Non
     assert _stats_of(stream.getvalue())["blocked_s"] == "600001.500"
 
 
+def test_block_backpressure_waits_on_the_byte_bound_too() -> None:
+    # a queue full by its bytes (not its count) makes a blocking producer wait until the
+    # writer frees them, then takes the sample: nothing is dropped
+    clock = _Readings(10 * S_NS, 12 * S_NS)
+    stream = GatedDisk()
+    rng = np.random.default_rng(0)
+    opts = replace(STILL, queue_messages=100, queue_bytes=2 * DEPTH_BYTES,
+                   backpressure="block")
+    rec = Recorder(stream, options=opts, monotonic_ns=clock)
+    results: list[bool] = []
+    with rec:
+        stream.hold()
+        assert rec.write(T.KINECT_DEPTH, S.depth(NS, rng))  # taken, then blocks the writer
+        assert stream.entered.wait(60)
+        assert rec.write(T.KINECT_DEPTH, S.depth(NS + 1, rng))
+        assert rec.write(T.KINECT_DEPTH, S.depth(NS + 2, rng))  # two frames' bytes: full
+        frame = S.depth(NS + 3, rng)
+        producer = threading.Thread(target=lambda: results.append(
+            rec.write(T.KINECT_DEPTH, frame)))
+        producer.start()
+        assert clock.read.acquire(timeout=60)  # it found the bytes full: it waits
+        assert producer.is_alive()
+        stream.release()
+        producer.join(60)
+        assert not producer.is_alive()
+    assert results == [True]
+    assert rec.stats.blocked_s == 2.0
+    assert rec.stats.written[T.KINECT_DEPTH] == 4 and rec.stats.total_dropped == 0
+
+
 def test_a_long_recordings_duration_is_printed_to_the_millisecond() -> None:
     stream = io.BytesIO()
     with Recorder(stream, options=STILL) as rec:
