@@ -12,12 +12,13 @@ the file and the byte offset of the damage (:mod:`recorder.reading` checks every
 with ``recover=True`` the damaged parts are skipped, what is intact is replayed, and
 what was skipped is listed in :attr:`ReplayRun.notes`.
 
-Threads: a replay runs the BLAS libraries (NumPy's, SciPy's and the OpenBLAS inside OpenCV,
-which does recognition's descriptor products) on :data:`DEFAULT_BLAS_THREADS` thread, through
-``threadpoolctl``. Their products here are small and many: a second BLAS thread saves
-about 0.1 s of the sample's 0.8 s and costs 0.45 s of CPU spinning, and a batch of
-``--jobs N`` already uses the cores. ``blas_threads=None`` leaves the libraries' own
-default. The outputs do not depend on it (the digest is the same).
+Threads: a replay runs the native thread pools, the BLAS libraries (NumPy's, SciPy's and
+the OpenBLAS inside OpenCV, which does recognition's descriptor products, through
+``threadpoolctl``) and OpenCV's own (SIFT, morphology), on :data:`DEFAULT_THREADS` thread
+each, and restores them after. Their work here is small and many: on the sample a second
+thread saved about 0.1 s of the 0.8 s and cost 0.5 s of CPU spinning, and a batch of
+``--jobs N`` already uses the cores. ``threads=None`` leaves the libraries' own defaults.
+The outputs do not depend on it (the digest is the same).
 """
 
 from __future__ import annotations
@@ -27,12 +28,12 @@ import hashlib
 import io
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2  # noqa: F401  (loaded before the BLAS cap, which sees only loaded libraries)
+import cv2  # loaded before the BLAS cap, which sees only loaded libraries
 from threadpoolctl import threadpool_limits
 
 from recorder.atomic import atomic_output
@@ -43,10 +44,24 @@ from replay.player import recording_summary
 from replay.reader import RecordingReadError, open_recording
 from replay.sinks import DerivedMcapSink, RowSink, SinkContext, SummarySink
 
-__all__ = ["DEFAULT_BLAS_THREADS", "RecordingDamagedError", "ReplayRun", "replay_recording"]
+__all__ = ["DEFAULT_THREADS", "RecordingDamagedError", "ReplayRun", "replay_recording"]
 
-DEFAULT_BLAS_THREADS = 1
-"""BLAS threads of a replay (see the module docstring)."""
+DEFAULT_THREADS = 1
+"""Threads of each native pool (BLAS, OpenCV) during a replay (see the module docstring)."""
+
+
+@contextlib.contextmanager
+def _native_threads(n: int | None) -> Iterator[None]:
+    if n is None:
+        yield
+        return
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(n)
+    try:
+        with threadpool_limits(limits=n, user_api="blas"):
+            yield
+    finally:
+        cv2.setNumThreads(before)
 
 
 class RecordingDamagedError(RecordingReadError):
@@ -108,25 +123,23 @@ def replay_recording(paths: Sequence[str | os.PathLike[str]], config: ReplayConf
                      recover: bool = False, tick: Callable[[int], None] | None = None,
                      rate: float | None = None, source: KBSource | None = None,
                      workers: int = 1, sinks: Sequence[Any] = (),
-                     blas_threads: int | None = DEFAULT_BLAS_THREADS) -> ReplayRun:
+                     threads: int | None = DEFAULT_THREADS) -> ReplayRun:
     """Replay the files of one recording (see the module docstring); ``workers`` 2 or
     more reads and decodes ahead on a second thread (the outputs are the same); ``sinks``
     also receive every output (e.g. :class:`replay.rerun_sink.RerunSink`);
-    ``blas_threads`` caps the BLAS thread pools while it runs (``None``: no cap)."""
+    ``threads`` caps the native thread pools while it runs (``None``: no cap)."""
     cfg = config or ReplayConfig()
     files = [Path(p) for p in paths]
     if not files:
         raise ReplayError("no recording given")
-    if blas_threads is not None and blas_threads < 1:
-        raise ReplayError(f"blas_threads must be >= 1 or None, not {blas_threads}")
+    if threads is not None and threads < 1:
+        raise ReplayError(f"threads must be >= 1 or None, not {threads}")
     names = tuple(p.name for p in files)
     notes: list[str] = []
     if source is None:  # made before the cap: it loads the native libraries the cap must see
         source = make_kb_source(cfg.kb_source, **dict(cfg.kb_source_options))
-    limits = (threadpool_limits(limits=blas_threads, user_api="blas")
-              if blas_threads is not None else contextlib.nullcontext())
     t0 = time.perf_counter()
-    with limits:
+    with _native_threads(threads):
         result, derived, summary_bytes, summary, row, span = _run(
             files, cfg, tick, rate, source, names, recover, notes, 64 if workers > 1 else 0,
             sinks)

@@ -46,22 +46,33 @@ def _close_holes(labels: np.ndarray, zimg: np.ndarray | None, n: int, size: int,
                  ) -> np.ndarray:
     """Each region's holes in the view (pixels where the Kinect had no reading: dark
     print, shiny metal) closed morphologically, where no other region claims the pixel;
-    the height image takes the nearest painted height (a dilation)."""
+    the height image takes the nearest painted height (a dilation).
+
+    Each region is worked on in its bounding box grown by ``size`` pixels: a closing with
+    a ``size`` x ``size`` kernel changes nothing farther than half a kernel from the
+    region, and what it reads there lies within a whole kernel, so the result is the
+    same as on the whole image (the reference in the tests), for a fraction of the work.
+    """
     import cv2
+    from scipy import ndimage
 
     kernel = np.ones((size, size), np.uint8)
     out = labels.copy()
-    for k in range(1, n + 1):
-        m = (labels == k).astype(np.uint8)
-        rows = np.flatnonzero(m.any(axis=1))
-        if len(rows) == 0:
+    h, w = labels.shape
+    for k, box in enumerate(ndimage.find_objects(labels, max_label=n), start=1):
+        if box is None:
             continue
+        crop = (slice(max(0, box[0].start - size), min(h, box[0].stop + size)),
+                slice(max(0, box[1].start - size), min(w, box[1].stop + size)))
+        m = (labels[crop] == k).astype(np.uint8)
         closed = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kernel).astype(bool)
-        new = closed & (out == 0)
-        out[new] = k
+        window = out[crop]
+        new = closed & (window == 0)
+        window[new] = k
         if zimg is not None and new.any():
-            zk = np.where(m.astype(bool), zimg, -np.inf).astype(np.float32)
-            zimg[new] = cv2.dilate(zk, kernel)[new]
+            zwin = zimg[crop]
+            zk = np.where(m.astype(bool), zwin, -np.inf).astype(np.float32)
+            zwin[new] = cv2.dilate(zk, kernel)[new]
     return out
 
 

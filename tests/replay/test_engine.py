@@ -189,31 +189,42 @@ def test_a_plural_request_is_planned_for_each_referent_in_turn(table1_kb: Knowle
 
 
 class _BlasThreads:
-    """A sink that notes the BLAS thread counts while the outputs are written."""
+    """A sink that notes the BLAS and OpenCV thread counts while the outputs are written."""
 
     def __init__(self) -> None:
         self.seen: set[int] = set()
+        self.opencv: set[int] = set()
 
     def write(self, output: object) -> None:
+        import cv2
         from threadpoolctl import threadpool_info
 
         self.seen.update(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        self.opencv.add(cv2.getNumThreads())
 
     def close(self, context: object) -> bytes:
         return b""
 
 
-def test_a_replay_caps_the_blas_threads_and_the_outputs_do_not_depend_on_it() -> None:
+def test_a_replay_caps_the_native_threads_and_the_outputs_do_not_depend_on_it() -> None:
+    import cv2
     from threadpoolctl import threadpool_info, threadpool_limits
 
     capped, free = _BlasThreads(), _BlasThreads()
-    with threadpool_limits(limits=2, user_api="blas"):  # as on a 2-core machine
-        before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
-        a = replay_recording([SAMPLE], sinks=(capped,))
-        b = replay_recording([SAMPLE], sinks=(free,), blas_threads=None)
-        after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    opencv = cv2.getNumThreads()
+    cv2.setNumThreads(2)
+    try:
+        with threadpool_limits(limits=2, user_api="blas"):  # as on a 2-core machine
+            before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+            a = replay_recording([SAMPLE], sinks=(capped,))
+            b = replay_recording([SAMPLE], sinks=(free,), threads=None)
+            after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+        assert cv2.getNumThreads() == 2  # the cap ends with the replay
+    finally:
+        cv2.setNumThreads(opencv)
     assert capped.seen == {1} and free.seen == {2}
-    assert after == before  # the cap ends with the replay
+    assert capped.opencv == {1} and free.opencv == {2}
+    assert after == before
     assert a.digest == b.digest
-    with pytest.raises(ReplayError, match="blas_threads must be >= 1"):
-        replay_recording([SAMPLE], blas_threads=0)
+    with pytest.raises(ReplayError, match="threads must be >= 1"):
+        replay_recording([SAMPLE], threads=0)
