@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2  # loaded before the BLAS cap, which sees only loaded libraries
 from threadpoolctl import threadpool_limits
 
 from recorder.atomic import atomic_output
@@ -55,6 +54,8 @@ def _native_threads(n: int | None) -> Iterator[None]:
     if n is None:
         yield
         return
+    import cv2  # here, not at import time; before the BLAS cap, which sees loaded libraries
+
     before = cv2.getNumThreads()
     cv2.setNumThreads(n)
     try:
