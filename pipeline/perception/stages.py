@@ -38,6 +38,7 @@ from pipeline.perception.geometry import (
     take_rows,
     transform_points,
 )
+from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
 from pipeline.perception.segment import (
     connected_components,
     depth_edge_components,
@@ -346,16 +347,21 @@ def segments(ctx: Context) -> list[Segment]:
     order = np.argsort(labels.astype(np.uint16) if k <= 1 << 16 else labels, kind="stable")
     counts = np.bincount(labels, minlength=k)
     starts = np.concatenate([[0], np.cumsum(counts)])
-    small = int(np.count_nonzero(counts < cfg.min_cluster_points))
-    clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
-                if counts[c] >= cfg.min_cluster_points]
+    joined: np.ndarray | None = None
+    if ctx.organised:
+        clusters, small, joined = _join_occluded(ctx, idx, order, starts, counts)
+    else:
+        small = int(np.count_nonzero(counts < cfg.min_cluster_points))
+        clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
+                    if counts[c] >= cfg.min_cluster_points]
     merged, samples = _merge_nested(ctx.points, clusters,
                                     [sample_points(ctx.points, c) for c in clusters])
     comp = _depth_components(ctx, merged) if ctx.organised else None
     pieces: list[tuple[np.ndarray, str, np.ndarray | None]] = []
     for g, members in enumerate(merged):
         split = [members]
-        if comp is not None:
+        # the pieces of an occluded surface are apart in the image: no depth split
+        if comp is not None and not (joined is not None and joined[members].any()):
             c = comp[g]
             lo = int(c.min())
             sizes = np.bincount(c - lo)
@@ -404,6 +410,39 @@ def segments(ctx: Context) -> list[Segment]:
             kept.append(seg)
     ctx.tick("splitting", t0)
     return kept
+
+
+def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.ndarray,
+                   counts: np.ndarray) -> tuple[list[np.ndarray], int, np.ndarray | None]:
+    """The clusters (pixels, by cluster label) with the pieces of one occluded surface
+    joined (:func:`pipeline.perception.occlusion.occluded_pieces`), those with at least
+    ``min_cluster_points`` points; the number of the others (noise), and a mask of the
+    pixels (flat) of joined clusters (None: none joined)."""
+    cfg = ctx.config
+    occ = OcclusionConfig()
+    keep = np.flatnonzero(counts >= occ.min_piece_points)
+    parts = [idx[order[starts[c]:starts[c + 1]]] for c in keep.tolist()]
+    sup = np.array([support_height(ctx, p) for p in parts])
+    group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
+                            cfg.depth_jump_m, sup, occ)
+    out: list[np.ndarray] = []
+    joined = None
+    for r in np.unique(group).tolist():
+        members = np.flatnonzero(group == r)
+        c = parts[r] if len(members) == 1 else np.sort(np.concatenate(
+            [parts[m] for m in members.tolist()]))
+        if len(c) < cfg.min_cluster_points:
+            continue
+        if len(members) > 1:
+            if joined is None:
+                joined = np.zeros(len(ctx.points), dtype=bool)
+            joined[c] = True
+        out.append(c)
+    # noise: the clusters too small to be a piece, and the pieces left too small
+    small = int(np.count_nonzero(counts < occ.min_piece_points)) + sum(
+        1 for c in parts if len(c) < cfg.min_cluster_points
+        and (joined is None or not joined[c[0]]))
+    return out, small, joined
 
 
 def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarray]:
