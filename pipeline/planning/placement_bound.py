@@ -22,13 +22,18 @@ gives (actions, arm travel in mm) no way to the goal beats (``docs/planning.md``
   one of three shapes (a mover moves twice, one other object moves once, or, goal
   ``hold``, the target moves first): the least of their order-aware matchings with the
   extra move's own travel; if none exists, 4 more actions and each mover's nearest place.
+
+Sets of locations and of objects are Python integers used as bit sets (a state has some
+40 objects and 100 locations: numpy's per-call overhead dominated on arrays that small);
+only the matchings themselves build numpy matrices. :class:`BoundCache` keeps what a
+state's bound decided, keyed by the state, for the searches that meet it again.
 """
 
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
@@ -37,57 +42,87 @@ from scipy.optimize import linear_sum_assignment
 from pipeline.planning.placement import PlacementProblem
 from pipeline.planning.plan import Goal
 
-__all__ = ["GONE", "Tables", "blockers", "cheap_bound", "heuristic", "occupied", "within"]
+__all__ = ["GONE", "BoundCache", "Tables", "blockers", "cheap_bound", "heuristic",
+           "occupied", "within"]
 
 GONE = -1             # a fetched target's place
 _BIG = 10**12         # a forbidden pair of the matching
 _MATCHINGS = 64       # matchings of one order-aware bound (then its least open bound)
 
 
+def _mask(items: Iterable[int]) -> int:
+    out = 0
+    for i in items:
+        out |= 1 << i
+    return out
+
+
+def _bits(mask: int) -> Iterator[int]:
+    """The members of a bit set, ascending."""
+    while mask:
+        low = mask & -mask
+        yield low.bit_length() - 1
+        mask ^= low
+
+
 class Tables:
-    """The problem as arrays: objects ``0..n-1`` (``ids``), locations ``0..m-1``."""
+    """The problem as arrays: objects ``0..n-1`` (``ids``), locations ``0..m-1``; sets
+    of locations as bit sets (``*_mask``, ``*_row``, ``*_col``)."""
 
     def __init__(self, problem: PlacementProblem) -> None:
         self.ids = tuple(problem.objects)
         oi = self.index = {x: i for i, x in enumerate(self.ids)}
         self.keys = tuple(problem.locations)
         li = self.loc_index = {k: i for i, k in enumerate(self.keys)}
-        m = len(self.keys)
+        m = self.m = len(self.keys)
         locs = [problem.locations[k] for k in self.keys]
         self.travel = [lc.travel_mm for lc in locs]
         self.travel_np = np.array(self.travel, dtype=np.int64)
         self.reach = [lc.reachable for lc in locs]
         self.blocked_by = [tuple(li[a] for a in problem.blocked_by.get(k, ()))
                            for k in self.keys]
+        self.blocked_mask = [_mask(b) for b in self.blocked_by]
         self.conflicting = [tuple(li[a] for a in problem.conflicting.get(k, ()))
                             for k in self.keys]
-        self.conflict_np = np.zeros((m, m), dtype=bool)
-        for a, b in problem.conflicts:
-            self.conflict_np[li[a], li[b]] = True
+        conflict = [[False] * m for _ in range(m)]
+        for ka, kb in problem.conflicts:
+            conflict[li[ka]][li[kb]] = True
         # (a, b): an object at ``a`` blocks one at ``b``, or ``a`` is ``b``, or they
         # overlap: nothing may be put at ``a`` while an object stands at ``b``
-        self.keepout_np = self.conflict_np | np.eye(m, dtype=bool)
-        for a, b in problem.blocks:
-            self.keepout_np[li[a], li[b]] = True
+        keepout = [row[:] for row in conflict]
+        for i in range(m):
+            keepout[i][i] = True
+        for ka, kb in problem.blocks:
+            keepout[li[ka]][li[kb]] = True
+        self.conflict_row = [_mask(b for b in range(m) if conflict[a][b]) for a in range(m)]
+        self.conflict_col = [_mask(a for a in range(m) if conflict[a][b]) for b in range(m)]
+        self.keepout_row = [_mask(b for b in range(m) if keepout[a][b]) for a in range(m)]
+        self.keepout_col = [_mask(a for a in range(m) if keepout[a][b]) for b in range(m)]
         self.support = [oi[problem.support[k]] if k in problem.support else -1
                         for k in self.keys]
         self.home = tuple(li[f"home({x})"] for x in self.ids)
-        self.home_np = np.array(self.home, dtype=np.int64)
         self.fits = [tuple(li[k] for k in problem.fits.get(x, ())) for x in self.ids]
-        self.fits_np = np.zeros((len(self.ids), m), dtype=bool)
-        for x, f in enumerate(self.fits):
-            self.fits_np[x, list(f)] = True
+        self.fits_mask = [_mask(f) for f in self.fits]
         self.min_put = [min((self.travel[d] for d in f), default=0) for f in self.fits]
+        # the locations in the order of their travel (ties: by index): the nearest first
+        self.by_travel = sorted(range(m), key=lambda d: (self.travel[d], d))
         # the locations whose support is each object (on(Y), a home on Y)
-        self.on_np = np.zeros((len(self.ids), m), dtype=bool)
+        self.on_mask = [0] * len(self.ids)
         for d, y in enumerate(self.support):
             if y >= 0:
-                self.on_np[y, d] = True
+                self.on_mask[y] |= 1 << d
         g = problem.goal
         self.targets = tuple(oi[t] for t in g.targets)
         self.hold = g.goal is Goal.HOLD
         self.per_target = 1 if self.hold else 2
         self.returning = frozenset(oi[x] for x in problem.returning)
+
+    def nearest(self, mask: int) -> int:
+        """The least travel to a location of the bit set ``mask`` (not empty)."""
+        for d in self.by_travel:
+            if mask >> d & 1:
+                return self.travel[d]
+        raise ValueError("empty set of locations")
 
 
 def occupied(pos: tuple[int, ...]) -> dict[int, int]:
@@ -152,16 +187,12 @@ class _State:
     occ: dict[int, int]
     seen: set[int]
     movers: list[int]
-    posarr: np.ndarray
-    at_home: np.ndarray
-    present: np.ndarray
-    seen_mask: np.ndarray
-    _blocking: dict[int, list[int]] | None = None
+    present: list[int]          # the objects on the table
+    at_home: list[bool]         # per object
+    _blocking: dict[int, list[int]] = field(default_factory=dict)
 
     def blockers_of(self, tb: Tables, y: int) -> list[int]:
         """The objects that block ``y`` now (directly)."""
-        if self._blocking is None:
-            self._blocking = {}
         out = self._blocking.get(y)
         if out is None:
             out = [u for loc in tb.blocked_by[self.pos[y]]
@@ -172,39 +203,72 @@ class _State:
 
 def _state(tb: Tables, pos: tuple[int, ...], occ: dict[int, int], seen: set[int],
            movers: list[int]) -> _State:
-    posarr = np.asarray(pos, dtype=np.int64)
-    seen_mask = np.zeros(len(pos), dtype=bool)
-    seen_mask[list(seen)] = True
-    return _State(pos, occ, seen, movers, posarr, posarr == tb.home_np, posarr != GONE,
-                  seen_mask)
+    return _State(pos, occ, seen, movers, [x for x, p in enumerate(pos) if p != GONE],
+                  [p == h for p, h in zip(pos, tb.home, strict=True)])
 
 
-def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
-    """Whether :func:`heuristic`'s actions from ``pos`` are at most ``actions``,
-    computing only what decides it (no travel: the matchings only as feasibility, the
-    one-more shapes until the first that exists)."""
+def _decide(tb: Tables, pos: tuple[int, ...], actions: int,
+            cache: BoundCache | None) -> bool:
+    """:func:`within`, recording in ``cache`` what it found out about ``pos``."""
     if tb.returning:
         return cheap_bound(tb, pos)[0] <= actions
+    known = None if cache is None else cache.levels.get(pos)
+    if known is not None:
+        if known[1] <= actions:
+            return True
+        if known[0] > actions:
+            return False
     occ = occupied(pos)
     left, seen = blockers(tb, pos, occ)
     movers = sorted(seen - set(left))
-    slack = actions - 2 * len(movers) - tb.per_target * len(left)
+    base = 2 * len(movers) + tb.per_target * len(left)
+    slack = actions - base
     if slack < 0:
         return False
     if slack >= 4 or not movers:
         return True
     st = _state(tb, pos, occ, seen, movers)
     later = _later(tb, st)
-    a = _allowed(tb, st, later=later)
-    if a is not None and _ordered_match(tb, st, *a) is not None:
-        return True
+    if known is None or known[0] == base:   # else: no plan of the base's actions
+        a = _allowed(tb, st, later=later)
+        if a is not None and _ordered_match(tb, st, *a) is not None:
+            _learn(cache, pos, base, base)
+            return True
     if slack < 2:
+        _learn(cache, pos, base + 2, base + 4)
         return False
     for _, _, make in _one_more_options(tb, st, later):
         a = make()
         if a is not None and _ordered_match(tb, st, *a) is not None:
+            _learn(cache, pos, base + 2, base + 2)
             return True
+    _learn(cache, pos, base + 4, base + 4)
     return False
+
+
+def _learn(cache: BoundCache | None, pos: tuple[int, ...], lo: int, hi: int) -> None:
+    if cache is not None:
+        cache.levels[pos] = (lo, hi)
+
+
+@dataclass(slots=True)
+class BoundCache:
+    """What the bound found out about states, keyed by the state (the position tuple):
+    ``levels[pos]``: the least and the greatest value the bound's actions may still have
+    (equal once decided). Valid for one problem's :class:`Tables`."""
+
+    levels: dict[tuple[int, ...], tuple[int, int]] = field(default_factory=dict)
+
+    def within(self, tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
+        """:func:`within`, computing only what this cache does not decide."""
+        return _decide(tb, pos, actions, self)
+
+
+def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
+    """Whether :func:`heuristic`'s actions from ``pos`` are at most ``actions``,
+    computing only what decides it (no travel: the matchings only as feasibility, the
+    one-more shapes until the first that exists)."""
+    return _decide(tb, pos, actions, None)
 
 
 def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
@@ -238,133 +302,163 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     return actions + (4 if one_more else 2), base + sum(tb.min_put[x] for x in movers)
 
 
-def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> np.ndarray:
-    """For each mover (a row, in ``st.movers``' order) that blocks objects of ``seen``
-    (transitively, from the current places): the places its put-down must keep clear of,
-    because each object it blocks is still standing where it is now when it moves (it
-    can only be grasped after it): those places, what blocks them and what overlaps
-    them. ``skip``: objects left out (a target that may move first)."""
-    pos, seen = st.pos, st.seen
-    nodes = sorted(seen - skip)
-    at = {x: i for i, x in enumerate(nodes)}
-    reach = np.zeros((len(nodes), len(nodes)), dtype=bool)  # reach[x, y]: x blocks y
-    for y in nodes:
+def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[int]:
+    """For each mover (in ``st.movers``' order) that blocks objects of ``seen``
+    (transitively, from the current places): the places (a bit set) its put-down must
+    keep clear of, because each object it blocks is still standing where it is now when
+    it moves (it can only be grasped after it): those places, what blocks them and what
+    overlaps them. ``skip``: objects left out (a target that may move first)."""
+    pos = st.pos
+    nodes = st.seen - skip
+    succ: dict[int, list[int]] = {x: [] for x in nodes}   # x blocks y
+    for y in sorted(nodes):
         for x in st.blockers_of(tb, y):
-            if x in at and x != y:
-                reach[at[x], at[y]] = True
-    for k in range(len(nodes)):   # transitive closure (Warshall)
-        reach |= reach[:, [k]] & reach[[k], :]
-    np.fill_diagonal(reach, False)
-    out = np.zeros((len(st.movers), len(tb.keys)), dtype=bool)
-    rows = [at[x] for x in st.movers if x in at]
-    if not rows or not reach.any():
-        return out
-    keep = tb.keepout_np[:, [pos[y] for y in nodes]]            # m x k
-    hit = (reach[rows].astype(np.int32) @ keep.T.astype(np.int32)) > 0
-    out[[r for r, x in enumerate(st.movers) if x in at]] = hit
+            if x in nodes and x != y:
+                succ[x].append(y)
+    out: list[int] = []
+    for x in st.movers:
+        if x not in nodes:
+            out.append(0)
+            continue
+        hit = 0
+        done = {x}
+        todo = list(succ[x])
+        while todo:
+            y = todo.pop()
+            if y in done:
+                continue
+            done.add(y)
+            hit |= tb.keepout_col[pos[y]]
+            todo.extend(succ[y])
+        out.append(hit)
     return out
 
 
-def _static(tb: Tables, st: _State, moving: np.ndarray, target_moves: bool) -> np.ndarray:
-    """The places no put-down may use while the objects outside ``moving`` (a mask)
+def _static(tb: Tables, st: _State, moving: set[int], target_moves: bool) -> int:
+    """The places (a bit set) no put-down may use while the objects outside ``moving``
     stay where they are (goal hold: the target too, unless it moves): occupied or
     overlapping."""
-    stays = st.present & ~moving
-    if not tb.hold or target_moves:
-        stays &= ~st.seen_mask
-    static = np.zeros(len(tb.keys), dtype=bool)
-    static[st.posarr[stays]] = True
-    return np.asarray(static | tb.conflict_np[:, static].any(axis=1))
+    skip_seen = not tb.hold or target_moves
+    out = 0
+    pos = st.pos
+    for x in st.present:
+        if x in moving or (skip_seen and x in st.seen):
+            continue
+        out |= (1 << pos[x]) | tb.conflict_col[pos[x]]
+    return out
 
 
-_Allowed = tuple[list[int], np.ndarray, list[int]]
+_Allowed = tuple[list[int], list[int], list[int]]
 
 
 def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None = None,
              target_moves: bool = False,
-             later: np.ndarray | None = None) -> _Allowed | None:
+             later: list[int] | None = None) -> _Allowed | None:
     """The rows (``movers`` and ``extra``, an object that does not block but moves
-    once), where each may end (``None``: some row nowhere) when nothing else moves, and
-    the objects that move once (the order constraints' nodes). ``later``
-    (:func:`_later`): where each mover moved once must not go. ``twice``: the mover that
-    moves twice (it may end where it is now, or hold up another mover put on it).
-    ``target_moves`` (goal hold): the target moves once before it is fetched (it is not
-    in the way, and nothing need keep clear of its place)."""
+    once), where each may end (a bit set per row; ``None``: some row nowhere) when
+    nothing else moves, and the objects that move once (the order constraints' nodes).
+    ``later`` (:func:`_later`): where each mover moved once must not go. ``twice``: the
+    mover that moves twice (it may end where it is now, or hold up another mover put on
+    it). ``target_moves`` (goal hold): the target moves once before it is fetched (it is
+    not in the way, and nothing need keep clear of its place)."""
     pos = st.pos
     rows = list(st.movers) if extra is None else [*st.movers, extra]
-    moving = np.zeros(len(pos), dtype=bool)
-    moving[rows] = True
+    moving = set(rows)
     bad = _static(tb, st, moving, target_moves)
     if tb.hold and not target_moves:
         for t in tb.targets:
             if pos[t] != GONE:
-                bad[list(tb.blocked_by[pos[t]])] = True
+                bad |= tb.blocked_mask[pos[t]]
     # a top (or any place) on an object that moves away for good, on a target (it
     # leaves, or is grasped last), on a support away from home (and staying so)
-    sel = (moving & st.at_home) | (st.seen_mask & ~moving) | (st.present & ~st.at_home & ~moving)
-    if twice is not None:
-        sel[twice] = False
-    if sel.any():
-        bad |= tb.on_np[sel].any(axis=0)
-    allowed = tb.fits_np[rows] & ~bad
+    at_home = st.at_home
+    for x in st.present:
+        if x == twice:
+            continue
+        if (at_home[x] if x in moving else (x in st.seen or not at_home[x])):
+            bad |= tb.on_mask[x]
+    allowed = [tb.fits_mask[x] & ~bad for x in rows]
     if later is not None:
-        k = len(st.movers)
-        r = -1 if twice is None else st.movers.index(twice)
-        keep = allowed[r].copy()
-        allowed[:k] &= ~later
-        if r >= 0:
-            allowed[r] = keep
+        for r, x in enumerate(st.movers):
+            if x != twice:
+                allowed[r] &= ~later[r]
     for r, x in enumerate(rows):
         # only the mover that moves twice may end where it is now
-        allowed[r, pos[x]] = x == twice and not bad[pos[x]] and tb.reach[pos[x]]
-    if not allowed.any(axis=1).all():
-        return None
+        bit = 1 << pos[x]
+        if x == twice and not bad & bit and tb.reach[pos[x]]:
+            allowed[r] |= bit
+        else:
+            allowed[r] &= ~bit
+        if not allowed[r]:
+            return None
     single = [x for x in rows if x != twice]
     if not tb.hold:
         single += [t for t in tb.targets if pos[t] != GONE]
     return rows, allowed, single
 
 
-def _floor(tb: Tables, allowed: np.ndarray) -> int:
+def _floor(tb: Tables, allowed: list[int]) -> int:
     """A bound on the matching: each row's cheapest allowed place, shared or not."""
-    return int(np.where(allowed, tb.travel_np, _BIG).min(axis=1).sum())
+    return sum(tb.nearest(a) for a in allowed)
 
 
-def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: np.ndarray,
+def _matrix(masks: list[int], m: int) -> np.ndarray:
+    """Bit sets of locations as the rows of a boolean matrix of ``m`` columns."""
+    width = (m + 7) // 8
+    buf = b"".join(mk.to_bytes(width, "little") for mk in masks)
+    flat = np.unpackbits(np.frombuffer(buf, dtype=np.uint8), bitorder="little")
+    return flat.reshape(len(masks), width * 8)[:, :m].astype(bool)
+
+
+def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
                    single: list[int]) -> int | None:
     """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
     admits an order (the module doc; each object of ``single`` moves once). Branch and
-    bound over the assignments of a cycle's put-downs (each branch forbids one), at most
-    ``_MATCHINGS`` matchings; past that the least open bound (admissible)."""
+    bound over the assignments of a cycle's put-downs (each branch forbids one), best
+    first: a branch's matching dearer than its parent's waits behind the open branches
+    that may be cheaper, so the first that admits an order is the least; at most
+    ``_MATCHINGS`` matchings, past that the least open bound (admissible)."""
     pos = st.pos
     index = {x: i for i, x in enumerate(single)}
-    srcs = np.asarray([pos[x] for x in single], dtype=np.int64)
+    srcs = [pos[x] for x in single]
     # init[v]: u -> v, u blocks v now
     init = [[index[u] for u in st.blockers_of(tb, y) if u in index] for y in single]
-    heap: list[tuple[int, int, frozenset[tuple[int, int]]]] = [(0, 0, frozenset())]
+    # (a bound, the order of pushing, the put-downs forbidden, the matching if computed)
+    heap: list[tuple[int, int, frozenset[tuple[int, int]], tuple[int, dict[int, int]] | None]]
+    heap = [(0, 0, frozenset(), None)]
     tried: set[frozenset[tuple[int, int]]] = {frozenset()}
-    count = 0
+    pushed = count = 0
     while heap:
-        low, _, ban = heapq.heappop(heap)
-        if count >= _MATCHINGS:
-            return low
-        count += 1
-        ok = allowed
-        if ban:
-            ok = allowed.copy()
-            for r, d in ban:
-                ok[r, d] = False
-            if not ok.any(axis=1).all():
+        low, _, ban, done = heapq.heappop(heap)
+        if done is None:
+            if count >= _MATCHINGS:
+                return low
+            count += 1
+            ok = allowed
+            if ban:
+                ok = list(allowed)
+                for r, d in ban:
+                    ok[r] &= ~(1 << d)
+                if not all(ok):
+                    continue
+            union = 0
+            for a in ok:
+                union |= a
+            cols = list(_bits(union))
+            if len(cols) < len(rows):
                 continue
-        cols = np.flatnonzero(ok.any(axis=0))
-        if len(cols) < len(rows):
-            continue
-        cost = np.where(ok[:, cols], tb.travel_np[cols], _BIG)
-        ri, ci = linear_sum_assignment(cost)
-        total = int(cost[ri, ci].sum())
-        if total >= _BIG:
-            continue
-        dest = {int(r): int(cols[c]) for r, c in zip(ri, ci, strict=True)}
+            cost = np.where(_matrix(ok, tb.m)[:, cols], tb.travel_np[cols], _BIG)
+            ri, ci = linear_sum_assignment(cost)
+            total = int(cost[ri, ci].sum())
+            if total >= _BIG:
+                continue
+            dest = {int(r): cols[c] for r, c in zip(ri, ci, strict=True)}
+            if total > low:   # dearer than its parent: after the open ones below it
+                pushed += 1
+                heapq.heappush(heap, (total, pushed, ban, (total, dest)))
+                continue
+        else:
+            total, dest = done
         cycle = _cycle(tb, rows, dest, index, srcs, init)
         if cycle is None:
             return total
@@ -372,12 +466,13 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: np.ndarray,
             child = ban | {arc}
             if child not in tried:
                 tried.add(child)
-                heapq.heappush(heap, (total, len(tried), child))
+                pushed += 1
+                heapq.heappush(heap, (total, pushed, child, None))
     return None
 
 
 def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, int],
-           srcs: np.ndarray, init: list[list[int]]) -> list[tuple[int, int]] | None:
+           srcs: list[int], init: list[list[int]]) -> list[tuple[int, int]] | None:
     """The put-downs ``(row, place)`` on a cycle of the order constraints of
     :func:`_ordered_match` (``None``: they admit an order)."""
     n = len(srcs)
@@ -395,8 +490,9 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
             if dest[ry] != tb.home[y]:
                 return [(r, d), (ry, dest[ry])]
             preds[v].append((index[y], (r, d)))
-        for w in np.flatnonzero(tb.keepout_np[d, srcs]).tolist():
-            if w != v:
+        keep = tb.keepout_row[d]
+        for w in range(n):
+            if w != v and keep >> srcs[w] & 1:
                 preds[v].append((w, (r, d)))
     colour = [0] * n   # 0 new, 1 on the path, 2 done
     for root in range(n):
@@ -427,7 +523,7 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
     return None
 
 
-def _one_more_options(tb: Tables, st: _State, later: np.ndarray
+def _one_more_options(tb: Tables, st: _State, later: list[int]
                       ) -> list[tuple[int, int, Callable[[], _Allowed | None]]]:
     """The shapes of a plan with one move more than the movers' one each: (a floor of
     its travel beyond the movers' cheapest places, the extra move's least own travel,
@@ -436,15 +532,13 @@ def _one_more_options(tb: Tables, st: _State, later: np.ndarray
     object moves once (after the movers that block it: nothing else moves), or (goal
     hold) the target moves first. Cheapest floor first."""
     pos, movers = st.pos, st.movers
-    moving = np.zeros(len(pos), dtype=bool)
-    moving[movers] = True
+    moving = set(movers)
     free = ~_static(tb, st, moving, False)
 
-    def detour(x: int, free: np.ndarray = free) -> int | None:
+    def detour(x: int, free: int = free) -> int | None:
         """Twice the travel to the nearest place ``x`` can be put down at for a while."""
-        ok = tb.fits_np[x] & free
-        ok[pos[x]] = False
-        return 2 * int(tb.travel_np[ok].min()) if ok.any() else None
+        ok = tb.fits_mask[x] & free & ~(1 << pos[x])
+        return 2 * tb.nearest(ok) if ok else None
 
     out: list[tuple[int, int, Callable[[], _Allowed | None]]] = []
     for x in movers:
@@ -458,11 +552,13 @@ def _one_more_options(tb: Tables, st: _State, later: np.ndarray
             if d is not None:
                 out.append((d, d, lambda: _allowed(tb, st, target_moves=True,
                                                    later=_later(tb, st, frozenset((t,))))))
-    reach: np.ndarray = np.asarray(tb.fits_np[movers].any(axis=0))
+    reach = 0
+    for x in movers:
+        reach |= tb.fits_mask[x]
     for z, loc in enumerate(pos):
         if loc == GONE or z in st.seen or not tb.reach[loc]:
             continue
-        if not (reach[loc] or (tb.conflict_np[loc] & reach).any()):
+        if not (reach >> loc & 1 or tb.conflict_row[loc] & reach):
             continue   # frees no place a mover could use
         if any(st.occ.get(b, -1) not in (-1, *movers) for b in tb.blocked_by[loc]):
             continue   # something that does not move blocks it
@@ -472,7 +568,7 @@ def _one_more_options(tb: Tables, st: _State, later: np.ndarray
     return out
 
 
-def _one_more(tb: Tables, st: _State, later: np.ndarray) -> int | None:
+def _one_more(tb: Tables, st: _State, later: list[int]) -> int | None:
     """The least put-down travel (with the extra move's own travel) of a plan with one
     move more than the movers' one each (:func:`_one_more_options`), or ``None`` when
     there is none. Options are skipped once their floor (the movers' cheapest places,

@@ -42,11 +42,11 @@ from pipeline.planning.placed import Move, PlacedPlan, PlacementStats, PlanCost,
 from pipeline.planning.placement import PlacementProblem
 from pipeline.planning.placement_bound import (
     GONE,
+    BoundCache,
     Tables,
     cheap_bound,
     heuristic,
     occupied,
-    within,
 )
 from pipeline.planning.placement_model import PlacementPlannerBase
 from pipeline.planning.plan import SolverStats
@@ -179,7 +179,7 @@ def _path(parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None],
 
 def _fewest_actions(tb: Tables, budget: int, deadline: Deadline,
                     h: dict[tuple[int, ...], tuple[int, int]], exact: set[tuple[int, ...]],
-                    max_states: int, max_expanded: int | None = None
+                    cache: BoundCache, max_states: int, max_expanded: int | None = None
                     ) -> tuple[tuple[Move, ...] | None, bool, int]:
     """A plan of at most ``budget`` actions by depth-first search (children cheapest
     ``g`` plus the cheap bound's travel first), pruning every state whose bound's actions
@@ -187,7 +187,8 @@ def _fewest_actions(tb: Tables, budget: int, deadline: Deadline,
     and every state reached before with no more actions: (the plan or ``None``, whether
     the search ended without the time, memory or ``max_expanded`` limit, states
     expanded). Without a plan and ended, no plan has ``budget`` actions or fewer.
-    ``h``, ``exact``: the bounds computed so far (shared with A*)."""
+    ``h``, ``exact``: the bounds computed so far (shared with A*); ``cache``: what
+    :func:`~.placement_bound.within` decided of each state (shared by every budget)."""
     start = tuple(tb.home)
     seen: dict[tuple[int, ...], int] = {start: 0}
     stack: list[tuple[tuple[int, ...], int, int, tuple[Move, ...]]] = [(start, 0, 0, ())]
@@ -211,7 +212,7 @@ def _fewest_actions(tb: Tables, budget: int, deadline: Deadline,
             if hn is not None and nxt in exact:
                 if na + hn[0] > budget:
                     continue
-            elif not within(tb, nxt, budget - na):
+            elif not cache.within(tb, nxt, budget - na):
                 continue
             if hn is None:
                 hn = h[nxt] = cheap_bound(tb, nxt)
@@ -274,11 +275,12 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     # pushes a state with the cheap bound and re-pushes it when the full one is larger)
     h: dict[tuple[int, ...], tuple[int, int]] = {start: h0}
     exact: set[tuple[int, ...]] = {start}
+    cache = BoundCache()
     # phase 1: a first plan, by depth-first search with ever looser budgets
     best: tuple[Move, ...] | None = None
     for extra, limit in _FIRST:
         budget = h0[0] + extra if cap is None else min(h0[0] + extra, cap)
-        best, _, _ = _fewest_actions(tb, budget, deadline, h, exact, max_states,
+        best, _, _ = _fewest_actions(tb, budget, deadline, h, exact, cache, max_states,
                                      first_budget if limit is None else limit)
         if best is not None or deadline.expired():
             break
@@ -291,7 +293,7 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     last = min(cap if cap is not None else 4 * len(tb.ids) + 2 * len(tb.targets),
                best_cost[0] - 2 if best_cost is not None else 10**9)
     while fewest <= last:
-        plan, ended, _ = _fewest_actions(tb, fewest, deadline, h, exact, max_states)
+        plan, ended, _ = _fewest_actions(tb, fewest, deadline, h, exact, cache, max_states)
         if plan is not None:
             if best is None:
                 first_s = time.perf_counter() - began

@@ -5,10 +5,26 @@ from __future__ import annotations
 
 import random
 
+import numpy as np
 import pytest
+from scipy.optimize import linear_sum_assignment
 
 from pipeline.planning import PlacementGoal, PlacementPlanner, PlacementProblem
-from pipeline.planning.placement_bound import GONE, Tables, heuristic, within
+from pipeline.planning.placement_bound import (
+    GONE,
+    BoundCache,
+    Tables,
+    _allowed,
+    _cycle,
+    _later,
+    _one_more_options,
+    _ordered_match,
+    blockers,
+    heuristic,
+    occupied,
+    within,
+)
+from pipeline.planning.placement_bound import _state as _bound_state
 from pipeline.planning.placement_search import _successors
 from tests.pipeline.planning import tables
 
@@ -80,3 +96,84 @@ def test_the_bound_never_exceeds_the_rest_of_an_optimal_plan(name: str, make, go
             2 if m[0] == "move" or not tb.hold else 1 for m in steps[:k])]
         remaining = (len(rest), sum(s.travel_mm for s in rest))
         assert heuristic(tb, pos) <= remaining, (name, k)
+
+
+def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
+                   single: list[int]) -> int | None:
+    """The least ordered matching by exhaustive branch and bound (every branch, pruned
+    only by the best found): an independent check of ``_ordered_match``."""
+    pos = st.pos  # type: ignore[attr-defined]
+    index = {x: i for i, x in enumerate(single)}
+    srcs = [pos[x] for x in single]
+    init = [[index[u] for u in st.blockers_of(tb, y) if u in index]  # type: ignore[attr-defined]
+            for y in single]
+    best: int | None = None
+    todo: list[frozenset[tuple[int, int]]] = [frozenset()]
+    tried = set(todo)
+    while todo:
+        ban = todo.pop()
+        ok = np.zeros((len(rows), len(tb.keys)), dtype=bool)
+        for r, mask in enumerate(allowed):
+            ok[r, [d for d in range(len(tb.keys)) if mask >> d & 1]] = True
+        for r, d in ban:
+            ok[r, d] = False
+        cost = np.where(ok, tb.travel_np, 10**12)
+        ri, ci = linear_sum_assignment(cost)
+        total = int(cost[ri, ci].sum())
+        if total >= 10**12 or (best is not None and total >= best):
+            continue
+        cycle = _cycle(tb, rows, {int(r): int(c) for r, c in zip(ri, ci, strict=True)},
+                       index, srcs, init)
+        if cycle is None:
+            best = total
+            continue
+        for arc in cycle:
+            if (child := ban | {arc}) not in tried:
+                tried.add(child)
+                todo.append(child)
+    return best
+
+
+@pytest.mark.parametrize(("n", "seed", "moves"), [
+    # here the first matching that admitted an order used to be returned, not the least
+    # (the bound said 7,625 mm where 7,614 is the least ordered matching)
+    (16, 7, [("move", 2, "on(6)"), ("move", 4, "on(8)")]),
+    (14, 5, [("move", 6, "on(2)"), ("move", 6, "cell(2,3)"), ("move", 4, "on(2)"),
+             ("move", 10, "on(1)"), ("move", 5, "cell(1,2)"), ("move", 11, "on(8)"),
+             ("move", 4, "on(7)"), ("move", 9, "on(12)")]),
+])
+def test_the_ordered_matching_is_the_least(n: int, seed: int,
+                                           moves: list[tuple[str, int, str | None]]) -> None:
+    scene = tables.crowded_table(n, seed)
+    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
+                                       PlacementGoal.of(scene.target)))
+    pos = _state(tb, moves)
+    occ = occupied(pos)
+    left, seen = blockers(tb, pos, occ)
+    st = _bound_state(tb, pos, occ, seen, sorted(seen - set(left)))
+    later = _later(tb, st)
+    shapes = [_allowed(tb, st, later=later)]
+    shapes += [make() for _, _, make in _one_more_options(tb, st, later)]
+    checked = 0
+    for a in shapes:
+        if a is not None and _ordered_match(tb, st, *a) is not None:
+            assert _ordered_match(tb, st, *a) == _least_ordered(tb, st, *a)
+            checked += 1
+    assert checked >= 2
+
+
+def test_the_cache_decides_like_within() -> None:
+    scene = tables.crowded_table(16, 1)
+    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
+                                       PlacementGoal.of(scene.target)))
+    cache = BoundCache()
+    rng = random.Random(1)
+    pos = tuple(tb.home)
+    for _ in range(10):
+        a = heuristic(tb, pos)[0]
+        # tight budgets first, so the cache holds partial answers the looser ones reuse
+        for budget in [a - 1, a + 1, a, a + 3, a - 2, a + 2]:
+            assert cache.within(tb, pos, budget) == within(tb, pos, budget) == (a <= budget)
+        lo, hi = cache.levels[pos]
+        assert lo == hi == a
+        pos = rng.choice([s for s in _successors(tb, pos) if s[0][0] == "move"])[1]
