@@ -187,9 +187,11 @@ class _State:
     occ: dict[int, int]
     seen: set[int]
     movers: list[int]
-    present: list[int]          # the objects on the table
     at_home: list[bool]         # per object
+    others: list[int]           # the objects on the table outside ``seen``
+    left: list[int]             # the targets on the table
     _blocking: dict[int, list[int]] = field(default_factory=dict)
+    _masks: tuple[list[int], list[int], dict[int, int], int, int, int, int] | None = None
 
     def blockers_of(self, tb: Tables, y: int) -> list[int]:
         """The objects that block ``y`` now (directly)."""
@@ -200,11 +202,43 @@ class _State:
             self._blocking[y] = out
         return out
 
+    def masks(self, tb: Tables) -> tuple[list[int], list[int], dict[int, int], int, int,
+                                         int, int]:
+        """The places taken by ``others`` (each place with what overlaps it) as prefix
+        and suffix unions (so that one of them can be left out) and the index of each;
+        the places taken by the targets left; the places on the movers at home, on the
+        targets left, on the others away from home."""
+        if self._masks is None:
+            pos = self.pos
+            taken = [(1 << pos[x]) | tb.conflict_col[pos[x]] for x in self.others]
+            prefix = [0]
+            for t in taken:
+                prefix.append(prefix[-1] | t)
+            suffix = [0]
+            for t in reversed(taken):
+                suffix.append(suffix[-1] | t)
+            suffix.reverse()
+            left_taken = movers_on = left_on = away_on = 0
+            for t in self.left:
+                left_taken |= (1 << pos[t]) | tb.conflict_col[pos[t]]
+                left_on |= tb.on_mask[t]
+            for x in self.movers:
+                if self.at_home[x]:
+                    movers_on |= tb.on_mask[x]
+            for x in self.others:
+                if not self.at_home[x]:
+                    away_on |= tb.on_mask[x]
+            self._masks = (prefix, suffix, {x: i for i, x in enumerate(self.others)},
+                           left_taken, movers_on, left_on, away_on)
+        return self._masks
+
 
 def _state(tb: Tables, pos: tuple[int, ...], occ: dict[int, int], seen: set[int],
            movers: list[int]) -> _State:
-    return _State(pos, occ, seen, movers, [x for x, p in enumerate(pos) if p != GONE],
-                  [p == h for p, h in zip(pos, tb.home, strict=True)])
+    return _State(pos, occ, seen, movers,
+                  [p == h for p, h in zip(pos, tb.home, strict=True)],
+                  [x for x, p in enumerate(pos) if p != GONE and x not in seen],
+                  [t for t in tb.targets if pos[t] != GONE])
 
 
 def _decide(tb: Tables, pos: tuple[int, ...], actions: int,
@@ -272,12 +306,14 @@ def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
 
 
 def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
-              cutoff: int | None = None) -> tuple[int, int]:
+              cutoff: int | None = None, ordered: bool = True) -> tuple[int, int]:
     """A lower bound on the (actions, travel) of any way from ``pos`` to the goal (the
     module doc). ``one_more=False``: no bound for plans with one extra move (2 more
     actions and the nearest places when the movers cannot all go straight home).
     ``cutoff``: when the actions exceed it, the travel may be a weaker bound (the
-    one-more shapes are not searched for a state the caller prunes anyway)."""
+    one-more shapes are not searched for a state the caller prunes anyway).
+    ``ordered=False``: the movers' matching without its order constraints (weaker, still
+    a lower bound; a cheap guide)."""
     if tb.returning:
         return cheap_bound(tb, pos)
     occ = occupied(pos)
@@ -291,7 +327,7 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     st = _state(tb, pos, occ, seen, movers)
     later = _later(tb, st)
     a = _allowed(tb, st, later=later)
-    m0 = None if a is None else _ordered_match(tb, st, *a)
+    m0 = None if a is None else _ordered_match(tb, st, *a, ordered=ordered)
     if m0 is not None:
         return actions, base + m0
     if cutoff is not None and actions + 2 > cutoff:
@@ -334,17 +370,18 @@ def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[i
     return out
 
 
-def _static(tb: Tables, st: _State, moving: set[int], target_moves: bool) -> int:
-    """The places (a bit set) no put-down may use while the objects outside ``moving``
-    stay where they are (goal hold: the target too, unless it moves): occupied or
-    overlapping."""
-    skip_seen = not tb.hold or target_moves
-    out = 0
-    pos = st.pos
-    for x in st.present:
-        if x in moving or (skip_seen and x in st.seen):
-            continue
-        out |= (1 << pos[x]) | tb.conflict_col[pos[x]]
+def _static(tb: Tables, st: _State, extra: int | None, target_moves: bool) -> int:
+    """The places (a bit set) no put-down may use while the objects other than the
+    movers and ``extra`` stay where they are (goal hold: the target too, unless it
+    moves): occupied or overlapping."""
+    prefix, suffix, at, left_taken, *_ = st.masks(tb)
+    if extra is None:
+        out = prefix[-1]
+    else:
+        i = at[extra]
+        out = prefix[i] | suffix[i + 1]
+    if tb.hold and not target_moves:
+        out |= left_taken
     return out
 
 
@@ -363,20 +400,27 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
     not in the way, and nothing need keep clear of its place)."""
     pos = st.pos
     rows = list(st.movers) if extra is None else [*st.movers, extra]
-    moving = set(rows)
-    bad = _static(tb, st, moving, target_moves)
+    bad = _static(tb, st, extra, target_moves)
     if tb.hold and not target_moves:
-        for t in tb.targets:
-            if pos[t] != GONE:
-                bad |= tb.blocked_mask[pos[t]]
+        for t in st.left:
+            bad |= tb.blocked_mask[pos[t]]
     # a top (or any place) on an object that moves away for good, on a target (it
     # leaves, or is grasped last), on a support away from home (and staying so)
+    *_, movers_on, left_on, away_on = st.masks(tb)
     at_home = st.at_home
-    for x in st.present:
-        if x == twice:
-            continue
-        if (at_home[x] if x in moving else (x in st.seen or not at_home[x])):
-            bad |= tb.on_mask[x]
+    if twice is not None and at_home[twice]:
+        movers_on = 0
+        for x in st.movers:
+            if at_home[x] and x != twice:
+                movers_on |= tb.on_mask[x]
+    if extra is not None and not at_home[extra]:
+        away_on = 0
+        for x in st.others:
+            if not at_home[x] and x != extra:
+                away_on |= tb.on_mask[x]
+    bad |= movers_on | left_on | away_on
+    if extra is not None and at_home[extra]:
+        bad |= tb.on_mask[extra]
     allowed = [tb.fits_mask[x] & ~bad for x in rows]
     if later is not None:
         for r, x in enumerate(st.movers):
@@ -411,13 +455,14 @@ def _matrix(masks: list[int], m: int) -> np.ndarray:
 
 
 def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
-                   single: list[int]) -> int | None:
+                   single: list[int], ordered: bool = True) -> int | None:
     """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
     admits an order (the module doc; each object of ``single`` moves once). Branch and
     bound over the assignments of a cycle's put-downs (each branch forbids one), best
     first: a branch's matching dearer than its parent's waits behind the open branches
     that may be cheaper, so the first that admits an order is the least; at most
-    ``_MATCHINGS`` matchings, past that the least open bound (admissible)."""
+    ``_MATCHINGS`` matchings, past that the least open bound (admissible).
+    ``ordered=False``: the least matching, whatever its order constraints."""
     pos = st.pos
     index = {x: i for i, x in enumerate(single)}
     srcs = [pos[x] for x in single]
@@ -459,6 +504,8 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
                 continue
         else:
             total, dest = done
+        if not ordered:
+            return total
         cycle = _cycle(tb, rows, dest, index, srcs, init)
         if cycle is None:
             return total
@@ -532,8 +579,7 @@ def _one_more_options(tb: Tables, st: _State, later: list[int]
     object moves once (after the movers that block it: nothing else moves), or (goal
     hold) the target moves first. Cheapest floor first."""
     pos, movers = st.pos, st.movers
-    moving = set(movers)
-    free = ~_static(tb, st, moving, False)
+    free = ~_static(tb, st, None, False)
 
     def detour(x: int, free: int = free) -> int | None:
         """Twice the travel to the nearest place ``x`` can be put down at for a while."""
@@ -548,7 +594,7 @@ def _one_more_options(tb: Tables, st: _State, later: list[int]
     if tb.hold:
         t = tb.targets[0]
         if pos[t] != GONE:
-            d = detour(t, ~_static(tb, st, moving, True))
+            d = detour(t, ~_static(tb, st, None, True))
             if d is not None:
                 out.append((d, d, lambda: _allowed(tb, st, target_moves=True,
                                                    later=_later(tb, st, frozenset((t,))))))

@@ -12,8 +12,10 @@ places).
 Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
 
 1. a first plan: the depth-first search of phase 2 with the budget 4, then 8 actions
-   over the start's bound (100 expansions each), then any number of actions (that plan
-   shortened: detours dropped wherever it stays legal);
+   over the start's bound (100 expansions each), then a best-first search on half the
+   cost so far plus the weaker bound (the matching without its order constraints, up to
+   1,000 expansions), then depth-first with any number of actions; that plan shortened
+   (detours dropped wherever it stays legal);
 2. the fewest actions: depth-first search with the bound's actions as the budget, from
    the bound of the start state up to the first plan's actions (each budget searched to
    the end without a plan is a proof that no plan has that few actions; a plan found
@@ -56,6 +58,7 @@ __all__ = ["SearchPlacementPlanner", "SearchResult", "action_bound", "search_pla
 _STATE_BYTES = 400    # estimated bytes per stored state (tuple, dict entries, heap item)
 # the first plan: (actions over the start's bound, expansions; None: ``first_budget``)
 _FIRST: tuple[tuple[int, int | None], ...] = ((4, 100), (8, 100), (10**6, None))
+_GUIDED = 1000        # expansions of the guided best-first search for a first plan
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,6 +226,36 @@ def _fewest_actions(tb: Tables, budget: int, deadline: Deadline,
     return None, True, expanded
 
 
+def _guided(tb: Tables, deadline: Deadline, max_expanded: int) -> tuple[Move, ...] | None:
+    """A first plan, not necessarily short: best-first search on half the cost so far
+    plus the weaker bound (:func:`~.placement_bound.heuristic` without the order
+    constraints and the one-more shapes), at most ``max_expanded`` states expanded (ties:
+    the order of generation)."""
+    start = tuple(tb.home)
+    parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None] = {start: None}
+    g = {start: (0, 0)}
+    h0 = heuristic(tb, start, one_more=False, ordered=False)
+    heap = [(h0[0], h0[1], 0, start)]
+    counter = 0
+    for _ in range(max_expanded):
+        if not heap or deadline.expired():
+            return None
+        *_, pos = heapq.heappop(heap)
+        if _is_goal(tb, pos):
+            return _path(parent, pos)
+        ga, gt = g[pos]
+        for mv, nxt, da, dt in _successors(tb, pos):
+            if nxt in g:
+                continue
+            g[nxt] = (ga + da, gt + dt)
+            parent[nxt] = (pos, mv)
+            hn = heuristic(tb, nxt, one_more=False, ordered=False)
+            counter += 1
+            heapq.heappush(heap, ((ga + da) // 2 + hn[0], (gt + dt) // 2 + hn[1], counter,
+                                  nxt))
+    return None
+
+
 def _cost(tb: Tables, moves: tuple[Move, ...]) -> tuple[int, int]:
     pos = list(tb.home)
     li = {k: i for i, k in enumerate(tb.keys)}
@@ -280,6 +313,10 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     best: tuple[Move, ...] | None = None
     for extra, limit in _FIRST:
         budget = h0[0] + extra if cap is None else min(h0[0] + extra, cap)
+        if limit is None and not deadline.expired():   # before the last resort
+            best = _guided(tb, deadline, _GUIDED)
+            if best is not None and (cap is None or _cost(tb, best)[0] <= cap):
+                break
         best, _, _ = _fewest_actions(tb, budget, deadline, h, exact, cache, max_states,
                                      first_budget if limit is None else limit)
         if best is not None or deadline.expired():

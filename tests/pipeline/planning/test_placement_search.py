@@ -99,3 +99,19 @@ def test_time_limit_gives_a_reason_or_a_valid_unproven_plan() -> None:
         assert p.stats is not None and p.stats.bound is not None
         assert p.stats.bound <= p.cost
         assert moves_violation(problem, p.moves) is None
+
+
+def test_the_guided_first_plan_is_legal_and_short() -> None:
+    # crowded_table(20, 23): the greedy baseline blocks itself; the best-first search on
+    # the weaker bound finds a plan two moves over the fewest (19 actions) at once
+    from pipeline.planning.budget import Deadline
+    from pipeline.planning.placement_bound import Tables
+    from pipeline.planning.placement_search import _cost, _guided
+
+    scene = tables.crowded_table(20, 23)
+    problem = PlacementProblem.build(scene.kb, scene.workspace, PlacementGoal.of(scene.target))
+    tb = Tables(problem)
+    moves = _guided(tb, Deadline.start(None), 1000)
+    assert moves is not None and moves_violation(problem, moves) is None
+    assert action_bound(problem) <= _cost(tb, moves)[0] <= action_bound(problem) + 4
+    assert _guided(tb, Deadline.start(None), 1000) == moves   # deterministic
