@@ -377,7 +377,7 @@ def segments(ctx: Context) -> list[Segment]:
                 # the inside of a bowl or cup is behind its rim but within its
                 # footprint: parts whose footprints mostly overlap are one object
                 if not _footprints_overlap(ctx.points, cand):
-                    split = cand
+                    split = _rejoin_occluded(ctx, cand)
         if len(split) == 1:
             pieces.append((members, "", samples[g]))
         else:
@@ -443,6 +443,20 @@ def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.
         1 for c in parts if len(c) < cfg.min_cluster_points
         and (joined is None or not joined[c[0]]))
     return out, small, joined
+
+
+def _rejoin_occluded(ctx: Context, parts: list[np.ndarray]) -> list[np.ndarray]:
+    """Depth-edge parts of one cluster, those that are pieces of one occluded surface
+    (:func:`pipeline.perception.occlusion.occluded_pieces`: the object in front that cut
+    them apart is what the depth edges are) joined again."""
+    sup = np.array([support_height(ctx, p) for p in parts])
+    group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
+                            ctx.config.depth_jump_m, sup)
+    roots = np.unique(group).tolist()
+    if len(roots) == len(parts):
+        return parts
+    return [parts[r] if np.count_nonzero(group == r) == 1 else np.sort(np.concatenate(
+        [parts[m] for m in np.flatnonzero(group == r).tolist()])) for r in roots]
 
 
 def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarray]:
