@@ -265,7 +265,7 @@ def _decide(tb: Tables, pos: tuple[int, ...], actions: int,
     later = _later(tb, st)
     if known is None or known[0] == base:   # else: no plan of the base's actions
         a = _allowed(tb, st, later=later)
-        if a is not None and _ordered_match(tb, st, *a) is not None:
+        if a is not None and _ordered_match(tb, st, *a, least=False) is not None:
             _learn(cache, pos, base, base)
             return True
     if slack < 2:
@@ -273,7 +273,7 @@ def _decide(tb: Tables, pos: tuple[int, ...], actions: int,
         return False
     for _, _, make in _one_more_options(tb, st, later):
         a = make()
-        if a is not None and _ordered_match(tb, st, *a) is not None:
+        if a is not None and _ordered_match(tb, st, *a, least=False) is not None:
             _learn(cache, pos, base + 2, base + 2)
             return True
     _learn(cache, pos, base + 4, base + 4)
@@ -455,14 +455,16 @@ def _matrix(masks: list[int], m: int) -> np.ndarray:
 
 
 def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
-                   single: list[int], ordered: bool = True) -> int | None:
+                   single: list[int], ordered: bool = True, least: bool = True) -> int | None:
     """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
     admits an order (the module doc; each object of ``single`` moves once). Branch and
     bound over the assignments of a cycle's put-downs (each branch forbids one), best
     first: a branch's matching dearer than its parent's waits behind the open branches
     that may be cheaper, so the first that admits an order is the least; at most
     ``_MATCHINGS`` matchings, past that the least open bound (admissible).
-    ``ordered=False``: the least matching, whatever its order constraints."""
+    ``ordered=False``: the least matching, whatever its order constraints.
+    ``least=False``: whether there is one only (the first found that admits an order, or
+    past the matchings the least open bound: ``None`` exactly when the least is)."""
     pos = st.pos
     index = {x: i for i, x in enumerate(single)}
     srcs = [pos[x] for x in single]
@@ -498,7 +500,7 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
             if total >= _BIG:
                 continue
             dest = {int(r): cols[c] for r, c in zip(ri, ci, strict=True)}
-            if total > low:   # dearer than its parent: after the open ones below it
+            if total > low and least:   # dearer than its parent: after cheaper open ones
                 pushed += 1
                 heapq.heappush(heap, (total, pushed, ban, (total, dest)))
                 continue
