@@ -19,7 +19,10 @@ Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
 2. the fewest actions: depth-first search with the bound's actions as the budget, from
    the bound of the start state up to the first plan's actions (each budget searched to
    the end without a plan is a proof that no plan has that few actions; a plan found
-   has the fewest actions and replaces the first);
+   has the fewest actions and replaces the first); each budget is first tried by a
+   limited discrepancy search (the same order of children, at most two passed over
+   along a path, 500 expansions), which finds a plan that one or two early wrong
+   choices hide from the depth-first order;
 3. the least travel: A*, ordered by (actions, travel) of ``g + h``, pruning every state
    that cannot beat the best plan so far (ties: the deeper first, then the order of
    generation, so plans are deterministic), re-opening a state reached more cheaply; the
@@ -59,6 +62,8 @@ _STATE_BYTES = 400    # estimated bytes per stored state (tuple, dict entries, h
 # the first plan: (actions over the start's bound, expansions; None: ``first_budget``)
 _FIRST: tuple[tuple[int, int | None], ...] = ((4, 100), (8, 100), (10**6, None))
 _GUIDED = 1000        # expansions of the guided best-first search for a first plan
+_DISCREPANCIES = 2    # children passed over along a path by the discrepancy search
+_DISCREPANCY_EXPANSIONS = 500   # its expansions per action budget
 
 
 @dataclass(frozen=True, slots=True)
@@ -256,6 +261,60 @@ def _guided(tb: Tables, deadline: Deadline, max_expanded: int) -> tuple[Move, ..
     return None
 
 
+def _discrepancies(tb: Tables, budget: int, deadline: Deadline, cache: BoundCache,
+                   max_expanded: int) -> tuple[Move, ...] | None:
+    """A plan of at most ``budget`` actions by limited discrepancy search: the
+    depth-first search of :func:`_fewest_actions` (the same pruning, the same order of
+    children) that may pass over at most ``k`` children in all along a path (taking the
+    ``i``-th child passes over ``i``), for ``k`` = 0 to ``_DISCREPANCIES``; at most
+    ``max_expanded`` states expanded. It finds a plan that the depth-first order reaches
+    late because of one or two early wrong choices; not finding one proves nothing."""
+    start = tuple(tb.home)
+    expanded = 0
+
+    def kids(pos: tuple[int, ...], ga: int, gt: int
+             ) -> list[tuple[int, int, int, int, int, tuple[int, ...], Move, bool]]:
+        out: list[tuple[int, int, int, int, int, tuple[int, ...], Move, bool]] = []
+        for mv, nxt, da, dt in _successors(tb, pos):
+            na = ga + da
+            if _is_goal(tb, nxt):
+                if na <= budget:
+                    return [(0, 0, 0, na, gt + dt, nxt, mv, True)]
+                continue
+            if not cache.within(tb, nxt, budget - na):
+                continue
+            hn = cheap_bound(tb, nxt)
+            out.append((na + hn[0], gt + dt + hn[1], len(out), na, gt + dt, nxt, mv, False))
+        out.sort()
+        return out
+
+    def go(pos: tuple[int, ...], ga: int, gt: int, k: int,
+           seen: dict[tuple[int, ...], tuple[int, int]]) -> list[Move] | None:
+        nonlocal expanded
+        if expanded >= max_expanded or deadline.expired():
+            return None
+        expanded += 1
+        for i, (_, _, _, na, nt, nxt, mv, goal) in enumerate(kids(pos, ga, gt)):
+            if i > k:
+                break
+            if goal:
+                return [mv]
+            old = seen.get(nxt)
+            if old is not None and old[0] <= na and old[1] >= k - i:
+                continue
+            seen[nxt] = (na, k - i)
+            rest = go(nxt, na, nt, k - i, seen)
+            if rest is not None:
+                return [mv, *rest]
+        return None
+
+    for k in range(_DISCREPANCIES + 1):
+        plan = go(start, 0, 0, k, {start: (0, k)})
+        if plan is not None:
+            return tuple(plan)
+    return None
+
+
 def _cost(tb: Tables, moves: tuple[Move, ...]) -> tuple[int, int]:
     pos = list(tb.home)
     li = {k: i for i, k in enumerate(tb.keys)}
@@ -330,7 +389,11 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
     last = min(cap if cap is not None else 4 * len(tb.ids) + 2 * len(tb.targets),
                best_cost[0] - 2 if best_cost is not None else 10**9)
     while fewest <= last:
-        plan, ended, _ = _fewest_actions(tb, fewest, deadline, h, exact, cache, max_states)
+        plan = _discrepancies(tb, fewest, deadline, cache, _DISCREPANCY_EXPANSIONS)
+        ended = plan is not None
+        if plan is None:
+            plan, ended, _ = _fewest_actions(tb, fewest, deadline, h, exact, cache,
+                                             max_states)
         if plan is not None:
             if best is None:
                 first_s = time.perf_counter() - began

@@ -115,3 +115,22 @@ def test_the_guided_first_plan_is_legal_and_short() -> None:
     assert moves is not None and moves_violation(problem, moves) is None
     assert action_bound(problem) <= _cost(tb, moves)[0] <= action_bound(problem) + 4
     assert _guided(tb, Deadline.start(None), 1000) == moves   # deterministic
+
+
+def test_the_discrepancy_search_finds_the_fewest_actions() -> None:
+    # crowded_table(16, 1): every plan needs one move more than the blockers' bound; the
+    # limited discrepancy search finds one at the start's bound (which is that), and
+    # none below it
+    from pipeline.planning.budget import Deadline
+    from pipeline.planning.placement_bound import BoundCache, Tables
+    from pipeline.planning.placement_search import _cost, _discrepancies
+
+    scene = tables.crowded_table(*CROWDED)
+    problem = PlacementProblem.build(scene.kb, scene.workspace, PlacementGoal.of(scene.target))
+    tb = Tables(problem)
+    fewest = action_bound(problem)
+    cache = BoundCache()
+    assert _discrepancies(tb, fewest - 2, Deadline.start(None), cache, 500) is None
+    moves = _discrepancies(tb, fewest, Deadline.start(None), cache, 500)
+    assert moves is not None and moves_violation(problem, moves) is None
+    assert _cost(tb, moves)[0] == fewest
