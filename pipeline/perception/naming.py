@@ -200,8 +200,12 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
     lib = ctx.library
     size = measured_size(ctx, seg)
     tol = ctx.config.size_tolerance
-    if rec is not None and rec.name is not None and size_consistent(
-            size, lib.entry(rec.name).size_m, tol):
+    fits = rec is not None and rec.name is not None and size_consistent(
+        size, lib.entry(rec.name).size_m, tol)
+    # within the size filter's tolerance, but taller than the object by a whole part: the
+    # object may carry another (the top of a stack the image's border cuts off)
+    taller = fits and size[2] - lib.entry(rec.name).size_m[2] >= MIN_PART_HEIGHT_M
+    if fits and not taller:
         return [seg], [rec]
     top = float(np.percentile(ctx.points[seg.idx, 2], 99))
     geometric = layer_heights(ctx.points[seg.idx], ctx.config, seg.support_z,
@@ -212,40 +216,91 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
     mismatch = candidate is not None and not size_consistent(
         size, lib.entry(candidate).size_m, tol)
     if (top - seg.support_z >= 2 * MIN_PART_HEIGHT_M and zimg is not None
-            and (mismatch or geometric)):
+            and (mismatch or geometric or taller)):
         first = [n for n in (candidate, getattr(rec, "runner_up", None)) if n]
         names = first + [n for n in lib.names if n not in first]
         heights = [lib.entry(n).size_m[2] for n in names]
-
-        def guess(z: float, upper: bool) -> PartGuess | None:
-            with np.errstate(invalid="ignore"):
-                part = mask & ((zimg >= z) if upper else (zimg < z))
-            r = run(part)
-            if r is None or r.name is None:
-                return None
-            return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
-
-        # a verified name the size filter rejected: that object is one end of a stack
+        # a verified name the size filter rejected (or that leaves a part over): that
+        # object is one end of a stack
         expected = (PartGuess(rec.name, float(rec.score), float(lib.entry(rec.name).size_m[2]))
                     if rec is not None and rec.name is not None else None)
-        cut = recognition_split(seg.support_z, top, heights, geometric, guess,
-                                min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
-                                max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected)
-        pz = ctx.points[seg.idx, 2]
-        if cut is not None and min(np.count_nonzero(pz >= cut[0]), np.count_nonzero(
-                pz < cut[0])) >= ctx.config.min_part_points:
-            # (both parts must hold points: the front row may hide a region's lower part)
-            z, up, low = cut
-            whole = object_box(ctx, seg)
-            a = Segment(seg.idx[pz >= z], z, "recognition", up, parent=whole)
-            b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
-            return [a, b], [None, None]
+        parts = _stack_parts(ctx, seg, mask, zimg, run, top, geometric, heights, expected,
+                             levels=2)
+        if parts is not None:
+            return parts, [None] * len(parts)
+    if fits:
+        return [seg], [rec]
     if rec is not None and rec.name is not None:
         ctx.rejections.append(Rejection(
             "recognition", f"{rec.name!r}", f"size filter: measured "
             f"{np.round(size, 3).tolist()} m, library {list(lib.entry(rec.name).size_m)} m "
             f"(tolerance {tol:g})"))
     return [seg], [rec]
+
+
+_BORDER_ROWS = 2
+"""A region whose Kinect pixels reach into this many rows at the image's top has its top
+cut off by the border (the camera looks down at the table: the upper border is where tall
+objects leave the view)."""
+
+
+def _top_clipped(ctx: Context, seg: Segment) -> bool:
+    """Whether the image's upper border cuts off the segment's top (an organised frame
+    only: an unorganised cloud has no border)."""
+    if not ctx.organised or len(seg.idx) == 0:
+        return False
+    return int(np.min(seg.idx)) < _BORDER_ROWS * ctx.depth.shape[1]
+
+
+def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
+                 run: RegionRecognizer, top: float, geometric: list[float],
+                 heights: list[float], expected: PartGuess | None, levels: int,
+                 parent: tuple[np.ndarray, np.ndarray] | None = None,
+                 ) -> list[Segment] | None:
+    """``seg`` cut into the objects of a stack by recognition
+    (:func:`pipeline.perception.split.recognition_split` on the heights ``seg.support_z``
+    to ``top``, the parts recognised within ``mask`` of the recognition view), top part
+    first, or ``None``; a part taller than the object it is named by a whole part
+    (``MIN_PART_HEIGHT_M``) is cut once more (``levels``: the most objects of a stack
+    less one), so that a stack of three comes out as three."""
+    lib = ctx.library
+    tol = ctx.config.size_tolerance
+
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        with np.errstate(invalid="ignore"):
+            part = mask & ((zimg >= z) if upper else (zimg < z))
+        r = run(part)
+        if r is None or r.name is None:
+            return None
+        return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
+
+    cut = recognition_split(seg.support_z, top, heights, geometric, guess,
+                            min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
+                            max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected,
+                            top_seen=not _top_clipped(ctx, seg))
+    if cut is None:
+        return None
+    pz = ctx.points[seg.idx, 2]
+    # (both parts must hold points: the front row may hide a region's lower part)
+    if min(np.count_nonzero(pz >= cut[0]), np.count_nonzero(pz < cut[0])) \
+            < ctx.config.min_part_points:
+        return None
+    z, up, low = cut
+    whole = object_box(ctx, seg) if parent is None else parent
+    a = Segment(seg.idx[pz >= z], z, "recognition", up, parent=whole)
+    b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
+    if levels <= 1:
+        return [a, b]
+    out: list[Segment] = []
+    with np.errstate(invalid="ignore"):
+        halves = ((a, up, mask & (zimg >= z), top), (b, low, mask & (zimg < z), z))
+    for part, name, pmask, ptop in halves:
+        more = None
+        if name is not None and (ptop - part.support_z) - name.height_m >= MIN_PART_HEIGHT_M:
+            more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], [], name, levels - 1,
+                                whole)
+        out.extend(more if more is not None else [part])
+    return out
 
 
 def confidence(rec: Any) -> float:

@@ -215,6 +215,7 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
                                                                   PartGuess | None],
                       *, min_part_height_m: float, tolerance: float,
                       max_candidates: int = 12, expected: PartGuess | None = None,
+                      top_seen: bool = True,
                       ) -> tuple[float, PartGuess | None, PartGuess | None] | None:
     """The best height at which to cut a cluster spanning ``[bottom, top]`` into two
     recognised objects, or ``None``.
@@ -233,11 +234,16 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
     that object again and the other part is not (the other object of the stack, hidden or
     featureless: its guess is ``None``). Of the two ends, the part with more verified
     matches wins.
+
+    ``top_seen`` False: the cluster's top is not in the image (its pixels reach the
+    image's upper border), so ``top`` is only a lower bound of the stack's: no cut is
+    placed from the top (``top - h``), and the upper part may be shorter than its object
+    (not taller by more than ``tolerance``).
     """
     span = top - bottom
     cands: list[float] = list(geometric)
     for h in library_heights:  # in the caller's order of likelihood
-        cands.extend((top - float(h), bottom + float(h)))
+        cands.extend((top - float(h), bottom + float(h)) if top_seen else (bottom + float(h),))
     seen: list[float] = []
     for z in cands:
         if (z - bottom >= min_part_height_m and top - z >= min_part_height_m
@@ -245,7 +251,7 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
             seen.append(z)
     for z in seen[:max_candidates]:
         up = guess(z, True)
-        if up is None or abs((top - z) - up.height_m) > tolerance * up.height_m:
+        if up is None or not _height_fits(top - z, up.height_m, tolerance, top_seen):
             continue
         low = guess(z, False)
         if low is None or low.name == up.name or abs(
@@ -255,17 +261,27 @@ def recognition_split(bottom: float, top: float, library_heights: Sequence[float
             return (z, up, low)
     if expected is None or span <= 0:
         return None
-    return _one_sided(bottom, top, expected, guess, min_part_height_m, tolerance)
+    return _one_sided(bottom, top, expected, guess, min_part_height_m, tolerance, top_seen)
+
+
+def _height_fits(measured: float, height: float, tolerance: float, top_seen: bool) -> bool:
+    """A part ``measured`` high is an object ``height`` high, within ``tolerance`` (a
+    fraction); with its top not seen, it may be any shorter."""
+    if top_seen:
+        return abs(measured - height) <= tolerance * height
+    return measured - height <= tolerance * height
 
 
 def _one_sided(bottom: float, top: float, expected: PartGuess,
                guess: Callable[[float, bool], PartGuess | None], min_part_height_m: float,
-               tolerance: float) -> tuple[float, PartGuess | None, PartGuess | None] | None:
+               tolerance: float, top_seen: bool = True,
+               ) -> tuple[float, PartGuess | None, PartGuess | None] | None:
     """The cut of :func:`recognition_split` that leaves ``expected`` at one end of the
     cluster and an unrecognised object at the other (see there), or ``None``."""
     h = expected.height_m
     best: tuple[float, float, PartGuess | None, PartGuess | None] | None = None
-    for z, upper in ((top - h, True), (bottom + h, False)):
+    ends = ((top - h, True), (bottom + h, False)) if top_seen else ((bottom + h, False),)
+    for z, upper in ends:
         if z - bottom < min_part_height_m or top - z < min_part_height_m:
             continue
         mine = guess(z, upper)
@@ -274,8 +290,9 @@ def _one_sided(bottom: float, top: float, expected: PartGuess,
         other = guess(z, not upper)
         if other is not None and other.name == expected.name:
             continue  # the same object on both sides: one object, no stack
-        if other is not None and abs(((z - bottom) if upper else (top - z))
-                                     - other.height_m) > tolerance * other.height_m:
+        if other is not None and not _height_fits(
+                (z - bottom) if upper else (top - z), other.height_m, tolerance,
+                upper or top_seen):
             other = None  # a name whose height does not fit the part: unknown
         if best is None or mine.score > best[0]:
             best = (mine.score, z, mine if upper else other, other if upper else mine)

@@ -112,3 +112,44 @@ def test_grouped_range_is_each_groups_nearest_rank_spread_row_by_row() -> None:
             last = len(v) - 1
             want = v[int(np.ceil((1 - 0.03) * last))] - v[int(np.floor(0.03 * last))]
             assert abs(got[k, g] - want) < 1e-9
+
+
+def test_a_top_the_border_cuts_off_is_cut_from_the_bottom_only() -> None:
+    # a 0.15 m cluster whose top the image cuts off: a 0.11 m can, and 4 cm of a box on it
+    # (the box is 0.20 m: far shorter than its object, as the border leaves it)
+    # the can's label shows between 0.04 and 0.11 m: a part holding that band is a can
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        if upper and z <= 0.04:
+            return PartGuess("can", 30, 0.11)
+        if not upper and z >= 0.11:
+            return PartGuess("can", 20, 0.11)
+        return None
+
+    can = PartGuess("can", 30, 0.11)
+    seen = recognition_split(0.0, 0.15, [0.11], [], guess, min_part_height_m=0.03,
+                             tolerance=0.5, expected=can)
+    # the top seen: the better end wins, top - h (the can on top, 4 cm of it under)
+    assert seen is not None and abs(seen[0] - 0.04) < 1e-9
+    cut = recognition_split(0.0, 0.15, [0.11], [], guess, min_part_height_m=0.03,
+                            tolerance=0.5, expected=can, top_seen=False)
+    assert cut is not None and abs(cut[0] - 0.11) < 1e-9
+    assert cut[1] is None and cut[2] is not None and cut[2].name == "can"
+
+
+def test_an_upper_part_under_the_border_may_be_shorter_than_its_object() -> None:
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        return PartGuess("box", 12, 0.20) if upper else PartGuess("can", 30, 0.11)
+
+    # 4 cm of a 0.20 m box on a can: only when the top is not seen
+    assert recognition_split(0.0, 0.15, [0.11], [], guess, min_part_height_m=0.03,
+                             tolerance=0.5) is None
+    cut = recognition_split(0.0, 0.15, [0.11], [], guess, min_part_height_m=0.03,
+                            tolerance=0.5, top_seen=False)
+    assert cut is not None and abs(cut[0] - 0.11) < 1e-9
+    assert (cut[1].name, cut[2].name) == ("box", "can")
+    # taller than its object by more than the tolerance is no fit, seen or not
+    def tall(z: float, upper: bool) -> PartGuess | None:
+        return PartGuess("cap", 12, 0.02) if upper else PartGuess("can", 30, 0.11)
+
+    assert recognition_split(0.0, 0.15, [0.11], [], tall, min_part_height_m=0.03,
+                             tolerance=0.5, top_seen=False) is None
