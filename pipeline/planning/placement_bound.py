@@ -306,14 +306,18 @@ def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
 
 
 def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
-              cutoff: int | None = None, ordered: bool = True) -> tuple[int, int]:
+              cutoff: int | None = None, ordered: bool = True,
+              travel_cutoff: int | None = None) -> tuple[int, int]:
     """A lower bound on the (actions, travel) of any way from ``pos`` to the goal (the
     module doc). ``one_more=False``: no bound for plans with one extra move (2 more
     actions and the nearest places when the movers cannot all go straight home).
     ``cutoff``: when the actions exceed it, the travel may be a weaker bound (the
     one-more shapes are not searched for a state the caller prunes anyway).
     ``ordered=False``: the movers' matching without its order constraints (weaker, still
-    a lower bound; a cheap guide)."""
+    a lower bound; a cheap guide). ``travel_cutoff`` (with ``cutoff``): when the actions
+    equal ``cutoff`` and the travel is at least ``travel_cutoff``, the travel may be any
+    lower bound of at least ``travel_cutoff`` (the actions too, a lower one: the caller
+    prunes such a state anyway)."""
     if tb.returning:
         return cheap_bound(tb, pos)
     occ = occupied(pos)
@@ -327,12 +331,18 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     st = _state(tb, pos, occ, seen, movers)
     later = _later(tb, st)
     a = _allowed(tb, st, later=later)
-    m0 = None if a is None else _ordered_match(tb, st, *a, ordered=ordered)
+    stop = None
+    if cutoff is not None and travel_cutoff is not None and actions == cutoff:
+        stop = travel_cutoff - base
+    m0 = None if a is None else _ordered_match(tb, st, *a, ordered=ordered, stop=stop)
     if m0 is not None:
         return actions, base + m0
     if cutoff is not None and actions + 2 > cutoff:
         return actions + 2, base + sum(tb.min_put[x] for x in movers)
-    one = _one_more(tb, st, later) if one_more else None
+    stop = None
+    if cutoff is not None and travel_cutoff is not None and actions + 2 == cutoff:
+        stop = travel_cutoff - base
+    one = _one_more(tb, st, later, stop) if one_more else None
     if one is not None:
         return actions + 2, base + one
     return actions + (4 if one_more else 2), base + sum(tb.min_put[x] for x in movers)
@@ -455,7 +465,8 @@ def _matrix(masks: list[int], m: int) -> np.ndarray:
 
 
 def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
-                   single: list[int], ordered: bool = True, least: bool = True) -> int | None:
+                   single: list[int], ordered: bool = True, least: bool = True,
+                   stop: int | None = None) -> int | None:
     """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
     admits an order (the module doc; each object of ``single`` moves once). Branch and
     bound over the assignments of a cycle's put-downs (each branch forbids one), best
@@ -464,7 +475,9 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
     ``_MATCHINGS`` matchings, past that the least open bound (admissible).
     ``ordered=False``: the least matching, whatever its order constraints.
     ``least=False``: whether there is one only (the first found that admits an order, or
-    past the matchings the least open bound: ``None`` exactly when the least is)."""
+    past the matchings the least open bound: ``None`` exactly when the least is).
+    ``stop``: once the least open bound reaches it, that bound (the caller needs no
+    more)."""
     pos = st.pos
     index = {x: i for i, x in enumerate(single)}
     srcs = [pos[x] for x in single]
@@ -477,6 +490,8 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
     pushed = count = 0
     while heap:
         low, _, ban, done = heapq.heappop(heap)
+        if stop is not None and low >= stop:
+            return low
         if done is None:
             if count >= _MATCHINGS:
                 return low
@@ -616,21 +631,36 @@ def _one_more_options(tb: Tables, st: _State, later: list[int]
     return out
 
 
-def _one_more(tb: Tables, st: _State, later: list[int]) -> int | None:
+def _one_more(tb: Tables, st: _State, later: list[int], stop: int | None = None
+              ) -> int | None:
     """The least put-down travel (with the extra move's own travel) of a plan with one
     move more than the movers' one each (:func:`_one_more_options`), or ``None`` when
     there is none. Options are skipped once their floor (the movers' cheapest places,
     then :func:`_floor` of their allowed places, plus the extra travel) reaches the
-    best value found."""
+    best value found. ``stop``: once every value left is at least ``stop``, the least
+    of their lower bounds (at least ``stop``) stands for them (the caller prunes such a
+    state anyway; with none left to exist, still a lower bound on a plan's cost)."""
     base = sum(tb.min_put[x] for x in st.movers)
-    best: int | None = None
+    best: int | None = None   # the least lower bound of the options so far
+
+    def lim() -> int | None:
+        return stop if best is None else best if stop is None else min(best, stop)
+
     for low, extra, make in _one_more_options(tb, st, later):
-        if best is not None and base + low >= best:
+        cap = lim()
+        if cap is not None and base + low >= cap:
+            if best is None or base + low < best:
+                best = base + low
             break
         a = make()
-        if a is None or (best is not None and _floor(tb, a[1]) + extra >= best):
+        if a is None:
             continue
-        v = _ordered_match(tb, st, *a)
+        floor = _floor(tb, a[1]) + extra
+        if cap is not None and floor >= cap:
+            if best is None or floor < best:
+                best = floor
+            continue
+        v = _ordered_match(tb, st, *a, stop=None if cap is None else cap - extra)
         if v is not None and (best is None or v + extra < best):
             best = v + extra
     return best

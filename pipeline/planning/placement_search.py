@@ -26,7 +26,9 @@ Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
 3. the least travel: A*, ordered by (actions, travel) of ``g + h``, pruning every state
    that cannot beat the best plan so far (ties: the deeper first, then the order of
    generation, so plans are deterministic), re-opening a state reached more cheaply; the
-   first goal popped, or the best plan when nothing cheaper is left, is optimal.
+   full bound of a popped state stops as soon as it shows the state cannot beat the best
+   plan (the cutoffs of :func:`~.placement_bound.heuristic`); the first goal popped, or
+   the best plan when nothing cheaper is left, is optimal.
 
 The search is stopped by ``config.time_limit_s`` (:class:`PlanningTimeoutError` before a
 plan; after one, the best plan with ``proven=False`` and the bound proven so far) and by
@@ -427,9 +429,12 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
         if pos in closed or (ga, gt) != g[pos]:
             continue  # stale: reached more cheaply since
         if pos not in exact:
-            cutoff = None if best_cost is None else best_cost[0] - ga
-            full = heuristic(tb, pos, cutoff=cutoff)
-            if cutoff is None or full[0] <= cutoff:
+            cutoff = tcut = None
+            if best_cost is not None:
+                cutoff, tcut = best_cost[0] - ga, best_cost[1] - gt
+            full = heuristic(tb, pos, cutoff=cutoff, travel_cutoff=tcut)
+            # exact unless weakened for a state pruned anyway (the cutoffs)
+            if cutoff is None or tcut is None or full < (cutoff, tcut):
                 exact.add(pos)
             if full > h[pos]:
                 h[pos] = full

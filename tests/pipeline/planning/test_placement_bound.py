@@ -177,3 +177,27 @@ def test_the_cache_decides_like_within() -> None:
         lo, hi = cache.levels[pos]
         assert lo == hi == a
         pos = rng.choice([s for s in _successors(tb, pos) if s[0][0] == "move"])[1]
+
+
+@pytest.mark.parametrize(("n", "seed"), [(16, 1), (14, 5)])
+def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None:
+    # with the cutoffs A* passes (the best plan's cost minus g): the bound is never
+    # above the full one, and equal wherever the state is not pruned by it
+    scene = tables.crowded_table(n, seed)
+    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
+                                       PlacementGoal.of(scene.target)))
+    rng = random.Random(seed)
+    pos = tuple(tb.home)
+    weakened = 0
+    for _ in range(10):
+        full = heuristic(tb, pos)
+        for da in (0, 2):
+            for dt in (-400, -50, 0, 1, 300):
+                cut = heuristic(tb, pos, cutoff=full[0] + da, travel_cutoff=full[1] + dt)
+                assert cut <= full
+                if (full[0], full[1]) < (full[0] + da, full[1] + dt):
+                    assert cut == full, (pos, da, dt)
+                weakened += cut != full
+        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
+        pos = rng.choice(moves)[1]
+    assert weakened > 0
