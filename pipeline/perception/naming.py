@@ -262,7 +262,9 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
     to ``top``, the parts recognised within ``mask`` of the recognition view), top part
     first, or ``None``; a part taller than the object it is named by a whole part
     (``MIN_PART_HEIGHT_M``) is cut once more (``levels``: the most objects of a stack
-    less one), so that a stack of three comes out as three."""
+    less one), so that a stack of three comes out as three: when the image's border cuts
+    off the top, or when the whole is taller than its two named objects by a whole part
+    (else the excess is the first cut's slack)."""
     lib = ctx.library
     tol = ctx.config.size_tolerance
 
@@ -274,10 +276,11 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
             return None
         return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
 
+    top_seen = not _top_clipped(ctx, seg)
     cut = recognition_split(seg.support_z, top, heights, geometric, guess,
                             min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
                             max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected,
-                            top_seen=not _top_clipped(ctx, seg))
+                            top_seen=top_seen)
     if cut is None:
         return None
     pz = ctx.points[seg.idx, 2]
@@ -291,6 +294,14 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
     b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
     if levels <= 1:
         return [a, b]
+    if top_seen:
+        # a whole seen from bottom to top that its two objects explain holds no third
+        # (the cut may sit a little off, within the tolerance, leaving one part "taller")
+        span = top - seg.support_z
+        named = ((up.height_m if up is not None else top - z)
+                 + (low.height_m if low is not None else z - seg.support_z))
+        if span - named < MIN_PART_HEIGHT_M:
+            return [a, b]
     out: list[Segment] = []
     with np.errstate(invalid="ignore"):
         halves = ((a, up, mask & (zimg >= z), top), (b, low, mask & (zimg < z), z))
