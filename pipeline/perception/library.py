@@ -17,8 +17,10 @@ the arrays' little-endian bytes in the header's order: ``descriptors`` uint8 ``(
 ``points`` uint16 ``(N, 2)`` (pixel coordinates times 8: 1/8 pixel), ``view_of`` uint32
 ``(N,)``, ``view_entry`` uint16 ``(V,)`` and, when the views had them, ``object_points``
 int16 ``(N, 3)`` (each keypoint's surface point in the object's frame, in units of 0.1 mm;
--32768 where unknown: what lets recognition verify a match by the object's 3D pose). The
-same library always gives the same bytes.
+-32768 where unknown: what lets recognition verify a match by the object's 3D pose) and,
+when the views had images, ``colours`` uint16 ``(V, COLOUR_BINS)`` (each view's colour
+histogram of :mod:`pipeline.perception.colour`, in units of 1/65535: what lets colour
+confirm a weak recognition). The same library always gives the same bytes.
 The JSON form (:meth:`to_json_dict`) holds the same header with the arrays base64-encoded.
 """
 
@@ -35,6 +37,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from pipeline.errors import PipelineError
+from pipeline.perception.colour import COLOUR_BINS, COLOUR_SCALE, colour_histogram
 from pipeline.perception.features import (
     DESCRIPTOR_SIZE,
     FeatureConfig,
@@ -64,8 +67,8 @@ LIBRARY_FEATURES = FeatureConfig(max_features=60)
 """Features kept per learning view: the 60 strongest SIFT keypoints (the shipped library's
 size stays a few MB; a query keeps all of its keypoints)."""
 _ARRAYS = (("descriptors", np.uint8), ("points", np.uint16), ("view_of", np.uint32),
-           ("view_entry", np.uint16), ("object_points", np.int16))
-_OPTIONAL = frozenset({"object_points"})  # absent from libraries of 2D views only
+           ("view_entry", np.uint16), ("object_points", np.int16), ("colours", np.uint16))
+_OPTIONAL = frozenset({"object_points", "colours"})  # absent from older libraries
 OBJECT_POINT_SCALE = 1e4
 """Stored object-frame coordinates are multiples of 0.1 mm (int16: +-3.2 m)."""
 _NO_POINT = -32768  # stored coordinate of an unknown object point
@@ -150,16 +153,19 @@ class ObjectLibrary:
     ``descriptors`` ``(N, 128)`` uint8, ``points`` ``(N, 2)`` float32 pixel positions in
     their view, ``view_of`` ``(N,)`` the view of each descriptor, ``view_entry`` ``(V,)``
     the entry of each view, ``object_points`` ``(N, 3)`` float32 each keypoint's point in
-    the object's frame (metres, NaN where unknown). Descriptors must be grouped by entry
-    (non-decreasing ``view_entry[view_of]``). Read-only once built.
+    the object's frame (metres, NaN where unknown), ``colours`` ``(V, COLOUR_BINS)``
+    float32 each view's colour histogram (``None`` when the views had none). Descriptors
+    must be grouped by entry (non-decreasing ``view_entry[view_of]``). Read-only once built.
     """
 
-    __slots__ = ("_by_name", "_indexes", "_matching", "descriptors", "entries", "entry_of",
-                 "entry_start", "object_points", "points", "view_entry", "view_of")
+    __slots__ = ("_by_name", "_indexes", "_matching", "colours", "descriptors", "entries",
+                 "entry_of", "entry_start", "object_points", "points", "view_entry",
+                 "view_of")
 
     def __init__(self, entries: Sequence[LibraryEntry], descriptors: np.ndarray,
                  points: np.ndarray, view_of: np.ndarray, view_entry: np.ndarray,
-                 object_points: np.ndarray | None = None) -> None:
+                 object_points: np.ndarray | None = None,
+                 colours: np.ndarray | None = None) -> None:
         self.entries = tuple(entries)
         self._by_name = {e.name: i for i, e in enumerate(self.entries)}
         if len(self._by_name) != len(self.entries):
@@ -177,6 +183,13 @@ class ObjectLibrary:
             raise LibraryError(f"library view indices must lie in [0, {len(ve)})")
         if len(ve) and (ve.min() < 0 or ve.max() >= len(self.entries)):
             raise LibraryError(f"library view entries must lie in [0, {len(self.entries)})")
+        col = None
+        if colours is not None:
+            col = np.ascontiguousarray(colours, dtype=np.float32)
+            if col.shape != (len(ve), COLOUR_BINS):
+                raise LibraryError(f"library colours must be ({len(ve)}, {COLOUR_BINS}) (a "
+                                   f"histogram per view), got {col.shape}")
+            col.flags.writeable = False
         entry_of = ve[vo] if len(vo) else np.zeros(0, np.int64)
         if len(entry_of) > 1 and np.any(np.diff(entry_of) < 0):
             raise LibraryError("library descriptors must be grouped by entry")
@@ -184,6 +197,7 @@ class ObjectLibrary:
             a.flags.writeable = False
         self.descriptors, self.points, self.view_of, self.view_entry = d, p, vo, ve
         self.object_points = xyz
+        self.colours = col
         self.entry_of = entry_of
         # where each entry's descriptors start (entries without any start where the next does)
         self.entry_start = np.searchsorted(entry_of, np.arange(len(self.entries) + 1))
@@ -252,7 +266,8 @@ class ObjectLibrary:
         keep = ~drop[self.view_of]
         return ObjectLibrary(self.entries, self.descriptors[keep], self.points[keep],
                              renumber[self.view_of[keep]], self.view_entry[keep_views],
-                             self.object_points[keep])
+                             self.object_points[keep],
+                             None if self.colours is None else self.colours[keep_views])
 
     # ----------------------------------------------------------------- building
     @classmethod
@@ -260,41 +275,49 @@ class ObjectLibrary:
               ) -> ObjectLibrary:
         """A library from labelled views: entries in order of first appearance; each view's
         features by :func:`~pipeline.perception.features.extract_features` (``features``
-        defaults to :data:`LIBRARY_FEATURES`)."""
+        defaults to :data:`LIBRARY_FEATURES`) and its colour histogram
+        (:func:`~pipeline.perception.colour.colour_histogram` of the masked image)."""
         cfg = features or LIBRARY_FEATURES
 
-        def parts(v: LabelledView) -> tuple[LibraryEntry, Features, np.ndarray]:
+        def parts(v: LabelledView) -> tuple[LibraryEntry, Features, np.ndarray, np.ndarray]:
             f = extract_features(v.image, v.mask, cfg)
-            return _entry_of(v), f, sample_points(view_object_points(v), f.points)
+            return (_entry_of(v), f, sample_points(view_object_points(v), f.points),
+                    colour_histogram(v.image, v.mask))
 
         return cls.from_features(parts(v) for v in views)
 
     @classmethod
-    def from_features(cls, views: Iterable[tuple[LibraryEntry, Features] |
-                                           tuple[LibraryEntry, Features, np.ndarray]],
+    def from_features(cls, views: Iterable[
+            tuple[LibraryEntry, Features] | tuple[LibraryEntry, Features, np.ndarray]
+            | tuple[LibraryEntry, Features, np.ndarray, np.ndarray | None]],
                       ) -> ObjectLibrary:
         """A library from each view's entry and features (already extracted), optionally
-        with each keypoint's object-frame point (``(N, 3)`` metres, NaN unknown)."""
+        with each keypoint's object-frame point (``(N, 3)`` metres, NaN unknown) and the
+        view's colour histogram (``(COLOUR_BINS,)``; the library has colours only when
+        every view has one)."""
         entries: list[LibraryEntry] = []
         index: dict[str, int] = {}
-        per_entry: dict[int, list[tuple[Features, np.ndarray]]] = {}
+        per_entry: dict[int, list[tuple[Features, np.ndarray, np.ndarray | None]]] = {}
         for view in views:
             e, f = view[0], view[1]
             xyz = view[2] if len(view) > 2 else sample_points(None, f.points)  # type: ignore[misc]
+            colour = view[3] if len(view) > 3 else None  # type: ignore[misc]
             if e.name not in index:
                 index[e.name] = len(entries)
                 entries.append(e)
             elif entries[index[e.name]] != e:
                 raise LibraryError(f"views of {e.name!r} disagree on its entry: "
                                    f"{entries[index[e.name]]} and {e}")
-            per_entry.setdefault(index[e.name], []).append((f, xyz))
+            per_entry.setdefault(index[e.name], []).append((f, xyz, colour))
         descs: list[np.ndarray] = []
         pts: list[np.ndarray] = []
         obj: list[np.ndarray] = []
         view_of: list[np.ndarray] = []
         view_entry: list[int] = []
+        colours: list[np.ndarray | None] = []
         for k in range(len(entries)):
-            for f, xyz in per_entry.get(k, []):
+            for f, xyz, colour in per_entry.get(k, []):
+                colours.append(colour)
                 view_of.append(np.full(len(f), len(view_entry), np.int64))
                 view_entry.append(k)
                 descs.append(f.descriptors)
@@ -302,9 +325,11 @@ class ObjectLibrary:
                 obj.append(_quantise_xyz(xyz))
         if not view_entry:
             raise LibraryError("a library needs at least one learning view")
+        col = (None if any(c is None for c in colours) else
+               np.stack([_quantise_colour(c) for c in colours if c is not None]))
         return cls(entries, np.concatenate(descs), np.concatenate(pts),
                    np.concatenate(view_of), np.asarray(view_entry, np.int64),
-                   np.concatenate(obj))
+                   np.concatenate(obj), col)
 
     # ----------------------------------------------------------------- serialisation
     def _header(self) -> dict[str, Any]:
@@ -329,6 +354,9 @@ class ObjectLibrary:
             q = np.where(np.isfinite(xyz), np.rint(np.nan_to_num(xyz) * OBJECT_POINT_SCALE),
                          _NO_POINT)
             out.append(("object_points", q.astype("<i2")))
+        if self.colours is not None:
+            out.append(("colours", np.rint(self.colours.astype(np.float64) * COLOUR_SCALE)
+                        .astype("<u2")))
         return out
 
     def dumps(self) -> bytes:
@@ -403,15 +431,17 @@ class ObjectLibrary:
                        for e in header["entries"]]
         except (KeyError, TypeError, IndexError, ValueError) as err:
             raise LibraryError(f"object library entries are malformed: {err!r}") from err
-        desc, pts, view_of, view_entry, obj = arrays
+        desc, pts, view_of, view_entry, obj, colours = arrays
         assert desc is not None and pts is not None and view_of is not None \
             and view_entry is not None
         xyz = None
         if obj is not None:
             xyz = np.where(obj == _NO_POINT, np.nan,
                            obj.astype(np.float32) / np.float32(OBJECT_POINT_SCALE))
+        col = (None if colours is None else
+               (colours.astype(np.float64) / COLOUR_SCALE).astype(np.float32))
         return cls(entries, desc, pts.astype(np.float32) / np.float32(POINT_SCALE),
-                   view_of.astype(np.int64), view_entry.astype(np.int64), xyz)
+                   view_of.astype(np.int64), view_entry.astype(np.int64), xyz, col)
 
 
 def _entry_of(v: LabelledView) -> LibraryEntry:
@@ -438,6 +468,15 @@ def _quantise_xyz(xyz: np.ndarray) -> np.ndarray:
     q = (np.rint(p * OBJECT_POINT_SCALE) / OBJECT_POINT_SCALE).astype(np.float32)
     # one NaN and no -0.0 (as a loaded library's, whose coordinates are integers)
     return np.where(known, q + np.float32(0.0), np.float32(np.nan))
+
+
+def _quantise_colour(colour: np.ndarray) -> np.ndarray:
+    """A colour histogram rounded to the stored 1/65535 (as a loaded library's)."""
+    c = np.asarray(colour, np.float64).reshape(-1)
+    if len(c) != COLOUR_BINS or not np.all(np.isfinite(c)) or c.min() < 0 or c.max() > 1:
+        raise LibraryError(f"a view's colour histogram must be {COLOUR_BINS} fractions in "
+                           f"[0, 1]")
+    return ((np.rint(c * COLOUR_SCALE) / COLOUR_SCALE).astype(np.float32))
 
 
 def _check_header(header: Any) -> dict[str, tuple[int, ...]]:

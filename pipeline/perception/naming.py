@@ -10,7 +10,8 @@ A region the 1394 view leaves unknown is recognised again on the Kinect colour i
 two cameras see the table from different places: what one sees hidden behind a nearer
 object, or too little of, the other may see); the result with more verified matches is
 kept. Each view's intrinsics go with it, so that matches are verified by the object's 3D
-pose (``recognition.md``).
+pose, and the region's (or part's) colour histogram, so that colour may confirm a weak
+match (``recognition.md``).
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def _crop_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
 class RegionRecognizer:
     """Recognition of one region of the recognition view: SIFT features are extracted
     once for the region's crop; parts of it (the halves of a possible stack) are
-    recognised from the features that fall inside them."""
+    recognised from the features that fall inside them, with their own colours."""
 
     def __init__(self, library: Any, image: np.ndarray, mask: np.ndarray, margin: int,
                  camera: tuple[float, float, float, float] | None = None):
@@ -151,15 +152,18 @@ class RegionRecognizer:
         self.box = _crop_box(mask, margin)
         self.feats = None
         self.camera = None
+        self.crop: np.ndarray | None = None
         if self.box is not None:
             if camera is not None:  # the crop's intrinsics: the principal point moves
                 fx, fy, cx, cy = camera
                 self.camera = (fx, fy, cx - self.box[1].start, cy - self.box[0].start)
             self.mask = mask[self.box]
-            self.feats = extract_features(image[self.box], self.mask, self.config.features)
+            self.crop = image[self.box]
+            self.feats = extract_features(self.crop, self.mask, self.config.features)
 
     def __call__(self, part: np.ndarray | None = None) -> Any:
         """The recognition of the whole region, or of ``part`` (a mask of the full view)."""
+        from pipeline.perception.colour import colour_histogram
         from pipeline.perception.features import Features
         from pipeline.perception.recognition import recognize_features
 
@@ -178,8 +182,11 @@ class RegionRecognizer:
         if len(rows) == 0:
             return None
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
+        colour = (colour_histogram(self.crop, m)
+                  if getattr(self.library, "colours", None) is not None
+                  and self.crop is not None else None)
         return recognize_features(self.library, feats, diag, None, self.config,
-                                  camera=self.camera)
+                                  camera=self.camera, colour=colour)
 
 
 def name_segment(ctx: Context, segs: list[Segment], k: int,
@@ -310,6 +317,11 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
         if name is not None and (ptop - part.support_z) - name.height_m >= MIN_PART_HEIGHT_M:
             more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], [], name, levels - 1,
                                 whole)
+        elif (name is None and not top_seen and part is a
+              and ptop - part.support_z >= 2 * MIN_PART_HEIGHT_M):
+            # an unknown top part under the border: its bottom may be an object of its own
+            more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], heights, None,
+                                levels - 1, whole)
         out.extend(more if more is not None else [part])
     return out
 

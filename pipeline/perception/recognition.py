@@ -38,7 +38,11 @@ differs too much from the object's. Here (SIFT stands in for SURF):
    votes: verification matches the voters only, and stops at a candidate with fewer votes
    than the second best score so far (it could be neither best nor runner-up).
 5. **Decision**: the object with the highest score names the region when the score is at
-   least ``min_inliers``; otherwise the region stays unknown (``name is None``).
+   least ``min_inliers``. A weaker score, from ``min_colour_inliers`` up, names it only
+   when a second, independent cue confirms it: the candidate is strictly ahead of the
+   runner-up and it is the library object whose learning views' colours
+   (:mod:`pipeline.perception.colour`) are nearest to the region's. Colour never names a
+   region alone; otherwise the region stays unknown (``name is None``).
 6. **Size filter** (the paper's false-positive filter): with the measured box of the region
    (``measured_size_m``, metres, from the point cloud), the recognition is dropped (name
    ``None``, ``rejected`` says why) when the box's largest extent is outside
@@ -61,6 +65,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from pipeline.perception.colour import bhattacharyya, colour_histogram
 from pipeline.perception.features import FeatureConfig, Features, extract_features
 from pipeline.perception.index import dot_t
 from pipeline.perception.library import LibraryEntry, LibraryError, ObjectLibrary
@@ -102,6 +107,10 @@ class RecognitionConfig:
     - ``ransac_iterations``: RANSAC's iteration cap;
     - ``min_inliers``: verified matches an object needs to name the region (8: twice the
       four correspondences a homography is fitted from);
+    - ``min_colour_inliers``: fewer verified matches, down to this many, name the region
+      when colour confirms the candidate (see the module docstring; 5: one more than the
+      four correspondences a homography is fitted from, so that at least one match is
+      verified beyond a minimal fit; 0 or ``>= min_inliers``: geometry alone decides);
     - ``size_tolerance`` / ``size_slack_m``: the size filter (see the module docstring);
     - ``index_cells`` / ``index_iterations`` / ``index_probes``: the first, approximate
       pass of matching (:mod:`pipeline.perception.index`): the library's descriptors in 64
@@ -123,6 +132,7 @@ class RecognitionConfig:
     ransac_min_px: float = 3.0
     ransac_iterations: int = 2000
     min_inliers: int = 8
+    min_colour_inliers: int = 5
     size_tolerance: float = 0.5
     size_slack_m: float = 0.02
     index_cells: int = 64
@@ -141,6 +151,9 @@ class RecognitionConfig:
         if self.min_inliers < 4 or self.ransac_iterations < 1:
             raise LibraryError("RecognitionConfig: min_inliers >= 4 and ransac_iterations "
                                ">= 1 are required")
+        if self.min_colour_inliers != 0 and self.min_colour_inliers < 4:
+            raise LibraryError(f"RecognitionConfig.min_colour_inliers must be 0 (off) or "
+                               f">= 4, got {self.min_colour_inliers}")
         if not 0 <= self.size_tolerance < 1 or self.size_slack_m < 0:
             raise LibraryError("RecognitionConfig: size_tolerance must be in [0, 1) and "
                                "size_slack_m >= 0")
@@ -165,7 +178,8 @@ class Recognition:
     not, ``candidate`` its name; ``runner_up`` / ``runner_up_score`` the next best;
     ``rejected`` why the best candidate did not name the region (``None`` when it did);
     ``votes`` the query descriptors that passed the ratio test for the best candidate, of
-    ``features`` keypoints in the region.
+    ``features`` keypoints in the region; ``colour_confirmed`` whether the name rests on
+    fewer than ``min_inliers`` verified matches confirmed by colour.
     """
 
     name: str | None
@@ -177,6 +191,7 @@ class Recognition:
     candidate: str | None = None
     votes: int = 0
     features: int = 0
+    colour_confirmed: bool = False
 
     @property
     def known(self) -> bool:
@@ -198,24 +213,31 @@ def recognize(library: ObjectLibrary, image: np.ndarray, mask: np.ndarray,
     RGB, e.g. the 1394 image or a crop of it) against ``library``; ``measured_size_m`` is
     the region's measured box (metres, any axis order) for the size filter, ``None`` to
     skip it; ``camera`` the image's ``(fx, fy, cx, cy)`` (pixels), which lets matches be
-    verified by the object's 3D pose (``None``: by homographies only)."""
+    verified by the object's 3D pose (``None``: by homographies only). The region's colour
+    histogram goes with its features when the library has colours."""
     cfg = config or RecognitionConfig()
     feats = extract_features(image, mask, cfg.features)
     m = np.asarray(mask, dtype=bool)
     rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
     diag = math.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1) if len(rows) else 0.0
-    return recognize_features(library, feats, diag, measured_size_m, cfg, camera=camera)
+    colour = colour_histogram(image, m) if library.colours is not None else None
+    return recognize_features(library, feats, diag, measured_size_m, cfg, camera=camera,
+                              colour=colour)
 
 
 def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_px: float,
                        measured_size_m: tuple[float, float, float] | None = None,
                        config: RecognitionConfig | None = None, *,
                        exclude_view: int | None = None,
-                       camera: Intrinsics | None = None) -> Recognition:
+                       camera: Intrinsics | None = None,
+                       colour: np.ndarray | None = None) -> Recognition:
     """:func:`recognize` on features already extracted (``region_diagonal_px``: the
     diagonal of the region's bounding box, for the RANSAC threshold; ``camera`` the
-    intrinsics of the features' pixel coordinates). ``exclude_view`` leaves one library
-    view out (leave-one-out evaluation without copying the library)."""
+    intrinsics of the features' pixel coordinates; ``colour`` the region's colour
+    histogram, :func:`~pipeline.perception.colour.colour_histogram`, which may confirm a
+    weak match: ``None``, or a library without colours, leaves geometry alone to decide).
+    ``exclude_view`` leaves one library view out (leave-one-out evaluation without
+    copying the library)."""
     cfg = config or RecognitionConfig()
     n = len(feats)
     if n == 0 or len(library) == 0:
@@ -255,15 +277,26 @@ def recognize_features(library: ObjectLibrary, feats: Features, region_diagonal_
     ru_name = library.entries[second.entry].name if second else None
     ru_score = float(second.score) if second else 0.0
 
+    weak = best.score < cfg.min_inliers
+
     def result(name: str | None, rejected: str | None) -> Recognition:
         cats = entry.categories if name is not None else ()
         return Recognition(name, cats, float(best.score), ru_name, ru_score, rejected,
-                           candidate=entry.name, votes=best.votes, features=n)
+                           candidate=entry.name, votes=best.votes, features=n,
+                           colour_confirmed=name is not None and weak)
 
-    if best.score < cfg.min_inliers:
-        return result(None, f"geometry: the best candidate {entry.name!r} has {best.score} "
-                            f"verified match{'es' if best.score != 1 else ''} (fewer than "
-                            f"{cfg.min_inliers})")
+    if weak:
+        why = (f"geometry: the best candidate {entry.name!r} has {best.score} verified "
+               f"match{'es' if best.score != 1 else ''} (fewer than {cfg.min_inliers})")
+        if not 0 < cfg.min_colour_inliers <= best.score or colour is None \
+                or library.colours is None:
+            return result(None, why)
+        if best.score <= ru_score:
+            return result(None, f"{why}, tied with {ru_name!r}")
+        nearest = _colour_nearest(library, colour, exclude_view)
+        if nearest != best.entry:
+            return result(None, f"{why}, and the nearest colours are those of "
+                                f"{library.entries[nearest].name!r}")
     if measured_size_m is not None:
         misfit = size_check(entry, measured_size_m, cfg)
         if misfit is not None:
@@ -284,6 +317,19 @@ def size_check(entry: LibraryEntry, measured_size_m: tuple[float, float, float],
         return (f"size: the measured largest extent {measured:.3f} m is outside "
                 f"[{lo:.3f}, {hi:.3f}] m for {entry.name!r} (largest extent {known:.3f} m)")
     return None
+
+
+def _colour_nearest(library: ObjectLibrary, colour: np.ndarray,
+                    exclude_view: int | None = None) -> int:
+    """The entry whose learning views' colours are nearest to ``colour``: the largest
+    Bhattacharyya coefficient over each entry's views (ties: the first entry)."""
+    assert library.colours is not None
+    bc = bhattacharyya(colour, library.colours)
+    if exclude_view is not None:
+        bc[exclude_view] = -np.inf
+    per_entry = np.full(len(library.entries), -np.inf)
+    np.maximum.at(per_entry, library.view_entry, bc)
+    return int(np.argmax(per_entry))
 
 
 # ---------------------------------------------------------------------------- matching
