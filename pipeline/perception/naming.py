@@ -317,11 +317,6 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
         if name is not None and (ptop - part.support_z) - name.height_m >= MIN_PART_HEIGHT_M:
             more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], [], name, levels - 1,
                                 whole)
-        elif (name is None and not top_seen and part is a
-              and ptop - part.support_z >= 2 * MIN_PART_HEIGHT_M):
-            # an unknown top part under the border: its bottom may be an object of its own
-            more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], heights, None,
-                                levels - 1, whole)
         out.extend(more if more is not None else [part])
     return out
 
