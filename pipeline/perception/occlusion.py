@@ -41,6 +41,14 @@ from pipeline.perception.segment import connected_components
 
 __all__ = ["OcclusionConfig", "occluded_pieces"]
 
+_STAT_PIXELS = 500
+"""A piece's height and footprint come from a regular subsample of at most this many of
+its points."""
+
+_DEPTH_SAMPLE = 16
+"""A piece's depth, which turns ``max_gap_m`` into pixels, is the least of a regular
+sample of at most this many of its readings (its nearest part, roughly)."""
+
 
 @dataclass(frozen=True, slots=True)
 class OcclusionConfig:
@@ -67,9 +75,11 @@ def _run_ends(pix: np.ndarray, w: int, by_column: bool,
     ys = pix // w
     xs = pix - ys * w
     if by_column:
-        ys, xs = xs, ys
-    order = np.lexsort((xs, ys))
-    ys, xs = ys[order], xs[order]
+        order = np.lexsort((ys, xs))
+        ys, xs = xs[order], ys[order]
+    elif len(pix) > 1 and bool(np.any(pix[1:] < pix[:-1])):
+        order = np.argsort(pix, kind="stable")  # raster order: rows, then columns
+        ys, xs = ys[order], xs[order]
     change = np.flatnonzero(ys[1:] != ys[:-1]) + 1
     starts = np.concatenate([[0], change])
     stops = np.concatenate([change - 1, [len(ys) - 1]])
@@ -79,26 +89,29 @@ def _run_ends(pix: np.ndarray, w: int, by_column: bool,
 def _faces(depth: np.ndarray, lines: np.ndarray, a_end: np.ndarray, b_start: np.ndarray,
            by_column: bool, jump_m: float, max_gap_px: float) -> np.ndarray:
     """Per line, whether the pixel ``a_end`` and ``b_start`` face each other across a gap
-    hidden by something nearer (or unread), as the module docstring says."""
-    ok = np.zeros(len(lines), dtype=bool)
+    hidden by something nearer (or unread), as the module docstring says (all lines at
+    once: the gaps' pixels gathered into one array)."""
     img = depth.T if by_column else depth
-    for k, (y, x0, x1) in enumerate(zip(lines.tolist(), a_end.tolist(), b_start.tolist(),
-                                        strict=True)):
-        gap = x1 - x0 - 1
-        if gap < 1 or gap > max_gap_px:
-            continue
-        za, zb = float(img[y, x0]), float(img[y, x1])
-        if not (np.isfinite(za) and np.isfinite(zb)):
-            continue
-        tol = jump_m + 0.02 * min(za, zb)
-        if abs(za - zb) > tol:
-            continue
-        between = img[y, x0 + 1:x1]
-        read = np.isfinite(between)
-        if not read.any():
-            ok[k] = True
-            continue
-        ok[k] = bool(np.all(between[read] < min(za, zb) - tol))
+    y = np.asarray(lines, dtype=np.int64)
+    x0 = np.asarray(a_end, dtype=np.int64)
+    x1 = np.asarray(b_start, dtype=np.int64)
+    gap = x1 - x0 - 1
+    za, zb = img[y, x0].astype(np.float64), img[y, x1].astype(np.float64)
+    near = np.fmin(za, zb)
+    tol = jump_m + 0.02 * near
+    with np.errstate(invalid="ignore"):
+        ok = (gap >= 1) & (gap <= max_gap_px) & (np.abs(za - zb) <= tol)
+    k = np.flatnonzero(ok)
+    if len(k) == 0:
+        return ok
+    g = gap[k]
+    line = np.repeat(np.arange(len(k)), g)
+    # the positions x0 + 1 .. x1 - 1 of each kept line, one after the other
+    offs = np.arange(int(g.sum())) - np.repeat(np.cumsum(g) - g, g)
+    z = img[y[k][line], x0[k][line] + 1 + offs]
+    with np.errstate(invalid="ignore"):
+        blocked = np.isfinite(z) & ~(z < (near[k] - tol[k])[line])
+    ok[k] = np.bincount(line, weights=blocked, minlength=len(k)) == 0
     return ok
 
 
@@ -138,25 +151,47 @@ def occluded_pieces(clusters: list[np.ndarray], points: np.ndarray, depth: np.nd
     if len(use) < 2:
         return np.arange(n, dtype=np.int64)
     flat = depth.reshape(-1)
-    stats = np.empty((len(use), 6))
+    # first the pieces' boxes in the image (cheap: the pixels are in raster order) and
+    # their nearest depth (of a regular sample): the pairs that could face each other
+    img = np.empty((len(use), 5))
     for k, i in enumerate(use.tolist()):
-        p = points[clusters[i]]
-        stats[k, 0] = float(np.percentile(p[:, 2], 95)) - float(support_z[i])
-        stats[k, 1] = float(np.median(flat[clusters[i]]))
-        stats[k, 2:4] = p[:, :2].min(axis=0)
-        stats[k, 4:6] = p[:, :2].max(axis=0)
+        c = clusters[i]
+        xs = c % w
+        img[k] = (c[0] // w, c[-1] // w, xs.min(), xs.max(),
+                  float(np.min(flat[c[::-(-len(c) // _DEPTH_SAMPLE)]])))
     ia, ib = np.triu_indices(len(use), 1)
+    zmin = np.maximum(np.minimum(img[ia, 4], img[ib, 4]), 1e-6)
+    reach = cfg.max_gap_m * focal_px / zmin + 1  # the widest gap, in pixels
+    shared_rows = np.minimum(img[ia, 1], img[ib, 1]) - np.maximum(img[ia, 0], img[ib, 0])
+    shared_cols = np.minimum(img[ia, 3], img[ib, 3]) - np.maximum(img[ia, 2], img[ib, 2])
+    apart_x = np.maximum(img[ib, 2] - img[ia, 3], img[ia, 2] - img[ib, 3])
+    apart_y = np.maximum(img[ib, 0] - img[ia, 1], img[ia, 0] - img[ib, 1])
+    near = (((shared_rows >= cfg.min_rows - 1) & (apart_x <= reach))
+            | ((shared_cols >= cfg.min_rows - 1) & (apart_y <= reach)))
+    if not near.any():
+        return np.arange(n, dtype=np.int64)
+    ia, ib, reach = ia[near], ib[near], reach[near]
+    # then, of those pieces only, the top above the table and the footprint
+    stats = np.full((len(use), 5), np.nan)
+    for k in np.unique(np.concatenate([ia, ib])).tolist():
+        i = int(use[k])
+        c = clusters[i]
+        p = points[c[::-(-len(c) // _STAT_PIXELS)]]  # a regular subsample
+        z = p[:, 2]
+        q = round(0.95 * (len(z) - 1))
+        stats[k, 0] = float(np.partition(z, q)[q]) - float(support_z[i])
+        stats[k, 1:3] = p[:, :2].min(axis=0)
+        stats[k, 3:5] = p[:, :2].max(axis=0)
     near = np.abs(stats[ia, 0] - stats[ib, 0]) <= cfg.max_top_step_m
     # farther apart on the table than anything can hide: no pair
-    gap = np.maximum(stats[ib, 2:4] - stats[ia, 4:6], stats[ia, 2:4] - stats[ib, 4:6])
+    gap = np.maximum(stats[ib, 1:3] - stats[ia, 3:5], stats[ia, 1:3] - stats[ib, 3:5])
     near &= np.all(gap <= cfg.max_gap_m, axis=1)
     ends: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     u: list[int] = []
     v: list[int] = []
-    for ka, kb in zip(ia[near].tolist(), ib[near].tolist(), strict=True):
+    for ka, kb, gap_px in zip(ia[near].tolist(), ib[near].tolist(), reach[near].tolist(),
+                              strict=True):
         a, b = int(use[ka]), int(use[kb])
-        z = min(stats[ka, 1], stats[kb, 1])
-        gap_px = cfg.max_gap_m * focal_px / z if z > 0 else 0.0
         for by_column in (False, True):
             for i in (a, b):
                 if (i, by_column) not in ends:
