@@ -307,7 +307,8 @@ def within(tb: Tables, pos: tuple[int, ...], actions: int) -> bool:
 
 def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
               cutoff: int | None = None, ordered: bool = True,
-              travel_cutoff: int | None = None) -> tuple[int, int]:
+              travel_cutoff: int | None = None, at_least: int | None = None
+              ) -> tuple[int, int]:
     """A lower bound on the (actions, travel) of any way from ``pos`` to the goal (the
     module doc). ``one_more=False``: no bound for plans with one extra move (2 more
     actions and the nearest places when the movers cannot all go straight home).
@@ -317,35 +318,44 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     a lower bound; a cheap guide). ``travel_cutoff`` (with ``cutoff``): when the actions
     equal ``cutoff`` and the travel is at least ``travel_cutoff``, the travel may be any
     lower bound of at least ``travel_cutoff`` (the actions too, a lower one: the caller
-    prunes such a state anyway)."""
+    prunes such a state anyway). ``at_least``: no way from ``pos`` has fewer actions
+    (known otherwise, e.g. the fewest actions of a plan, proven, minus those so far):
+    the bound is then on the ways with at least that many (with more than the movers'
+    one move each: the one-more shapes, without the plain matching)."""
     if tb.returning:
-        return cheap_bound(tb, pos)
+        ra, rt = cheap_bound(tb, pos)   # its travel holds for any number of actions
+        return (ra if at_least is None else max(ra, at_least)), rt
     occ = occupied(pos)
     left, seen = blockers(tb, pos, occ)
     movers = sorted(seen - set(left))
     actions = 2 * len(movers) + tb.per_target * len(left)
     base = (sum(tb.travel[pos[t]] for t in left)
             + sum(tb.travel[pos[x]] for x in movers))
+    floor = base + sum(tb.min_put[x] for x in movers)   # any way's travel, at least
+    if at_least is not None and at_least > actions + (2 if one_more else 0):
+        return at_least, floor   # more than one move more: only the plain travel
     if not movers:
-        return actions, base
+        return actions if at_least is None else max(actions, at_least), base
     st = _state(tb, pos, occ, seen, movers)
     later = _later(tb, st)
-    a = _allowed(tb, st, later=later)
-    stop = None
-    if cutoff is not None and travel_cutoff is not None and actions == cutoff:
-        stop = travel_cutoff - base
-    m0 = None if a is None else _ordered_match(tb, st, *a, ordered=ordered, stop=stop)
-    if m0 is not None:
-        return actions, base + m0
+    if at_least is None or at_least <= actions:
+        a = _allowed(tb, st, later=later)
+        stop = None
+        if cutoff is not None and travel_cutoff is not None and actions == cutoff:
+            stop = travel_cutoff - base
+        m0 = None if a is None else _ordered_match(tb, st, *a, ordered=ordered, stop=stop)
+        if m0 is not None:
+            return actions, base + m0
     if cutoff is not None and actions + 2 > cutoff:
-        return actions + 2, base + sum(tb.min_put[x] for x in movers)
+        return actions + 2, floor
     stop = None
     if cutoff is not None and travel_cutoff is not None and actions + 2 == cutoff:
         stop = travel_cutoff - base
     one = _one_more(tb, st, later, stop) if one_more else None
     if one is not None:
         return actions + 2, base + one
-    return actions + (4 if one_more else 2), base + sum(tb.min_put[x] for x in movers)
+    more = actions + (4 if one_more else 2)
+    return (more if at_least is None else max(more, at_least)), floor
 
 
 def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[int]:

@@ -432,7 +432,8 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
             cutoff = tcut = None
             if best_cost is not None:
                 cutoff, tcut = best_cost[0] - ga, best_cost[1] - gt
-            full = heuristic(tb, pos, cutoff=cutoff, travel_cutoff=tcut)
+            full = heuristic(tb, pos, cutoff=cutoff, travel_cutoff=tcut,
+                             at_least=fewest - ga)
             # exact unless weakened for a state pruned anyway (the cutoffs)
             if cutoff is None or tcut is None or full < (cutoff, tcut):
                 exact.add(pos)
@@ -460,8 +461,9 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
             if old is not None and old <= cand:
                 continue
             hn = h.get(nxt)
-            if hn is None:
+            if hn is None:   # no plan has fewer than ``fewest`` actions (phase 2)
                 hn = cheap_bound(tb, nxt)
+                hn = (max(hn[0], fewest - cand[0]), hn[1])
             # pathmax: h(next) >= h(pos) - cost(pos, next) for any admissible h
             hn = h[nxt] = max(hn, (hp[0] - da, hp[1] - dt))
             if worse((cand[0] + hn[0], cand[1] + hn[1])):

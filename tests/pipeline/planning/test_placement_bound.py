@@ -96,6 +96,9 @@ def test_the_bound_never_exceeds_the_rest_of_an_optimal_plan(name: str, make, go
             2 if m[0] == "move" or not tb.hold else 1 for m in steps[:k])]
         remaining = (len(rest), sum(s.travel_mm for s in rest))
         assert heuristic(tb, pos) <= remaining, (name, k)
+        # told that no way has fewer actions than the rest (true: the plan is optimal)
+        told = heuristic(tb, pos, at_least=remaining[0])
+        assert told <= remaining and told[0] == remaining[0], (name, k)
 
 
 def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
@@ -201,3 +204,27 @@ def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None
         moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
         pos = rng.choice(moves)[1]
     assert weakened > 0
+
+
+@pytest.mark.parametrize(("n", "seed"), [(16, 1), (14, 5)])
+def test_a_known_least_number_of_actions_only_raises_the_bound(n: int, seed: int) -> None:
+    # at_least: the bound of the ways with at least that many actions, never below the
+    # plain bound, with exactly the actions asked for when they exceed it
+    scene = tables.crowded_table(n, seed)
+    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
+                                       PlacementGoal.of(scene.target)))
+    rng = random.Random(seed)
+    pos = tuple(tb.home)
+    raised = 0
+    for _ in range(10):
+        full = heuristic(tb, pos)
+        for extra in (-2, 0, 2, 4, 6):
+            told = heuristic(tb, pos, at_least=full[0] + extra)
+            assert told >= full, (pos, extra)
+            assert told[0] == max(full[0], full[0] + extra) or told[0] == full[0] + 4
+            if extra <= 0:
+                assert told == full
+            raised += told[1] > full[1]
+        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
+        pos = rng.choice(moves)[1]
+    assert raised > 0
