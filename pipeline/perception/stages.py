@@ -80,8 +80,11 @@ TABLE_STRIDE = 2
 """The table is found on every this-many-th row and column of an organised image (a
 quarter of the pixels: plenty for a plane and its extent)."""
 
-MIN_PART_HEIGHT_M = 0.03
-"""A part of a split stack is at least this tall (no object of a table top is flatter)."""
+MIN_PART_HEIGHT_M = 0.02
+"""A part of a split stack (or of a low object beside a tall one) is at least this tall:
+flat things of a table top (a chocolate bar's box, a phone, a book lying down) are 2-3 cm
+high, a bottle's cap or a mug's handle is not a part (they show no footprint step of their
+own: see ``layer_heights``)."""
 
 
 STAT_POINTS = 4000
