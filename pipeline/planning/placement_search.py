@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import heapq
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from pipeline.planning.budget import Deadline
@@ -275,20 +276,26 @@ def _discrepancies(tb: Tables, budget: int, deadline: Deadline, cache: BoundCach
     expanded = 0
 
     def kids(pos: tuple[int, ...], ga: int, gt: int
-             ) -> list[tuple[int, int, int, int, int, tuple[int, ...], Move, bool]]:
-        out: list[tuple[int, int, int, int, int, tuple[int, ...], Move, bool]] = []
+             ) -> Iterator[tuple[int, int, tuple[int, ...], Move, bool]]:
+        """The children within the budget, cheapest ``g`` plus the cheap bound first
+        (ties: the order of generation); ``within`` asked lazily, only of the children
+        the caller takes (at most ``k + 1``)."""
+        out: list[tuple[int, int, int, int, int, tuple[int, ...], Move]] = []
         for mv, nxt, da, dt in _successors(tb, pos):
             na = ga + da
             if _is_goal(tb, nxt):
                 if na <= budget:
-                    return [(0, 0, 0, na, gt + dt, nxt, mv, True)]
+                    yield na, gt + dt, nxt, mv, True
+                    return
                 continue
-            if not cache.within(tb, nxt, budget - na):
+            if na > budget:
                 continue
             hn = cheap_bound(tb, nxt)
-            out.append((na + hn[0], gt + dt + hn[1], len(out), na, gt + dt, nxt, mv, False))
+            out.append((na + hn[0], gt + dt + hn[1], len(out), na, gt + dt, nxt, mv))
         out.sort()
-        return out
+        for *_, na, nt, nxt, mv in out:
+            if cache.within(tb, nxt, budget - na):
+                yield na, nt, nxt, mv, False
 
     def go(pos: tuple[int, ...], ga: int, gt: int, k: int,
            seen: dict[tuple[int, ...], tuple[int, int]]) -> list[Move] | None:
@@ -296,7 +303,7 @@ def _discrepancies(tb: Tables, budget: int, deadline: Deadline, cache: BoundCach
         if expanded >= max_expanded or deadline.expired():
             return None
         expanded += 1
-        for i, (_, _, _, na, nt, nxt, mv, goal) in enumerate(kids(pos, ga, gt)):
+        for i, (na, nt, nxt, mv, goal) in enumerate(kids(pos, ga, gt)):
             if i > k:
                 break
             if goal:
