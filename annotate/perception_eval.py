@@ -3,9 +3,12 @@
 The paper evaluates recognition by leave-one-out cross-validation (LOOCV) over its learning
 instances (RCO: 25 objects, 794 instances; TP 757, FP 31, P 0.96, R 0.95, F1 0.95):
 each instance in turn is recognised against a library learnt from all the *other*
-instances. ``TP`` counts instances recognised as their own object, ``FP`` instances given
-another object's name, ``total`` all instances (an unknown result is neither);
-``P = TP / (TP + FP)``, ``R = TP / total``, ``F1`` their harmonic mean.
+instances, with their colour histograms as the shipped library has them (a weak match
+that colour confirms names the instance, as in the pipeline; the instance's own view,
+features and colour, is left out). ``TP`` counts instances recognised as their own
+object, ``FP`` instances given another object's name, ``total`` all instances (an
+unknown result is neither); ``P = TP / (TP + FP)``, ``R = TP / total``, ``F1`` their
+harmonic mean.
 
 :func:`loocv` does this on any labelled views (``sim.learning.learning_instances`` for the
 simulated RCO set). Features are extracted once per instance; instance ``i`` is matched
@@ -21,6 +24,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from pipeline.perception.colour import colour_histogram
 from pipeline.perception.features import FeatureConfig, Features, extract_features
 from pipeline.perception.library import (
     LIBRARY_FEATURES,
@@ -104,7 +108,8 @@ def loocv(views: Sequence[LabelledView], config: RecognitionConfig | None = None
     """Leave-one-out cross-validation of recognition over ``views``."""
     cfg = config or RecognitionConfig()
     query_feats = [extract_features(v.image, v.mask, cfg.features) for v in views]
-    full = _library(views, query_feats, cfg.features)
+    colours = [colour_histogram(v.image, v.mask) for v in views]
+    full = _library(views, query_feats, cfg.features, colours)
     per: dict[str, Counts] = {}
     mistakes = []
     total = Counts()
@@ -113,7 +118,8 @@ def loocv(views: Sequence[LabelledView], config: RecognitionConfig | None = None
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)) if len(rows) \
             else 0.0
         r = recognize_features(full, f, diag, tuple(v.size_m), cfg,  # type: ignore[arg-type]
-                               exclude_view=i, camera=getattr(v, "camera", None))
+                               exclude_view=i, camera=getattr(v, "camera", None),
+                               colour=colours[i])
         c = Counts(int(r.name == v.name), int(r.name is not None and r.name != v.name), 1)
         per[v.name] = per.get(v.name, Counts()) + c
         total = total + c
@@ -125,9 +131,10 @@ def loocv(views: Sequence[LabelledView], config: RecognitionConfig | None = None
 
 
 def _library(views: Sequence[LabelledView], feats: Sequence[Features],
-             query: FeatureConfig) -> ObjectLibrary:
+             query: FeatureConfig, colours: Sequence[np.ndarray]) -> ObjectLibrary:
     """The library of all ``views``; its features are the strongest of the query's when the
-    two extractions differ only in ``max_features`` (the same extraction, cut)."""
+    two extractions differ only in ``max_features`` (the same extraction, cut), with each
+    view's colour histogram (as the shipped library has them)."""
     if replace(LIBRARY_FEATURES, max_features=0) != replace(query, max_features=0):
         return ObjectLibrary.build(views, LIBRARY_FEATURES)
     keep = LIBRARY_FEATURES.max_features or None
@@ -135,8 +142,8 @@ def _library(views: Sequence[LabelledView], feats: Sequence[Features],
         (LibraryEntry(v.name, tuple(v.categories),
                       (float(v.size_m[0]), float(v.size_m[1]), float(v.size_m[2])), str(v.shape)),
          Features(f.points[:keep], f.responses[:keep], f.descriptors[:keep]),
-         sample_points(view_object_points(v), f.points[:keep]))
-        for v, f in zip(views, feats, strict=True))
+         sample_points(view_object_points(v), f.points[:keep]), c)
+        for v, f, c in zip(views, feats, colours, strict=True))
 
 
 def format_counts_table(rows: Sequence[tuple[str, Counts]], title: str = "Object recognition"
