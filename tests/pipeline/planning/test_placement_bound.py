@@ -29,6 +29,14 @@ from pipeline.planning.placement_search import _successors
 from tests.pipeline.planning import tables
 
 
+def _crowded(n: int, seed: int) -> Tables:
+    """The bound's tables of ``tables.crowded_table(n, seed)``, goal hold its target."""
+    scene = tables.crowded_table(n, seed)
+    return Tables(PlacementProblem.build(scene.kb, scene.workspace,
+                                         PlacementGoal.of(scene.target)))
+
+
+
 def _state(tb: Tables, moves: list[tuple[str, int, str | None]]) -> tuple[int, ...]:
     pos = list(tb.home)
     for kind, x, dest in moves:
@@ -57,9 +65,7 @@ def test_the_bound_sees_a_support_that_must_come_home_first() -> None:
 
 @pytest.mark.parametrize(("n", "seed"), [(12, 0), (12, 3), (16, 1)])
 def test_within_agrees_with_the_bounds_actions(n: int, seed: int) -> None:
-    scene = tables.crowded_table(n, seed)
-    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
-                                       PlacementGoal.of(scene.target)))
+    tb = _crowded(n, seed)
     rng = random.Random(seed)
     pos = tuple(tb.home)
     checked = 0
@@ -147,9 +153,7 @@ def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
 ])
 def test_the_ordered_matching_is_the_least(n: int, seed: int,
                                            moves: list[tuple[str, int, str | None]]) -> None:
-    scene = tables.crowded_table(n, seed)
-    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
-                                       PlacementGoal.of(scene.target)))
+    tb = _crowded(n, seed)
     pos = _state(tb, moves)
     occ = occupied(pos)
     left, seen = blockers(tb, pos, occ)
@@ -186,9 +190,7 @@ def test_the_cache_decides_like_within() -> None:
 def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None:
     # with the cutoffs A* passes (the best plan's cost minus g): the bound is never
     # above the full one, and equal wherever the state is not pruned by it
-    scene = tables.crowded_table(n, seed)
-    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
-                                       PlacementGoal.of(scene.target)))
+    tb = _crowded(n, seed)
     rng = random.Random(seed)
     pos = tuple(tb.home)
     weakened = 0
@@ -210,9 +212,7 @@ def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None
 def test_a_known_least_number_of_actions_only_raises_the_bound(n: int, seed: int) -> None:
     # at_least: the bound of the ways with at least that many actions, never below the
     # plain bound, with exactly the actions asked for when they exceed it
-    scene = tables.crowded_table(n, seed)
-    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
-                                       PlacementGoal.of(scene.target)))
+    tb = _crowded(n, seed)
     rng = random.Random(seed)
     pos = tuple(tb.home)
     raised = 0
