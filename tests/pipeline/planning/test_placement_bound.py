@@ -36,7 +36,6 @@ def _crowded(n: int, seed: int) -> Tables:
                                          PlacementGoal.of(scene.target)))
 
 
-
 def _state(tb: Tables, moves: list[tuple[str, int, str | None]]) -> tuple[int, ...]:
     pos = list(tb.home)
     for kind, x, dest in moves:
