@@ -4,6 +4,7 @@ exactly what the bound's actions say."""
 from __future__ import annotations
 
 import random
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -36,6 +37,19 @@ def _crowded(n: int, seed: int) -> Tables:
                                          PlacementGoal.of(scene.target)))
 
 
+def _walk(tb: Tables, seed: int, steps: int) -> Iterator[tuple[int, ...]]:
+    """The first ``steps`` states of a random walk from the start along move actions
+    (seeded; it ends early where no move is left)."""
+    rng = random.Random(seed)
+    pos = tuple(tb.home)
+    for k in range(steps):
+        yield pos
+        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
+        if not moves or k == steps - 1:
+            return
+        pos = rng.choice(moves)[1]
+
+
 def _state(tb: Tables, moves: list[tuple[str, int, str | None]]) -> tuple[int, ...]:
     pos = list(tb.home)
     for kind, x, dest in moves:
@@ -65,18 +79,12 @@ def test_the_bound_sees_a_support_that_must_come_home_first() -> None:
 @pytest.mark.parametrize(("n", "seed"), [(12, 0), (12, 3), (16, 1)])
 def test_within_agrees_with_the_bounds_actions(n: int, seed: int) -> None:
     tb = _crowded(n, seed)
-    rng = random.Random(seed)
-    pos = tuple(tb.home)
     checked = 0
-    for _ in range(12):
+    for pos in _walk(tb, seed, 12):
         a = heuristic(tb, pos)[0]
         for budget in range(a - 3, a + 6):
             assert within(tb, pos, budget) == (a <= budget), (pos, budget)
         checked += 1
-        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
-        if not moves:
-            break
-        pos = rng.choice(moves)[1]
     assert checked >= 5
 
 
@@ -169,20 +177,15 @@ def test_the_ordered_matching_is_the_least(n: int, seed: int,
 
 
 def test_the_cache_decides_like_within() -> None:
-    scene = tables.crowded_table(16, 1)
-    tb = Tables(PlacementProblem.build(scene.kb, scene.workspace,
-                                       PlacementGoal.of(scene.target)))
+    tb = _crowded(16, 1)
     cache = BoundCache()
-    rng = random.Random(1)
-    pos = tuple(tb.home)
-    for _ in range(10):
+    for pos in _walk(tb, 1, 10):
         a = heuristic(tb, pos)[0]
         # tight budgets first, so the cache holds partial answers the looser ones reuse
         for budget in [a - 1, a + 1, a, a + 3, a - 2, a + 2]:
             assert cache.within(tb, pos, budget) == within(tb, pos, budget) == (a <= budget)
         lo, hi = cache.levels[pos]
         assert lo == hi == a
-        pos = rng.choice([s for s in _successors(tb, pos) if s[0][0] == "move"])[1]
 
 
 @pytest.mark.parametrize(("n", "seed"), [(16, 1), (14, 5)])
@@ -190,10 +193,8 @@ def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None
     # with the cutoffs A* passes (the best plan's cost minus g): the bound is never
     # above the full one, and equal wherever the state is not pruned by it
     tb = _crowded(n, seed)
-    rng = random.Random(seed)
-    pos = tuple(tb.home)
     weakened = 0
-    for _ in range(10):
+    for pos in _walk(tb, seed, 10):
         full = heuristic(tb, pos)
         for da in (0, 2):
             for dt in (-400, -50, 0, 1, 300):
@@ -202,8 +203,6 @@ def test_the_travel_cutoff_weakens_only_pruned_states(n: int, seed: int) -> None
                 if (full[0], full[1]) < (full[0] + da, full[1] + dt):
                     assert cut == full, (pos, da, dt)
                 weakened += cut != full
-        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
-        pos = rng.choice(moves)[1]
     assert weakened > 0
 
 
@@ -212,10 +211,8 @@ def test_a_known_least_number_of_actions_only_raises_the_bound(n: int, seed: int
     # at_least: the bound of the ways with at least that many actions, never below the
     # plain bound, with exactly the actions asked for when they exceed it
     tb = _crowded(n, seed)
-    rng = random.Random(seed)
-    pos = tuple(tb.home)
     raised = 0
-    for _ in range(10):
+    for pos in _walk(tb, seed, 10):
         full = heuristic(tb, pos)
         for extra in (-2, 0, 2, 4, 6):
             told = heuristic(tb, pos, at_least=full[0] + extra)
@@ -224,6 +221,4 @@ def test_a_known_least_number_of_actions_only_raises_the_bound(n: int, seed: int
             if extra <= 0:
                 assert told == full
             raised += told[1] > full[1]
-        moves = [s for s in _successors(tb, pos) if s[0][0] == "move"]
-        pos = rng.choice(moves)[1]
     assert raised > 0
