@@ -22,6 +22,7 @@ import numpy as np
 
 from pipeline.perception.frame import Rejection
 from pipeline.perception.geometry import splat_mask
+from pipeline.perception.masks import fill_dropouts_idx
 from pipeline.perception.split import (
     PartGuess,
     layer_heights,
@@ -32,7 +33,6 @@ from pipeline.perception.stages import (
     MIN_PART_HEIGHT_M,
     Context,
     Segment,
-    fill_dropouts_idx,
     measured_size,
     object_box,
     splat_radius,
@@ -275,10 +275,12 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
     lib = ctx.library
     tol = ctx.config.size_tolerance
 
-    def guess(z: float, upper: bool) -> PartGuess | None:
+    def part(z: float, upper: bool) -> np.ndarray:
         with np.errstate(invalid="ignore"):
-            part = mask & ((zimg >= z) if upper else (zimg < z))
-        r = run(part)
+            return mask & ((zimg >= z) if upper else (zimg < z))
+
+    def guess(z: float, upper: bool) -> PartGuess | None:
+        r = run(part(z, upper))
         if r is None or r.name is None:
             return None
         return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
@@ -310,14 +312,12 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
         if span - named < MIN_PART_HEIGHT_M:
             return [a, b]
     out: list[Segment] = []
-    with np.errstate(invalid="ignore"):
-        halves = ((a, up, mask & (zimg >= z), top), (b, low, mask & (zimg < z), z))
-    for part, name, pmask, ptop in halves:
+    for piece, name, upper, ptop in ((a, up, True, top), (b, low, False, z)):
         more = None
-        if name is not None and (ptop - part.support_z) - name.height_m >= MIN_PART_HEIGHT_M:
-            more = _stack_parts(ctx, part, pmask, zimg, run, ptop, [], [], name, levels - 1,
-                                whole)
-        out.extend(more if more is not None else [part])
+        if name is not None and (ptop - piece.support_z) - name.height_m >= MIN_PART_HEIGHT_M:
+            more = _stack_parts(ctx, piece, part(z, upper), zimg, run, ptop, [], [], name,
+                                levels - 1, whole)
+        out.extend(more if more is not None else [piece])
     return out
 
 

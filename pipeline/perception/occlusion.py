@@ -151,13 +151,13 @@ def occluded_pieces(clusters: list[np.ndarray], points: np.ndarray, depth: np.nd
     if len(use) < 2:
         return np.arange(n, dtype=np.int64)
     flat = depth.reshape(-1)
-    # first the pieces' boxes in the image (cheap: the pixels are in raster order) and
-    # their nearest depth (of a regular sample): the pairs that could face each other
+    # first the pieces' boxes in the image and their nearest depth (of a regular
+    # sample): the pairs that could face each other
     img = np.empty((len(use), 5))
     for k, i in enumerate(use.tolist()):
         c = clusters[i]
         xs = c % w
-        img[k] = (c[0] // w, c[-1] // w, xs.min(), xs.max(),
+        img[k] = (c.min() // w, c.max() // w, xs.min(), xs.max(),
                   float(np.min(flat[c[::-(-len(c) // _DEPTH_SAMPLE)]])))
     ia, ib = np.triu_indices(len(use), 1)
     zmin = np.maximum(np.minimum(img[ia, 4], img[ib, 4]), 1e-6)

@@ -46,6 +46,7 @@ from pipeline.perception.frame import (
     SensorBundle,
 )
 from pipeline.perception.geometry import column_mean, splat_pixels, take_rows
+from pipeline.perception.masks import fill_dropouts_idx
 from pipeline.perception.naming import confidence, name_segment
 from pipeline.perception.relations import Box, relation_probabilities, spatial_relations
 from pipeline.perception.split import size_consistent
@@ -53,7 +54,6 @@ from pipeline.perception.stages import (
     Context,
     Segment,
     empty_frame,
-    fill_dropouts_idx,
     measured_size,
     object_box,
     prepare,

@@ -38,7 +38,6 @@ from pipeline.perception.geometry import (
     take_rows,
     transform_points,
 )
-from pipeline.perception.masks import fill_dropouts, fill_dropouts_idx
 from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
 from pipeline.perception.segment import (
     connected_components,
@@ -62,8 +61,6 @@ __all__ = [
     "Segment",
     "check_bundle",
     "empty_frame",
-    "fill_dropouts",
-    "fill_dropouts_idx",
     "measured_size",
     "object_box",
     "prepare",
@@ -416,51 +413,56 @@ def segments(ctx: Context) -> list[Segment]:
     return kept
 
 
+def _join_pieces(ctx: Context, parts: list[np.ndarray], config: OcclusionConfig | None = None,
+                 ) -> list[list[int]]:
+    """The groups (indices into ``parts``, each group ascending, groups in order of their
+    first part) of the pieces of one occluded surface among ``parts``
+    (:func:`pipeline.perception.occlusion.occluded_pieces`)."""
+    sup = np.array([support_height(ctx, p) for p in parts])
+    group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
+                            ctx.config.depth_jump_m, sup, config)
+    return [np.flatnonzero(group == r).tolist() for r in np.unique(group).tolist()]
+
+
+def _union(parts: list[np.ndarray], members: list[int]) -> np.ndarray:
+    """The pixels of ``parts[members]``, in raster order (one part: as it is)."""
+    if len(members) == 1:
+        return parts[members[0]]
+    return np.sort(np.concatenate([parts[m] for m in members]))
+
+
 def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.ndarray,
                    counts: np.ndarray) -> tuple[list[np.ndarray], int, np.ndarray | None]:
     """The clusters (pixels, by cluster label) with the pieces of one occluded surface
-    joined (:func:`pipeline.perception.occlusion.occluded_pieces`), those with at least
-    ``min_cluster_points`` points; the number of the others (noise), and a mask of the
-    pixels (flat) of joined clusters (None: none joined)."""
+    joined (:func:`_join_pieces`), those with at least ``min_cluster_points`` points; the
+    number of the others (noise), and a mask of the pixels (flat) of joined clusters
+    (None: none joined)."""
     cfg = ctx.config
     occ = OcclusionConfig()
     keep = np.flatnonzero(counts >= occ.min_piece_points)
     parts = [idx[order[starts[c]:starts[c + 1]]] for c in keep.tolist()]
-    sup = np.array([support_height(ctx, p) for p in parts])
-    group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
-                            cfg.depth_jump_m, sup, occ)
     out: list[np.ndarray] = []
     joined = None
-    for r in np.unique(group).tolist():
-        members = np.flatnonzero(group == r)
-        c = parts[r] if len(members) == 1 else np.sort(np.concatenate(
-            [parts[m] for m in members.tolist()]))
+    # noise: the clusters too small to be a piece, and the groups left too small
+    small = int(np.count_nonzero(counts < occ.min_piece_points))
+    for members in _join_pieces(ctx, parts, occ):
+        c = _union(parts, members)
         if len(c) < cfg.min_cluster_points:
+            small += len(members)
             continue
         if len(members) > 1:
             if joined is None:
                 joined = np.zeros(len(ctx.points), dtype=bool)
             joined[c] = True
         out.append(c)
-    # noise: the clusters too small to be a piece, and the pieces left too small
-    small = int(np.count_nonzero(counts < occ.min_piece_points)) + sum(
-        1 for c in parts if len(c) < cfg.min_cluster_points
-        and (joined is None or not joined[c[0]]))
     return out, small, joined
 
 
 def _rejoin_occluded(ctx: Context, parts: list[np.ndarray]) -> list[np.ndarray]:
     """Depth-edge parts of one cluster, those that are pieces of one occluded surface
-    (:func:`pipeline.perception.occlusion.occluded_pieces`: the object in front that cut
-    them apart is what the depth edges are) joined again."""
-    sup = np.array([support_height(ctx, p) for p in parts])
-    group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
-                            ctx.config.depth_jump_m, sup)
-    roots = np.unique(group).tolist()
-    if len(roots) == len(parts):
-        return parts
-    return [parts[r] if np.count_nonzero(group == r) == 1 else np.sort(np.concatenate(
-        [parts[m] for m in np.flatnonzero(group == r).tolist()])) for r in roots]
+    (:func:`_join_pieces`: the object in front that cut them apart is what the depth
+    edges are) joined again."""
+    return [_union(parts, members) for members in _join_pieces(ctx, parts)]
 
 
 def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarray]:

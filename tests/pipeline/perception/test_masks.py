@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.perception.stages import fill_dropouts, fill_dropouts_idx
+from pipeline.perception.masks import fill_dropouts, fill_dropouts_idx
 
 
 def test_dropouts_inside_the_outline_join_the_mask() -> None:
