@@ -120,36 +120,43 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     number and its neighbours are read from a lookup table of every cell, else found by
     binary search of the sorted codes (the same voxels and edges either way)."""
     src = np.asarray(points).reshape(-1, 3)
-    pts = np.asarray(src, dtype=np.float64)
-    if len(pts) == 0:
+    if not np.issubdtype(src.dtype, np.floating):
+        src = src.astype(np.float64)
+    n = len(src)
+    if n == 0:
         return np.zeros(0, dtype=np.int64), 0
     r = int(np.ceil(distance_m / voxel_m))
     # the grid's corners from the points' extremes (floor of a quotient is monotonic;
     # float32 extremes are those of the float64 copy: the conversion is exact)
-    plo, phi = column_range(src if src.dtype == np.float32 else pts)
+    plo, phi = column_range(src)
     plo, phi = plo.astype(np.float64), phi.astype(np.float64)
     lo, hi = np.floor(plo / voxel_m), np.floor(phi / voxel_m)
     dims = (hi - lo).astype(np.int64) + 2 * r + 1
-    f = pts / voxel_m
-    np.floor(f, out=f)
-    f -= lo - r
-    ijk = f.astype(np.int64)
-    codes = ijk[:, 0] * dims[1]  # (i d1 + j) d2 + k, in place
-    codes += ijk[:, 1]
-    codes *= dims[2]
-    codes += ijk[:, 2]
+    cells = int(np.prod(dims))
+    ctype = np.int32 if cells < 2**31 else np.int64  # codes as narrow as they fit
+    codes: np.ndarray = np.empty(0, dtype=ctype)
+    for k in range(3):  # (i d1 + j) d2 + k, coordinate by coordinate (contiguous)
+        f = src[:, k].astype(np.float64)
+        f /= voxel_m
+        np.floor(f, out=f)
+        f -= lo[k] - r
+        c: np.ndarray = f.astype(ctype)
+        if k == 0:
+            codes = c
+        else:
+            np.multiply(codes, ctype(dims[k]), out=codes)
+            np.add(codes, c, out=codes)
     srt = np.sort(codes)
     new = np.ones(len(srt), dtype=bool)
     np.not_equal(srt[1:], srt[:-1], out=new[1:])
     vox = srt[new]  # the occupied voxels' codes, ascending
     nv = len(vox)
     offs = _offsets(voxel_m, distance_m)
-    oc = (offs[:, 0] * dims[1] + offs[:, 1]) * dims[2] + offs[:, 2]
+    oc = ((offs[:, 0] * dims[1] + offs[:, 1]) * dims[2] + offs[:, 2]).astype(ctype)
     # each voxel's neighbours (voxel-major: the edges come sorted by their first voxel);
     # the padding of r cells keeps every neighbour's code inside the grid
     target = (vox[:, None] + oc[None, :]).reshape(-1)
-    cells = int(np.prod(dims))
-    if cells <= max(LOOKUP_MIN_CELLS, LOOKUP_CELLS_PER_POINT * len(pts)) \
+    if cells <= max(LOOKUP_MIN_CELLS, LOOKUP_CELLS_PER_POINT * n) \
             and cells <= LOOKUP_MAX_CELLS:
         ltype = np.int16 if nv < 2**15 else np.int32
         lut = np.full(cells, -1, dtype=ltype)
@@ -167,7 +174,6 @@ def euclidean_clusters(points: np.ndarray, voxel_m: float, distance_m: float,
     vlab = connected_components(nv, u, v)
     # relabel(vlab[inv]) at the voxels' level: a cluster's rank is that of its first
     # point (the first point of each voxel, then of each component)
-    n = len(pts)
     first = np.full(nv, n, dtype=np.int64)
     np.minimum.at(first, inv, np.arange(n, dtype=np.int64))
     comp_first = np.full(nv, n, dtype=np.int64)
