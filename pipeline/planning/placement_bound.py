@@ -32,18 +32,14 @@ state's bound decided, keyed by the state, for the searches that meet it again.
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 
-import numpy as np
-from scipy.optimize import linear_sum_assignment
-
+from pipeline.planning.placement_order import _ordered_match
 from pipeline.planning.placement_tables import (
     GONE,
     Tables,
-    _bits,
     blockers,
     cheap_bound,
     occupied,
@@ -52,8 +48,6 @@ from pipeline.planning.placement_tables import (
 __all__ = ["GONE", "BoundCache", "Tables", "blockers", "cheap_bound", "heuristic",
            "occupied", "within"]
 
-_BIG = 10**12         # a forbidden pair of the matching
-_MATCHINGS = 64       # matchings of one order-aware bound (then its least open bound)
 
 
 @dataclass(slots=True)
@@ -68,6 +62,9 @@ class _State:
     others: list[int]           # the objects on the table outside ``seen``
     left: list[int]             # the targets on the table
     _blocking: dict[int, list[int]] = field(default_factory=dict)
+    # per mover: the places (with what overlaps them) of the objects it blocks now,
+    # transitively; they stand there until it first moves (set by :func:`_later`)
+    held: dict[int, int] | None = None
     _masks: tuple[list[int], list[int], dict[int, int], int, int, int, int] | None = None
 
     def blockers_of(self, tb: Tables, y: int) -> list[int]:
@@ -249,11 +246,14 @@ def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[i
             if x in nodes and x != y:
                 succ[x].append(y)
     out: list[int] = []
+    held: dict[int, int] | None = {} if not skip and st.held is None else None
+    if held is not None:
+        st.held = held
     for x in st.movers:
         if x not in nodes:
             out.append(0)
             continue
-        hit = 0
+        hit = taken = 0
         done = {x}
         todo = list(succ[x])
         while todo:
@@ -262,8 +262,11 @@ def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[i
                 continue
             done.add(y)
             hit |= tb.keepout_col[pos[y]]
+            taken |= (1 << pos[y]) | tb.conflict_col[pos[y]]
             todo.extend(succ[y])
         out.append(hit)
+        if held is not None:
+            held[x] = taken
     return out
 
 
@@ -282,7 +285,9 @@ def _static(tb: Tables, st: _State, extra: int | None, target_moves: bool) -> in
     return out
 
 
-_Allowed = tuple[list[int], list[int], list[int]]
+# rows, their places, the objects that move once, the first places of the mover that
+# moves twice (0: none moves twice)
+_Allowed = tuple[list[int], list[int], list[int], int]
 
 
 def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None = None,
@@ -335,143 +340,21 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
     single = [x for x in rows if x != twice]
     if not tb.hold:
         single += [t for t in tb.targets if pos[t] != GONE]
-    return rows, allowed, single
+    stay = 0
+    if twice is not None:
+        # its first put-down: a free place, not where what it blocks stands (it moves
+        # first), nor where it is
+        stay = (tb.fits_mask[twice] & ~_static(tb, st, None, False) & ~(1 << pos[twice])
+                & ~(st.held or {}).get(twice, 0))
+        if not stay:
+            return None
+    return rows, allowed, single, stay
 
 
 def _floor(tb: Tables, allowed: list[int]) -> int:
     """A bound on the matching: each row's cheapest allowed place, shared or not."""
     return sum(tb.nearest(a) for a in allowed)
 
-
-def _matrix(masks: list[int], m: int) -> np.ndarray:
-    """Bit sets of locations as the rows of a boolean matrix of ``m`` columns."""
-    width = (m + 7) // 8
-    buf = b"".join(mk.to_bytes(width, "little") for mk in masks)
-    flat = np.unpackbits(np.frombuffer(buf, dtype=np.uint8), bitorder="little")
-    return flat.reshape(len(masks), width * 8)[:, :m].astype(bool)
-
-
-def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
-                   single: list[int], ordered: bool = True, least: bool = True,
-                   stop: int | None = None) -> int | None:
-    """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
-    admits an order (the module doc; each object of ``single`` moves once). Branch and
-    bound over the assignments of a cycle's put-downs (each branch forbids one), best
-    first: a branch's matching dearer than its parent's waits behind the open branches
-    that may be cheaper, so the first that admits an order is the least; at most
-    ``_MATCHINGS`` matchings, past that the least open bound (admissible).
-    ``ordered=False``: the least matching, whatever its order constraints.
-    ``least=False``: whether there is one only (the first found that admits an order, or
-    past the matchings the least open bound: ``None`` exactly when the least is).
-    ``stop``: once the least open bound reaches it, that bound (the caller needs no
-    more)."""
-    pos = st.pos
-    index = {x: i for i, x in enumerate(single)}
-    srcs = [pos[x] for x in single]
-    # init[v]: u -> v, u blocks v now
-    init = [[index[u] for u in st.blockers_of(tb, y) if u in index] for y in single]
-    # (a bound, the order of pushing, the put-downs forbidden, the matching if computed)
-    heap: list[tuple[int, int, frozenset[tuple[int, int]], tuple[int, dict[int, int]] | None]]
-    heap = [(0, 0, frozenset(), None)]
-    tried: set[frozenset[tuple[int, int]]] = {frozenset()}
-    pushed = count = 0
-    while heap:
-        low, _, ban, done = heapq.heappop(heap)
-        if stop is not None and low >= stop:
-            return low
-        if done is None:
-            if count >= _MATCHINGS:
-                return low
-            count += 1
-            ok = allowed
-            if ban:
-                ok = list(allowed)
-                for r, d in ban:
-                    ok[r] &= ~(1 << d)
-                if not all(ok):
-                    continue
-            union = 0
-            for a in ok:
-                union |= a
-            cols = list(_bits(union))
-            if len(cols) < len(rows):
-                continue
-            cost = np.where(_matrix(ok, tb.m)[:, cols], tb.travel_np[cols], _BIG)
-            ri, ci = linear_sum_assignment(cost)
-            total = int(cost[ri, ci].sum())
-            if total >= _BIG:
-                continue
-            dest = {int(r): cols[c] for r, c in zip(ri, ci, strict=True)}
-            if total > low and least:   # dearer than its parent: after cheaper open ones
-                pushed += 1
-                heapq.heappush(heap, (total, pushed, ban, (total, dest)))
-                continue
-        else:
-            total, dest = done
-        if not ordered:
-            return total
-        cycle = _cycle(tb, rows, dest, index, srcs, init)
-        if cycle is None:
-            return total
-        for arc in cycle:
-            child = ban | {arc}
-            if child not in tried:
-                tried.add(child)
-                pushed += 1
-                heapq.heappush(heap, (total, pushed, child, None))
-    return None
-
-
-def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, int],
-           srcs: list[int], init: list[list[int]]) -> list[tuple[int, int]] | None:
-    """The put-downs ``(row, place)`` on a cycle of the order constraints of
-    :func:`_ordered_match` (``None``: they admit an order)."""
-    n = len(srcs)
-    preds: list[list[tuple[int, tuple[int, int] | None]]] = [
-        [(u, None) for u in init[v]] for v in range(n)]
-    row_of = {x: r for r, x in enumerate(rows)}
-    for r, d in dest.items():
-        v = index.get(rows[r])
-        if v is None:
-            continue
-        y = tb.support[d]
-        if y >= 0 and y in index and y in row_of:
-            # on y, which moves once: y goes home first (and stays), then v on it
-            ry = row_of[y]
-            if dest[ry] != tb.home[y]:
-                return [(r, d), (ry, dest[ry])]
-            preds[v].append((index[y], (r, d)))
-        keep = tb.keepout_row[d]
-        for w in range(n):
-            if w != v and keep >> srcs[w] & 1:
-                preds[v].append((w, (r, d)))
-    colour = [0] * n   # 0 new, 1 on the path, 2 done
-    for root in range(n):
-        if colour[root]:
-            continue
-        stack: list[tuple[int, int]] = [(root, 0)]
-        via: dict[int, tuple[int, tuple[int, int] | None]] = {}
-        colour[root] = 1
-        while stack:
-            v, i = stack[-1]
-            if i == len(preds[v]):
-                colour[v] = 2
-                stack.pop()
-                continue
-            stack[-1] = (v, i + 1)
-            u, arc = preds[v][i]
-            if colour[u] == 0:
-                colour[u] = 1
-                via[u] = (v, arc)
-                stack.append((u, 0))
-            elif colour[u] == 1:   # back to the path: u ... v -> u closes a cycle
-                arcs = [arc]
-                w = v
-                while w != u:
-                    w, a = via[w]
-                    arcs.append(a)
-                return [a for a in arcs if a is not None]
-    return None
 
 
 def _one_more_options(tb: Tables, st: _State, later: list[int]
@@ -491,10 +374,12 @@ def _one_more_options(tb: Tables, st: _State, later: list[int]
         return 2 * tb.nearest(ok) if ok else None
 
     out: list[tuple[int, int, Callable[[], _Allowed | None]]] = []
+    held = st.held or {}
     for x in movers:
-        d = detour(x)
+        # its first put-down comes before the objects it blocks move: not where they are
+        d = detour(x, free & ~held.get(x, 0))
         if d is not None:
-            out.append((d, d, partial(_allowed, tb, st, twice=x, later=later)))
+            out.append((d, 0, partial(_allowed, tb, st, twice=x, later=later)))
     if tb.hold:
         t = tb.targets[0]
         if pos[t] != GONE:
@@ -542,7 +427,7 @@ def _one_more(tb: Tables, st: _State, later: list[int], stop: int | None = None
         a = make()
         if a is None:
             continue
-        floor = _floor(tb, a[1]) + extra
+        floor = _floor(tb, a[1]) + extra + (2 * tb.nearest(a[3]) if a[3] else 0)
         if cap is not None and floor >= cap:
             if best is None or floor < best:
                 best = floor

@@ -84,55 +84,66 @@ class SearchResult:
     first_s: float = field(default=0.0, compare=False)  # diagnostics: to the first plan
 
 
+def _graspable(tb: Tables, pos: tuple[int, ...], occ: dict[int, int], x: int) -> bool:
+    """Whether object ``x`` can be grasped in ``pos`` (``occ``: :func:`occupied`) once
+    the plan goes on (:func:`_over` false): on the table, within reach, nothing at a
+    place that blocks its own."""
+    src = pos[x]
+    if src == GONE or not tb.reach[src]:
+        return False
+    return not any(loc in occ for loc in tb.blocked_by[src])
+
+
+def _over(tb: Tables, pos: tuple[int, ...]) -> bool:
+    """Whether no action may follow: goal hold, a target fetched (the plan ends with
+    that grasp)."""
+    return tb.hold and any(pos[t] == GONE for t in tb.targets)
+
+
+def _puttable(tb: Tables, pos: tuple[int, ...], occ: dict[int, int], x: int, d: int) -> bool:
+    """Whether ``x``, grasped, can be put down at location ``d``: not where it was, free,
+    nothing (else) at a conflicting location, its support at home (``d`` one of
+    ``fits[x]``, checked by the caller)."""
+    if d == pos[x] or d in occ:
+        return False
+    if any(occ.get(m, x) != x for m in tb.conflicting[d]):
+        return False
+    s = tb.support[d]
+    return s == GONE or pos[s] == tb.home[s]
+
+
 def _successors(tb: Tables, pos: tuple[int, ...]) -> list[tuple[Move, tuple[int, ...], int, int]]:
     """Every legal move from ``pos``: (move, next state, actions, travel)."""
     out: list[tuple[Move, tuple[int, ...], int, int]] = []
-    if tb.hold and any(pos[t] == GONE for t in tb.targets):
+    if _over(tb, pos):
         return out
     occ = occupied(pos)
     for x, src in enumerate(pos):
-        if src == GONE or not tb.reach[src]:
-            continue
-        if any(loc in occ for loc in tb.blocked_by[src]):
+        if not _graspable(tb, pos, occ, x):
             continue
         if x in tb.targets:
             nxt = (*pos[:x], GONE, *pos[x + 1:])
             out.append((("fetch", tb.ids[x], None), nxt, tb.per_target, tb.travel[src]))
         for d in tb.fits[x]:
-            if d == src or d in occ:
-                continue
-            if any(occ.get(m, x) != x for m in tb.conflicting[d]):
-                continue
-            s = tb.support[d]
-            if s != GONE and pos[s] != tb.home[s]:
-                continue
-            nxt = (*pos[:x], d, *pos[x + 1:])
-            out.append((("move", tb.ids[x], tb.keys[d]), nxt, 2,
-                        tb.travel[src] + tb.travel[d]))
+            if _puttable(tb, pos, occ, x, d):
+                nxt = (*pos[:x], d, *pos[x + 1:])
+                out.append((("move", tb.ids[x], tb.keys[d]), nxt, 2,
+                            tb.travel[src] + tb.travel[d]))
     return out
 
 
 def _step(tb: Tables, pos: tuple[int, ...], mv: Move) -> tuple[int, ...] | None:
-    """The state after ``mv`` from ``pos`` (``None``: not legal there), by the rules of
-    :func:`_successors`."""
+    """The state after ``mv`` from ``pos`` (``None``: not legal there): the rules of
+    :func:`_successors` for one move."""
     kind, xid, dest = mv
     x = tb.index[xid]
-    src = pos[x]
-    if (src == GONE or not tb.reach[src]
-            or (tb.hold and any(pos[t] == GONE for t in tb.targets))):
-        return None
     occ = occupied(pos)
-    if any(loc in occ for loc in tb.blocked_by[src]):
+    if _over(tb, pos) or not _graspable(tb, pos, occ, x):
         return None
     if kind == "fetch":
         return (*pos[:x], GONE, *pos[x + 1:]) if x in tb.targets else None
     d = tb.loc_index[str(dest)]
-    if d == src or d in occ or d not in tb.fits[x]:
-        return None
-    if any(occ.get(m, x) != x for m in tb.conflicting[d]):
-        return None
-    sup = tb.support[d]
-    if sup != GONE and pos[sup] != tb.home[sup]:
+    if not (tb.fits_mask[x] >> d & 1 and _puttable(tb, pos, occ, x, d)):
         return None
     return (*pos[:x], d, *pos[x + 1:])
 

@@ -90,9 +90,14 @@ class Tables:
 
     def nearest(self, mask: int) -> int:
         """The least travel to a location of the bit set ``mask`` (not empty)."""
+        return self.travel[self.nearest_place(mask)]
+
+    def nearest_place(self, mask: int) -> int:
+        """The location of the bit set ``mask`` (not empty) with the least travel (ties:
+        the lowest index)."""
         for d in self.by_travel:
             if mask >> d & 1:
-                return self.travel[d]
+                return d
         raise ValueError("empty set of locations")
 
 

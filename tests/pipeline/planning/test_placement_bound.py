@@ -3,6 +3,7 @@ exactly what the bound's actions say."""
 
 from __future__ import annotations
 
+import heapq
 import random
 from collections.abc import Iterator
 
@@ -10,23 +11,22 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from pipeline.planning import PlacementGoal, PlacementPlanner, PlacementProblem
+from pipeline.planning import PlacementGoal, PlacementPlanner, PlacementProblem, placement_order
 from pipeline.planning.placement_bound import (
     GONE,
     BoundCache,
     Tables,
     _allowed,
-    _cycle,
     _later,
     _one_more_options,
-    _ordered_match,
     blockers,
     heuristic,
     occupied,
     within,
 )
 from pipeline.planning.placement_bound import _state as _bound_state
-from pipeline.planning.placement_search import _successors
+from pipeline.planning.placement_order import _cycle, _ordered_match
+from pipeline.planning.placement_search import _is_goal, _successors
 from tests.pipeline.planning import tables
 
 
@@ -115,7 +115,7 @@ def test_the_bound_never_exceeds_the_rest_of_an_optimal_plan(name: str, make, go
 
 
 def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
-                   single: list[int]) -> int | None:
+                   single: list[int], stay: int = 0) -> int | None:
     """The least ordered matching by exhaustive branch and bound (every branch, pruned
     only by the best found): an independent check of ``_ordered_match``."""
     pos = st.pos  # type: ignore[attr-defined]
@@ -123,6 +123,11 @@ def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
     srcs = [pos[x] for x in single]
     init = [[index[u] for u in st.blockers_of(tb, y) if u in index]  # type: ignore[attr-defined]
             for y in single]
+    rd = len(rows)
+    twice = next(((r, pos[x], [index[u] for u in st.blockers_of(tb, x)  # type: ignore[attr-defined]
+                               if u in index],
+                   [index[y] for y in single if x in st.blockers_of(tb, y)])  # type: ignore[attr-defined]
+                  for r, x in enumerate(rows) if x not in index), None)
     best: int | None = None
     todo: list[frozenset[tuple[int, int]]] = [frozenset()]
     tried = set(todo)
@@ -131,15 +136,26 @@ def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
         ok = np.zeros((len(rows), len(tb.keys)), dtype=bool)
         for r, mask in enumerate(allowed):
             ok[r, [d for d in range(len(tb.keys)) if mask >> d & 1]] = True
+        first = [d for d in range(len(tb.keys)) if stay >> d & 1]
         for r, d in ban:
-            ok[r, d] = False
+            if r == rd:
+                first.remove(d)
+            else:
+                ok[r, d] = False
         cost = np.where(ok, tb.travel_np, 10**12)
         ri, ci = linear_sum_assignment(cost)
         total = int(cost[ri, ci].sum())
+        dest = {int(r): int(c) for r, c in zip(ri, ci, strict=True)}
+        if stay:   # the first put-down of the mover that moves twice: any place left
+            if not first:
+                continue
+            d1 = min(first, key=lambda d: (tb.travel[d], tb.by_travel.index(d)))
+            dest[rd] = d1
+            total += 2 * tb.travel[d1]
         if total >= 10**12 or (best is not None and total >= best):
             continue
-        cycle = _cycle(tb, rows, {int(r): int(c) for r, c in zip(ri, ci, strict=True)},
-                       index, srcs, init)
+        cycle = _cycle(tb, rows, dest, index, srcs, init,
+                       None if twice is None else (*twice, rd, dest[rd]))
         if cycle is None:
             best = total
             continue
@@ -159,7 +175,10 @@ def _least_ordered(tb: Tables, st: object, rows: list[int], allowed: list[int],
              ("move", 4, "on(7)"), ("move", 9, "on(12)")]),
 ])
 def test_the_ordered_matching_is_the_least(n: int, seed: int,
-                                           moves: list[tuple[str, int, str | None]]) -> None:
+                                           moves: list[tuple[str, int, str | None]],
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    # uncapped: past ``_MATCHINGS`` matchings the bound is the least open one (lower)
+    monkeypatch.setattr(placement_order, "_MATCHINGS", 10**6)
     tb = _crowded(n, seed)
     pos = _state(tb, moves)
     occ = occupied(pos)
@@ -222,3 +241,59 @@ def test_a_known_least_number_of_actions_only_raises_the_bound(n: int, seed: int
                 assert told == full
             raised += told[1] > full[1]
     assert raised > 0
+
+
+def _exact(tb: Tables, pos: tuple[int, ...], actions: int) -> tuple[int, int] | None:
+    """The least (actions, travel) from ``pos`` to the goal with at most ``actions``
+    actions, by uniform-cost search over every legal move (no bound, nothing pruned but
+    dearer ways to a state): the reference the bound must never exceed."""
+    best = {pos: (0, 0)}
+    heap = [(0, 0, 0, pos)]
+    count = 0
+    while heap:
+        a, t, _, p = heapq.heappop(heap)
+        if best[p] < (a, t):
+            continue
+        if _is_goal(tb, p):
+            return a, t
+        for _, nxt, da, dt in _successors(tb, p):
+            c = (a + da, t + dt)
+            if c[0] <= actions and best.get(nxt, (actions + 1, 0)) > c:
+                best[nxt] = c
+                count += 1
+                heapq.heappush(heap, (*c, count, nxt))
+    return None
+
+
+def test_the_bound_never_exceeds_exhaustive_search() -> None:
+    # crowded_table(14, 0) after these moves: one more move than the movers' is needed,
+    # and where a mover that moves twice waits matters: the bound says 7 actions and
+    # 3,960 mm (3,931 before the first put-down of a mover that moves twice was part of
+    # its matching); exhaustive search: 7 actions, 4,097 mm
+    tb = _crowded(14, 0)
+    pos = _state(tb, [
+        ("move", 4, "cell(2,2)"), ("move", 5, "on(12)"), ("move", 2, "cell(2,3)"),
+        ("move", 3, "on(13)"), ("move", 10, "on(9)"), ("move", 1, "on(8)"),
+        ("move", 1, "home(1)"), ("move", 10, "on(8)"), ("move", 10, "home(10)"),
+        ("move", 8, "on(10)"), ("move", 8, "on(1)"), ("move", 10, "on(9)"),
+        ("move", 10, "on(6)"), ("move", 9, "cell(1,2)"), ("move", 9, "home(9)"),
+        ("move", 8, "on(9)")])
+    assert heuristic(tb, pos) == (7, 3960)
+    assert _exact(tb, pos, 7) == (7, 4097)
+    # and on every state with a bound of at most 5 actions of four random walks on two
+    # tables (the bound with one move more than the movers' on some: 13 of 75)
+    checked = more = 0
+    for n, table, seed in [(n, table, seed) for n, table in ((12, 0), (12, 3))
+                           for seed in range(4)]:
+        tb = _crowded(n, table)
+        for pos in _walk(tb, seed, 25):
+            h = heuristic(tb, pos)
+            if h[0] > 5:
+                continue
+            exact = _exact(tb, pos, h[0])
+            assert exact is None or h <= exact, (n, table, seed, pos, h, exact)
+            occ = occupied(pos)
+            left, seen = blockers(tb, pos, occ)
+            checked += 1
+            more += h[0] > 2 * len(seen - set(left)) + 1
+    assert checked >= 60 and more >= 10
