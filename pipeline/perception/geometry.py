@@ -28,6 +28,7 @@ import numpy as np
 from pipeline.perception.frame import PerceptionError, PinholeCamera
 
 __all__ = [
+    "STAT_POINTS",
     "back_project",
     "back_project_grid",
     "back_project_pixels",
@@ -41,6 +42,9 @@ __all__ = [
     "project",
     "put_rows",
     "register_image",
+    "sample_points",
+    "sorted_columns",
+    "sorted_percentiles",
     "splat_mask",
     "splat_pixels",
     "take_rows",
@@ -58,6 +62,19 @@ def take_rows(points: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return p[idx]
     row = np.dtype((np.void, p.shape[1] * p.itemsize))
     return p.view(row).reshape(-1)[idx].view(p.dtype).reshape(-1, p.shape[1])
+
+
+STAT_POINTS = 4000
+"""The statistics of a region (percentiles, means) use a regular subsample of at most this
+many of its points (:func:`sample_points`; its pixels are in raster order, so the
+subsample covers all of it)."""
+
+
+def sample_points(points: np.ndarray, idx: np.ndarray, limit: int = STAT_POINTS,
+                  ) -> np.ndarray:
+    """``points[idx]``, or a regular subsample of at most ``limit`` of them."""
+    n = len(idx)
+    return take_rows(points, idx if n <= limit else idx[::-(-n // limit)])
 
 
 def put_rows(points: np.ndarray, idx: np.ndarray, values: np.ndarray) -> None:
@@ -105,7 +122,17 @@ def column_percentiles(points: np.ndarray, q: tuple[float, ...] | list[float],
     """``(len(q), K)`` float64: the ``q`` percentiles (0-100) of each column of ``points``
     (N, K), as :func:`numpy.percentile` computes them (linear interpolation), from one sort
     of the transposed columns (several times faster than ``percentile(axis=0)``)."""
-    cols = np.sort(np.asarray(points).T, axis=1).astype(np.float64)
+    return sorted_percentiles(sorted_columns(points), q)
+
+
+def sorted_columns(points: np.ndarray) -> np.ndarray:
+    """``(K, N)`` float64: each column of ``points`` (N, K) sorted (what
+    :func:`sorted_percentiles` reads; one sort serves any number of percentiles)."""
+    return np.sort(np.asarray(points).T, axis=1).astype(np.float64)
+
+
+def sorted_percentiles(cols: np.ndarray, q: tuple[float, ...] | list[float]) -> np.ndarray:
+    """:func:`column_percentiles` of the points whose :func:`sorted_columns` are ``cols``."""
     n = cols.shape[1]
     pos = np.asarray(q, dtype=np.float64) / 100.0 * (n - 1)
     lo = np.floor(pos).astype(np.int64)

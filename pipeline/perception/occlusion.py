@@ -74,12 +74,14 @@ def _run_ends(pix: np.ndarray, w: int, by_column: bool,
     ``pix`` lie on, their first and last position along it."""
     ys = pix // w
     xs = pix - ys * w
-    if by_column:
-        order = np.lexsort((ys, xs))
-        ys, xs = xs[order], ys[order]
-    elif len(pix) > 1 and bool(np.any(pix[1:] < pix[:-1])):
+    if len(pix) > 1 and bool(np.any(pix[1:] < pix[:-1])):
         order = np.argsort(pix, kind="stable")  # raster order: rows, then columns
         ys, xs = ys[order], xs[order]
+    if by_column:
+        # columns, then rows: a stable sort of the raster order by column (a radix sort
+        # of small integers)
+        order = np.argsort(xs.astype(np.uint16) if w <= 1 << 16 else xs, kind="stable")
+        ys, xs = xs[order], ys[order]
     change = np.flatnonzero(ys[1:] != ys[:-1]) + 1
     starts = np.concatenate([[0], change])
     stops = np.concatenate([change - 1, [len(ys) - 1]])

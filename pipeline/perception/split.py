@@ -41,25 +41,40 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig
-from pipeline.perception.geometry import column_percentiles
+from pipeline.perception.geometry import column_percentiles, sample_points
+from pipeline.perception.segment import connected_components
 
-__all__ = ["PROFILE_POINTS", "SIDE_MARGIN_M", "SIDE_STRAY", "PartGuess", "SideCut",
-           "layer_heights", "recognition_split", "side_by_side", "size_consistent"]
+__all__ = [
+    "PROFILE_POINTS",
+    "SIDE_MARGIN_M",
+    "SIDE_STRAY",
+    "PartGuess",
+    "SideCut",
+    "layer_heights",
+    "merge_nested",
+    "overlapping_footprints",
+    "recognition_split",
+    "side_by_side",
+    "size_consistent",
+]
 
 
 def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
-                  min_part_height_m: float) -> list[float]:
+                  min_part_height_m: float, sorted_z: np.ndarray | None = None,
+                  ) -> list[float]:
     """Heights where the cluster's footprint grows abruptly going down (candidate stack
     boundaries), most pronounced first. ``floor_z`` is the height the cluster stands on
-    (the table)."""
+    (the table); ``sorted_z`` the points' heights sorted (float64), when at hand (at most
+    :data:`PROFILE_POINTS` points: no subsample)."""
     pts = np.asarray(points).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
         return []
     if len(pts) > PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
         pts = pts[::len(pts) // PROFILE_POINTS + 1]
+        sorted_z = None
     cols = np.array(pts.T, dtype=np.float64)  # x, y, z as contiguous rows
     z = cols[2]
-    top = _sorted_percentile(np.sort(z), 99.5)
+    top = _sorted_percentile(np.sort(z) if sorted_z is None else sorted_z, 99.5)
     bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
     if len(bins) < 4:
         return []
@@ -185,6 +200,59 @@ def side_by_side(upper: np.ndarray, lower: np.ndarray, min_points: int,
             if width >= min_width_m:
                 return SideCut(axis, float(edge) + sign * SIDE_MARGIN_M / 2, sign)
     return None
+
+
+def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
+                  samples: list[np.ndarray | None] | None = None,
+                  percentiles: Callable[[np.ndarray, tuple[float, ...]], np.ndarray]
+                  = column_percentiles,
+                  ) -> tuple[list[np.ndarray], list[np.ndarray | None]]:
+    """Clusters that occupy one footprint at the same heights are one object: the inside
+    of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
+    objects cannot share a footprint at the same height; a stack's parts are at different
+    heights and stay apart.) With the clusters' :func:`sample_points` (``samples``), the
+    merged clusters come with theirs (``None`` for a merger); ``percentiles`` computes
+    their percentiles (``column_percentiles``, or a frame's cached
+    :func:`sample_percentiles`)."""
+    n = len(clusters)
+    smp: list[np.ndarray | None] = (list(samples) if samples is not None
+                                    else [None] * n)
+    if n < 2:
+        return clusters, smp
+    q = np.array([percentiles(sample_points(points, c) if sm is None else sm, (5, 95))
+                  for c, sm in zip(clusters, smp, strict=True)])
+    lo, hi = q[:, 0], q[:, 1]
+    iu, ju = np.triu_indices(n, 1)
+    inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
+    ext = hi - lo
+    area = ext[:, 0] * ext[:, 1]
+    flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
+    level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
+    both = flat & level
+    if not both.any():
+        return clusters, smp
+    lab = connected_components(n, iu[both], ju[both])
+    groups = [np.flatnonzero(lab == r) for r in np.unique(lab)]
+    return ([np.concatenate([clusters[i] for i in g]) for g in groups],
+            [smp[g[0]] if len(g) == 1 else None for g in groups])
+
+
+def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
+                        fraction: float = 0.5) -> bool:
+    """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
+    the smaller one's area."""
+    boxes = []
+    for idx in parts:
+        lo, hi = column_percentiles(sample_points(points, idx)[:, :2], (5, 95))
+        boxes.append((lo, hi))
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            (alo, ahi), (blo, bhi) = boxes[i], boxes[j]
+            inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
+            small = min(np.prod(ahi - alo), np.prod(bhi - blo))
+            if small > 0 and inter > fraction * small:
+                return True
+    return False
 
 
 def size_consistent(measured: Sequence[float], library_size: Sequence[float],

@@ -27,24 +27,33 @@ from pipeline.perception.frame import (
     TablePlane,
 )
 from pipeline.perception.geometry import (
+    STAT_POINTS,
     back_project_grid,
     back_project_pixels,
     column_mean,
-    column_percentiles,
     column_range,
     pixel_rays,
     plane_in_camera,
     put_rows,
+    sample_points,
+    sorted_columns,
+    sorted_percentiles,
     take_rows,
     transform_points,
 )
 from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
 from pipeline.perception.segment import (
-    connected_components,
     depth_edge_components,
     euclidean_clusters,
 )
-from pipeline.perception.split import PROFILE_POINTS, PartGuess, layer_heights, side_by_side
+from pipeline.perception.split import (
+    PROFILE_POINTS,
+    PartGuess,
+    layer_heights,
+    merge_nested,
+    overlapping_footprints,
+    side_by_side,
+)
 from pipeline.perception.table import (
     above_table,
     find_table,
@@ -64,10 +73,12 @@ __all__ = [
     "measured_size",
     "object_box",
     "prepare",
+    "sample_percentiles",
     "sample_points",
     "segment_points",
     "segment_sample",
     "segments",
+    "sorted_sample",
     "splat_radius",
     "support_height",
     "tick",
@@ -83,19 +94,6 @@ MIN_PART_HEIGHT_M = 0.02
 flat things of a table top (a chocolate bar's box, a phone, a book lying down) are 2-3 cm
 high, a bottle's cap or a mug's handle is not a part (they show no footprint step of their
 own: see ``layer_heights``)."""
-
-
-STAT_POINTS = 4000
-"""The statistics of a region (percentiles, means) use a regular subsample of at most this
-many of its points (:func:`sample_points`; its pixels are in raster order, so the
-subsample covers all of it)."""
-
-
-def sample_points(points: np.ndarray, idx: np.ndarray, limit: int = STAT_POINTS,
-                  ) -> np.ndarray:
-    """``points[idx]``, or a regular subsample of at most ``limit`` of them."""
-    n = len(idx)
-    return take_rows(points, idx if n <= limit else idx[::-(-n // limit)])
 
 
 _DEPTH_PART_FRACTION = 0.15
@@ -126,6 +124,22 @@ def segment_sample(ctx: Context, seg: Segment) -> np.ndarray:
     return seg.sample
 
 
+def sorted_sample(ctx: Context, sample: np.ndarray) -> np.ndarray:
+    """The sample's :func:`~pipeline.perception.geometry.sorted_columns`, sorted once per
+    frame (a cluster's footprint, box, size and height profile read the same sample)."""
+    hit = ctx.sorted_samples.get(id(sample))
+    if hit is None or hit[0] is not sample:
+        hit = (sample, sorted_columns(sample))
+        ctx.sorted_samples[id(sample)] = hit
+    return hit[1]
+
+
+def sample_percentiles(ctx: Context, sample: np.ndarray, q: tuple[float, ...],
+                       ) -> np.ndarray:
+    """``column_percentiles(sample, q)`` from the :func:`sorted_sample`."""
+    return sorted_percentiles(sorted_sample(ctx, sample), q)
+
+
 def segment_points(ctx: Context, seg: Segment) -> np.ndarray:
     """``ctx.points[seg.idx]``, gathered once per segment (its sample too, when it is all
     of them)."""
@@ -153,6 +167,10 @@ class Context:
     """The indices of the points above the table (``None``: not computed yet)."""
     candidate_points: np.ndarray | None = None
     """``points[candidates]`` when it is at hand (``None``: gather it)."""
+    sorted_samples: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    """The :func:`~pipeline.perception.geometry.sorted_columns` of the samples of
+    :func:`sample_percentiles`, by the sample's ``id`` (with the sample, which keeps it
+    alive)."""
 
     def tick(self, stage: str, t0: float) -> float:
         t = time.process_time()
@@ -349,14 +367,21 @@ def segments(ctx: Context) -> list[Segment]:
     counts = np.bincount(labels, minlength=k)
     starts = np.concatenate([[0], np.cumsum(counts)])
     joined: np.ndarray | None = None
+    known: list[np.ndarray | None]
+    # the support heights already computed, by their sample (the same array object)
+    support_of: dict[int, float] = {}
     if ctx.organised:
-        clusters, small, joined = _join_occluded(ctx, idx, order, starts, counts)
+        clusters, known, small, joined = _join_occluded(ctx, idx, order, starts, counts,
+                                                        support_of)
     else:
         small = int(np.count_nonzero(counts < cfg.min_cluster_points))
         clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
                     if counts[c] >= cfg.min_cluster_points]
-    merged, samples = _merge_nested(ctx.points, clusters,
-                                    [sample_points(ctx.points, c) for c in clusters])
+        known = [None] * len(clusters)
+    merged, samples = merge_nested(ctx.points, clusters, [
+        sample_points(ctx.points, c) if sm is None else sm
+        for c, sm in zip(clusters, known, strict=True)],
+        lambda sm, q: sample_percentiles(ctx, sm, q))
     comp = _depth_components(ctx, merged) if ctx.organised else None
     pieces: list[tuple[np.ndarray, str, np.ndarray | None]] = []
     for g, members in enumerate(merged):
@@ -377,7 +402,7 @@ def segments(ctx: Context) -> list[Segment]:
                 cand = [members[c == lo + b] for b in big]
                 # the inside of a bowl or cup is behind its rim but within its
                 # footprint: parts whose footprints mostly overlap are one object
-                if not _footprints_overlap(ctx.points, cand):
+                if not overlapping_footprints(ctx.points, cand):
                     split = _rejoin_occluded(ctx, cand)
         if len(split) == 1:
             pieces.append((members, "", samples[g]))
@@ -387,8 +412,10 @@ def segments(ctx: Context) -> list[Segment]:
     for piece, how, smp in pieces:
         if len(piece):
             sample = sample_points(ctx.points, piece) if smp is None else smp
-            out.extend(layer_split(ctx, Segment(piece, support_height(ctx, piece, sample),
-                                                how, sample=sample)))
+            sup = support_of.get(id(sample))
+            if sup is None:
+                sup = support_height(ctx, piece, sample)
+            out.extend(layer_split(ctx, Segment(piece, sup, how, sample=sample)))
     if small:
         ctx.rejections.append(Rejection(
             "clustering", f"{small} cluster{'s' if small != 1 else ''}",
@@ -414,11 +441,20 @@ def segments(ctx: Context) -> list[Segment]:
 
 
 def _join_pieces(ctx: Context, parts: list[np.ndarray], config: OcclusionConfig | None = None,
-                 ) -> list[list[int]]:
+                 samples: list[np.ndarray] | None = None,
+                 support_of: dict[int, float] | None = None) -> list[list[int]]:
     """The groups (indices into ``parts``, each group ascending, groups in order of their
     first part) of the pieces of one occluded surface among ``parts``
-    (:func:`pipeline.perception.occlusion.occluded_pieces`)."""
-    sup = np.array([support_height(ctx, p) for p in parts])
+    (:func:`pipeline.perception.occlusion.occluded_pieces`); ``samples`` are the parts'
+    :func:`sample_points` when at hand (then ``support_of`` gets each one's support
+    height, by the sample's ``id``)."""
+    if samples is None:
+        sup = np.array([support_height(ctx, p) for p in parts])
+    else:
+        sup = np.array([support_height(ctx, p, sm) for p, sm in zip(parts, samples,
+                                                                    strict=True)])
+        if support_of is not None:
+            support_of.update((id(sm), float(h)) for sm, h in zip(samples, sup, strict=True))
     group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
                             ctx.config.depth_jump_m, sup, config)
     return [np.flatnonzero(group == r).tolist() for r in np.unique(group).tolist()]
@@ -432,20 +468,24 @@ def _union(parts: list[np.ndarray], members: list[int]) -> np.ndarray:
 
 
 def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.ndarray,
-                   counts: np.ndarray) -> tuple[list[np.ndarray], int, np.ndarray | None]:
+                   counts: np.ndarray, support_of: dict[int, float] | None = None,
+                   ) -> tuple[list[np.ndarray], list[np.ndarray | None], int, np.ndarray | None]:
     """The clusters (pixels, by cluster label) with the pieces of one occluded surface
-    joined (:func:`_join_pieces`), those with at least ``min_cluster_points`` points; the
-    number of the others (noise), and a mask of the pixels (flat) of joined clusters
-    (None: none joined)."""
+    joined (:func:`_join_pieces`), those with at least ``min_cluster_points`` points; their
+    :func:`sample_points` (``None`` for a joined one: not computed yet); the number of the
+    others (noise), and a mask of the pixels (flat) of joined clusters (None: none
+    joined). ``support_of`` gets the samples' support heights (:func:`_join_pieces`)."""
     cfg = ctx.config
     occ = OcclusionConfig()
     keep = np.flatnonzero(counts >= occ.min_piece_points)
     parts = [idx[order[starts[c]:starts[c + 1]]] for c in keep.tolist()]
+    samples = [sample_points(ctx.points, p) for p in parts]  # gathered once
     out: list[np.ndarray] = []
+    out_samples: list[np.ndarray | None] = []
     joined = None
     # noise: the clusters too small to be a piece, and the groups left too small
     small = int(np.count_nonzero(counts < occ.min_piece_points))
-    for members in _join_pieces(ctx, parts, occ):
+    for members in _join_pieces(ctx, parts, occ, samples, support_of):
         c = _union(parts, members)
         if len(c) < cfg.min_cluster_points:
             small += len(members)
@@ -455,7 +495,8 @@ def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.
                 joined = np.zeros(len(ctx.points), dtype=bool)
             joined[c] = True
         out.append(c)
-    return out, small, joined
+        out_samples.append(samples[members[0]] if len(members) == 1 else None)
+    return out, out_samples, small, joined
 
 
 def _rejoin_occluded(ctx: Context, parts: list[np.ndarray]) -> list[np.ndarray]:
@@ -476,55 +517,6 @@ def _depth_components(ctx: Context, clusters: list[np.ndarray]) -> list[np.ndarr
     return np.split(lab, np.cumsum([len(c) for c in clusters])[:-1])
 
 
-def _merge_nested(points: np.ndarray, clusters: list[np.ndarray],
-                  samples: list[np.ndarray | None] | None = None,
-                  ) -> tuple[list[np.ndarray], list[np.ndarray | None]]:
-    """Clusters that occupy one footprint at the same heights are one object: the inside
-    of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
-    objects cannot share a footprint at the same height; a stack's parts are at different
-    heights and stay apart.) With the clusters' :func:`sample_points` (``samples``), the
-    merged clusters come with theirs (``None`` for a merger)."""
-    n = len(clusters)
-    smp: list[np.ndarray | None] = (list(samples) if samples is not None
-                                    else [None] * n)
-    if n < 2:
-        return clusters, smp
-    q = np.array([column_percentiles(sample_points(points, c) if sm is None else sm,
-                                     (5, 95)) for c, sm in zip(clusters, smp, strict=True)])
-    lo, hi = q[:, 0], q[:, 1]
-    iu, ju = np.triu_indices(n, 1)
-    inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
-    ext = hi - lo
-    area = ext[:, 0] * ext[:, 1]
-    flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
-    level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
-    both = flat & level
-    if not both.any():
-        return clusters, smp
-    lab = connected_components(n, iu[both], ju[both])
-    groups = [np.flatnonzero(lab == r) for r in np.unique(lab)]
-    return ([np.concatenate([clusters[i] for i in g]) for g in groups],
-            [smp[g[0]] if len(g) == 1 else None for g in groups])
-
-
-def _footprints_overlap(points: np.ndarray, parts: list[np.ndarray],
-                        fraction: float = 0.5) -> bool:
-    """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
-    the smaller one's area."""
-    boxes = []
-    for idx in parts:
-        lo, hi = column_percentiles(sample_points(points, idx)[:, :2], (5, 95))
-        boxes.append((lo, hi))
-    for i in range(len(boxes)):
-        for j in range(i + 1, len(boxes)):
-            (alo, ahi), (blo, bhi) = boxes[i], boxes[j]
-            inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
-            small = min(np.prod(ahi - alo), np.prod(bhi - blo))
-            if small > 0 and inter > fraction * small:
-                return True
-    return False
-
-
 def support_height(ctx: Context, idx: np.ndarray, sample: np.ndarray | None = None,
                    ) -> float:
     """The table's height under the points (what they stand on); ``sample`` is their
@@ -537,7 +529,9 @@ def support_height(ctx: Context, idx: np.ndarray, sample: np.ndarray | None = No
 def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     profile = (segment_sample(ctx, seg) if PROFILE_POINTS == STAT_POINTS
                else sample_points(ctx.points, seg.idx, PROFILE_POINTS))
-    cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M)
+    cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
+                         sorted_sample(ctx, profile)[2] if len(profile) <= PROFILE_POINTS
+                         else None)
     if not cuts:
         return [seg]
     z = float(cuts[0])
@@ -559,7 +553,7 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
 
 
 def measured_size(ctx: Context, seg: Segment) -> tuple[float, float, float]:
-    lo, hi = column_percentiles(segment_sample(ctx, seg), (1, 99))
+    lo, hi = sample_percentiles(ctx, segment_sample(ctx, seg), (1, 99))
     return (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - seg.support_z))
 
 
@@ -568,7 +562,7 @@ def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
     few flying pixels at depth edges do not stretch it), its bottom on what it stands
     on. Computed once per segment."""
     if seg.box is None:
-        lo, hi = column_percentiles(segment_sample(ctx, seg), (0.5, 99.5))
+        lo, hi = sample_percentiles(ctx, segment_sample(ctx, seg), (0.5, 99.5))
         lo[2] = min(lo[2], seg.support_z)
         seg.box = ((lo + hi) / 2, hi - lo)
     return seg.box
