@@ -13,10 +13,9 @@ cycle's put-downs, best first.
 from __future__ import annotations
 
 import heapq
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from pipeline.planning.placement_tables import Tables, _bits
 
@@ -31,6 +30,14 @@ _MATCHINGS = 64       # matchings of one order-aware bound (then its least open 
 # first move, the row of its first put-down and the place of it
 _Twice = tuple[int, int, list[int], list[int], int, int]
 
+
+def _assignment() -> Any:
+    """SciPy's ``linear_sum_assignment``, imported on first use: ``scipy.optimize`` takes
+    about 2 s to import, which every ``kejia`` command that loads the planner paid even
+    when it never plans with placement (``kejia --help`` included)."""
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment
 
 def _matrix(masks: list[int], m: int) -> np.ndarray:
     """Bit sets of locations as the rows of a boolean matrix of ``m`` columns."""
@@ -100,7 +107,7 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
             if len(cols) < len(rows):
                 continue
             cost = np.where(_matrix(ok, tb.m)[:, cols], tb.travel_np[cols], _BIG)
-            ri, ci = linear_sum_assignment(cost)
+            ri, ci = _assignment()(cost)
             total = int(cost[ri, ci].sum())
             if total >= _BIG:
                 continue
