@@ -1,4 +1,4 @@
-"""Batches: recordings grouped from paths, a spawn pool and Ray give the same table."""
+"""Batches: recordings grouped from paths; a spawn pool and Ray give the serial table."""
 
 from __future__ import annotations
 
@@ -83,9 +83,10 @@ def test_the_pool_gives_the_serial_table_and_a_bad_recording_does_not_stop_it(
 
 
 @pytest.mark.slow
-def test_ray_gives_the_same_table_as_the_pool(six: list[Path]) -> None:
+def test_ray_gives_the_serial_table(six: list[Path]) -> None:
     pytest.importorskip("ray")
     jobs = _jobs(six)
-    pooled = run_batch(jobs, ReplayConfig(), workers=2)
+    serial = run_batch(jobs, ReplayConfig(), workers=1)  # the pool's table (test above)
     on_ray = run_batch(jobs, ReplayConfig(), ray_address="local")
-    assert _compared(on_ray).equals(_compared(pooled))
+    assert _compared(on_ray).equals(_compared(serial))
+    assert on_ray["status"].to_list() == ["ok"] * 6
