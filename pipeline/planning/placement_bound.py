@@ -42,6 +42,7 @@ from pipeline.planning.placement_tables import (
     Tables,
     blockers,
     cheap_bound,
+    move_floor,
     occupied,
 )
 
@@ -206,10 +207,17 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     base = (sum(tb.travel[pos[t]] for t in left)
             + sum(tb.travel[pos[x]] for x in movers))
     floor = base + sum(tb.min_put[x] for x in movers)   # any way's travel, at least
+
+    def beyond(total: int) -> int:
+        """The floor of a way with ``total`` actions: each move beyond the movers'
+        first ones costs at least :func:`~.placement_tables.move_floor`."""
+        return floor + (total - actions + 1) // 2 * move_floor(tb, pos)
+
     if at_least is not None and at_least > actions + (2 if one_more else 0):
-        return at_least, floor   # more than one move more: only the plain travel
+        return at_least, beyond(at_least)   # more than one move more: the plain travel
     if not movers:
-        return actions if at_least is None else max(actions, at_least), base
+        total = actions if at_least is None else max(actions, at_least)
+        return total, beyond(total)
     st = _state(tb, pos, occ, seen, movers)
     later = _later(tb, st)
     if at_least is None or at_least <= actions:
@@ -221,7 +229,7 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         if m0 is not None:
             return actions, base + m0
     if cutoff is not None and actions + 2 > cutoff:
-        return actions + 2, floor
+        return actions + 2, beyond(actions + 2)
     stop = None
     if cutoff is not None and travel_cutoff is not None and actions + 2 == cutoff:
         stop = travel_cutoff - base
@@ -229,7 +237,8 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
     if one is not None:
         return actions + 2, base + one
     more = actions + (4 if one_more else 2)
-    return (more if at_least is None else max(more, at_least)), floor
+    more = more if at_least is None else max(more, at_least)
+    return more, beyond(more)
 
 
 def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[int]:

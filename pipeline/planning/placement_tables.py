@@ -16,7 +16,7 @@ import numpy as np
 from pipeline.planning.placement import PlacementProblem
 from pipeline.planning.plan import Goal
 
-__all__ = ["GONE", "Tables", "blockers", "cheap_bound", "occupied"]
+__all__ = ["GONE", "Tables", "blockers", "cheap_bound", "move_floor", "occupied"]
 
 GONE = -1             # a fetched target's place
 
@@ -120,6 +120,14 @@ def blockers(tb: Tables, pos: tuple[int, ...], occ: dict[int, int]) -> tuple[lis
                 seen.add(y)
                 todo.append(y)
     return left, seen
+
+
+def move_floor(tb: Tables, pos: tuple[int, ...]) -> int:
+    """The least travel of any move from ``pos`` on beyond the movers' first ones: of an
+    object's first move (the grasp where it stands, a put-down at its nearest place) or
+    of a later one (the grasp and the put-down both at places it fits)."""
+    return min((min(tb.travel[p], tb.min_put[y]) + tb.min_put[y]
+                for y, p in enumerate(pos) if p != GONE and tb.fits[y]), default=0)
 
 
 def cheap_bound(tb: Tables, pos: tuple[int, ...]) -> tuple[int, int]:

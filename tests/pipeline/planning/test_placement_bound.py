@@ -265,6 +265,47 @@ def _exact(tb: Tables, pos: tuple[int, ...], actions: int) -> tuple[int, int] | 
     return None
 
 
+def _exact_with(tb: Tables, pos: tuple[int, ...], actions: int) -> int | None:
+    """The least travel from ``pos`` to the goal of a way with exactly ``actions``
+    actions, by uniform-cost search over (state, actions so far)."""
+    best = {(pos, 0): 0}
+    heap = [(0, 0, 0, pos)]
+    count = 0
+    while heap:
+        t, a, _, p = heapq.heappop(heap)
+        if best[p, a] < t:
+            continue
+        if _is_goal(tb, p) and a == actions:
+            return t
+        for _, nxt, da, dt in _successors(tb, p):
+            key = (nxt, a + da)
+            if key[1] <= actions and best.get(key, t + dt + 1) > t + dt:
+                best[key] = t + dt
+                count += 1
+                heapq.heappush(heap, (t + dt, a + da, count, nxt))
+    return None
+
+
+def test_the_bound_told_more_actions_never_exceeds_exhaustive_search() -> None:
+    # a way with more actions than the movers' first moves and the fetch has moves
+    # beyond them, each at least the least move's travel (``move_floor``)
+    tb = _crowded(12, 0)
+    checked = tight = 0
+    for seed in (1, 2):
+        for pos in _walk(tb, seed, 25):
+            h = heuristic(tb, pos)
+            if h[0] > 1:
+                continue
+            for more in (2, 4):
+                told = heuristic(tb, pos, at_least=h[0] + more)
+                exact = _exact_with(tb, pos, h[0] + more)
+                assert told[0] == h[0] + more
+                assert exact is not None and told[1] <= exact, (seed, pos, more, told, exact)
+                checked += 1
+                tight += told[1] == exact
+    assert checked >= 10 and tight >= 4   # exact there: any overestimate fails
+
+
 def test_the_bound_never_exceeds_exhaustive_search() -> None:
     # crowded_table(14, 0) after these moves: one more move than the movers' is needed,
     # and where a mover that moves twice waits matters: the bound says 7 actions and
