@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.perception.geometry import column_range, take_rows
 from pipeline.perception.segment import connected_components
 
 __all__ = ["OcclusionConfig", "occluded_pieces"]
@@ -178,12 +179,13 @@ def occluded_pieces(clusters: list[np.ndarray], points: np.ndarray, depth: np.nd
     for k in np.unique(np.concatenate([ia, ib])).tolist():
         i = int(use[k])
         c = clusters[i]
-        p = points[c[::-(-len(c) // _STAT_PIXELS)]]  # a regular subsample
+        p = take_rows(points, c[::-(-len(c) // _STAT_PIXELS)])  # a regular subsample
         z = p[:, 2]
         q = round(0.95 * (len(z) - 1))
         stats[k, 0] = float(np.partition(z, q)[q]) - float(support_z[i])
-        stats[k, 1:3] = p[:, :2].min(axis=0)
-        stats[k, 3:5] = p[:, :2].max(axis=0)
+        lo, hi = column_range(p[:, :2])
+        stats[k, 1:3] = lo
+        stats[k, 3:5] = hi
     near = np.abs(stats[ia, 0] - stats[ib, 0]) <= cfg.max_top_step_m
     # farther apart on the table than anything can hide: no pair
     gap = np.maximum(stats[ib, 1:3] - stats[ia, 3:5], stats[ia, 1:3] - stats[ib, 3:5])
