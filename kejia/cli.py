@@ -59,16 +59,20 @@ def _handled() -> tuple[type[BaseException], ...]:
     return (OSError, *roots)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(*, lazy: bool = False) -> argparse.ArgumentParser:
+    """``kejia``'s parser; ``lazy``: each sub-command's options are declared only when the
+    command line chooses it (what :func:`main` does, so that a command imports only what its
+    own options need), else all at once (for reading the parser)."""
     parser = argparse.ArgumentParser(
         prog="kejia", description="Record, replay, annotate and debug KeJia sessions.")
     parser.add_argument("--version", action="version", version=f"kejia {__version__}")
-    add_subcommands(parser, COMMANDS, dest="command", metavar="COMMAND", run_attr="_run")
+    add_subcommands(parser, COMMANDS, dest="command", metavar="COMMAND", run_attr="_run",
+                    lazy=lazy)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(lazy=True)
     args = parser.parse_args(argv)
     run = getattr(args, "_run", None)
     if run is None:
