@@ -38,7 +38,8 @@ from pipeline.perception.stages import (
     splat_radius,
 )
 
-__all__ = ["RegionRecognizer", "confidence", "name_segment", "recognition_view"]
+__all__ = ["RegionRecognizer", "confidence", "name_segment", "recognition_view",
+           "unseen_hull"]
 
 _MAX_SPLIT_CANDIDATES = 6
 """Cut heights a recognition split tries at most (the likeliest first)."""
@@ -128,6 +129,37 @@ def recognition_view(ctx: Context, segs: list[Segment]) -> tuple[np.ndarray, np.
     return ctx.view
 
 
+def unseen_hull(labels: np.ndarray, label: int, margin: int) -> np.ndarray:
+    """Region ``label`` of the 1394 view's label image as the 1394 camera shows it: its
+    pixels, and the pixels within their convex hull that no object's point reaches.
+
+    The view's labels are the Kinect's points projected into the 1394 camera, so a
+    region holds only what the *Kinect* saw of the object. The two cameras see the table
+    from different places: a nearer object hides from the Kinect a part of the object
+    that the 1394 camera sees (the label of a can beside the box in front of it), and
+    dark print or shiny metal leaves depth holes. Those pixels take no label; inside the
+    region's outline they are the object's surface (objects on a table are convex, or
+    nearly), so recognition gets them back. Pixels another region claims stay out (what
+    hides the object in the 1394 view). ``margin``: pixels around the region's bounding
+    box worked on (any ``>= 0``: the hull lies within the box)."""
+    mask = labels == label
+    box = _crop_box(mask, margin)
+    if box is None:
+        return mask
+    import cv2
+
+    sub = mask[box]
+    ys, xs = np.nonzero(sub)
+    if len(xs) < 3:
+        return mask
+    hull = cv2.convexHull(np.stack([xs, ys], axis=1).astype(np.int32))
+    filled = np.zeros(sub.shape, np.uint8)
+    cv2.fillConvexPoly(filled, hull, 1)
+    out = mask.copy()
+    out[box] |= filled.astype(bool) & (labels[box] == 0)
+    return out
+
+
 def _crop_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if len(rows) == 0:
@@ -198,7 +230,16 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
     run = RegionRecognizer(ctx.library, image, mask, ctx.config.crop_margin_px,
                            view_intrinsics(ctx))
     rec = run()
-    if (rec is None or rec.name is None) and image is not ctx.bundle.rgb:
+    hires = image is not ctx.bundle.rgb
+    if (rec is None or rec.name is None) and hires:
+        # what the Kinect did not see of it, inside its outline (see unseen_hull)
+        seen = unseen_hull(lab, k + 1, ctx.config.crop_margin_px)
+        if np.count_nonzero(seen) > np.count_nonzero(mask):
+            other = RegionRecognizer(ctx.library, image, seen, ctx.config.crop_margin_px,
+                                     view_intrinsics(ctx))()
+            if other is not None and (rec is None or other.score > rec.score):
+                rec = other
+    if (rec is None or rec.name is None) and hires:
         # the 1394 view left it unknown: the Kinect sees the table from elsewhere
         kimg, kmask, kcam = _kinect_view(ctx, seg)
         other = RegionRecognizer(ctx.library, kimg, kmask, ctx.config.crop_margin_px, kcam)()

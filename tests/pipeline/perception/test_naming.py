@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.perception.naming import _close_holes
+from pipeline.perception.naming import _close_holes, unseen_hull
 
 
 def _reference(labels: np.ndarray, zimg: np.ndarray | None, n: int, size: int) -> np.ndarray:
@@ -52,3 +52,20 @@ def test_hole_closing_in_each_regions_box_equals_the_whole_image_version(seed: i
     assert np.array_equal(got, want)
     assert np.array_equal(got_z, want_z, equal_nan=True)
     assert np.array_equal(_close_holes(labels, None, n, size), _reference(labels, None, n, size))
+
+
+def test_unseen_hull_takes_the_unlabelled_pixels_inside_the_outline_only() -> None:
+    """A can seen by the 1394 camera as an L of Kinect-seen pixels (the rest hidden from
+    the Kinect by a box in front): the hull gives back the unlabelled pixels inside the
+    L's outline, never another region's pixels nor anything outside the outline."""
+    labels = np.zeros((60, 60), np.uint16)
+    labels[10:50, 40:45] = 1  # the can's right edge, seen by both cameras
+    labels[10:15, 10:45] = 1  # its top rim
+    labels[30:60, 0:25] = 2  # the box in front, which the 1394 sees over the can's corner
+    seen = unseen_hull(labels, 1, 8)
+    own = labels == 1
+    assert np.all(seen[own])
+    assert not np.any(seen & (labels == 2))
+    assert seen[20, 30] and seen[25, 20]  # the label the Kinect did not see
+    assert not seen[5, 30] and not seen[55, 50] and not seen[20, 50]  # outside the outline
+    assert np.array_equal(unseen_hull(labels, 3, 8), labels == 3)  # an empty region
