@@ -422,14 +422,17 @@ def segments(ctx: Context) -> list[Segment]:
             f"fewer than {cfg.min_cluster_points} points (noise)"))
     kept: list[Segment] = []
     for seg in out:
-        p = segment_points(ctx, seg)
-        plo, phi = column_range(p)
-        ext = phi - plo
-        ext[2] = phi[2] - seg.support_z
         if len(seg.idx) < cfg.min_cluster_points:
             ctx.rejections.append(Rejection("clustering", "part", f"{len(seg.idx)} points, "
                                             f"fewer than {cfg.min_cluster_points}"))
-        elif np.all(ext[:2] < cfg.min_object_size_m):
+            continue
+        if _wide_sample(ctx, seg):  # its points are at least as wide: no need to look
+            kept.append(seg)
+            continue
+        p = segment_points(ctx, seg)
+        plo, phi = column_range(p)
+        ext = phi - plo
+        if np.all(ext[:2] < cfg.min_object_size_m):
             ctx.rejections.append(Rejection(
                 "clustering", f"cluster at ({p[:, 0].mean():.2f}, {p[:, 1].mean():.2f})",
                 f"footprint {np.round(ext[:2], 3).tolist()} m, below "
@@ -438,6 +441,17 @@ def segments(ctx: Context) -> list[Segment]:
             kept.append(seg)
     ctx.tick("splitting", t0)
     return kept
+
+
+def _wide_sample(ctx: Context, seg: Segment) -> bool:
+    """Whether a segment's sample alone spans ``min_object_size_m`` in x or y (then all
+    of its points do: their float32 extent is at least the sample's, rounding being
+    monotonic)."""
+    if seg.sample is None and len(seg.idx) <= STAT_POINTS:
+        segment_points(ctx, seg)  # its points are its sample: gathered once
+    cols = sorted_sample(ctx, segment_sample(ctx, seg))
+    ext = cols[:2, -1].astype(np.float32) - cols[:2, 0].astype(np.float32)
+    return bool(np.any(ext >= ctx.config.min_object_size_m))
 
 
 def _join_pieces(ctx: Context, parts: list[np.ndarray], config: OcclusionConfig | None = None,
