@@ -352,9 +352,9 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
     stay = 0
     if twice is not None:
         # its first put-down: a free place, not where what it blocks stands (it moves
-        # first), nor where it is
+        # first), nor where it is, nor on what stays away from home
         stay = (tb.fits_mask[twice] & ~_static(tb, st, None, False) & ~(1 << pos[twice])
-                & ~(st.held or {}).get(twice, 0))
+                & ~(st.held or {}).get(twice, 0) & ~away_on)
         if not stay:
             return None
     return rows, allowed, single, stay

@@ -309,8 +309,9 @@ def test_the_bound_told_more_actions_never_exceeds_exhaustive_search() -> None:
 def test_the_bound_never_exceeds_exhaustive_search() -> None:
     # crowded_table(14, 0) after these moves: one more move than the movers' is needed,
     # and where a mover that moves twice waits matters: the bound says 7 actions and
-    # 3,960 mm (3,931 before the first put-down of a mover that moves twice was part of
-    # its matching); exhaustive search: 7 actions, 4,097 mm
+    # 4,097 mm, exactly what exhaustive search finds (3,931 before the first put-down of
+    # a mover that moves twice was a row of its matching, 3,960 while that put-down
+    # could be on an object away from home that does not move)
     tb = _crowded(14, 0)
     pos = _state(tb, [
         ("move", 4, "cell(2,2)"), ("move", 5, "on(12)"), ("move", 2, "cell(2,3)"),
@@ -319,8 +320,7 @@ def test_the_bound_never_exceeds_exhaustive_search() -> None:
         ("move", 8, "on(10)"), ("move", 8, "on(1)"), ("move", 10, "on(9)"),
         ("move", 10, "on(6)"), ("move", 9, "cell(1,2)"), ("move", 9, "home(9)"),
         ("move", 8, "on(9)")])
-    assert heuristic(tb, pos) == (7, 3960)
-    assert _exact(tb, pos, 7) == (7, 4097)
+    assert heuristic(tb, pos) == (7, 4097) == _exact(tb, pos, 7)
     # and on every state with a bound of at most 5 actions of four random walks on two
     # tables (the bound with one move more than the movers' on some: 13 of 75)
     checked = more = 0
