@@ -108,12 +108,13 @@ def column_range(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def column_mean(points: np.ndarray) -> np.ndarray:
     """``np.mean(points, axis=0)`` of ``points`` (N, K), bit for bit (numpy sums the rows
     of a C-contiguous array with K >= 2 in order, as a running sum does; float dtypes keep
-    theirs; one column is summed pairwise), column by column: faster on narrow arrays."""
+    theirs; one column is summed pairwise), by one running sum down the rows: faster on
+    narrow arrays."""
     p = np.asarray(points)
     if p.ndim != 2 or len(p) == 0 or p.shape[1] < 2 or not p.flags.c_contiguous \
             or p.dtype not in (np.float32, np.float64):
         return np.asarray(np.mean(p, axis=0))
-    s = np.array([np.cumsum(p[:, k])[-1] for k in range(p.shape[1])], dtype=p.dtype)
+    s = np.cumsum(p, axis=0)[-1]  # a running sum per column, in the array's dtype
     return np.true_divide(s, len(p), out=s, casting="unsafe")
 
 
