@@ -90,7 +90,10 @@ class Tables:
 
     def nearest(self, mask: int) -> int:
         """The least travel to a location of the bit set ``mask`` (not empty)."""
-        return self.travel[self.nearest_place(mask)]
+        for d in self.by_travel:
+            if mask >> d & 1:
+                return self.travel[d]
+        raise ValueError("empty set of locations")
 
     def nearest_place(self, mask: int) -> int:
         """The location of the bit set ``mask`` (not empty) with the least travel (ties:
