@@ -21,7 +21,11 @@ gives (actions, arm travel in mm) no way to the goal beats (``docs/planning.md``
 - when there is none, every plan needs one more move (2 actions), and such a plan has
   one of three shapes (a mover moves twice, one other object moves once, or, goal
   ``hold``, the target moves first): the least of their order-aware matchings with the
-  extra move's own travel; if none exists, 4 more actions and each mover's nearest place.
+  extra move's own travel (the mover that moves twice is two moves in the order, its
+  first put-down a row of the matching of its own: :mod:`.placement_order`); if none
+  exists, 4 more actions and each mover's nearest place;
+- every move beyond the movers' first ones costs at least the least move's travel
+  (:func:`~.placement_tables.move_floor`), for ways with more actions than the shapes.
 
 Sets of locations and of objects are Python integers used as bit sets (a state has some
 40 objects and 100 locations: numpy's per-call overhead dominated on arrays that small);
@@ -369,9 +373,10 @@ def _floor(tb: Tables, allowed: list[int]) -> int:
 def _one_more_options(tb: Tables, st: _State, later: list[int]
                       ) -> list[tuple[int, int, Callable[[], _Allowed | None]]]:
     """The shapes of a plan with one move more than the movers' one each: (a floor of
-    its travel beyond the movers' cheapest places, the extra move's least own travel,
-    its rows and places, computed when called). One mover moves twice (its first
-    put-down, and the grasp there, at a place free of what does not move), one other
+    its travel beyond the movers' cheapest places, the extra move's least own travel
+    not in the matching, its rows and places, computed when called). One mover moves
+    twice (its first put-down, and the grasp there, a row of the matching: 0 here; the
+    floor: the nearest place free of what does not move and of what it blocks), one other
     object moves once (after the movers that block it: nothing else moves), or (goal
     hold) the target moves first. Cheapest floor first."""
     pos, movers = st.pos, st.movers

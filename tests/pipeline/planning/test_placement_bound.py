@@ -303,7 +303,7 @@ def test_the_bound_told_more_actions_never_exceeds_exhaustive_search() -> None:
                 assert exact is not None and told[1] <= exact, (seed, pos, more, told, exact)
                 checked += 1
                 tight += told[1] == exact
-    assert checked >= 10 and tight >= 4   # exact there: any overestimate fails
+    assert checked >= 20 and tight >= 8   # exact there: any overestimate fails
 
 
 def test_the_bound_never_exceeds_exhaustive_search() -> None:
@@ -322,7 +322,7 @@ def test_the_bound_never_exceeds_exhaustive_search() -> None:
         ("move", 8, "on(9)")])
     assert heuristic(tb, pos) == (7, 4097) == _exact(tb, pos, 7)
     # and on every state with a bound of at most 5 actions of four random walks on two
-    # tables (the bound with one move more than the movers' on some: 13 of 75)
+    # tables (the bound with one move more than the movers' on 14 of 76)
     checked = more = 0
     for n, table, seed in [(n, table, seed) for n, table in ((12, 0), (12, 3))
                            for seed in range(4)]:
