@@ -187,3 +187,13 @@ def test_stacks_stay_stacks(boxes) -> None:
     top, low = sorted(frame.objects, key=lambda o: -o.center[2])
     assert top.split_by == "layers"
     assert (top.id, low.id) in frame.kb.relations[Relation.ABOVE]
+
+
+def test_a_sliver_is_dropped_and_a_box_beside_it_kept() -> None:
+    # a 1.5 cm square post (below min_object_size_m both ways) and a box; the box's sample
+    # is wide enough at once, the post's points are all looked at and found narrow
+    bundle, _ = render([((0.8, 0.0, 0.80), (0.08, 0.08, 0.10)),
+                        ((0.8, 0.2, 0.78), (0.015, 0.015, 0.06))])
+    frame = perceive(bundle)
+    assert len(frame.objects) == 1 and abs(frame.objects[0].center[1]) < 0.02
+    assert any("both ways" in r.reason for r in frame.rejections), frame.rejections

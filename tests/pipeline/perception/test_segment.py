@@ -95,3 +95,16 @@ def test_euclidean_clusters_lookup_and_search_agree(monkeypatch) -> None:
     monkeypatch.setattr(segment, "LOOKUP_MAX_CELLS", 0)  # force the binary search
     search = euclidean_clusters(pts, 0.005, 0.0075)
     assert lut[1] == search[1] > 2 and np.array_equal(lut[0], search[0])
+
+
+def test_clusters_keep_their_labels_when_a_far_point_widens_the_grid() -> None:
+    # a point 100 m away makes the grid too large for int32 codes and a lookup table: the
+    # wide codes and the binary search give the same clusters as the narrow ones
+    rng = np.random.default_rng(7)
+    centres = rng.uniform(0, 0.5, (8, 3))
+    pts = (centres[rng.integers(0, 8, 2000)] + rng.normal(0, 0.003, (2000, 3))).astype(
+        np.float32)
+    lab, k = euclidean_clusters(pts, 0.005, 0.0075)
+    far = np.vstack([pts, np.array([[100.0, 100.0, 10.0]], np.float32)])
+    lab2, k2 = euclidean_clusters(far, 0.005, 0.0075)
+    assert k2 == k + 1 and np.array_equal(lab2[:-1], lab) and lab2[-1] == k

@@ -153,3 +153,13 @@ def test_an_upper_part_under_the_border_may_be_shorter_than_its_object() -> None
 
     assert recognition_split(0.0, 0.15, [0.11], [], tall, min_part_height_m=0.03,
                              tolerance=0.5, top_seen=False) is None
+
+
+def test_layers_from_the_sorted_heights_are_the_same() -> None:
+    rng = np.random.default_rng(3)
+    low = _box_surface((0, 0, 0.05), (0.2, 0.2, 0.1), 2000, rng)
+    up = _box_surface((0, 0, 0.15), (0.08, 0.08, 0.1), 1000, rng)
+    pts = np.vstack([low, up]).astype(np.float32)
+    cfg = PerceptionConfig()
+    given = layer_heights(pts, cfg, 0.0, 0.03, np.sort(pts[:, 2]).astype(np.float64))
+    assert given == layer_heights(pts, cfg, 0.0, 0.03) and given
