@@ -275,7 +275,7 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
         parts = _stack_parts(ctx, seg, mask, zimg, run, top, geometric, heights, expected,
                              levels=2)
         if parts is not None:
-            return parts, [None] * len(parts)
+            return parts, [_kinect_part(ctx, p) if p.guess is None else None for p in parts]
     if fits:
         return [seg], [rec]
     if rec is not None and rec.name is not None:
@@ -284,6 +284,17 @@ def name_segment(ctx: Context, segs: list[Segment], k: int,
             f"{np.round(size, 3).tolist()} m, library {list(lib.entry(rec.name).size_m)} m "
             f"(tolerance {tol:g})"))
     return [seg], [rec]
+
+
+def _kinect_part(ctx: Context, part: Segment) -> Any:
+    """The recognition of a stack's part that the recognition view left unnamed, on the
+    Kinect colour image (its own pixels there; ``None`` without a second view): the
+    1394 view may cut it off at its border or see it hidden, and the Kinect sees the
+    table from elsewhere. A name goes through the size filter like any other."""
+    if ctx.bundle.hires is None or len(part.idx) == 0:
+        return None
+    kimg, kmask, kcam = _kinect_view(ctx, part)
+    return RegionRecognizer(ctx.library, kimg, kmask, ctx.config.crop_margin_px, kcam)()
 
 
 _BORDER_ROWS = 2
