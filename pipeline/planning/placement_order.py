@@ -220,7 +220,9 @@ def _between(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int,
              ) -> list[tuple[int, int]] | None:
     """The check of :func:`_cycle` on the objects that move while the mover that moves
     twice stands at its first put-down's place (``twice``: its two nodes, the row and
-    the place of that put-down)."""
+    the place of that put-down): one forced between its two moves must not stand where
+    that place keeps it out, and none forced before its last move may end where it
+    keeps that place out (the mover could not be put there, or grasped again)."""
     first, last, rd, d1 = twice
     succ: _Preds = [[] for _ in preds]
     for v, ps in enumerate(preds):
@@ -243,16 +245,16 @@ def _between(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int,
     keep = tb.keepout_row[d1]
     obj = {v: x for x, v in index.items()}
     for w in range(len(srcs)):
-        if w not in after or w not in before:
+        if w not in before:
             continue
         own = None
-        if not keep >> srcs[w] & 1:
+        if w not in after or not keep >> srcs[w] & 1:
             r = row_of.get(obj[w])
             if r is None or not tb.keepout_row[dest[r]] >> d1 & 1:
                 continue
             own = (r, dest[r])
         arcs = [(rd, d1)] if own is None else [(rd, d1), own]
-        for via in (after, before):
+        for via in ((after, before) if w in after else (before,)):
             link = via[w]
             while link is not None:
                 u, arc = link
