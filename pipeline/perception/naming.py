@@ -9,9 +9,12 @@ features inside them (:func:`pipeline.perception.split.recognition_split`).
 A region the 1394 view leaves unknown is recognised again on the Kinect colour image (the
 two cameras see the table from different places: what one sees hidden behind a nearer
 object, or too little of, the other may see); the result with more verified matches is
-kept. Each view's intrinsics go with it, so that matches are verified by the object's 3D
-pose, and the region's (or part's) colour histogram, so that colour may confirm a weak
-match (``recognition.md``).
+kept. Before that, the region is tried once more on the 1394 image with the pixels
+inside its outline that no object's point reaches (:func:`unseen_hull`: what a nearer
+object hid from the Kinect); a part of a stack that the 1394 view leaves unnamed is
+tried on the Kinect image too. Each view's intrinsics go with it, so that matches are
+verified by the object's 3D pose, and the region's (or part's) colour histogram, so that
+colour may confirm a weak match (``recognition.md``).
 """
 
 from __future__ import annotations

@@ -69,3 +69,27 @@ def test_unseen_hull_takes_the_unlabelled_pixels_inside_the_outline_only() -> No
     assert seen[20, 30] and seen[25, 20]  # the label the Kinect did not see
     assert not seen[5, 30] and not seen[55, 50] and not seen[20, 50]  # outside the outline
     assert np.array_equal(unseen_hull(labels, 3, 8), labels == 3)  # an empty region
+
+
+def test_a_part_is_recognised_on_the_kinect_image(table1_bundles, library, table1_kb) -> None:
+    """The second view of a stack's part (``naming._kinect_part``): on the sample's first
+    frame, the Kinect image names three regions as the sample's KB does (the ice tea
+    stack's region by its top); without a 1394 image there is no second view."""
+    import dataclasses
+
+    from pipeline.perception.frame import PerceptionConfig
+    from pipeline.perception.naming import _kinect_part
+    from pipeline.perception.stages import prepare, segments
+
+    def context(bundle):  # type: ignore[no-untyped-def]
+        ctx = prepare(bundle, PerceptionConfig(), [], {})
+        ctx.library = library
+        return ctx
+
+    ctx = context(table1_bundles[0])
+    named = [r.name for r in (_kinect_part(ctx, s) for s in segments(ctx)[:3])
+             if r is not None and r.name is not None]
+    truth = {o.name for o in table1_kb.objects}
+    assert len(named) == 3 and set(named) <= truth
+    bare = context(dataclasses.replace(table1_bundles[0], hires=None))
+    assert _kinect_part(bare, segments(bare)[0]) is None
