@@ -163,6 +163,16 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
         preds.append([(first, None), *((w, (rx, fx)) for w in range(n) if keep >> srcs[w] & 1)])
         for v in after:
             preds[v].append((first, None))
+        y = tb.support[d1]
+        if y >= 0 and y in index:   # it waits on y, which moves once: y is home then
+            vy = index[y]
+            if srcs[vy] == tb.home[y]:   # and leaves only after it has gone
+                preds[vy].append((last, (rd, d1)))
+            else:                         # and came home before, for good
+                ry = row_of.get(y)
+                if ry is None or dest[ry] != tb.home[y]:
+                    return [(rd, d1)] if ry is None else [(rd, d1), (ry, dest[ry])]
+                preds[first].append((vy, (rd, d1)))
     for r, d in dest.items():
         if r == rd or rows[r] not in index:
             continue
