@@ -27,7 +27,17 @@ footprint lies: a stack's lower object shows around the upper one (in front of i
 behind it or on both sides), while a low object beside a tall one lies entirely beyond
 one edge of the tall one's footprint. One view cannot tell that from a stack whose
 upper object is flush with its lower one on three sides; that case is read as side by
-side.
+side, unless the lower part's face runs on across the cut: the lower part's points just
+below the step, within :data:`SIDE_BAND_M` of the cut on either side, lie on one plane
+(:func:`one_face`); then the cut would run through one box's face (the lower object of a
+stack, flush with the upper one on two sides and wider on the third), and it is a stack.
+Two objects side by side show two faces there (a box's front and the top or side of the
+other, or two curved faces), unless their faces are flush with each other too.
+
+A depth discontinuity separates a can's lid from its side when the rim hides part of
+a recessed lid; :func:`join_top_faces` joins such a part again: a horizontal surface (less
+than ``min_part_height_m`` of height) not on the table, at the height of the top of
+another depth part (within half of ``min_part_height_m``) is that part's top face.
 
 The functions return split heights (metres, in the frame's z), or the vertical plane of a
 side-by-side cut; the caller cuts the cluster there.
@@ -46,12 +56,16 @@ from pipeline.perception.segment import connected_components
 
 __all__ = [
     "PROFILE_POINTS",
+    "SIDE_BAND_M",
     "SIDE_MARGIN_M",
+    "SIDE_PLANE_DEG",
     "SIDE_STRAY",
     "PartGuess",
     "SideCut",
+    "join_top_faces",
     "layer_heights",
     "merge_nested",
+    "one_face",
     "overlapping_footprints",
     "recognition_split",
     "side_by_side",
@@ -198,8 +212,78 @@ def side_by_side(upper: np.ndarray, lower: np.ndarray, min_points: int,
             v = out[beyond, axis]
             width = float(np.max(v) - np.min(v)) if len(v) else 0.0
             if width >= min_width_m:
-                return SideCut(axis, float(edge) + sign * SIDE_MARGIN_M / 2, sign)
+                cut = SideCut(axis, float(edge) + sign * SIDE_MARGIN_M / 2, sign)
+                step = float(np.percentile(np.asarray(upper)[:, 2], 1))
+                return None if one_face(np.asarray(lower, dtype=np.float64), cut,
+                                        step) else cut
     return None
+
+
+SIDE_BAND_M = 0.02
+"""The lower part's points within this distance (metres) of a side-by-side cut, on each
+side, and more than :data:`SIDE_MARGIN_M` below the step, make the two faces that
+:func:`one_face` compares."""
+
+SIDE_PLANE_DEG = 10.0
+"""Two face patches are one face when their planes' normals are within this angle
+(degrees) and the one's points are within :data:`SIDE_MARGIN_M` / 2 (median) of the
+other's plane; each patch must itself be a plane (RMS residual under that distance)."""
+
+
+def _plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Centroid, unit normal and RMS residual of the least-squares plane of points."""
+    c = points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(points - c, full_matrices=False)
+    return c, vt[2], float(sv[2] / np.sqrt(len(points)))
+
+
+def one_face(lower: np.ndarray, cut: SideCut, step_z: float, min_points: int = 20) -> bool:
+    """Whether the lower part's points (``(N, 3)``) below ``step_z`` (the upper part's
+    bottom) lie on one plane across the side-by-side ``cut`` (see the module docstring):
+    two patches of :data:`SIDE_BAND_M` either side of it, each of at least
+    ``min_points`` points, planar, with the same plane (:data:`SIDE_PLANE_DEG`)."""
+    v = lower[:, cut.axis] - cut.at
+    near = (np.abs(v) < SIDE_BAND_M) & (lower[:, 2] < step_z - SIDE_MARGIN_M)
+    tall = cut.sign * v <= 0
+    a, b = lower[near & tall], lower[near & ~tall]
+    if len(a) < min_points or len(b) < min_points:
+        return False
+    tol = SIDE_MARGIN_M / 2
+    ca, na, ra = _plane(a)
+    _, nb, rb = _plane(b)
+    if ra > tol or rb > tol:
+        return False
+    if abs(float(na @ nb)) < np.cos(np.radians(SIDE_PLANE_DEG)):
+        return False
+    return float(np.median(np.abs((b - ca) @ na))) < tol
+
+
+def join_top_faces(points: np.ndarray, parts: list[np.ndarray], floor_z: float,
+                   min_part_height_m: float) -> list[np.ndarray]:
+    """Depth-edge parts of one cluster (pixel indices into ``points``) with each part
+    that is another's top face joined to it (see the module docstring; the parts in
+    their order, a joined one where its first member was, its indices sorted)."""
+    if len(parts) < 2:
+        return parts
+    q = np.array([np.percentile(sample_points(points, p)[:, 2], (1, 50, 99))
+                  for p in parts])
+    flat = ((q[:, 2] - q[:, 0] < min_part_height_m)
+            & (q[:, 0] - floor_z >= min_part_height_m))
+    into = list(range(len(parts)))
+    for i in np.flatnonzero(flat).tolist():
+        gap = np.abs(q[:, 2] - q[i, 1])
+        gap[flat] = np.inf  # a top face belongs to a part with sides
+        j = int(np.argmin(gap))
+        if gap[j] <= min_part_height_m / 2:
+            into[i] = j
+    if into == list(range(len(parts))):
+        return parts
+    out: list[np.ndarray] = []
+    for j in range(len(parts)):
+        if into[j] == j:
+            members = [parts[i] for i in range(len(parts)) if into[i] == j]
+            out.append(members[0] if len(members) == 1 else np.sort(np.concatenate(members)))
+    return out
 
 
 def merge_nested(points: np.ndarray, clusters: list[np.ndarray],

@@ -49,6 +49,7 @@ from pipeline.perception.segment import (
 from pipeline.perception.split import (
     PROFILE_POINTS,
     PartGuess,
+    join_top_faces,
     layer_heights,
     merge_nested,
     overlapping_footprints,
@@ -403,7 +404,8 @@ def segments(ctx: Context) -> list[Segment]:
                 # the inside of a bowl or cup is behind its rim but within its
                 # footprint: parts whose footprints mostly overlap are one object
                 if not overlapping_footprints(ctx.points, cand):
-                    split = _rejoin_occluded(ctx, cand)
+                    split = join_top_faces(ctx.points, _rejoin_occluded(ctx, cand),
+                                           support_height(ctx, members), MIN_PART_HEIGHT_M)
         if len(split) == 1:
             pieces.append((members, "", samples[g]))
         else:

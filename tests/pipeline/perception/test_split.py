@@ -5,8 +5,10 @@ import numpy as np
 from pipeline.perception.frame import PerceptionConfig
 from pipeline.perception.split import (
     PartGuess,
+    join_top_faces,
     layer_heights,
     recognition_split,
+    side_by_side,
     size_consistent,
 )
 
@@ -163,3 +165,47 @@ def test_layers_from_the_sorted_heights_are_the_same() -> None:
     cfg = PerceptionConfig()
     given = layer_heights(pts, cfg, 0.0, 0.03, np.sort(pts[:, 2]).astype(np.float64))
     assert given == layer_heights(pts, cfg, 0.0, 0.03) and given
+
+
+def _face(rng, x, y, z, n):
+    """``n`` points uniform in the box of the ranges (a range of one value: a plane),
+    with 1 mm of noise."""
+    lo = np.array([x[0], y[0], z[0]])
+    hi = np.array([x[-1], y[-1], z[-1]])
+    return rng.uniform(lo, hi, (n, 3)) + rng.normal(0, 0.001, (n, 3))
+
+
+def _stack_or_pair(set_back: float) -> tuple[np.ndarray, np.ndarray]:
+    """A box 6 cm wide (y), 20 cm tall, front face at x = 0, over or beside a low box
+    (y 6-15 cm, 8 cm tall) whose front face is ``set_back`` behind x = 0 beyond y = 6 cm
+    (0: one box under the tall one, flush on its front; else a second box)."""
+    rng = np.random.default_rng(3)
+    upper = np.vstack([_face(rng, (0,), (0, 0.06), (0.085, 0.2), 1500),
+                       _face(rng, (0, 0.05), (0, 0.06), (0.2,), 800)])
+    under = _face(rng, (0,), (0, 0.06), (0, 0.08), 1000)  # the tall one's front below
+    lower = np.vstack([under, _face(rng, (set_back,), (0.06, 0.15), (0, 0.08), 1500),
+                       _face(rng, (set_back, 0.05), (0.06, 0.15), (0.08,), 1200)])
+    return upper, lower
+
+
+def test_a_face_running_on_across_the_cut_is_a_stack_not_side_by_side() -> None:
+    upper, lower = _stack_or_pair(0.0)
+    assert side_by_side(upper, lower, 60, 0.02) is None
+    upper, lower = _stack_or_pair(0.02)  # two faces: a low box beside the tall one
+    cut = side_by_side(upper, lower, 60, 0.02)
+    assert cut is not None and cut.axis == 1 and 0.06 < cut.at < 0.08
+
+
+def test_a_lid_behind_its_rim_is_the_can_s_top_face() -> None:
+    rng = np.random.default_rng(4)
+    side = _face(rng, (0,), (0, 0.07), (0.03, 0.13), 800)  # on a table at z = 0.03
+    lid = _face(rng, (0, 0.07), (0, 0.07), (0.128,), 250)
+    low = _face(rng, (0.1, 0.15), (0, 0.07), (0.03, 0.045), 250)  # a flat box on the table
+    high = _face(rng, (0, 0.07), (0.1, 0.17), (0.16,), 250)  # a top face of no part
+    pts = np.vstack([side, lid, low, high])
+    at = np.cumsum([0, 800, 250, 250, 250])
+    parts = [np.arange(at[i], at[i + 1]) for i in range(4)]
+    out = join_top_faces(pts, parts, 0.03, 0.02)
+    assert len(out) == 3
+    assert np.array_equal(out[0], np.arange(0, 1050))
+    assert np.array_equal(out[1], parts[2]) and np.array_equal(out[2], parts[3])
