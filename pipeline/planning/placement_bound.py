@@ -359,6 +359,9 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
         # first), nor where it is, nor on what stays away from home
         stay = (tb.fits_mask[twice] & ~_static(tb, st, None, False) & ~(1 << pos[twice])
                 & ~(st.held or {}).get(twice, 0) & ~away_on)
+        # nor where what never moves (goal hold: the target too) would block it there
+        for o in (*st.others, *(st.left if tb.hold else ())):
+            stay &= ~tb.keepout_row[pos[o]]
         if not stay:
             return None
     return rows, allowed, single, stay

@@ -160,7 +160,11 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
         fx = dest[rx]
         keep = tb.keepout_row[fx]
         preds.append([(u, None) for u in before])
-        preds.append([(first, None), *((w, (rx, fx)) for w in range(n) if keep >> srcs[w] & 1)])
+        preds.append([(first, None), *((w, (rx, fx)) for w in range(n) if keep >> srcs[w] & 1),
+                      # it is grasped again where it waits: what stands in front of that
+                      # place (or on it) has gone by then
+                      *((w, (rd, d1)) for w in range(n)
+                        if tb.keepout_row[srcs[w]] >> d1 & 1)])
         for v in after:
             preds[v].append((first, None))
         y = tb.support[d1]
