@@ -29,10 +29,12 @@ one edge of the tall one's footprint. One view cannot tell that from a stack who
 upper object is flush with its lower one on three sides; that case is read as side by
 side, unless the lower part's face runs on across the cut: the lower part's points just
 below the step, within :data:`SIDE_BAND_M` of the cut on either side, lie on one plane
-(:func:`one_face`); then the cut would run through one box's face (the lower object of a
-stack, flush with the upper one on two sides and wider on the third), and it is a stack.
-Two objects side by side show two faces there (a box's front and the top or side of the
-other, or two curved faces), unless their faces are flush with each other too.
+(:func:`one_face`), and that face ends at the step (the upper part's points just above
+it are not on its plane); then the cut would run through one box's face (the lower object
+of a stack, wider than the upper one on one side only), and it is a stack. Two objects
+side by side show two faces there (a box's front and the top or side of the other, or
+two curved faces), or one face that runs on up the tall one (their fronts flush), which
+stays side by side.
 
 A depth discontinuity separates a can's lid from its side when the rim hides part of
 a recessed lid; :func:`join_top_faces` joins such a part again: a horizontal surface (less
@@ -215,7 +217,7 @@ def side_by_side(upper: np.ndarray, lower: np.ndarray, min_points: int,
                 cut = SideCut(axis, float(edge) + sign * SIDE_MARGIN_M / 2, sign)
                 step = float(np.percentile(np.asarray(upper)[:, 2], 1))
                 return None if one_face(np.asarray(lower, dtype=np.float64), cut,
-                                        step) else cut
+                                        step, np.asarray(upper, dtype=np.float64)) else cut
     return None
 
 
@@ -237,11 +239,15 @@ def _plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     return c, vt[2], float(sv[2] / np.sqrt(len(points)))
 
 
-def one_face(lower: np.ndarray, cut: SideCut, step_z: float, min_points: int = 20) -> bool:
+def one_face(lower: np.ndarray, cut: SideCut, step_z: float, upper: np.ndarray,
+             min_points: int = 20) -> bool:
     """Whether the lower part's points (``(N, 3)``) below ``step_z`` (the upper part's
     bottom) lie on one plane across the side-by-side ``cut`` (see the module docstring):
     two patches of :data:`SIDE_BAND_M` either side of it, each of at least
-    ``min_points`` points, planar, with the same plane (:data:`SIDE_PLANE_DEG`)."""
+    ``min_points`` points, planar, with the same plane (:data:`SIDE_PLANE_DEG`), a face
+    that ends at the step: at most a third of the ``upper`` points within
+    :data:`SIDE_BAND_M` of the cut and above the step lie on it (else the tall side's
+    face runs on up: a tall box flush with a low one beside it)."""
     v = lower[:, cut.axis] - cut.at
     near = (np.abs(v) < SIDE_BAND_M) & (lower[:, 2] < step_z - SIDE_MARGIN_M)
     tall = cut.sign * v <= 0
@@ -255,7 +261,12 @@ def one_face(lower: np.ndarray, cut: SideCut, step_z: float, min_points: int = 2
         return False
     if abs(float(na @ nb)) < np.cos(np.radians(SIDE_PLANE_DEG)):
         return False
-    return float(np.median(np.abs((b - ca) @ na))) < tol
+    if float(np.median(np.abs((b - ca) @ na))) >= tol:
+        return False
+    vu = upper[:, cut.axis] - cut.at
+    c = upper[(cut.sign * vu <= 0) & (-vu * cut.sign < SIDE_BAND_M)
+              & (upper[:, 2] < step_z + SIDE_BAND_M)]
+    return len(c) < min_points or float(np.mean(np.abs((c - ca) @ na) < tol)) <= 1 / 3
 
 
 def join_top_faces(points: np.ndarray, parts: list[np.ndarray], floor_z: float,

@@ -175,25 +175,27 @@ def _face(rng, x, y, z, n):
     return rng.uniform(lo, hi, (n, 3)) + rng.normal(0, 0.001, (n, 3))
 
 
-def _stack_or_pair(set_back: float) -> tuple[np.ndarray, np.ndarray]:
-    """A box 6 cm wide (y), 20 cm tall, front face at x = 0, over or beside a low box
-    (y 6-15 cm, 8 cm tall) whose front face is ``set_back`` behind x = 0 beyond y = 6 cm
-    (0: one box under the tall one, flush on its front; else a second box)."""
+def _stack_or_pair(set_back: float, up_back: float) -> tuple[np.ndarray, np.ndarray]:
+    """A box 6 cm wide (y), front face at x = ``up_back``, from 8 to 20 cm, above a front
+    face at x = 0 from 0 to 8 cm (y 0-6 cm), beside which a low face (y 6-15 cm, 8 cm
+    tall) lies ``set_back`` behind x = 0, with its top. ``up_back`` > 0, ``set_back`` 0: a
+    box on a lying one, wider on one side; ``set_back`` > 0: a low box beside a tall one;
+    both 0: either, read as side by side."""
     rng = np.random.default_rng(3)
-    upper = np.vstack([_face(rng, (0,), (0, 0.06), (0.085, 0.2), 1500),
-                       _face(rng, (0, 0.05), (0, 0.06), (0.2,), 800)])
-    under = _face(rng, (0,), (0, 0.06), (0, 0.08), 1000)  # the tall one's front below
+    upper = np.vstack([_face(rng, (up_back,), (0, 0.06), (0.085, 0.2), 1500),
+                       _face(rng, (up_back, 0.05), (0, 0.06), (0.2,), 800)])
+    under = _face(rng, (0,), (0, 0.06), (0, 0.08), 1000)
     lower = np.vstack([under, _face(rng, (set_back,), (0.06, 0.15), (0, 0.08), 1500),
                        _face(rng, (set_back, 0.05), (0.06, 0.15), (0.08,), 1200)])
     return upper, lower
 
 
 def test_a_face_running_on_across_the_cut_is_a_stack_not_side_by_side() -> None:
-    upper, lower = _stack_or_pair(0.0)
+    upper, lower = _stack_or_pair(0.0, 0.015)  # the lower face ends at the step
     assert side_by_side(upper, lower, 60, 0.02) is None
-    upper, lower = _stack_or_pair(0.02)  # two faces: a low box beside the tall one
-    cut = side_by_side(upper, lower, 60, 0.02)
-    assert cut is not None and cut.axis == 1 and 0.06 < cut.at < 0.08
+    for set_back, up_back in ((0.02, 0.0), (0.0, 0.0)):  # two faces; one tall face
+        cut = side_by_side(*_stack_or_pair(set_back, up_back), 60, 0.02)
+        assert cut is not None and cut.axis == 1 and 0.06 < cut.at < 0.08
 
 
 def test_a_lid_behind_its_rim_is_the_can_s_top_face() -> None:
