@@ -1,6 +1,7 @@
 """Hard cases of the simulator's scenes, each object among them coming out as one object
-of its own (mask IoU with the truth >= 0.5, paired one to one): objects that a nearer one
-cuts in two, and stacks of three whose top the image's border cuts off."""
+of its own (mask IoU with the truth >= 0.5, paired one to one) and no perceived object
+left unpaired: objects that a nearer one cuts in two, stacks of three whose top the
+image's border cuts off, a can's lid behind its rim, a bottle on a wider lying box."""
 
 from __future__ import annotations
 
@@ -14,8 +15,12 @@ from annotate.perception_scenes import SceneEvalParams, _scene, perceive_scene
     # chocolate and porridge: two clusters each side of the water bottle; milk, acid milk
     # and orange juice: a stack of three, the juice's top out of the image
     (0, 2, ("chocolate", "porridge", "water", "milk", "acid milk", "orange juice")),
-    (1, 6, ("noodles", "acid milk")),  # one cluster, cut by depth edges
-    (1, 7, ("cereal", "noodles", "crackers")),  # a stack of three, the box's top cut off
+    # one cluster, cut by depth edges; the mushroom sauce can's lid, split off its side
+    # by the rim's depth edge, is its top face
+    (1, 6, ("noodles", "acid milk", "mushroom sauce")),
+    # a stack of three, the box's top cut off; a beer on a lying pretz box wider than it
+    # on one side: the box's front runs on under the beer, no cut side by side
+    (1, 7, ("cereal", "noodles", "crackers", "beer", "pretz")),
 ])
 def test_each_object_of_a_hard_case_is_one(seed: int, k: int, objects: tuple[str, ...],
                                            ) -> None:
@@ -25,3 +30,6 @@ def test_each_object_of_a_hard_case_is_one(seed: int, k: int, objects: tuple[str
     for name in objects:
         assert name in by_gt, (name, sorted(by_gt))
     assert len({by_gt[n] for n in objects}) == len(objects)
+    # and no part of an object is an object of its own beside it
+    assert all(o.id in seen.to_gt for o in seen.frame.objects), [
+        (o.id, o.points, o.split_by) for o in seen.frame.objects if o.id not in seen.to_gt]
