@@ -25,7 +25,9 @@ gives (actions, arm travel in mm) no way to the goal beats (``docs/planning.md``
   first put-down a row of the matching of its own: :mod:`.placement_order`); if none
   exists, 4 more actions and each mover's nearest place;
 - every move beyond the movers' first ones costs at least the least move's travel
-  (:func:`~.placement_tables.move_floor`), for ways with more actions than the shapes.
+  (:func:`~.placement_tables.move_floor`), for ways with more actions than the shapes;
+  with exactly two moves more than the movers', at least the relaxed shapes of
+  :mod:`.placement_two` (only movers and the target move, or one or two others).
 
 Sets of locations and of objects are Python integers used as bit sets (a state has some
 40 objects and 100 locations: numpy's per-call overhead dominated on arrays that small);
@@ -49,6 +51,7 @@ from pipeline.planning.placement_tables import (
     move_floor,
     occupied,
 )
+from pipeline.planning.placement_two import two_more
 
 __all__ = ["GONE", "BoundCache", "Tables", "blockers", "cheap_bound", "heuristic",
            "occupied", "within"]
@@ -217,8 +220,17 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         first ones costs at least :func:`~.placement_tables.move_floor`."""
         return floor + (total - actions + 1) // 2 * move_floor(tb, pos)
 
+    def two(total: int, st: _State | None = None) -> tuple[int, int]:
+        """``total`` actions, with the travel of plans with two moves more than the
+        movers' (:func:`~.placement_two.two_more`) when ``total`` is that many."""
+        low = beyond(total)
+        if total != actions + 4 or not movers or not one_more:
+            return total, low
+        v = two_more(tb, st or _state(tb, pos, occ, seen, movers))
+        return total, low if v is None else max(low, base + v)
+
     if at_least is not None and at_least > actions + (2 if one_more else 0):
-        return at_least, beyond(at_least)   # more than one move more: the plain travel
+        return two(at_least)   # more than one move more
     if not movers:
         total = actions if at_least is None else max(actions, at_least)
         return total, beyond(total)
@@ -242,7 +254,7 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         return actions + 2, base + one
     more = actions + (4 if one_more else 2)
     more = more if at_least is None else max(more, at_least)
-    return more, beyond(more)
+    return two(more, st)
 
 
 def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[int]:

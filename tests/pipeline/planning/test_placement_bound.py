@@ -27,6 +27,7 @@ from pipeline.planning.placement_bound import (
 from pipeline.planning.placement_bound import _state as _bound_state
 from pipeline.planning.placement_order import _cycle, _ordered_match
 from pipeline.planning.placement_search import _is_goal, _successors
+from pipeline.planning.placement_tables import move_floor
 from tests.pipeline.planning import tables
 
 
@@ -338,3 +339,38 @@ def test_the_bound_never_exceeds_exhaustive_search() -> None:
             checked += 1
             more += h[0] > 2 * len(seen - set(left)) + 1
     assert checked >= 60 and more >= 10
+
+
+def test_the_bound_with_two_moves_more_never_exceeds_exhaustive_search() -> None:
+    # told that no way has fewer than two moves more than the movers' one each (and the
+    # fetch): the bound of those ways (``placement_two.two_more``: only movers and the
+    # target move, or one or two other objects) against the least travel of a way with
+    # exactly that many actions, on random-walk states of crowded_table(12, 0) with one
+    # mover (exhaustive search on more is too slow for a test)
+    tb = _crowded(12, 0)
+    checked = raised = tight = 0
+    for seed in (0, 1):
+        for pos in _walk(tb, seed, 25):
+            occ = occupied(pos)
+            left, seen = blockers(tb, pos, occ)
+            movers = seen - set(left)
+            more = 2 * len(movers) + tb.per_target * len(left) + 4
+            if len(movers) != 1 or heuristic(tb, pos)[0] > more:
+                continue
+            told = heuristic(tb, pos, at_least=more)
+            plain = (sum(tb.travel[pos[t]] for t in left)
+                     + sum(tb.travel[pos[x]] + tb.min_put[x] for x in movers)
+                     + 2 * move_floor(tb, pos))
+            exact = _exact_with(tb, pos, more)
+            assert told[0] == more and told[1] >= plain
+            assert exact is None or told[1] <= exact, (seed, pos, told, exact)
+            checked += 1
+            raised += told[1] > plain
+            tight += told[1] == exact
+    assert checked >= 15 and raised >= 10, (checked, raised)
+    # and a state with two movers where it is exactly the optimum: 9 actions, 4,755 mm
+    # (4,713 with each mover's nearest place and the least move twice)
+    pos = _state(tb, [("move", 1, "on(9)"), ("move", 2, "on(8)"), ("move", 4, "on(6)"),
+                      ("move", 5, "on(12)"), ("move", 7, "on(11)"), ("move", 10, "cell(1,0)")])
+    assert heuristic(tb, pos) == (5, 2751)   # (the bound of the fewest actions)
+    assert heuristic(tb, pos, at_least=9) == (9, 4755) == (9, _exact_with(tb, pos, 9))

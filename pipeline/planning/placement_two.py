@@ -1,0 +1,198 @@
+"""The A* placement bound's travel for plans with two moves more than the movers' one each.
+
+:func:`two_more` bounds the put-down travel (the movers' final places and the extra
+moves' own travel, beyond the grasps of the movers and the fetches that every plan has)
+of a plan with exactly two moves more than the movers' first ones (``docs/planning.md``,
+"Placement mode: the A* planner", point 4). Such a plan has one of these shapes, each
+bounded by a relaxation that keeps only what every plan of the shape must do:
+
+- *no object outside the movers and the targets moves*: the movers' final places are
+  distinct, free of every other object (and of what overlaps it), on no target and on
+  no other object away from home (it never comes home); (goal ``hold``) while the target
+  does not move, none where the target stands or in front of or on it. Each extra move is
+  a put-down and a grasp at a place free of the objects that never move: twice the
+  travel to the nearest such place of the object that moves (:func:`_detour`). A mover
+  may end where it is now only when it moves more than once: its own place costs its
+  detour on top (a matching with those columns: it covers one or two such movers);
+- *an object outside them moves* (one or two): it is grasped where it stands and put
+  down at a place it fits; the movers' final places are then only distinct and on no
+  target, and the second extra move costs at least
+  :func:`~.placement_tables.move_floor`.
+
+The bound is the least of the shapes (``None``: none of them exists). Every relaxation
+only drops constraints, so each is a lower bound on the plans of its shape.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.planning.placement_order import _assignment, _matrix
+from pipeline.planning.placement_tables import Tables, _bits, move_floor
+
+if TYPE_CHECKING:
+    from pipeline.planning.placement_bound import _State
+
+__all__: list[str] = []
+
+_BIG = 10**12
+
+
+def _match(tb: Tables, allowed: list[int], own: list[tuple[int, int]] | None = None
+           ) -> int | None:
+    """The least travel of an assignment of the rows to distinct places of ``allowed``
+    (``None``: none). ``own``: per row, a place it may also take at the given cost
+    (``(-1, 0)``: none)."""
+    union = 0
+    for r, a in enumerate(allowed):
+        union |= a
+        if own is not None and own[r][0] >= 0:
+            union |= 1 << own[r][0]
+    cols = list(_bits(union))
+    if len(cols) < len(allowed):
+        return None
+    ok = _matrix(allowed, tb.m)[:, cols]
+    cost = np.where(ok, tb.travel_np[cols], _BIG)
+    if own is not None:
+        at = {d: i for i, d in enumerate(cols)}
+        for r, (d, c) in enumerate(own):
+            if d >= 0:
+                cost[r, at[d]] = min(int(cost[r, at[d]]), c)
+    ri, ci = _assignment()(cost)
+    total = int(cost[ri, ci].sum())
+    return None if total >= _BIG else total
+
+
+def _detour(tb: Tables, y: int, free: int) -> int | None:
+    """Twice the travel to the nearest place ``y`` fits at within ``free`` (``None``:
+    none): an extra move's put-down and the grasp there."""
+    ok = tb.fits_mask[y] & free
+    return 2 * tb.nearest(ok) if ok else None
+
+
+def two_more(tb: Tables, st: _State) -> int | None:
+    """A lower bound on the put-down travel of a plan with exactly two moves more than
+    the movers' one each, from the state ``st`` (the module doc); ``None``: no such
+    plan."""
+    pos, movers = st.pos, st.movers
+    prefix, _, _, left_taken, _, left_on, away_on = st.masks(tb)
+    static = prefix[-1]                       # the other objects' places, overlaps
+    free = ~static
+    hold = tb.hold
+    target = tb.targets[0] if hold and st.left else None
+    best: int | None = None
+
+    def keep(v: int | None) -> None:
+        nonlocal best
+        if v is not None and (best is None or v < best):
+            best = v
+
+    # shape 1: only movers and targets move (extra moves of theirs)
+    det = {y: _detour(tb, y, free) for y in (*movers, *st.left)}
+    base_ok = [tb.fits_mask[x] & free & ~left_on & ~away_on for x in movers]
+
+    def shape(allowed: list[int], extra_by: list[int], fixed: int, extras: int) -> None:
+        """The matching plus ``fixed`` and ``extras`` extra moves at the cheapest
+        detour; a mover may take its own place at its detour less that cheapest one (it
+        is one of the extra moves)."""
+        costs = [c for y in extra_by if (c := det[y]) is not None]
+        if not costs:
+            return
+        low = min(costs)
+        plain = [a & ~(1 << pos[x]) for a, x in zip(allowed, movers, strict=True)]
+        own = [(pos[x], tb.travel[pos[x]] + c - low)
+               if (c := det[x]) is not None and tb.reach[pos[x]] and free >> pos[x] & 1
+               else (-1, 0) for x in movers]
+        m = _match(tb, plain, own)
+        if m is not None:
+            keep(m + fixed + extras * low)
+
+    if target is None:
+        shape(base_ok, [*movers, *st.left], 0, 2)
+    else:
+        t = pos[target]
+        clear = ~(left_taken | tb.blocked_mask[t])
+        shape([a & clear for a in base_ok], movers, 0, 2)
+        ct = det[target]
+        if ct is not None:   # the target moves first (once or twice)
+            shape(base_ok, [*movers, target], ct, 1)
+    # shape 2: objects outside them move (one of them once or twice, or two once)
+    _others(tb, st, keep, lambda: best, target)
+    return best
+
+
+def _others(tb: Tables, st: _State, keep: Callable[[int | None], None],
+            best: Callable[[], int | None], target: int | None) -> None:
+    """The shapes where objects outside the movers and the targets move (the module
+    doc): ``keep`` gets each one's bound (``best``: the least so far; a shape whose
+    floor reaches it is skipped). One such object ``z`` (once or twice): the
+    movers' final places free of the objects that never move (not ``z``), the second
+    extra move at least :func:`~.placement_tables.move_floor` (or a mover's own place at
+    twice its nearest place on top). Two such objects, once each: nothing else moves
+    more than once, and (goal ``hold``) the target stays where it is."""
+    pos, movers = st.pos, st.movers
+    _, _, _, left_taken, _, left_on, _ = st.masks(tb)
+    taken = {z: (1 << pos[z]) | tb.conflict_col[pos[z]] for z in st.others}
+    away = {z: tb.on_mask[z] for z in st.others if not st.at_home[z]}
+    first = {z: tb.travel[pos[z]] + tb.min_put[z] for z in st.others
+             if tb.reach[pos[z]] and tb.fits[z]}
+    if not first:
+        return
+    fits_union = 0
+    for x in movers:
+        fits_union |= tb.fits_mask[x]
+    # the objects whose move can free a place a mover fits at
+    useful = [z for z in first if (taken[z] | away.get(z, 0)) & fits_union]
+    idle = sorted((c, z) for z, c in first.items() if z not in useful)
+    clear = -1 if target is None else ~(left_taken | tb.blocked_mask[pos[target]])
+    floor = move_floor(tb, pos)
+
+    def allowed(gone: tuple[int, ...], cl: int) -> list[int]:
+        bad = left_on
+        for z, t in taken.items():
+            if z not in gone:
+                bad |= t
+        for z, t in away.items():
+            if z not in gone:
+                bad |= t
+        return [tb.fits_mask[x] & ~bad & cl for x in movers]
+
+    # a mover that ends at its own place moves twice: that is the second extra move
+    own = [(pos[x], tb.travel[pos[x]] + 2 * tb.min_put[x] - floor) if tb.reach[pos[x]]
+           else (-1, 0) for x in movers]
+
+    def one(gone: tuple[int, ...]) -> int | None:
+        a = allowed(gone, -1)
+        plain = [m & ~(1 << pos[x]) for m, x in zip(a, movers, strict=True)]
+        m = _match(tb, plain, own)
+        return None if m is None else m + floor
+
+    def two(gone: tuple[int, ...]) -> int | None:
+        a = [m & ~(1 << pos[x]) for m, x in zip(allowed(gone, clear), movers, strict=True)]
+        return _match(tb, a) if all(a) else None
+
+    # (the extra moves' own travel, which shape, the objects that leave their places);
+    # with every useful object gone, the least matching of each shape, a floor for all
+    options: list[tuple[int, int, tuple[int, ...]]] = [(first[z], 0, (z,)) for z in useful]
+    if idle:
+        options.append((idle[0][0], 0, ()))
+        options += [(first[z] + idle[0][0], 1, (z,)) for z in useful]
+    if len(idle) >= 2:
+        options.append((idle[0][0] + idle[1][0], 1, ()))
+    options += [(first[z1] + first[z2], 1, (z1, z2))
+                for i, z1 in enumerate(useful) for z2 in useful[i + 1:]]
+    options.sort()
+    every = tuple(useful)
+    floors = [one(every), two(every)]
+    for cost, kind, gone in options:
+        low = floors[kind]
+        if low is None:
+            continue
+        bar = best()
+        if bar is not None and low + cost >= bar:
+            continue
+        m = (one if kind == 0 else two)(gone)
+        keep(None if m is None else m + cost)
