@@ -226,7 +226,8 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         low = beyond(total)
         if total != actions + 4 or not movers or not one_more:
             return total, low
-        v = two_more(tb, st or _state(tb, pos, occ, seen, movers))
+        st = st or _state(tb, pos, occ, seen, movers)
+        v = two_more(tb, st, _later(tb, st))
         return total, low if v is None else max(low, base + v)
 
     if at_least is not None and at_least > actions + (2 if one_more else 0):

@@ -12,8 +12,10 @@ bounded by a relaxation that keeps only what every plan of the shape must do:
   does not move, none where the target stands or in front of or on it. Each extra move is
   a put-down and a grasp at a place free of the objects that never move: twice the
   travel to the nearest such place of the object that moves (:func:`_detour`). A mover
-  may end where it is now only when it moves more than once: its own place costs its
-  detour on top (a matching with those columns: it covers one or two such movers);
+  that moves once goes while what it blocks (transitively) still stands: not where that
+  keeps it out (``later``); where it is now, or such a place, only when it moves more
+  than once: at its detour on top (a surcharge in the matching: it covers one or two
+  such movers);
 - *an object outside them moves* (one or two): it is grasped where it stands and put
   down at a place it fits; the movers' final places are then only distinct and on no
   target, and the second extra move costs at least
@@ -41,26 +43,27 @@ __all__: list[str] = []
 _BIG = 10**12
 
 
-def _match(tb: Tables, allowed: list[int], own: list[tuple[int, int]] | None = None
+def _match(tb: Tables, allowed: list[int], dear: list[tuple[int, int]] | None = None
            ) -> int | None:
     """The least travel of an assignment of the rows to distinct places of ``allowed``
-    (``None``: none). ``own``: per row, a place it may also take at the given cost
-    (``(-1, 0)``: none)."""
+    (``None``: none). ``dear``: per row, places (a bit set) it may also take at a
+    surcharge (the pair's second)."""
     union = 0
     for r, a in enumerate(allowed):
         union |= a
-        if own is not None and own[r][0] >= 0:
-            union |= 1 << own[r][0]
+        if dear is not None:
+            union |= dear[r][0]
     cols = list(_bits(union))
     if len(cols) < len(allowed):
         return None
     ok = _matrix(allowed, tb.m)[:, cols]
     cost = np.where(ok, tb.travel_np[cols], _BIG)
-    if own is not None:
+    if dear is not None:
         at = {d: i for i, d in enumerate(cols)}
-        for r, (d, c) in enumerate(own):
-            if d >= 0:
-                cost[r, at[d]] = min(int(cost[r, at[d]]), c)
+        for r, (mask, c) in enumerate(dear):
+            for d in _bits(mask):
+                if not ok[r, at[d]]:
+                    cost[r, at[d]] = tb.travel[d] + c
     ri, ci = _assignment()(cost)
     total = int(cost[ri, ci].sum())
     return None if total >= _BIG else total
@@ -73,7 +76,7 @@ def _detour(tb: Tables, y: int, free: int) -> int | None:
     return 2 * tb.nearest(ok) if ok else None
 
 
-def two_more(tb: Tables, st: _State) -> int | None:
+def two_more(tb: Tables, st: _State, later: list[int]) -> int | None:
     """A lower bound on the put-down travel of a plan with exactly two moves more than
     the movers' one each, from the state ``st`` (the module doc); ``None``: no such
     plan."""
@@ -102,11 +105,17 @@ def two_more(tb: Tables, st: _State) -> int | None:
         if not costs:
             return
         low = min(costs)
-        plain = [a & ~(1 << pos[x]) for a, x in zip(allowed, movers, strict=True)]
-        own = [(pos[x], tb.travel[pos[x]] + c - low)
-               if (c := det[x]) is not None and tb.reach[pos[x]] and free >> pos[x] & 1
-               else (-1, 0) for x in movers]
-        m = _match(tb, plain, own)
+        plain, dear = [], []
+        for r, (a, x) in enumerate(zip(allowed, movers, strict=True)):
+            bit = 1 << pos[x]
+            plain.append(a & ~bit & ~later[r])
+            c = det[x]
+            if c is None:   # it cannot move twice
+                dear.append((0, 0))
+                continue
+            own = bit if tb.reach[pos[x]] and free & bit else 0
+            dear.append(((a & ~bit & later[r]) | own, c - low))
+        m = _match(tb, plain, dear)
         if m is not None:
             keep(m + fixed + extras * low)
 
@@ -120,11 +129,11 @@ def two_more(tb: Tables, st: _State) -> int | None:
         if ct is not None:   # the target moves first (once or twice)
             shape(base_ok, [*movers, target], ct, 1)
     # shape 2: objects outside them move (one of them once or twice, or two once)
-    _others(tb, st, keep, lambda: best, target)
+    _others(tb, st, later, keep, lambda: best, target)
     return best
 
 
-def _others(tb: Tables, st: _State, keep: Callable[[int | None], None],
+def _others(tb: Tables, st: _State, later: list[int], keep: Callable[[int | None], None],
             best: Callable[[], int | None], target: int | None) -> None:
     """The shapes where objects outside the movers and the targets move (the module
     doc): ``keep`` gets each one's bound (``best``: the least so far; a shape whose
@@ -160,18 +169,23 @@ def _others(tb: Tables, st: _State, keep: Callable[[int | None], None],
                 bad |= t
         return [tb.fits_mask[x] & ~bad & cl for x in movers]
 
-    # a mover that ends at its own place moves twice: that is the second extra move
-    own = [(pos[x], tb.travel[pos[x]] + 2 * tb.min_put[x] - floor) if tb.reach[pos[x]]
-           else (-1, 0) for x in movers]
+    def rows(gone: tuple[int, ...], cl: int) -> tuple[list[int], list[tuple[int, int]]]:
+        """Each mover's places when it moves once (not where what it blocks stands when
+        it moves), and at a surcharge, when it moves twice (the second extra move)."""
+        plain, dear = [], []
+        for r, (a, x) in enumerate(zip(allowed(gone, cl), movers, strict=True)):
+            bit = 1 << pos[x]
+            plain.append(a & ~bit & ~later[r])
+            own = bit if tb.reach[pos[x]] else 0
+            dear.append(((a & ~bit & later[r]) | own, 2 * tb.min_put[x] - floor))
+        return plain, dear
 
     def one(gone: tuple[int, ...]) -> int | None:
-        a = allowed(gone, -1)
-        plain = [m & ~(1 << pos[x]) for m, x in zip(a, movers, strict=True)]
-        m = _match(tb, plain, own)
+        m = _match(tb, *rows(gone, -1))
         return None if m is None else m + floor
 
     def two(gone: tuple[int, ...]) -> int | None:
-        a = [m & ~(1 << pos[x]) for m, x in zip(allowed(gone, clear), movers, strict=True)]
+        a = rows(gone, clear)[0]
         return _match(tb, a) if all(a) else None
 
     # (the extra moves' own travel, which shape, the objects that leave their places);
