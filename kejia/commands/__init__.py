@@ -19,6 +19,7 @@ the tests and tools that read the parser.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 from collections.abc import Callable, Mapping, Sequence
 from types import ModuleType
@@ -44,13 +45,12 @@ class _LazySubParsers(argparse._SubParsersAction):  # type: ignore[type-arg]
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.pending: dict[int, Callable[[], None]] = {}
+        self.pending: dict[str, Callable[[], None]] = {}  # name -> its declaration
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                  values: str | Sequence[Any] | None, option_string: str | None = None) -> None:
         if isinstance(values, Sequence) and values:
-            chosen = self._name_parser_map.get(str(values[0]))
-            declare = self.pending.pop(id(chosen), None) if chosen is not None else None
+            declare = self.pending.pop(str(values[0]), None)
             if declare is not None:
                 declare()
         super().__call__(parser, namespace, values, option_string)
@@ -75,13 +75,9 @@ def add_subcommands(parser: argparse.ArgumentParser, table: Mapping[str, str], *
         if lazy:
             setattr(p, _LAZY, True)
             assert isinstance(sub, _LazySubParsers)
-            sub.pending[id(p)] = _declaration(module, p)
+            sub.pending[name] = functools.partial(module.add_arguments, p)
         else:
             module.add_arguments(p)
-
-
-def _declaration(module: ModuleType, parser: argparse.ArgumentParser) -> Callable[[], None]:
-    return lambda: module.add_arguments(parser)
 
 
 def run_group(args: argparse.Namespace) -> int:
