@@ -220,14 +220,15 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         first ones costs at least :func:`~.placement_tables.move_floor`."""
         return floor + (total - actions + 1) // 2 * move_floor(tb, pos)
 
-    def two(total: int, st: _State | None = None) -> tuple[int, int]:
+    def two(total: int, st: _State | None = None, later: list[int] | None = None
+            ) -> tuple[int, int]:
         """``total`` actions, with the travel of plans with two moves more than the
         movers' (:func:`~.placement_two.two_more`) when ``total`` is that many."""
         low = beyond(total)
         if total != actions + 4 or not movers or not one_more:
             return total, low
         st = st or _state(tb, pos, occ, seen, movers)
-        v = two_more(tb, st, _later(tb, st))
+        v = two_more(tb, st, _later(tb, st) if later is None else later)
         return total, low if v is None else max(low, base + v)
 
     if at_least is not None and at_least > actions + (2 if one_more else 0):
@@ -255,7 +256,7 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         return actions + 2, base + one
     more = actions + (4 if one_more else 2)
     more = more if at_least is None else max(more, at_least)
-    return two(more, st)
+    return two(more, st, later)
 
 
 def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[int]:

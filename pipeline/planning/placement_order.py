@@ -39,6 +39,35 @@ def _assignment() -> Any:
 
     return linear_sum_assignment
 
+
+def _assign(tb: Tables, allowed: list[int], dear: list[tuple[int, int]] | None = None
+            ) -> tuple[int, dict[int, int]] | None:
+    """The least travel of an assignment of the rows to distinct places of ``allowed``
+    (a bit set per row) and each row's place (``None``: none). ``dear``: per row, places
+    (a bit set) it may also take at a surcharge (the pair's second)."""
+    union = 0
+    for r, a in enumerate(allowed):
+        union |= a
+        if dear is not None:
+            union |= dear[r][0]
+    cols = list(_bits(union))
+    if len(cols) < len(allowed):
+        return None
+    ok = _matrix(allowed, tb.m)[:, cols]
+    cost = np.where(ok, tb.travel_np[cols], _BIG)
+    if dear is not None:
+        at = {d: i for i, d in enumerate(cols)}
+        for r, (mask, c) in enumerate(dear):
+            for d in _bits(mask):
+                if not ok[r, at[d]]:
+                    cost[r, at[d]] = tb.travel[d] + c
+    ri, ci = _assignment()(cost)
+    total = int(cost[ri, ci].sum())
+    if total >= _BIG:
+        return None
+    return total, {int(r): cols[c] for r, c in zip(ri, ci, strict=True)}
+
+
 def _matrix(masks: list[int], m: int) -> np.ndarray:
     """Bit sets of locations as the rows of a boolean matrix of ``m`` columns."""
     width = (m + 7) // 8
@@ -100,18 +129,10 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
                         ok[r] &= ~(1 << d)
                 if not all(ok) or (stay and not first):
                     continue
-            union = 0
-            for a in ok:
-                union |= a
-            cols = list(_bits(union))
-            if len(cols) < len(rows):
+            found = _assign(tb, ok)
+            if found is None:
                 continue
-            cost = np.where(_matrix(ok, tb.m)[:, cols], tb.travel_np[cols], _BIG)
-            ri, ci = _assignment()(cost)
-            total = int(cost[ri, ci].sum())
-            if total >= _BIG:
-                continue
-            dest = {int(r): cols[c] for r, c in zip(ri, ci, strict=True)}
+            total, dest = found
             if stay:   # its own row: the nearest place left, twice
                 d1 = tb.nearest_place(first)
                 dest[rd] = d1

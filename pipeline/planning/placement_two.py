@@ -30,43 +30,20 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from pipeline.planning.placement_order import _assignment, _matrix
-from pipeline.planning.placement_tables import Tables, _bits, move_floor
+from pipeline.planning.placement_order import _assign
+from pipeline.planning.placement_tables import Tables, move_floor
 
 if TYPE_CHECKING:
     from pipeline.planning.placement_bound import _State
 
 __all__: list[str] = []
 
-_BIG = 10**12
-
-
 def _match(tb: Tables, allowed: list[int], dear: list[tuple[int, int]] | None = None
            ) -> int | None:
     """The least travel of an assignment of the rows to distinct places of ``allowed``
-    (``None``: none). ``dear``: per row, places (a bit set) it may also take at a
-    surcharge (the pair's second)."""
-    union = 0
-    for r, a in enumerate(allowed):
-        union |= a
-        if dear is not None:
-            union |= dear[r][0]
-    cols = list(_bits(union))
-    if len(cols) < len(allowed):
-        return None
-    ok = _matrix(allowed, tb.m)[:, cols]
-    cost = np.where(ok, tb.travel_np[cols], _BIG)
-    if dear is not None:
-        at = {d: i for i, d in enumerate(cols)}
-        for r, (mask, c) in enumerate(dear):
-            for d in _bits(mask):
-                if not ok[r, at[d]]:
-                    cost[r, at[d]] = tb.travel[d] + c
-    ri, ci = _assignment()(cost)
-    total = int(cost[ri, ci].sum())
-    return None if total >= _BIG else total
+    (``None``: none; see :func:`~.placement_order._assign`)."""
+    found = _assign(tb, allowed, dear)
+    return None if found is None else found[0]
 
 
 def _detour(tb: Tables, y: int, free: int) -> int | None:
