@@ -101,6 +101,8 @@ _DEPTH_PART_FRACTION = 0.15
 """A part separated by depth discontinuities holds at least this fraction of its
 cluster's points."""
 
+_Supports = dict[int, tuple[np.ndarray, float]]  # id(sample) -> (sample, support height)
+
 
 @dataclass(slots=True)
 class Segment:
@@ -369,8 +371,9 @@ def segments(ctx: Context) -> list[Segment]:
     starts = np.concatenate([[0], np.cumsum(counts)])
     joined: np.ndarray | None = None
     known: list[np.ndarray | None]
-    # the support heights already computed, by their sample (the same array object)
-    support_of: dict[int, float] = {}
+    # the support heights already computed, by their sample (the same array object: it is
+    # held with its height, so that no other array can take its id)
+    support_of: _Supports = {}
     if ctx.organised:
         clusters, known, small, joined = _join_occluded(ctx, idx, order, starts, counts,
                                                         support_of)
@@ -414,9 +417,9 @@ def segments(ctx: Context) -> list[Segment]:
     for piece, how, smp in pieces:
         if len(piece):
             sample = sample_points(ctx.points, piece) if smp is None else smp
-            sup = support_of.get(id(sample))
-            if sup is None:
-                sup = support_height(ctx, piece, sample)
+            hit = support_of.get(id(sample))
+            sup = hit[1] if hit is not None and hit[0] is sample else support_height(
+                ctx, piece, sample)
             out.extend(layer_split(ctx, Segment(piece, sup, how, sample=sample)))
     if small:
         ctx.rejections.append(Rejection(
@@ -456,9 +459,10 @@ def _wide_sample(ctx: Context, seg: Segment) -> bool:
     return bool(np.any(ext >= ctx.config.min_object_size_m))
 
 
+
 def _join_pieces(ctx: Context, parts: list[np.ndarray], config: OcclusionConfig | None = None,
                  samples: list[np.ndarray] | None = None,
-                 support_of: dict[int, float] | None = None) -> list[list[int]]:
+                 support_of: _Supports | None = None) -> list[list[int]]:
     """The groups (indices into ``parts``, each group ascending, groups in order of their
     first part) of the pieces of one occluded surface among ``parts``
     (:func:`pipeline.perception.occlusion.occluded_pieces`); ``samples`` are the parts'
@@ -470,7 +474,8 @@ def _join_pieces(ctx: Context, parts: list[np.ndarray], config: OcclusionConfig 
         sup = np.array([support_height(ctx, p, sm) for p, sm in zip(parts, samples,
                                                                     strict=True)])
         if support_of is not None:
-            support_of.update((id(sm), float(h)) for sm, h in zip(samples, sup, strict=True))
+            support_of.update((id(sm), (sm, float(h)))
+                              for sm, h in zip(samples, sup, strict=True))
     group = occluded_pieces(parts, ctx.points, ctx.depth, float(ctx.bundle.camera.fx),
                             ctx.config.depth_jump_m, sup, config)
     return [np.flatnonzero(group == r).tolist() for r in np.unique(group).tolist()]
@@ -484,7 +489,7 @@ def _union(parts: list[np.ndarray], members: list[int]) -> np.ndarray:
 
 
 def _join_occluded(ctx: Context, idx: np.ndarray, order: np.ndarray, starts: np.ndarray,
-                   counts: np.ndarray, support_of: dict[int, float] | None = None,
+                   counts: np.ndarray, support_of: _Supports | None = None,
                    ) -> tuple[list[np.ndarray], list[np.ndarray | None], int, np.ndarray | None]:
     """The clusters (pixels, by cluster label) with the pieces of one occluded surface
     joined (:func:`_join_pieces`), those with at least ``min_cluster_points`` points; their
