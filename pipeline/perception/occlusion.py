@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.perception.geometry import column_range, take_rows
+from pipeline.perception.geometry import column_range, sample_points
 from pipeline.perception.segment import connected_components
 
 __all__ = ["OcclusionConfig", "occluded_pieces"]
@@ -179,7 +179,7 @@ def occluded_pieces(clusters: list[np.ndarray], points: np.ndarray, depth: np.nd
     for k in np.unique(np.concatenate([ia, ib])).tolist():
         i = int(use[k])
         c = clusters[i]
-        p = take_rows(points, c[::-(-len(c) // _STAT_PIXELS)])  # a regular subsample
+        p = sample_points(points, c, _STAT_PIXELS)
         z = p[:, 2]
         q = round(0.95 * (len(z) - 1))
         stats[k, 0] = float(np.partition(z, q)[q]) - float(support_z[i])
