@@ -31,6 +31,8 @@ __all__ = [
     "SATURATION_BINS",
     "bhattacharyya",
     "colour_histogram",
+    "hsv_histogram",
+    "to_hsv",
 ]
 
 HUE_BINS = 18
@@ -50,13 +52,25 @@ def colour_histogram(image: np.ndarray, mask: np.ndarray | None = None) -> np.nd
     """The normalised ``(COLOUR_BINS,)`` float32 histogram of the ``mask`` pixels (``(H, W)``
     bool; ``None``: all) of ``image`` (``(H, W, 3)`` uint8 RGB); all zeros for an empty
     mask or a grey-level image."""
+    return hsv_histogram(to_hsv(image), mask)
+
+
+def to_hsv(image: np.ndarray) -> np.ndarray | None:
+    """``image`` (``(H, W, 3)`` RGB) in OpenCV's 8-bit HSV, or ``None`` for a grey-level
+    image: the conversion :func:`hsv_histogram` reads, made once for many masks."""
     img = np.asarray(image)
-    out = np.zeros(COLOUR_BINS, np.float64)
     if img.ndim != 3 or img.shape[2] != 3:
-        return out.astype(np.float32)
+        return None
     if img.dtype != np.uint8:
         img = np.clip(img, 0, 255).astype(np.uint8)
-    hsv = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2HSV)
+    return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2HSV)
+
+
+def hsv_histogram(hsv: np.ndarray | None, mask: np.ndarray | None = None) -> np.ndarray:
+    """:func:`colour_histogram` of an image already converted by :func:`to_hsv`."""
+    out = np.zeros(COLOUR_BINS, np.float64)
+    if hsv is None:
+        return out.astype(np.float32)
     px = hsv.reshape(-1, 3) if mask is None else hsv[np.asarray(mask, dtype=bool)]
     if len(px) == 0:
         return out.astype(np.float32)

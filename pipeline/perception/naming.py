@@ -188,6 +188,7 @@ class RegionRecognizer:
         self.feats = None
         self.camera = None
         self.crop: np.ndarray | None = None
+        self.hsv: np.ndarray | None = None  # the crop in HSV, once a colour is asked for
         if self.box is not None:
             if camera is not None:  # the crop's intrinsics: the principal point moves
                 fx, fy, cx, cy = camera
@@ -198,7 +199,7 @@ class RegionRecognizer:
 
     def __call__(self, part: np.ndarray | None = None) -> Any:
         """The recognition of the whole region, or of ``part`` (a mask of the full view)."""
-        from pipeline.perception.colour import colour_histogram
+        from pipeline.perception.colour import hsv_histogram, to_hsv
         from pipeline.perception.features import Features
         from pipeline.perception.recognition import recognize_features
 
@@ -217,9 +218,11 @@ class RegionRecognizer:
         if len(rows) == 0:
             return None
         diag = float(np.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1))
-        colour = (colour_histogram(self.crop, m)
-                  if getattr(self.library, "colours", None) is not None
-                  and self.crop is not None else None)
+        colour = None
+        if getattr(self.library, "colours", None) is not None and self.crop is not None:
+            if self.hsv is None:
+                self.hsv = to_hsv(self.crop)
+            colour = hsv_histogram(self.hsv, m)
         return recognize_features(self.library, feats, diag, None, self.config,
                                   camera=self.camera, colour=colour)
 
