@@ -350,15 +350,15 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
                             top_seen=top_seen)
     if cut is None:
         return None
-    pz = ctx.points[seg.idx, 2]
-    # (both parts must hold points: the front row may hide a region's lower part)
-    if min(np.count_nonzero(pz >= cut[0]), np.count_nonzero(pz < cut[0])) \
-            < ctx.config.min_part_points:
-        return None
     z, up, low = cut
+    pz = ctx.points[seg.idx, 2]
+    above, below = pz >= z, pz < z
+    # (both parts must hold points: the front row may hide a region's lower part)
+    if min(np.count_nonzero(above), np.count_nonzero(below)) < ctx.config.min_part_points:
+        return None
     whole = object_box(ctx, seg) if parent is None else parent
-    a = Segment(seg.idx[pz >= z], z, "recognition", up, parent=whole)
-    b = Segment(seg.idx[pz < z], seg.support_z, "recognition", low, parent=whole)
+    a = Segment(seg.idx[above], z, "recognition", up, parent=whole)
+    b = Segment(seg.idx[below], seg.support_z, "recognition", low, parent=whole)
     if levels <= 1:
         return [a, b]
     if top_seen:
