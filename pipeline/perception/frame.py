@@ -36,6 +36,7 @@ __all__ = [
     "Rejection",
     "SensorBundle",
     "TablePlane",
+    "splat_radius",
 ]
 
 Vec3 = tuple[float, float, float]
@@ -111,6 +112,13 @@ class SensorBundle:
     hires_camera: PinholeCamera | None = None
     hires_to_base: np.ndarray | None = None
 
+
+
+def splat_radius(b: SensorBundle) -> int:
+    """Pixels each Kinect point covers around its projection in the 1394 image: the
+    points are about ``f_1394 / f_kinect`` pixels apart there (at similar distances)."""
+    ratio = float(b.hires_camera.fx) / float(b.camera.fx) if b.hires_camera else 1.0
+    return max(1, int(np.ceil((ratio - 1) / 2)))
 
 @dataclass(frozen=True, slots=True)
 class PerceptionConfig:

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.perception.frame import Rejection
+from pipeline.perception.frame import Rejection, splat_radius
 from pipeline.perception.geometry import splat_mask
 from pipeline.perception.masks import fill_dropouts_idx
 from pipeline.perception.split import (
@@ -38,7 +38,6 @@ from pipeline.perception.stages import (
     Segment,
     measured_size,
     object_box,
-    splat_radius,
 )
 
 __all__ = ["RegionRecognizer", "confidence", "name_segment", "recognition_view",

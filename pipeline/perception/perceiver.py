@@ -44,6 +44,7 @@ from pipeline.perception.frame import (
     PerceptionFrame,
     Rejection,
     SensorBundle,
+    splat_radius,
 )
 from pipeline.perception.geometry import column_mean, splat_pixels, take_rows
 from pipeline.perception.masks import fill_dropouts_idx
@@ -59,7 +60,6 @@ from pipeline.perception.stages import (
     prepare,
     segment_points,
     segments,
-    splat_radius,
     vec3,
 )
 from pipeline.perception.tracking import Track, Tracker, paper_order

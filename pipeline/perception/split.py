@@ -9,8 +9,12 @@ boxes stand side by side on real tables). Two kinds of cue split them:
   ends (by at least ``layer_min_step_m`` and ``layer_min_shrink`` of its width within two
   slices), while one object's outline changes gradually (a bottle's shoulder) or not at
   all. Both parts must be at least ``min_part_height_m`` tall, so a mug's handle or a
-  bottle's cap does not split an object. Depth discontinuities in the organised image
-  are the second geometric cue (:func:`pipeline.perception.segment.depth_edge_parts`);
+  bottle's cap does not split an object. The width is the larger extent; where it
+  shows no step, the caller may read the profile again by the footprint's area
+  (``area=True``: the least rectangle of each slice seen from above), which shrinks with
+  every side of the footprint (a flat box on a larger one whose top is half covered).
+  Depth discontinuities in the organised image are the second geometric cue
+  (:func:`pipeline.perception.segment.depth_edge_parts`);
 - recognition (:func:`recognition_split`): a cluster that is taller than any library
   object it looks like is tried at the heights where a library object would end (its
   bottom plus a library height, its top minus one, and the geometric candidates); a
@@ -47,9 +51,11 @@ side-by-side cut; the caller cuts the cluster there.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig
@@ -77,11 +83,15 @@ __all__ = [
 
 def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
                   min_part_height_m: float, sorted_z: np.ndarray | None = None,
-                  ) -> list[float]:
+                  area: bool = False) -> list[float]:
     """Heights where the cluster's footprint grows abruptly going down (candidate stack
     boundaries), most pronounced first. ``floor_z`` is the height the cluster stands on
     (the table); ``sorted_z`` the points' heights sorted (float64), when at hand (at most
-    :data:`PROFILE_POINTS` points: no subsample)."""
+    :data:`PROFILE_POINTS` points: no subsample). The footprint's width is the larger of
+    its extents in x and y; with ``area``, the square root of the area of its least
+    rectangle seen from above (:func:`_rect_widths`), where a slice is a surface (both
+    sides at least ``min_object_size_m``): it shrinks with every side of the footprint,
+    where the larger extent follows one side only."""
     pts = np.asarray(points).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
         return []
@@ -102,8 +112,12 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     nb = len(bins) - 1
     count = np.bincount(which, minlength=nb)
     min_bin_points = 8
-    width = np.max(_grouped_range(which, cols[:2], count), axis=0)
-    width[count < min_bin_points] = np.nan
+    if area:
+        width = _rect_widths(which, cols[:2], count, min_bin_points,
+                             config.min_object_size_m)
+    else:
+        width = np.max(_grouped_range(which, cols[:2], count), axis=0)
+        width[count < min_bin_points] = np.nan
     # every boundary b (2 <= b < nb - 2) at once: the two slices below it, [b-2, b),
     # against the two above it, [b, b+2); a NaN slice (too few points) rules it out
     b = np.arange(2, nb - 2)
@@ -126,6 +140,24 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
 
 PROFILE_POINTS = 4000
 """At most this many of a cluster's points (a regular subsample) make its height profile."""
+
+
+def _rect_widths(which: np.ndarray, xy: np.ndarray, count: np.ndarray, min_points: int,
+                 min_side_m: float) -> np.ndarray:
+    """Per slice (``which``: each point's slice, ``xy``: ``(2, N)``), the square root of
+    the area of the least rectangle around its points seen from above (OpenCV's
+    ``minAreaRect``), NaN for a slice of fewer than ``min_points`` points or whose
+    rectangle is narrower than ``min_side_m`` (one face seen edge-on: a line, whose area
+    says nothing)."""
+    out = np.full(len(count), np.nan)
+    order = np.argsort(which, kind="stable")
+    pts = np.ascontiguousarray(xy.T[order], dtype=np.float32)
+    starts = np.concatenate([[0], np.cumsum(count)])
+    for k in np.flatnonzero(count >= min_points):
+        _, (w, h), _ = cv2.minAreaRect(pts[starts[k]:starts[k + 1]])
+        if min(w, h) >= min_side_m:
+            out[k] = math.sqrt(w * h)
+    return out
 
 
 def _sorted_percentile(sorted_values: np.ndarray, q: float) -> float:

@@ -80,7 +80,6 @@ __all__ = [
     "segment_sample",
     "segments",
     "sorted_sample",
-    "splat_radius",
     "support_height",
     "tick",
     "vec3",
@@ -553,6 +552,10 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
                          sorted_sample(ctx, profile)[2] if len(profile) <= PROFILE_POINTS
                          else None)
+    by_area = not cuts   # no step of the larger extent: of the area, for a stack only
+    if by_area:
+        cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
+                             area=True)
     if not cuts:
         return [seg]
     z = float(cuts[0])
@@ -563,6 +566,8 @@ def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     low_pts = take_rows(ctx.points, low)
     side = side_by_side(take_rows(ctx.points, up), low_pts, ctx.config.min_part_points,
                         ctx.config.min_object_size_m)
+    if side is not None and by_area:
+        return [seg]
     if side is not None:  # a low object beside a tall one: both stand on the table
         tall = side.tall(low_pts)
         a, b = np.sort(np.concatenate([up, low[tall]])), low[~tall]
@@ -587,13 +592,6 @@ def object_box(ctx: Context, seg: Segment) -> tuple[np.ndarray, np.ndarray]:
         lo[2] = min(lo[2], seg.support_z)
         seg.box = ((lo + hi) / 2, hi - lo)
     return seg.box
-
-
-def splat_radius(b: SensorBundle) -> int:
-    """Pixels each Kinect point covers around its projection in the 1394 image: the
-    points are about ``f_1394 / f_kinect`` pixels apart there (at similar distances)."""
-    ratio = float(b.hires_camera.fx) / float(b.camera.fx) if b.hires_camera else 1.0
-    return max(1, int(np.ceil((ratio - 1) / 2)))
 
 
 def vec3(a: np.ndarray) -> tuple[float, float, float]:

@@ -26,6 +26,56 @@ def test_layers_of_a_narrow_box_on_a_wide_one() -> None:
     assert cuts and abs(cuts[0] - 0.10) <= 0.011
 
 
+def _seen_box(c, s, turn_deg, n, rng, hole=None):
+    """Points on what a sensor at -x sees of a box turned about z: its faces toward -x and
+    -y and its top, less the footprint ``hole`` (half sizes) of a box standing on it."""
+    c, s = np.asarray(c, float), np.asarray(s, float)
+    u = rng.uniform(-0.5, 0.5, (3 * n, 3)) * s
+    u[:n, 0] = -s[0] / 2
+    u[n:2 * n, 1] = -s[1] / 2
+    u[2 * n:, 2] = s[2] / 2
+    if hole is not None:
+        top = u[2 * n:]
+        u = np.vstack([u[:2 * n], top[(np.abs(top[:, 0]) >= hole[0])
+                                      | (np.abs(top[:, 1]) >= hole[1])]])
+    t = np.radians(turn_deg)
+    rot = np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]])
+    return u @ rot.T + c
+
+
+def test_layers_by_area_where_the_larger_extent_barely_shrinks() -> None:
+    """A flat box on a larger one, both seen on two faces (mOSD's learn17): every side of
+    the footprint shrinks by about a third at the step, but the larger extent in x or y,
+    measured just below it on the lower box's half-covered top, by less than a quarter.
+    The area of the least rectangle finds the step at any turn; one box has none."""
+    rng = np.random.default_rng(0)
+    cfg = PerceptionConfig()
+    for turn in (0, 30, 60):
+        low = _seen_box((0, 0, 0.025), (0.14, 0.31, 0.05), turn, 800, rng,
+                        hole=(0.0475, 0.11))
+        up = _seen_box((0, 0, 0.075), (0.095, 0.22, 0.05), turn, 600, rng)
+        pts = np.vstack([low, up])
+        cuts = layer_heights(pts, cfg, 0.0, 0.02, area=True)
+        assert cuts and abs(cuts[0] - 0.05) <= 0.011, (turn, cuts)
+        one = _seen_box((0, 0, 0.05), (0.14, 0.31, 0.1), turn, 1200, rng)
+        assert layer_heights(one, cfg, 0.0, 0.02, area=True) == []
+    # the larger extent misses the step of such a stack square to the axes
+    rng = np.random.default_rng(0)
+    low = _seen_box((0, 0, 0.025), (0.14, 0.31, 0.05), 0, 800, rng, hole=(0.0475, 0.11))
+    up = _seen_box((0, 0, 0.075), (0.095, 0.22, 0.05), 0, 600, rng)
+    assert layer_heights(np.vstack([low, up]), cfg, 0.0, 0.02) == []
+
+
+def test_no_layers_by_area_of_faces_seen_edge_on() -> None:
+    """One face seen straight on is a line from above at every height: its area says
+    nothing, so no step is read from it."""
+    rng = np.random.default_rng(1)
+    face = rng.uniform((-0.001, -0.15, 0.0), (0.001, 0.15, 0.05), (1500, 3))
+    narrow = rng.uniform((-0.001, -0.05, 0.05), (0.001, 0.05, 0.10), (1000, 3))
+    assert layer_heights(np.vstack([face, narrow]), PerceptionConfig(), 0.0, 0.02,
+                         area=True) == []
+
+
 def test_no_layers_in_one_box() -> None:
     rng = np.random.default_rng(0)
     pts = _box_surface((0, 0, 0.1), (0.1, 0.1, 0.2), 6000, rng)
