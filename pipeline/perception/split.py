@@ -51,6 +51,7 @@ side-by-side cut; the caller cuts the cluster there.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -113,8 +114,8 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     count = np.bincount(which, minlength=nb)
     min_bin_points = 8
     if area:
-        width = _rect_widths(which, cols[:2], count, min_bin_points,
-                             config.min_object_size_m)
+        width, facing = _rect_widths(which, cols[:2], count, min_bin_points,
+                                     config.min_object_size_m)
     else:
         width = np.max(_grouped_range(which, cols[:2], count), axis=0)
         width[count < min_bin_points] = np.nan
@@ -135,29 +136,88 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     for _, h in out:
         if all(abs(h - c) > 2 * config.layer_bin_m for c in chosen):
             chosen.append(h)
+    if area and not chosen:
+        return _face_turns(facing, bins, floor_z, top, min_part_height_m)
     return chosen
 
 
 PROFILE_POINTS = 4000
 """At most this many of a cluster's points (a regular subsample) make its height profile."""
 
+FACE_TURN_DEG = 20.0
+"""A cluster's lone face turns by at least this (degrees, seen from above) from one
+height to the next: two objects, one turned on the other (mOSD's learn23)."""
+
+FACE_AGREE_DEG = 10.0
+"""Neighbouring slices of one face agree in direction within this (degrees)."""
+
+FACE_RUN = 3
+"""A face is a run of at least this many neighbouring line slices that agree."""
+
+FACE_GAP = 5
+"""At most this many slices (of ``layer_bin_m``) between two faces (the top of the
+lower object) for their turn to be a boundary."""
+
+LINE_ASPECT = 0.15
+"""A slice is one face seen from above (a line, with a direction) when its least
+rectangle is at most this many times as wide as long."""
+
+
+def _turn(a: float, b: float) -> float:
+    """The angle between two directions of lines (degrees, 0-90)."""
+    d = abs(a - b) % 180.0
+    return min(d, 180.0 - d)
+
+
+def _face_turns(facing: np.ndarray, bins: np.ndarray, floor_z: float, top: float,
+                min_part_height_m: float) -> list[float]:
+    """Heights where a cluster's lone face turns, lowest first: runs of at least
+    :data:`FACE_RUN` neighbouring line slices, each agreeing with the next within
+    :data:`FACE_AGREE_DEG`, one above the other at most :data:`FACE_GAP` slices apart,
+    whose directions differ by :data:`FACE_TURN_DEG` or more; the height is the bottom
+    of the upper run. One object's faces keep their direction at every height (a box's;
+    the chord of a cylinder's visible side is no line); a box turned on another does
+    not."""
+    runs: list[list[int]] = []
+    for k in range(len(facing)):
+        if np.isnan(facing[k]):
+            continue
+        if runs and runs[-1][-1] == k - 1 and _turn(facing[k - 1], facing[k]) <= FACE_AGREE_DEG:
+            runs[-1].append(k)
+        else:
+            runs.append([k])
+    faces = [r for r in runs if len(r) >= FACE_RUN]
+    out: list[float] = []
+    for low, up in itertools.pairwise(faces):
+        if up[0] - low[-1] - 1 > FACE_GAP or _turn(facing[low[-1]], facing[up[0]]) \
+                < FACE_TURN_DEG:
+            continue
+        h = float(bins[up[0]])
+        if h - floor_z >= min_part_height_m and top - h >= min_part_height_m:
+            out.append(h)
+    return out
+
 
 def _rect_widths(which: np.ndarray, xy: np.ndarray, count: np.ndarray, min_points: int,
-                 min_side_m: float) -> np.ndarray:
-    """Per slice (``which``: each point's slice, ``xy``: ``(2, N)``), the square root of
-    the area of the least rectangle around its points seen from above (OpenCV's
-    ``minAreaRect``), NaN for a slice of fewer than ``min_points`` points or whose
-    rectangle is narrower than ``min_side_m`` (one face seen edge-on: a line, whose area
-    says nothing)."""
+                 min_side_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per slice (``which``: each point's slice, ``xy``: ``(2, N)``) of at least
+    ``min_points`` points, from the least rectangle around its points seen from above
+    (OpenCV's ``minAreaRect``): the square root of its area, NaN where it is narrower
+    than ``min_side_m`` (one face seen edge-on: a line, whose area says nothing); and
+    the direction of its long side (degrees, 0-180) where the slice is a line
+    (:data:`LINE_ASPECT`), NaN elsewhere."""
     out = np.full(len(count), np.nan)
+    facing = np.full(len(count), np.nan)
     order = np.argsort(which, kind="stable")
     pts = np.ascontiguousarray(xy.T[order], dtype=np.float32)
     starts = np.concatenate([[0], np.cumsum(count)])
     for k in np.flatnonzero(count >= min_points):
-        _, (w, h), _ = cv2.minAreaRect(pts[starts[k]:starts[k + 1]])
+        _, (w, h), angle = cv2.minAreaRect(pts[starts[k]:starts[k + 1]])
         if min(w, h) >= min_side_m:
             out[k] = math.sqrt(w * h)
-    return out
+        if min(w, h) <= LINE_ASPECT * max(w, h):
+            facing[k] = (angle if w >= h else angle + 90.0) % 180.0
+    return out, facing
 
 
 def _sorted_percentile(sorted_values: np.ndarray, q: float) -> float:

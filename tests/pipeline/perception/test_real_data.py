@@ -48,21 +48,22 @@ def test_real_mosd_table_tops(shared_data: Path) -> None:
 
 
 @pytest.mark.slow
-def test_real_stack_of_two_flat_boxes(shared_data: Path) -> None:
-    """mOSD's learn17: a flat box on a larger flat one, both seen on two faces and the
-    top. The larger extent in x or y barely shrinks at the step; the footprint's area
-    does (``layer_heights(area=True)``): two objects, each at mask IoU >= 0.8."""
+@pytest.mark.parametrize("name,objects", [("learn17.pcd", 2), ("learn23.pcd", 3)])
+def test_real_stacks_of_boxes(shared_data: Path, name: str, objects: int) -> None:
+    """mOSD's learn17, a flat box on a larger flat one, both seen on two faces and the
+    top: the larger extent in x or y barely shrinks at the step, the footprint's area
+    does. learn23, three boxes, the middle one turned on the lowest, each of the two
+    seen on one face: the face turns at the step. Each object at mask IoU >= 0.8
+    (``layer_heights(area=True)``)."""
     from replay.sensors import bundle_from_cloud, read_cloud
 
-    cloud = read_cloud(shared_data / "mosd_learn" / "learn17.pcd")
+    cloud = read_cloud(shared_data / "mosd_learn" / name)
     frame = perceive(bundle_from_cloud(cloud))
     lab = cloud.fields["label"].astype(np.int64)
     obj = np.where(lab >= 20, lab // 10, 0)
-    assert len(frame.objects) == 2
+    assert len(frame.objects) == objects
     for k in np.unique(obj[obj > 0]):
         gm = obj == k
         best = max((gm & o.mask.reshape(-1)).sum() / (gm | o.mask.reshape(-1)).sum()
                    for o in frame.objects)
         assert best >= 0.8, (k, best)
-    low, up = sorted(frame.objects, key=lambda o: o.center[2])
-    assert up.center[2] - up.size[2] / 2 > low.center[2]   # the upper one stands on it

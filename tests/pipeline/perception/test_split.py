@@ -76,6 +76,36 @@ def test_no_layers_by_area_of_faces_seen_edge_on() -> None:
                          area=True) == []
 
 
+def _face_seen(rng, centre, length, turn_deg, z0, z1, n):
+    """Points on one vertical face seen edge-on from above (a line ``length`` long in the
+    direction ``turn_deg``), from height ``z0`` to ``z1``, with 2 mm of noise across."""
+    t = np.radians(turn_deg)
+    along = rng.uniform(-length / 2, length / 2, n)
+    across = rng.normal(0.0, 0.002, n)
+    x = centre[0] + along * np.cos(t) - across * np.sin(t)
+    y = centre[1] + along * np.sin(t) + across * np.cos(t)
+    return np.column_stack([x, y, rng.uniform(z0, z1, n)])
+
+
+def test_layers_where_a_lone_face_turns() -> None:
+    """A box turned on another, each seen on one face only (mOSD's learn23): the
+    footprint neither grows nor shrinks, but the face's direction seen from above turns
+    by 40 degrees at the lower box's top; one face keeps its direction."""
+    rng = np.random.default_rng(2)
+    cfg = PerceptionConfig()
+    low = _face_seen(rng, (0.0, 0.0), 0.19, 66.0, 0.0, 0.05, 800)
+    top = rng.uniform((-0.06, -0.08, 0.05), (0.06, 0.08, 0.056), (300, 3))
+    up = _face_seen(rng, (0.0, 0.0), 0.22, 106.0, 0.056, 0.15, 1500)
+    cuts = layer_heights(np.vstack([low, top, up]), cfg, 0.0, 0.02, area=True)
+    assert cuts and abs(cuts[0] - 0.055) <= 0.011, cuts
+    assert layer_heights(np.vstack([low, top, up]), cfg, 0.0, 0.02) == []
+    # the same face all the way up (a top face half-way is no turn), or one turned
+    # by less than 20 degrees: no cut
+    for turn in (66.0, 78.0):
+        same = _face_seen(rng, (0.0, 0.0), 0.22, turn, 0.056, 0.15, 1500)
+        assert layer_heights(np.vstack([low, top, same]), cfg, 0.0, 0.02, area=True) == []
+
+
 def test_no_layers_in_one_box() -> None:
     rng = np.random.default_rng(0)
     pts = _box_surface((0, 0, 0.1), (0.1, 0.1, 0.2), 6000, rng)
