@@ -308,7 +308,7 @@ cut off by the border (the camera looks down at the table: the upper border is w
 objects leave the view)."""
 
 
-def _top_clipped(ctx: Context, seg: Segment) -> bool:
+def top_clipped(ctx: Context, seg: Segment) -> bool:
     """Whether the image's upper border cuts off the segment's top (an organised frame
     only: an unorganised cloud has no border)."""
     if not ctx.organised or len(seg.idx) == 0:
@@ -342,7 +342,7 @@ def _stack_parts(ctx: Context, seg: Segment, mask: np.ndarray, zimg: np.ndarray,
             return None
         return PartGuess(r.name, float(r.score), float(lib.entry(r.name).size_m[2]))
 
-    top_seen = not _top_clipped(ctx, seg)
+    top_seen = not top_clipped(ctx, seg)
     cut = recognition_split(seg.support_z, top, heights, geometric, guess,
                             min_part_height_m=MIN_PART_HEIGHT_M, tolerance=tol,
                             max_candidates=_MAX_SPLIT_CANDIDATES, expected=expected,

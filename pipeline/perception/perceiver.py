@@ -48,7 +48,7 @@ from pipeline.perception.frame import (
 )
 from pipeline.perception.geometry import column_mean, splat_pixels, take_rows
 from pipeline.perception.masks import fill_dropouts_idx
-from pipeline.perception.naming import confidence, name_segment
+from pipeline.perception.naming import confidence, name_segment, top_clipped
 from pipeline.perception.relations import Box, relation_probabilities, spatial_relations
 from pipeline.perception.split import size_consistent
 from pipeline.perception.stages import (
@@ -195,7 +195,8 @@ def _objects(ctx: Context, final: list[tuple[Segment, Any, Track | None]],
         elif seg.guess is not None and lib is not None:
             name, cats, conf = seg.guess.name, lib.entry(seg.guess.name).categories, 1.0
         elif rec is not None and rec.name is not None and lib is not None and size_consistent(
-                measured_size(ctx, seg), lib.entry(rec.name).size_m, ctx.config.size_tolerance):
+                measured_size(ctx, seg), lib.entry(rec.name).size_m, ctx.config.size_tolerance,
+                not top_clipped(ctx, seg)):
             name, cats, conf = rec.name, tuple(rec.categories), confidence(rec)
         c, s = boxes[i]
         pts = segment_points(ctx, seg)

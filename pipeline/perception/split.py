@@ -65,6 +65,7 @@ from pipeline.perception.segment import connected_components
 
 __all__ = [
     "PROFILE_POINTS",
+    "RESTING_GAP_M",
     "SIDE_BAND_M",
     "SIDE_MARGIN_M",
     "SIDE_PLANE_DEG",
@@ -77,6 +78,7 @@ __all__ = [
     "one_face",
     "overlapping_footprints",
     "recognition_split",
+    "resting_heights",
     "side_by_side",
     "size_consistent",
 ]
@@ -424,6 +426,38 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
             [smp[g[0]] if len(g) == 1 else None for g in groups])
 
 
+RESTING_GAP_M = 0.05
+"""A depth part rests on a nearer part below it when its lowest points are at most this
+far above that part's top (metres): something thin may lie hidden between them (a
+chocolate box lying flat is 2.5 cm high); farther up, it rests on something else."""
+
+
+def resting_heights(points: np.ndarray, parts: list[np.ndarray], floors: list[float],
+                    min_part_height_m: float, tolerance_m: float = 0.01) -> list[float]:
+    """What each depth part of one cluster stands on: its table height in ``floors``,
+    unless its lowest points (1st percentile) are at least ``min_part_height_m`` above
+    it, and at most :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below
+    the top (99th percentile) of a part nearer the sensor (less x) that spans the same
+    sides (y, by half the narrower's width): then it rests there, at its lowest points (on
+    that part, or on something hidden on it: the image's top border may cut off its own
+    top, so its lowest points are its bottom). A part standing on the table behind a
+    nearer one is seen down to below the nearer one's top (the sensor looks down over
+    it) and keeps the table."""
+    stats = [column_percentiles(sample_points(points, idx), (1, 99)) for idx in parts]
+    out = list(floors)
+    for i, (lo, hi) in enumerate(stats):
+        if lo[2] - floors[i] < min_part_height_m:
+            continue
+        for j, (lo2, hi2) in enumerate(stats):
+            if j == i or lo2[0] >= lo[0] or not -tolerance_m <= lo[2] - hi2[2] <= RESTING_GAP_M:
+                continue
+            inter = min(hi[1], hi2[1]) - max(lo[1], lo2[1])
+            if inter > 0.5 * min(hi[1] - lo[1], hi2[1] - lo2[1]):
+                out[i] = float(lo[2])
+                break
+    return out
+
+
 def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
                         fraction: float = 0.5) -> bool:
     """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
@@ -443,14 +477,15 @@ def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
 
 
 def size_consistent(measured: Sequence[float], library_size: Sequence[float],
-                    tolerance: float) -> bool:
+                    tolerance: float, top_seen: bool = True) -> bool:
     """The paper's false-positive filter on one object: its measured height is within
-    ``tolerance`` (a fraction) of the library's, and its horizontal extent is not larger
-    than the library's largest horizontal diagonal by more than ``tolerance`` (a partial
-    view may show less of an object, never more)."""
+    ``tolerance`` (a fraction) of the library's (``top_seen`` False: the image's border
+    cuts off its top, and it may be any shorter), and its horizontal extent is not
+    larger than the library's largest horizontal diagonal by more than ``tolerance`` (a
+    partial view may show less of an object, never more)."""
     mx, my, mz = (float(v) for v in measured)
     lx, ly, lz = (float(v) for v in library_size)
-    if lz <= 0 or abs(mz - lz) > tolerance * lz:
+    if lz <= 0 or not _height_fits(mz, lz, tolerance, top_seen):
         return False
     diag = float(np.hypot(lx, ly))
     return max(mx, my) <= diag * (1 + tolerance)

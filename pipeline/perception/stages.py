@@ -42,10 +42,7 @@ from pipeline.perception.geometry import (
     transform_points,
 )
 from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
-from pipeline.perception.segment import (
-    depth_edge_components,
-    euclidean_clusters,
-)
+from pipeline.perception.segment import depth_edge_components, euclidean_clusters
 from pipeline.perception.split import (
     PROFILE_POINTS,
     PartGuess,
@@ -53,6 +50,7 @@ from pipeline.perception.split import (
     layer_heights,
     merge_nested,
     overlapping_footprints,
+    resting_heights,
     side_by_side,
 )
 from pipeline.perception.table import (
@@ -386,7 +384,7 @@ def segments(ctx: Context) -> list[Segment]:
         for c, sm in zip(clusters, known, strict=True)],
         lambda sm, q: sample_percentiles(ctx, sm, q))
     comp = _depth_components(ctx, merged) if ctx.organised else None
-    pieces: list[tuple[np.ndarray, str, np.ndarray | None]] = []
+    pieces: list[tuple[np.ndarray, str, np.ndarray | None, float | None]] = []
     for g, members in enumerate(merged):
         split = [members]
         # the pieces of an occluded surface are apart in the image: no depth split
@@ -409,16 +407,18 @@ def segments(ctx: Context) -> list[Segment]:
                     split = join_top_faces(ctx.points, _rejoin_occluded(ctx, cand),
                                            support_height(ctx, members), MIN_PART_HEIGHT_M)
         if len(split) == 1:
-            pieces.append((members, "", samples[g]))
-        else:
-            pieces.extend((piece, "depth", None) for piece in split)
+            pieces.append((members, "", samples[g], None))
+        else:   # on the table, or resting on a nearer part
+            rests = resting_heights(ctx.points, split, [support_height(ctx, p) for p in split],
+                                    MIN_PART_HEIGHT_M)
+            pieces.extend((piece, "depth", None, r) for piece, r in zip(split, rests, strict=True))
     out: list[Segment] = []
-    for piece, how, smp in pieces:
+    for piece, how, smp, rest in pieces:
         if len(piece):
             sample = sample_points(ctx.points, piece) if smp is None else smp
             hit = support_of.get(id(sample))
-            sup = hit[1] if hit is not None and hit[0] is sample else support_height(
-                ctx, piece, sample)
+            sup = rest if rest is not None else hit[1] if hit is not None and hit[0] is sample \
+                else support_height(ctx, piece, sample)
             out.extend(layer_split(ctx, Segment(piece, sup, how, sample=sample)))
     if small:
         ctx.rejections.append(Rejection(

@@ -8,6 +8,7 @@ from pipeline.perception.split import (
     join_top_faces,
     layer_heights,
     recognition_split,
+    resting_heights,
     side_by_side,
     size_consistent,
 )
@@ -116,6 +117,33 @@ def test_size_filter() -> None:
     assert size_consistent((0.07, 0.08, 0.12), (0.075, 0.08, 0.12), 0.5)
     assert not size_consistent((0.08, 0.08, 0.23), (0.075, 0.08, 0.12), 0.5)
     assert not size_consistent((0.40, 0.08, 0.12), (0.075, 0.08, 0.12), 0.5)
+    # its top cut off by the image's border: any shorter, never much taller
+    assert not size_consistent((0.05, 0.14, 0.07), (0.05, 0.14, 0.20), 0.5)
+    assert size_consistent((0.05, 0.14, 0.07), (0.05, 0.14, 0.20), 0.5, top_seen=False)
+    assert not size_consistent((0.05, 0.14, 0.31), (0.05, 0.14, 0.20), 0.5, top_seen=False)
+    assert not size_consistent((0.40, 0.14, 0.07), (0.05, 0.14, 0.20), 0.5, top_seen=False)
+
+
+def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
+    """A box set back on another (its front face behind the lower one's) is a part of
+    its own by depth; it rests on the lower one when its lowest points are not below the
+    lower one's top. One standing on the table behind the lower one is seen down to
+    below that top (the sensor looks down over it) and keeps the table; so does one
+    beside it (no common sides)."""
+    rng = np.random.default_rng(4)
+    front = _box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 2000, rng)
+    on = _box_surface((0.66, 0.0, 0.15), (0.01, 0.14, 0.10), 1500, rng)       # bottom 0.10
+    behind = _box_surface((0.68, 0.0, 0.11), (0.01, 0.14, 0.06), 1500, rng)   # seen from 0.08
+    beside = _box_surface((0.66, 0.30, 0.15), (0.01, 0.14, 0.10), 1500, rng)
+    pts = np.vstack([front, on, behind, beside]).astype(np.float32)
+    ids = np.split(np.arange(len(pts)), np.cumsum([len(front), len(on), len(behind)]))
+    floors = [0.0, 0.0, 0.0, 0.0]
+    rest = resting_heights(pts, [ids[0], ids[1]], floors[:2], 0.02)
+    assert rest[0] == 0.0 and abs(rest[1] - 0.10) < 0.005
+    assert resting_heights(pts, [ids[0], ids[2]], floors[:2], 0.02) == [0.0, 0.0]
+    assert resting_heights(pts, [ids[0], ids[3]], floors[:2], 0.02) == [0.0, 0.0]
+    # nor does the nearer part rest on the farther one
+    assert resting_heights(pts, [ids[1], ids[0]], floors[:2], 0.02)[1] == 0.0
 
 
 def test_recognition_split_finds_the_cut_two_objects_explain() -> None:
