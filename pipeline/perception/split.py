@@ -64,6 +64,7 @@ from pipeline.perception.geometry import column_percentiles, sample_points
 from pipeline.perception.segment import connected_components
 
 __all__ = [
+    "CONTAINER_SAGITTA_M",
     "PROFILE_POINTS",
     "RESTING_GAP_M",
     "SIDE_BAND_M",
@@ -399,10 +400,12 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
     """Clusters that occupy one footprint at the same heights are one object: the inside
     of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
     objects cannot share a footprint at the same height; a stack's parts are at different
-    heights and stay apart.) With the clusters' :func:`sample_points` (``samples``), the
-    merged clusters come with theirs (``None`` for a merger); ``percentiles`` computes
-    their percentiles (``column_percentiles``, or a frame's cached
-    :func:`sample_percentiles`)."""
+    heights and stay apart.) So are a convex wall and a concave one behind it at the same
+    heights and sides (:func:`_container`): a container's outside front and its inside
+    back, seen over a rim the sensor misses. With the clusters' :func:`sample_points`
+    (``samples``), the merged clusters come with theirs (``None`` for a merger);
+    ``percentiles`` computes their percentiles (``column_percentiles``, or a frame's
+    cached :func:`sample_percentiles`)."""
     n = len(clusters)
     smp: list[np.ndarray | None] = (list(samples) if samples is not None
                                     else [None] * n)
@@ -418,12 +421,54 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
     flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
     level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
     both = flat & level
+    # a near wall and a far one of the same sides, at most about as far apart as wide
+    sides = inter[:, 1] > 0.5 * np.minimum(ext[iu, 1], ext[ju, 1])
+    gap = np.maximum(lo[ju, 0] - hi[iu, 0], lo[iu, 0] - hi[ju, 0])
+    walls = level & sides & ~flat & (gap <= np.maximum(ext[iu, 1], ext[ju, 1]))
+    if walls.any():
+        sag: dict[int, float] = {}
+
+        def bend(k: int) -> float:
+            if k not in sag:
+                sm = smp[k]
+                sag[k] = _sagitta(sample_points(points, clusters[k]) if sm is None else sm)
+            return sag[k]
+
+        for m in np.flatnonzero(walls):
+            both[m] = _walls_bend(lo[iu[m], 0] <= lo[ju[m], 0], bend(iu[m]), bend(ju[m]))
     if not both.any():
         return clusters, smp
     lab = connected_components(n, iu[both], ju[both])
     groups = [np.flatnonzero(lab == r) for r in np.unique(lab)]
     return ([np.concatenate([clusters[i] for i in g]) for g in groups],
             [smp[g[0]] if len(g) == 1 else None for g in groups])
+
+
+CONTAINER_SAGITTA_M = 0.01
+"""A wall seen from above bends by at least this (metres, the sagitta of the parabola
+fitted to its footprint across its width): towards the sensor for a container's outside,
+away from it for its inside; a box's face is straight."""
+
+
+def _walls_bend(first_nearer: bool, first: float, second: float) -> bool:
+    """Whether two walls (their :func:`_sagitta`) are a container's outside front, bent
+    towards the sensor, and its inside back, bent away."""
+    near, far = (first, second) if first_nearer else (second, first)
+    return near >= CONTAINER_SAGITTA_M and far <= -CONTAINER_SAGITTA_M
+
+
+def _sagitta(sample: np.ndarray) -> float:
+    """How far a cluster's footprint bends towards the sensor (metres, negative: away
+    from it): the parabola ``x = a + b y + c y^2`` fitted to its points (least squares),
+    ``c`` times the square of half its width (5-95 % of y). The sensor looks along +x."""
+    p = np.asarray(sample, dtype=np.float64)
+    if len(p) < 3:
+        return 0.0
+    y = p[:, 1] - p[:, 1].mean()
+    coef = np.linalg.lstsq(np.column_stack([np.ones_like(y), y, y * y]), p[:, 0],
+                           rcond=None)[0]
+    lo, hi = np.percentile(y, (5, 95))
+    return float(coef[2] * ((hi - lo) / 2) ** 2)
 
 
 RESTING_GAP_M = 0.05
@@ -459,19 +504,25 @@ def resting_heights(points: np.ndarray, parts: list[np.ndarray], floors: list[fl
 
 
 def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
-                        fraction: float = 0.5) -> bool:
+                           fraction: float = 0.5) -> bool:
     """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
-    the smaller one's area."""
-    boxes = []
-    for idx in parts:
-        lo, hi = column_percentiles(sample_points(points, idx)[:, :2], (5, 95))
-        boxes.append((lo, hi))
+    the smaller one's area, or two of them are a container's walls (as in
+    :func:`merge_nested`: at the same heights and sides, at most about as far apart as
+    wide, the nearer bent towards the sensor and the farther away from it)."""
+    samples = [sample_points(points, idx) for idx in parts]
+    boxes = [column_percentiles(sm, (5, 95)) for sm in samples]
     for i in range(len(boxes)):
         for j in range(i + 1, len(boxes)):
             (alo, ahi), (blo, bhi) = boxes[i], boxes[j]
-            inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
-            small = min(np.prod(ahi - alo), np.prod(bhi - blo))
-            if small > 0 and inter > fraction * small:
+            inter = np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None)
+            small = min(np.prod(ahi[:2] - alo[:2]), np.prod(bhi[:2] - blo[:2]))
+            if small > 0 and inter[0] * inter[1] > fraction * small:
+                return True
+            a, b = ahi - alo, bhi - blo
+            if inter[2] > 0.5 * min(a[2], b[2]) and inter[1] > 0.5 * min(a[1], b[1]) \
+                    and max(blo[0] - ahi[0], alo[0] - bhi[0]) <= max(a[1], b[1]) \
+                    and _walls_bend(alo[0] <= blo[0], _sagitta(samples[i]),
+                                    _sagitta(samples[j])):
                 return True
     return False
 

@@ -48,13 +48,17 @@ def test_real_mosd_table_tops(shared_data: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,objects", [("learn17.pcd", 2), ("learn23.pcd", 3)])
-def test_real_stacks_of_boxes(shared_data: Path, name: str, objects: int) -> None:
+@pytest.mark.parametrize("name,objects,iou", [("learn17.pcd", 2, 0.8), ("learn23.pcd", 3, 0.8),
+                                              ("learn33.pcd", 5, 0.9), ("learn38.pcd", 4, 0.75)])
+def test_real_stacks_of_boxes_and_containers(shared_data: Path, name: str, objects: int,
+                                             iou: float) -> None:
     """mOSD's learn17, a flat box on a larger flat one, both seen on two faces and the
     top: the larger extent in x or y barely shrinks at the step, the footprint's area
     does. learn23, three boxes, the middle one turned on the lowest, each of the two
-    seen on one face: the face turns at the step. Each object at mask IoU >= 0.8
-    (``layer_heights(area=True)``)."""
+    seen on one face: the face turns at the step (``layer_heights(area=True)``).
+    learn33 and learn38: cups and a bowl whose rim the sensor misses, their outside
+    front and inside back one object each (``split.merge_nested``). Every object at
+    mask IoU >= ``iou``."""
     from replay.sensors import bundle_from_cloud, read_cloud
 
     cloud = read_cloud(shared_data / "mosd_learn" / name)
@@ -66,4 +70,4 @@ def test_real_stacks_of_boxes(shared_data: Path, name: str, objects: int) -> Non
         gm = obj == k
         best = max((gm & o.mask.reshape(-1)).sum() / (gm | o.mask.reshape(-1)).sum()
                    for o in frame.objects)
-        assert best >= 0.8, (k, best)
+        assert best >= iou, (k, best)

@@ -7,6 +7,8 @@ from pipeline.perception.split import (
     PartGuess,
     join_top_faces,
     layer_heights,
+    merge_nested,
+    overlapping_footprints,
     recognition_split,
     resting_heights,
     side_by_side,
@@ -319,3 +321,40 @@ def test_a_lid_behind_its_rim_is_the_can_s_top_face() -> None:
     assert len(out) == 3
     assert np.array_equal(out[0], np.arange(0, 1050))
     assert np.array_equal(out[1], parts[2]) and np.array_equal(out[2], parts[3])
+
+
+def _arc(rng, centre, radius, half_deg, bulge, n, z=(0.0, 0.1)):
+    """Points on a vertical circular wall seen from -x: the arc of ``half_deg`` either side
+    of the circle's near side (``bulge`` +1, a convex outside) or far side (-1, the
+    concave inside of its back)."""
+    t = np.radians(rng.uniform(-half_deg, half_deg, n))
+    x = centre[0] - bulge * radius * np.cos(t)
+    y = centre[1] + radius * np.sin(t)
+    return np.column_stack([x, y, rng.uniform(*z, n)])
+
+
+def test_a_containers_walls_are_one_object_and_two_walls_are_not() -> None:
+    """A bowl whose rim the sensor misses: its outside front (bent towards the sensor)
+    and its inside back (bent away) are apart by their interior, at the same heights and
+    sides: one object (mOSD's learn33 and learn38). Two cans one behind the other (both
+    bent towards the sensor) and two boxes' faces (straight) stay two."""
+    rng = np.random.default_rng(5)
+
+    def pair(a, b):
+        pts = np.vstack([a, b]).astype(np.float32)
+        return pts, [np.arange(len(a)), np.arange(len(a), len(pts))]
+
+    bowl = pair(_arc(rng, (0.6, 0.0), 0.09, 60, 1, 1500),
+                _arc(rng, (0.6, 0.0), 0.085, 50, -1, 1200, (0.02, 0.1)))
+    cans = pair(_arc(rng, (0.6, 0.0), 0.035, 70, 1, 800),
+                _arc(rng, (0.68, 0.0), 0.035, 70, 1, 800))
+    faces = pair(rng.uniform((0.55, -0.07, 0.0), (0.551, 0.07, 0.1), (800, 3)),
+                 rng.uniform((0.62, -0.07, 0.0), (0.621, 0.07, 0.1), (800, 3)))
+    for (pts, parts), one in ((bowl, True), (cans, False), (faces, False)):
+        merged, _ = merge_nested(pts, parts)
+        assert (len(merged) == 1) is one
+        assert overlapping_footprints(pts, parts) is one
+    # the same walls the other way round (the concave one nearer) are no container
+    pts, parts = pair(_arc(rng, (0.6, 0.0), 0.085, 50, -1, 1200),
+                      _arc(rng, (0.85, 0.0), 0.09, 60, 1, 1500))
+    assert len(merge_nested(pts, parts)[0]) == 2
