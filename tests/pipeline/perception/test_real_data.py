@@ -44,7 +44,7 @@ def test_real_mosd_table_tops(shared_data: Path) -> None:
                         for o in frame.objects), default=0.0)
             found += best >= 0.5
             total += 1
-    assert total == 10 and found >= 8
+    assert total == 10 and found == 10
 
 
 @pytest.mark.slow
