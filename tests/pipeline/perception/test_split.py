@@ -206,7 +206,7 @@ def test_a_named_other_end_whose_height_fits_is_kept() -> None:
 
 
 def test_grouped_range_is_each_groups_nearest_rank_spread_row_by_row() -> None:
-    from pipeline.perception.split import _grouped_range
+    from pipeline.perception.profile import _grouped_range
 
     rng = np.random.default_rng(3)
     group = rng.integers(0, 6, 500)
