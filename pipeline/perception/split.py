@@ -300,19 +300,29 @@ far above that part's top (metres): something thin may lie hidden between them (
 chocolate box lying flat is 2.5 cm high); farther up, it rests on something else."""
 
 
-def resting_heights(points: np.ndarray, parts: list[np.ndarray], floors: list[float],
-                    min_part_height_m: float, tolerance_m: float = 0.01) -> list[float]:
-    """What each depth part of one cluster stands on: its table height in ``floors``,
-    unless its lowest points (1st percentile) are at least ``min_part_height_m`` above
-    it, and at most :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below
-    the top (99th percentile) of a part nearer the sensor (less x) that spans the same
-    sides (y, by half the narrower's width): then it rests there, at its lowest points (on
-    that part, or on something hidden on it: the image's top border may cut off its own
-    top, so its lowest points are its bottom). A part standing on the table behind a
-    nearer one is seen down to below the nearer one's top (the sensor looks down over
-    it) and keeps the table."""
+def resting_heights(points: np.ndarray, members: np.ndarray, parts: list[np.ndarray],
+                    floors: list[float], min_part_height_m: float, min_points: int,
+                    tolerance_m: float = 0.01,
+                    ) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
+    """What each depth part of one cluster (``members``, the points of its ``parts``)
+    stands on: its table height in ``floors``, unless its lowest points (1st
+    percentile) are at least ``min_part_height_m`` above it, and at most
+    :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below the top (99th
+    percentile) of a part nearer the sensor (less x) that spans the same sides (y, by
+    half the narrower's width): then it rests there, at its lowest points (on that part,
+    or on something hidden on it: the image's top border may cut off its own top, so its
+    lowest points are its bottom). A part standing on the table behind a nearer one is
+    seen down to below the nearer one's top (the sensor looks down over it) and keeps the
+    table.
+
+    Also the objects between a resting part and the part under it, where the gap is at
+    least ``min_part_height_m``: the cluster's points in no part (a dark surface's few
+    readings, too scattered for a depth part of their own) within the gap's heights and
+    the two parts' sides, when there are at least ``min_points``; each with the height
+    it stands on (the lower part's top)."""
     stats = [column_percentiles(sample_points(points, idx), (1, 99)) for idx in parts]
     out = list(floors)
+    between: list[tuple[np.ndarray, float]] = []
     for i, (lo, hi) in enumerate(stats):
         if lo[2] - floors[i] < min_part_height_m:
             continue
@@ -322,8 +332,24 @@ def resting_heights(points: np.ndarray, parts: list[np.ndarray], floors: list[fl
             inter = min(hi[1], hi2[1]) - max(lo[1], lo2[1])
             if inter > 0.5 * min(hi[1] - lo[1], hi2[1] - lo2[1]):
                 out[i] = float(lo[2])
+                if lo[2] - hi2[2] >= min_part_height_m:
+                    mid = _left_between(points, members, parts, (float(hi2[2]), float(lo[2])),
+                                        (min(lo[1], lo2[1]), max(hi[1], hi2[1])))
+                    if len(mid) >= min_points:
+                        between.append((mid, float(hi2[2])))
                 break
-    return out
+    return out, between
+
+
+def _left_between(points: np.ndarray, members: np.ndarray, parts: list[np.ndarray],
+                  heights: tuple[float, float], sides: tuple[float, float]) -> np.ndarray:
+    """The points of ``members`` in none of ``parts``, strictly between the ``heights``
+    and within the ``sides`` (y)."""
+    left = np.setdiff1d(members, np.concatenate(parts), assume_unique=True)
+    q = points[left]
+    inside = ((q[:, 2] > heights[0]) & (q[:, 2] < heights[1])
+              & (q[:, 1] >= sides[0]) & (q[:, 1] <= sides[1]))
+    return left[inside]
 
 
 def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],

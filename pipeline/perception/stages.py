@@ -409,9 +409,10 @@ def segments(ctx: Context) -> list[Segment]:
         if len(split) == 1:
             pieces.append((members, "", samples[g], None))
         else:   # on the table, or resting on a nearer part
-            rests = resting_heights(ctx.points, split, [support_height(ctx, p) for p in split],
-                                    MIN_PART_HEIGHT_M)
-            pieces.extend((piece, "depth", None, r) for piece, r in zip(split, rests, strict=True))
+            rests, mid = resting_heights(ctx.points, members, split, [support_height(
+                ctx, p) for p in split], MIN_PART_HEIGHT_M, cfg.min_part_points)
+            parts = [*zip(split, rests, strict=True), *mid]
+            pieces.extend((p, "depth", None, r) for p, r in parts)
     out: list[Segment] = []
     for piece, how, smp, rest in pieces:
         if len(piece):

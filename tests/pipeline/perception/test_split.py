@@ -139,14 +139,39 @@ def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
     beside = _box_surface((0.66, 0.30, 0.15), (0.01, 0.14, 0.10), 1500, rng)
     pts = np.vstack([front, on, behind, beside]).astype(np.float32)
     ids = np.split(np.arange(len(pts)), np.cumsum([len(front), len(on), len(behind)]))
-    floors = [0.0, 0.0, 0.0, 0.0]
-    rest = resting_heights(pts, [ids[0], ids[1]], floors[:2], 0.02)
-    assert rest[0] == 0.0 and abs(rest[1] - 0.10) < 0.005
-    assert resting_heights(pts, [ids[0], ids[2]], floors[:2], 0.02) == [0.0, 0.0]
-    assert resting_heights(pts, [ids[0], ids[3]], floors[:2], 0.02) == [0.0, 0.0]
-    # nor does the nearer part rest on the farther one
-    assert resting_heights(pts, [ids[1], ids[0]], floors[:2], 0.02)[1] == 0.0
 
+    def rest(a: int, b: int) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
+        parts = [ids[a], ids[b]]
+        return resting_heights(pts, np.concatenate(parts), parts, [0.0, 0.0], 0.02, 60)
+
+    heights, mid = rest(0, 1)
+    assert heights[0] == 0.0 and abs(heights[1] - 0.10) < 0.005 and mid == []
+    assert rest(0, 2) == ([0.0, 0.0], [])
+    assert rest(0, 3) == ([0.0, 0.0], [])
+    assert rest(1, 0)[0][1] == 0.0   # nor does the nearer part rest on the farther one
+
+
+def test_the_scattered_points_between_a_resting_part_and_its_support_are_an_object() -> None:
+    """A dark box lying flat between two (seed 0's scene 0: a chocolate box between
+    crackers and cereal) returns a few scattered readings, in no depth part: the cluster's
+    points in no part within the gap (3 cm) and the parts' sides are an object
+    standing on the lower part's top; too few of them (or no gap) are none."""
+    rng = np.random.default_rng(6)
+    low = _box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 2000, rng)       # top 0.10
+    up = _box_surface((0.64, 0.0, 0.205), (0.01, 0.14, 0.15), 1500, rng)       # bottom 0.13
+    dark = _box_surface((0.62, 0.0, 0.115), (0.03, 0.15, 0.02), 300, rng)      # 0.105-0.125
+    stray = _box_surface((0.62, 0.40, 0.115), (0.03, 0.05, 0.02), 100, rng)    # not between
+    pts = np.vstack([low, up, dark, stray]).astype(np.float32)
+    n0, n1, n2 = len(low), len(low) + len(up), len(low) + len(up) + len(dark)
+    members = np.arange(len(pts))
+    parts = [members[:n0], members[n0:n1]]
+    heights, mid = resting_heights(pts, members, parts, [0.0, 0.0], 0.02, 60)
+    assert abs(heights[1] - 0.13) < 0.005
+    assert len(mid) == 1
+    idx, support = mid[0]
+    assert set(idx.tolist()) == set(range(n1, n2)) and abs(support - 0.10) < 0.005
+    # fewer points than a part needs: no object
+    assert resting_heights(pts, members, parts, [0.0, 0.0], 0.02, 400)[1] == []
 
 def test_recognition_split_finds_the_cut_two_objects_explain() -> None:
     # a 0.23 m cluster: an 0.11 m can below a 0.12 m box
