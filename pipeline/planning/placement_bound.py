@@ -228,7 +228,10 @@ def heuristic(tb: Tables, pos: tuple[int, ...], one_more: bool = True,
         if total != actions + 4 or not movers or not one_more:
             return total, low
         st = st or _state(tb, pos, occ, seen, movers)
-        v = two_more(tb, st, _later(tb, st) if later is None else later)
+        stop = None
+        if cutoff is not None and travel_cutoff is not None and total == cutoff:
+            stop = travel_cutoff - base
+        v = two_more(tb, st, _later(tb, st) if later is None else later, stop)
         return total, low if v is None else max(low, base + v)
 
     if at_least is not None and at_least > actions + (2 if one_more else 0):
@@ -318,18 +321,30 @@ _Allowed = tuple[list[int], list[int], list[int], int]
 
 
 def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None = None,
-             target_moves: bool = False,
-             later: list[int] | None = None) -> _Allowed | None:
+             target_moves: bool = False, later: list[int] | None = None,
+             loose: int | None = None, extra2: int | None = None) -> _Allowed | None:
     """The rows (``movers`` and ``extra``, an object that does not block but moves
     once), where each may end (a bit set per row; ``None``: some row nowhere) when
     nothing else moves, and the objects that move once (the order constraints' nodes).
     ``later`` (:func:`_later`): where each mover moved once must not go. ``twice``: the
     mover that moves twice (it may end where it is now, or hold up another mover put on
     it). ``target_moves`` (goal hold): the target moves once before it is fetched (it is
-    not in the way, and nothing need keep clear of its place)."""
+    not in the way, and nothing need keep clear of its place). ``loose``: a second mover
+    that moves twice (like ``twice``, but a node of the order for its last move only:
+    :func:`~.placement_order._ordered_match`; its first put-down is not a row).
+    ``extra2``: a second object like ``extra``."""
     pos = st.pos
-    rows = list(st.movers) if extra is None else [*st.movers, extra]
-    bad = _static(tb, st, extra, target_moves)
+    extras = [x for x in (extra, extra2) if x is not None]
+    rows = [*st.movers, *extras]
+    if extra2 is None:
+        bad = _static(tb, st, extra, target_moves)
+    else:
+        bad = 0
+        for x in st.others:
+            if x not in extras:
+                bad |= (1 << pos[x]) | tb.conflict_col[pos[x]]
+        if tb.hold and not target_moves:
+            bad |= st.masks(tb)[3]
     if tb.hold and not target_moves:
         for t in st.left:
             bad |= tb.blocked_mask[pos[t]]
@@ -337,28 +352,29 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
     # leaves, or is grasped last), on a support away from home (and staying so)
     *_, movers_on, left_on, away_on = st.masks(tb)
     at_home = st.at_home
-    if twice is not None and at_home[twice]:
+    if (twice is not None and at_home[twice]) or (loose is not None and at_home[loose]):
         movers_on = 0
         for x in st.movers:
-            if at_home[x] and x != twice:
+            if at_home[x] and x != twice and x != loose:
                 movers_on |= tb.on_mask[x]
-    if extra is not None and not at_home[extra]:
+    if any(not at_home[x] for x in extras):
         away_on = 0
         for x in st.others:
-            if not at_home[x] and x != extra:
+            if not at_home[x] and x not in extras:
                 away_on |= tb.on_mask[x]
     bad |= movers_on | left_on | away_on
-    if extra is not None and at_home[extra]:
-        bad |= tb.on_mask[extra]
+    for x in extras:
+        if at_home[x]:
+            bad |= tb.on_mask[x]
     allowed = [tb.fits_mask[x] & ~bad for x in rows]
     if later is not None:
         for r, x in enumerate(st.movers):
-            if x != twice:
+            if x != twice and x != loose:
                 allowed[r] &= ~later[r]
     for r, x in enumerate(rows):
         # only the mover that moves twice may end where it is now
         bit = 1 << pos[x]
-        if x == twice and not bad & bit and tb.reach[pos[x]]:
+        if x in (twice, loose) and not bad & bit and tb.reach[pos[x]]:
             allowed[r] |= bit
         else:
             allowed[r] &= ~bit
@@ -369,16 +385,31 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
         single += [t for t in tb.targets if pos[t] != GONE]
     stay = 0
     if twice is not None:
-        # its first put-down: a free place, not where what it blocks stands (it moves
-        # first), nor where it is, nor on what stays away from home
-        stay = (tb.fits_mask[twice] & ~_static(tb, st, None, False) & ~(1 << pos[twice])
-                & ~(st.held or {}).get(twice, 0) & ~away_on)
-        # nor where what never moves (goal hold: the target too) would block it there
-        for o in (*st.others, *(st.left if tb.hold else ())):
-            stay &= ~tb.keepout_row[pos[o]]
+        stay = _wait_places(tb, st, twice, away_on, extra, target_moves)
         if not stay:
             return None
     return rows, allowed, single, stay
+
+
+def _wait_places(tb: Tables, st: _State, x: int, away_on: int | None = None,
+                 gone: int | None = None, target_moves: bool = False) -> int:
+    """The places (a bit set) where the mover ``x`` can be put down first when it moves
+    twice and nothing but the movers moves (goal hold: the target fetched where it
+    stands): a free place, not where what it blocks stands (it moves first), nor where
+    it is, nor on what stays away from home (``away_on``: those tops, from
+    :meth:`_State.masks` if not given). ``gone``: an object outside the movers that
+    moves once too (its place may be free by then); ``target_moves`` (goal hold): the
+    target moves once before its fetch (likewise)."""
+    pos = st.pos
+    if away_on is None:
+        away_on = st.masks(tb)[6]
+    stay = (tb.fits_mask[x] & ~_static(tb, st, gone, target_moves) & ~(1 << pos[x])
+            & ~(st.held or {}).get(x, 0) & ~away_on)
+    # nor where what never moves (goal hold: the target too) would block it there
+    for o in (*st.others, *(st.left if tb.hold and not target_moves else ())):
+        if o != gone:
+            stay &= ~tb.keepout_row[pos[o]]
+    return stay
 
 
 def _floor(tb: Tables, allowed: list[int]) -> int:

@@ -78,7 +78,8 @@ def _matrix(masks: list[int], m: int) -> np.ndarray:
 
 def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
                    single: list[int], stay: int = 0, ordered: bool = True,
-                   least: bool = True, stop: int | None = None) -> int | None:
+                   least: bool = True, stop: int | None = None,
+                   loose: frozenset[int] = frozenset()) -> int | None:
     """The least travel of an assignment of ``rows`` to distinct ``allowed`` places that
     admits an order (the module doc; each object of ``single`` moves once). Branch and
     bound over the assignments of a cycle's put-downs (each branch forbids one), best
@@ -91,19 +92,24 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
     ``stop``: once the least open bound reaches it, that bound (the caller needs no
     more). ``stay``: the places of the first put-down of the mover that moves twice (the
     row not in ``single``; a row ``len(rows)`` of its own, the put-down and the grasp
-    there: twice the travel)."""
+    there: twice the travel). ``loose``: objects of ``single`` that move twice too, each
+    node standing for its last move only (their first put-downs are not in the
+    matching): nothing is ordered by where they stand now but their last moves' own
+    constraints (after what blocks them now, after what their final places keep out)."""
     pos = st.pos
     index = {x: i for i, x in enumerate(single)}
     srcs = [pos[x] for x in single]
     # init[v]: u -> v, u blocks v now
-    init = [[index[u] for u in st.blockers_of(tb, y) if u in index] for y in single]
+    init = [[index[u] for u in st.blockers_of(tb, y) if u in index and u not in loose]
+            for y in single]
     # the mover that moves twice (a row that is not in ``single``): its first move is
     # after what blocks it now and before what it blocks now
     rd = len(rows)
     twice: tuple[int, int, list[int], list[int]] | None = None
     for r, x in enumerate(rows):
         if x not in index:
-            twice = (r, pos[x], [index[u] for u in st.blockers_of(tb, x) if u in index],
+            twice = (r, pos[x], [index[u] for u in st.blockers_of(tb, x)
+                                 if u in index and u not in loose],
                      [index[y] for y in single if x in st.blockers_of(tb, y)])
     # (a bound, the order of pushing, the put-downs forbidden, the matching if computed)
     heap: list[tuple[int, int, frozenset[tuple[int, int]], tuple[int, dict[int, int]] | None]]
@@ -146,7 +152,8 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
         if not ordered:
             return total
         cycle = _cycle(tb, rows, dest, index, srcs, init,
-                       None if twice is None or rd not in dest else (*twice, rd, dest[rd]))
+                       None if twice is None or rd not in dest else (*twice, rd, dest[rd]),
+                       frozenset(index[y] for y in loose))
         if cycle is None:
             return total
         for arc in cycle:
@@ -159,8 +166,8 @@ def _ordered_match(tb: Tables, st: _State, rows: list[int], allowed: list[int],
 
 
 def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, int],
-           srcs: list[int], init: list[list[int]], twice: _Twice | None = None
-           ) -> list[tuple[int, int]] | None:
+           srcs: list[int], init: list[list[int]], twice: _Twice | None = None,
+           loose: frozenset[int] = frozenset()) -> list[tuple[int, int]] | None:
     """The put-downs ``(row, place)`` on a cycle of the order constraints of
     :func:`_ordered_match` (``None``: they admit an order). ``twice``: the mover that
     moves twice, as two more nodes: its first move (from where it is now, after what
@@ -169,7 +176,8 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
     place that final place keeps out, before every put-down on it); an object whose move
     these force between the two must not be kept out by its first put-down's place, nor
     keep that place out with its own (else the put-downs on the way from the first to it
-    and on to the last, its own and the first put-down)."""
+    and on to the last, its own and the first put-down). ``loose``: nodes standing for an
+    object's last move, not its first: no constraint from where it stands now."""
     n = len(srcs)
     preds: list[list[tuple[int, tuple[int, int] | None]]] = [
         [(u, None) for u in init[v]] for v in range(n)]
@@ -181,15 +189,16 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
         fx = dest[rx]
         keep = tb.keepout_row[fx]
         preds.append([(u, None) for u in before])
-        preds.append([(first, None), *((w, (rx, fx)) for w in range(n) if keep >> srcs[w] & 1),
+        preds.append([(first, None), *((w, (rx, fx)) for w in range(n)
+                                       if keep >> srcs[w] & 1 and w not in loose),
                       # it is grasped again where it waits: what stands in front of that
                       # place (or on it) has gone by then
                       *((w, (rd, d1)) for w in range(n)
-                        if tb.keepout_row[srcs[w]] >> d1 & 1)])
+                        if tb.keepout_row[srcs[w]] >> d1 & 1 and w not in loose)])
         for v in after:
             preds[v].append((first, None))
         y = tb.support[d1]
-        if y >= 0 and y in index:   # it waits on y, which moves once: y is home then
+        if y >= 0 and y in index and index[y] not in loose:   # y moves once: home then
             vy = index[y]
             if srcs[vy] == tb.home[y]:   # and leaves only after it has gone
                 preds[vy].append((last, (rd, d1)))
@@ -211,7 +220,7 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
             preds[v].append((index.get(y, last), (r, d)))
         keep = tb.keepout_row[d]
         for w in range(n):
-            if w != v and keep >> srcs[w] & 1:
+            if w != v and keep >> srcs[w] & 1 and w not in loose:
                 preds[v].append((w, (r, d)))
         if first >= 0 and keep >> xsrc & 1:
             preds[v].append((first, (r, d)))
@@ -244,15 +253,15 @@ def _cycle(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, i
                 return [a for a in arcs if a is not None]
     if twice is None:
         return None
-    return _between(tb, rows, dest, index, srcs, preds, (first, last, rd, d1))
+    return _between(tb, rows, dest, index, srcs, preds, (first, last, rd, d1), loose)
 
 
 _Preds = list[list[tuple[int, tuple[int, int] | None]]]
 
 
 def _between(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int, int],
-             srcs: list[int], preds: _Preds, twice: tuple[int, int, int, int]
-             ) -> list[tuple[int, int]] | None:
+             srcs: list[int], preds: _Preds, twice: tuple[int, int, int, int],
+             loose: frozenset[int] = frozenset()) -> list[tuple[int, int]] | None:
     """The check of :func:`_cycle` on the objects that move while the mover that moves
     twice stands at its first put-down's place (``twice``: its two nodes, the row and
     the place of that put-down): one forced between its two moves must not stand where
@@ -283,7 +292,7 @@ def _between(tb: Tables, rows: list[int], dest: dict[int, int], index: dict[int,
         if w not in before:
             continue
         own = None
-        if w not in after or not keep >> srcs[w] & 1:
+        if w not in after or not keep >> srcs[w] & 1 or w in loose:
             r = row_of.get(obj[w])
             if r is None or not tb.keepout_row[dest[r]] >> d1 & 1:
                 continue

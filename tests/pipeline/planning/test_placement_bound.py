@@ -374,3 +374,26 @@ def test_the_bound_with_two_moves_more_never_exceeds_exhaustive_search() -> None
                       ("move", 5, "on(12)"), ("move", 7, "on(11)"), ("move", 10, "cell(1,0)")])
     assert heuristic(tb, pos) == (5, 2751)   # (the bound of the fewest actions)
     assert heuristic(tb, pos, at_least=9) == (9, 4755) == (9, _exact_with(tb, pos, 9))
+
+
+def test_the_ordered_two_more_shapes_never_exceed_exhaustive_search() -> None:
+    # walk states with two or three movers, told that no way has fewer than two moves
+    # more than the movers' one each: the bound of those ways (``placement_two``: two
+    # other objects moving once each in an order with the movers, a mover moving twice
+    # with another object, two movers twice, ...) is exactly the least travel of a way
+    # with that many actions on each (before the order-aware shapes: the second value)
+    cases = [((12, 0, 0), 21, 4788, 4766), ((12, 0, 0), 24, 4817, 4792),
+             ((12, 0, 3), 9, 6091, 5844), ((12, 0, 3), 10, 6113, 5866),
+             ((12, 3, 2), 5, 5753, 5627), ((10, 1, 3), 4, 5766, 5709),
+             ((12, 2, 3), 25, 5934, 5823)]
+    tbs: dict[tuple[int, int], Tables] = {}
+    for (n, table, seed), step, value, _before in cases:
+        tb = tbs.setdefault((n, table), _crowded(n, table))
+        pos = list(_walk(tb, seed, step + 1))[step]
+        left, seen = blockers(tb, pos, occupied(pos))
+        movers = seen - set(left)
+        more = 2 * len(movers) + tb.per_target * len(left) + 4
+        assert 2 <= len(movers) <= 3 and heuristic(tb, pos)[0] <= more
+        told = heuristic(tb, pos, at_least=more)
+        assert told == (more, value) == (more, _exact_with(tb, pos, more)), (n, table, seed,
+                                                                            step, told)
