@@ -9,7 +9,7 @@ with the hand-over; the travel to the grasp). The admissible bound is
 :func:`~.placement_bound.heuristic` (order-aware matchings of the movers to final
 places).
 
-Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
+Four phases (``docs/planning.md``, "Placement mode: the A* planner"):
 
 1. a first plan: the depth-first search of phase 2 with the budget 4, then 8 actions
    over the start's bound (100 expansions each), then a best-first search on half the
@@ -23,7 +23,11 @@ Three phases (``docs/planning.md``, "Placement mode: the A* planner"):
    limited discrepancy search (the same order of children, at most two passed over
    along a path, 500 expansions), which finds a plan that one or two early wrong
    choices hide from the depth-first order;
-3. the least travel: A*, ordered by (actions, travel) of ``g + h``, pruning every state
+3. when the plan's travel is above the start's bound: cheaper rests of it, from the
+   last move back (an A* on the full bound from the state before each move, pruning
+   what cannot beat that rest, at most 3,000 bounds each; the first that runs out
+   without a proof ends it); each one found replaces the rest;
+4. the least travel: A*, ordered by (actions, travel) of ``g + h``, pruning every state
    that cannot beat the best plan so far (ties: the deeper first, then the order of
    generation, so plans are deterministic), re-opening a state reached more cheaply; the
    full bound of a popped state stops as soon as it shows the state cannot beat the best
@@ -67,6 +71,7 @@ _FIRST: tuple[tuple[int, int | None], ...] = ((4, 100), (8, 100), (10**6, None))
 _GUIDED = 1000        # expansions of the guided best-first search for a first plan
 _DISCREPANCIES = 2    # children passed over along a path by the discrepancy search
 _DISCREPANCY_EXPANSIONS = 500   # its expansions per action budget
+_REST_BOUNDS = 3000   # full bounds of each search for a cheaper rest of the best plan
 
 
 @dataclass(frozen=True, slots=True)
@@ -335,6 +340,61 @@ def _discrepancies(tb: Tables, budget: int, deadline: Deadline, cache: BoundCach
     return None
 
 
+def _cheaper_rest(tb: Tables, pos: tuple[int, ...], actions: int, travel: int,
+                  deadline: Deadline) -> tuple[tuple[Move, ...] | None, bool]:
+    """A way from ``pos`` to the goal cheaper than ``(actions, travel)``, where no way
+    has fewer than ``actions`` actions (the rest of a plan with the fewest): A* on the
+    full bound told so, pruning what cannot be cheaper, at most ``_REST_BOUNDS`` bounds.
+    (The moves or ``None``, and whether the search ended: no cheaper way.)"""
+    g = {pos: (0, 0)}
+    parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None] = {pos: None}
+    heap = [(*heuristic(tb, pos, at_least=actions), 0, 0, 0, pos)]
+    count = 0
+    while heap:
+        fa, ft, na, nt, _, p = heapq.heappop(heap)
+        if (fa, ft) >= (actions, travel):
+            return None, True
+        if g[p] != (-na, -nt):
+            continue
+        if _is_goal(tb, p):
+            return _path(parent, p), True
+        for mv, nxt, da, dt in _successors(tb, p):
+            c = (da - na, dt - nt)
+            if c[0] > actions or g.get(nxt, (actions + 1, 0)) <= c:
+                continue
+            if count >= _REST_BOUNDS or deadline.expired():
+                return None, False
+            count += 1
+            left = (actions - c[0], travel - c[1])
+            hn = heuristic(tb, nxt, cutoff=left[0], travel_cutoff=left[1], at_least=left[0])
+            if (c[0] + hn[0], c[1] + hn[1]) >= (actions, travel):
+                continue
+            g[nxt] = c
+            parent[nxt] = (p, mv)
+            heapq.heappush(heap, (c[0] + hn[0], c[1] + hn[1], -c[0], -c[1], count, nxt))
+    return None, True
+
+
+def _cheaper(tb: Tables, moves: tuple[Move, ...], deadline: Deadline) -> tuple[Move, ...]:
+    """``moves`` (a plan with the fewest actions) with cheaper rests where
+    :func:`_cheaper_rest` finds them, from the last move back, until a search ends
+    without a proof (or the first move)."""
+    states = [tuple(tb.home)]
+    for mv in moves:
+        nxt = _step(tb, states[-1], mv)
+        assert nxt is not None
+        states.append(nxt)
+    for k in range(len(moves) - 1, -1, -1):
+        total, done = _cost(tb, moves), _cost(tb, moves[:k])
+        rest, ended = _cheaper_rest(tb, states[k], total[0] - done[0], total[1] - done[1],
+                                    deadline)
+        if rest is not None:
+            moves = moves[:k] + rest
+        elif not ended:
+            break
+    return moves
+
+
 def _cost(tb: Tables, moves: tuple[Move, ...]) -> tuple[int, int]:
     pos = list(tb.home)
     li = {k: i for i, k in enumerate(tb.keys)}
@@ -422,6 +482,9 @@ def search_placement(problem: PlacementProblem, config: PlannerConfig | None = N
         if not ended:
             break
         fewest += 2
+    if best is not None and best_cost is not None and best_cost > (fewest, h0[1]):
+        best = _cheaper(tb, best, deadline)   # the same actions, perhaps less travel
+        best_cost = _cost(tb, best)
     g: dict[tuple[int, ...], tuple[int, int]] = {start: (0, 0)}
     parent: dict[tuple[int, ...], tuple[tuple[int, ...], Move] | None] = {start: None}
     closed: set[tuple[int, ...]] = set()

@@ -12,6 +12,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from pipeline.planning import PlacementGoal, PlacementPlanner, PlacementProblem, placement_order
+from pipeline.planning.budget import Deadline
 from pipeline.planning.placement_bound import (
     GONE,
     BoundCache,
@@ -26,7 +27,7 @@ from pipeline.planning.placement_bound import (
 )
 from pipeline.planning.placement_bound import _state as _bound_state
 from pipeline.planning.placement_order import _cycle, _ordered_match
-from pipeline.planning.placement_search import _is_goal, _successors
+from pipeline.planning.placement_search import _cheaper_rest, _is_goal, _step, _successors
 from pipeline.planning.placement_tables import move_floor
 from tests.pipeline.planning import tables
 
@@ -397,3 +398,32 @@ def test_the_ordered_two_more_shapes_never_exceed_exhaustive_search() -> None:
         told = heuristic(tb, pos, at_least=more)
         assert told == (more, value) == (more, _exact_with(tb, pos, more)), (n, table, seed,
                                                                             step, told)
+
+
+def test_a_cheaper_rest_is_found_only_where_one_exists() -> None:
+    # the search for a cheaper rest of a plan (before A*, placement_search._cheaper):
+    # asked for less than the least cost of a way it finds none and says so; asked for
+    # one millimetre more it finds a legal way of exactly the least
+    tb = _crowded(12, 0)
+    checked = 0
+    for pos in _walk(tb, 0, 25):
+        least = _exact(tb, pos, 5)
+        if least is None or heuristic(tb, pos)[0] != least[0]:
+            continue
+        actions, travel = least
+        assert _cheaper_rest(tb, pos, actions, travel, Deadline.start(None)) == (None, True)
+        rest, ended = _cheaper_rest(tb, pos, actions, travel + 1, Deadline.start(None))
+        assert ended and rest is not None
+        at, done = pos, [0, 0]
+        for mv in rest:
+            kind, x, _ = mv
+            done[1] += tb.travel[at[tb.index[x]]]
+            nxt = _step(tb, at, mv)
+            assert nxt is not None
+            at = nxt
+            if kind == "move":
+                done[1] += tb.travel[at[tb.index[x]]]
+            done[0] += 2 if kind == "move" else tb.per_target
+        assert _is_goal(tb, at) and tuple(done) == least
+        checked += 1
+    assert checked >= 5
