@@ -352,8 +352,9 @@ def _others(tb: Tables, st: _State, later: list[int], keep: Callable[[int | None
             ) -> int | None:
         """No mover moves twice (the second extra move at least ``floor``; with one
         object ``z`` gone, one of z's or a target's, twice its nearest place), or one does
-        (twice its nearest place; with one object ``z`` gone that nothing but movers
-        blocks, also the order-aware matching of ``z`` moving once and that mover
+        (twice its nearest place; with one object ``z`` gone, goal hold, none when
+        something outside the movers and the target blocks z, only the target's move when
+        the target does, else also the order-aware matching of ``z`` moving once and that mover
         twice, less ``z``'s nearest place, which the caller adds). ``cap``: once every
         value left is at least ``cap``, the least of their floors. ``exact=False``: the
         relaxed shapes only (a floor of every option with fewer objects gone)."""
@@ -368,9 +369,12 @@ def _others(tb: Tables, st: _State, later: list[int], keep: Callable[[int | None
         low = m.solve(range(len(plain)))
         if low is None:
             return out
-        if z is not None and any(st.occ.get(b, -1) not in (-1, *movers)
-                                 for b in tb.blocked_by[pos[z]]):
-            z = None   # something that does not move blocks it: only the relaxed shape
+        if z is not None and tb.hold:
+            by = {st.occ.get(b, -1) for b in tb.blocked_by[pos[z]]} - {-1, *movers}
+            if by - set(st.left):
+                return None   # what blocks z never moves: it cannot move either
+            if by:   # the target blocks z: it moves (the second extra move), nothing else
+                return None if v0 is None else v0 + 2 * min(tb.min_put[y] for y in st.left)
         for f, r in sorted((low + 2 * tb.min_put[x], r) for r, x in enumerate(movers)):
             lim = out if cap is None else cap if out is None else min(out, cap)
             if lim is not None and f >= lim:
@@ -400,10 +404,10 @@ def _others(tb: Tables, st: _State, later: list[int], keep: Callable[[int | None
         v = _match(tb, a) if all(a) else None
         if v is None or len(gone) != 2 or not exact or (cap is not None and v >= cap):
             return v
-        ok = (*movers, *gone)
+        ok = (*movers, *gone, *(() if tb.hold else st.left))
         if any(st.occ.get(b, -1) not in (-1, *ok) for z in gone
                for b in tb.blocked_by[pos[z]]):
-            return v
+            return None   # what blocks one of them never moves (goal hold: the target)
         got = _allowed(tb, st, extra=gone[0], extra2=gone[1], later=later)
         near = tb.min_put[gone[0]] + tb.min_put[gone[1]]
         o = None if got is None else _ordered_match(
