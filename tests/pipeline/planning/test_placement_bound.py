@@ -12,6 +12,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from pipeline.planning import PlacementGoal, PlacementPlanner, PlacementProblem, placement_order
+from pipeline.planning.budget import Deadline
 from pipeline.planning.placement_bound import (
     GONE,
     BoundCache,
@@ -26,7 +27,7 @@ from pipeline.planning.placement_bound import (
 )
 from pipeline.planning.placement_bound import _state as _bound_state
 from pipeline.planning.placement_order import _cycle, _ordered_match
-from pipeline.planning.placement_search import _is_goal, _successors
+from pipeline.planning.placement_search import _cheaper_rest, _is_goal, _step, _successors
 from pipeline.planning.placement_tables import move_floor
 from tests.pipeline.planning import tables
 
@@ -374,3 +375,55 @@ def test_the_bound_with_two_moves_more_never_exceeds_exhaustive_search() -> None
                       ("move", 5, "on(12)"), ("move", 7, "on(11)"), ("move", 10, "cell(1,0)")])
     assert heuristic(tb, pos) == (5, 2751)   # (the bound of the fewest actions)
     assert heuristic(tb, pos, at_least=9) == (9, 4755) == (9, _exact_with(tb, pos, 9))
+
+
+def test_the_ordered_two_more_shapes_never_exceed_exhaustive_search() -> None:
+    # walk states with two or three movers, told that no way has fewer than two moves
+    # more than the movers' one each: the bound of those ways (``placement_two``: two
+    # other objects moving once each in an order with the movers, a mover moving twice
+    # with another object, two movers twice, ...) is exactly the least travel of a way
+    # with that many actions on each (before the order-aware shapes: the second value)
+    cases = [((12, 0, 0), 21, 4788, 4766), ((12, 0, 0), 24, 4817, 4792),
+             ((12, 0, 3), 9, 6091, 5844), ((12, 0, 3), 10, 6113, 5866),
+             ((12, 3, 2), 5, 5753, 5627), ((10, 1, 3), 4, 5766, 5709),
+             ((12, 2, 3), 25, 5934, 5823)]
+    tbs: dict[tuple[int, int], Tables] = {}
+    for (n, table, seed), step, value, _before in cases:
+        tb = tbs.setdefault((n, table), _crowded(n, table))
+        pos = list(_walk(tb, seed, step + 1))[step]
+        left, seen = blockers(tb, pos, occupied(pos))
+        movers = seen - set(left)
+        more = 2 * len(movers) + tb.per_target * len(left) + 4
+        assert 2 <= len(movers) <= 3 and heuristic(tb, pos)[0] <= more
+        told = heuristic(tb, pos, at_least=more)
+        assert told == (more, value) == (more, _exact_with(tb, pos, more)), (n, table, seed,
+                                                                            step, told)
+
+
+def test_a_cheaper_rest_is_found_only_where_one_exists() -> None:
+    # the search for a cheaper rest of a plan (before A*, placement_search._cheaper):
+    # asked for less than the least cost of a way it finds none and says so; asked for
+    # one millimetre more it finds a legal way of exactly the least
+    tb = _crowded(12, 0)
+    checked = 0
+    for pos in _walk(tb, 0, 25):
+        least = _exact(tb, pos, 5)
+        if least is None or heuristic(tb, pos)[0] != least[0]:
+            continue
+        actions, travel = least
+        assert _cheaper_rest(tb, pos, actions, travel, Deadline.start(None)) == (None, True)
+        rest, ended = _cheaper_rest(tb, pos, actions, travel + 1, Deadline.start(None))
+        assert ended and rest is not None
+        at, done = pos, [0, 0]
+        for mv in rest:
+            kind, x, _ = mv
+            done[1] += tb.travel[at[tb.index[x]]]
+            nxt = _step(tb, at, mv)
+            assert nxt is not None
+            at = nxt
+            if kind == "move":
+                done[1] += tb.travel[at[tb.index[x]]]
+            done[0] += 2 if kind == "move" else tb.per_target
+        assert _is_goal(tb, at) and tuple(done) == least
+        checked += 1
+    assert checked >= 5
