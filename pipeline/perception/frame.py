@@ -113,12 +113,12 @@ class SensorBundle:
     hires_to_base: np.ndarray | None = None
 
 
-
 def splat_radius(b: SensorBundle) -> int:
     """Pixels each Kinect point covers around its projection in the 1394 image: the
     points are about ``f_1394 / f_kinect`` pixels apart there (at similar distances)."""
     ratio = float(b.hires_camera.fx) / float(b.camera.fx) if b.hires_camera else 1.0
     return max(1, int(np.ceil((ratio - 1) / 2)))
+
 
 @dataclass(frozen=True, slots=True)
 class PerceptionConfig:

@@ -20,6 +20,7 @@ rectified; the 1394 camera is calibrated without distortion in the recordings).
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import cv2
@@ -49,7 +50,9 @@ __all__ = [
     "splat_pixels",
     "take_rows",
     "transform_points",
+    "turned",
     "valid_depth",
+    "view_heading",
     "zbuffer",
 ]
 
@@ -461,3 +464,23 @@ def _splat_loop(ui: np.ndarray, vi: np.ndarray, z: np.ndarray, lab: np.ndarray,
             if best_v is not None and val is not None:
                 best_v[i] = val[sel]
     return best_z
+
+
+def view_heading(pose: np.ndarray) -> float:
+    """The heading (radians, about z from the frame's x) of a camera's optical axis seen
+    from above, for its ``pose`` (camera to frame, 4x4): the direction away from the
+    sensor. 0 when the axis points straight down (no heading)."""
+    x, y = float(pose[0, 2]), float(pose[1, 2])
+    return math.atan2(y, x) if math.hypot(x, y) > 1e-9 else 0.0
+
+
+def turned(points: np.ndarray, heading: float) -> np.ndarray:
+    """``points`` (N, >= 2) with x along ``heading`` (radians: away from the sensor) and y
+    across it, other columns as they are (float64; the points themselves for 0)."""
+    if heading == 0.0:
+        return points
+    c, s = math.cos(heading), math.sin(heading)
+    out = np.array(points, dtype=np.float64)
+    out[:, 0] = c * points[:, 0] + s * points[:, 1]
+    out[:, 1] = -s * points[:, 0] + c * points[:, 1]
+    return out

@@ -25,9 +25,10 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
                   min_part_height_m: float, sorted_z: np.ndarray | None = None,
                   area: bool = False) -> list[float]:
     """Heights where the cluster's footprint grows abruptly going down (candidate stack
-    boundaries), most pronounced first. ``floor_z`` is the height the cluster stands on
-    (the table); ``sorted_z`` the points' heights sorted (float64), when at hand (at most
-    :data:`PROFILE_POINTS` points: no subsample). The footprint's width is the larger of
+    boundaries), most pronounced first (a lone face's turns: lowest first). ``floor_z``
+    is the height the cluster stands on (the table); ``sorted_z`` the points' heights
+    sorted (float64), when at hand (at most :data:`PROFILE_POINTS` points: no
+    subsample). The footprint's width is the larger of
     its extents in x and y; with ``area``, the square root of the area of its least
     rectangle seen from above (:func:`_rect_widths`), where a slice is a surface (both
     sides at least ``min_object_size_m``): it shrinks with every side of the footprint,
@@ -144,7 +145,7 @@ def _rect_widths(which: np.ndarray, xy: np.ndarray, count: np.ndarray, min_point
     (OpenCV's ``minAreaRect``): the square root of its area, NaN where it is narrower
     than ``min_side_m`` (one face seen edge-on: a line, whose area says nothing); and
     the direction of its long side (degrees, 0-180) where the slice is a line
-    (:data:`LINE_ASPECT`), NaN elsewhere."""
+    (:data:`LINE_ASPECT`) at least ``min_side_m`` long, NaN elsewhere."""
     out = np.full(len(count), np.nan)
     facing = np.full(len(count), np.nan)
     order = np.argsort(which, kind="stable")
@@ -154,7 +155,7 @@ def _rect_widths(which: np.ndarray, xy: np.ndarray, count: np.ndarray, min_point
         _, (w, h), angle = cv2.minAreaRect(pts[starts[k]:starts[k + 1]])
         if min(w, h) >= min_side_m:
             out[k] = math.sqrt(w * h)
-        if min(w, h) <= LINE_ASPECT * max(w, h):
+        if min(w, h) <= LINE_ASPECT * max(w, h) and max(w, h) >= min_side_m:
             facing[k] = (angle if w >= h else angle + 90.0) % 180.0
     return out, facing
 

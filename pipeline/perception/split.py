@@ -56,7 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.perception.geometry import column_percentiles, sample_points
+from pipeline.perception.geometry import column_percentiles, sample_points, turned
 from pipeline.perception.profile import PROFILE_POINTS, layer_heights
 from pipeline.perception.segment import connected_components
 
@@ -218,24 +218,25 @@ def join_top_faces(points: np.ndarray, parts: list[np.ndarray], floor_z: float,
 def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
                   samples: list[np.ndarray | None] | None = None,
                   percentiles: Callable[[np.ndarray, tuple[float, ...]], np.ndarray]
-                  = column_percentiles,
+                  = column_percentiles, view: float = 0.0,
                   ) -> tuple[list[np.ndarray], list[np.ndarray | None]]:
     """Clusters that occupy one footprint at the same heights are one object: the inside
     of a bowl or a cup, cut from its outside where the sensor misses the thin rim. (Two
     objects cannot share a footprint at the same height; a stack's parts are at different
-    heights and stay apart.) So are a convex wall and a concave one behind it at the same
-    heights and sides (:func:`_container`): a container's outside front and its inside
-    back, seen over a rim the sensor misses. With the clusters' :func:`sample_points`
-    (``samples``), the merged clusters come with theirs (``None`` for a merger);
-    ``percentiles`` computes their percentiles (``column_percentiles``, or a frame's
-    cached :func:`sample_percentiles`)."""
+    heights and stay apart.) So are a container's outside front and its inside back,
+    seen over a rim the sensor misses (:func:`_walls`, :func:`_walls_bend`; ``view``: the
+    heading away from the sensor, :func:`~pipeline.perception.geometry.view_heading`).
+    With the clusters' :func:`sample_points` (``samples``), the merged clusters come with
+    theirs (``None`` for a merger); ``percentiles`` computes their percentiles
+    (``column_percentiles``, or a frame's cached :func:`sample_percentiles`)."""
     n = len(clusters)
     smp: list[np.ndarray | None] = (list(samples) if samples is not None
                                     else [None] * n)
     if n < 2:
         return clusters, smp
-    q = np.array([percentiles(sample_points(points, c) if sm is None else sm, (5, 95))
-                  for c, sm in zip(clusters, smp, strict=True)])
+    every = [sample_points(points, c) if sm is None else sm
+             for c, sm in zip(clusters, smp, strict=True)]
+    q = np.array([percentiles(sm, (5, 95)) for sm in every])
     lo, hi = q[:, 0], q[:, 1]
     iu, ju = np.triu_indices(n, 1)
     inter = np.clip(np.minimum(hi[iu], hi[ju]) - np.maximum(lo[iu], lo[ju]), 0, None)
@@ -244,27 +245,40 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
     flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
     level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
     both = flat & level
-    # a near wall and a far one of the same sides, at most about as far apart as wide
-    sides = inter[:, 1] > 0.5 * np.minimum(ext[iu, 1], ext[ju, 1])
-    gap = np.maximum(lo[ju, 0] - hi[iu, 0], lo[iu, 0] - hi[ju, 0])
-    walls = level & sides & ~flat & (gap <= np.maximum(ext[iu, 1], ext[ju, 1]))
-    if walls.any():
-        sag: dict[int, float] = {}
+    cand = np.flatnonzero(level & ~flat)
+    if len(cand):
+        seen: dict[int, tuple[np.ndarray, float]] = {}
 
-        def bend(k: int) -> float:
-            if k not in sag:
-                sm = smp[k]
-                sag[k] = _sagitta(sample_points(points, clusters[k]) if sm is None else sm)
-            return sag[k]
+        def wall(k: int) -> tuple[np.ndarray, float]:
+            """The cluster's 5-95 % box along and across the view, and its bend."""
+            if k not in seen:
+                t = turned(every[k], view)
+                seen[k] = (q[k] if t is every[k] else column_percentiles(t, (5, 95)),
+                           _sagitta(t))
+            return seen[k]
 
-        for m in np.flatnonzero(walls):
-            both[m] = _walls_bend(lo[iu[m], 0] <= lo[ju[m], 0], bend(iu[m]), bend(ju[m]))
+        for m in cand:
+            both[m] = _walls(*wall(int(iu[m])), *wall(int(ju[m])))
     if not both.any():
         return clusters, smp
     lab = connected_components(n, iu[both], ju[both])
     groups = [np.flatnonzero(lab == r) for r in np.unique(lab)]
     return ([np.concatenate([clusters[i] for i in g]) for g in groups],
             [smp[g[0]] if len(g) == 1 else None for g in groups])
+
+
+def _walls(a: np.ndarray, bend_a: float, b: np.ndarray, bend_b: float) -> bool:
+    """Whether two clusters (their 5-95 % boxes ``(2, 3)`` along and across the view, and
+    their :func:`_sagitta`) are a container's walls: at the same heights (half the lower
+    one's height in common) and sides (half the narrower's width), at most about as far
+    apart as wide (the gap along the view at most the wider's width), the nearer bent
+    towards the sensor and the farther away from it (:func:`_walls_bend`)."""
+    (alo, ahi), (blo, bhi) = a, b
+    inter = np.minimum(ahi, bhi) - np.maximum(alo, blo)
+    ea, eb = ahi - alo, bhi - blo
+    return bool(inter[2] > 0.5 * min(ea[2], eb[2]) and inter[1] > 0.5 * min(ea[1], eb[1])
+                and max(blo[0] - ahi[0], alo[0] - bhi[0]) <= max(ea[1], eb[1])
+                and _walls_bend(alo[0] <= blo[0], bend_a, bend_b))
 
 
 CONTAINER_SAGITTA_M = 0.01
@@ -302,14 +316,15 @@ chocolate box lying flat is 2.5 cm high); farther up, it rests on something else
 
 def resting_heights(points: np.ndarray, members: np.ndarray, parts: list[np.ndarray],
                     floors: list[float], min_part_height_m: float, min_points: int,
-                    tolerance_m: float = 0.01,
+                    tolerance_m: float = 0.01, view: float = 0.0,
                     ) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
     """What each depth part of one cluster (``members``, the points of its ``parts``)
     stands on: its table height in ``floors``, unless its lowest points (1st
     percentile) are at least ``min_part_height_m`` above it, and at most
     :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below the top (99th
-    percentile) of a part nearer the sensor (less x) that spans the same sides (y, by
-    half the narrower's width): then it rests there, at its lowest points (on that part,
+    percentile) of a part nearer the sensor (less x along ``view``, the heading away from
+    it) that spans the same sides (across the view, by half the narrower's width) and
+    reaches beyond its front: then it rests there, at its lowest points (on that part,
     or on something hidden on it: the image's top border may cut off its own top, so its
     lowest points are its bottom). A part standing on the table behind a nearer one is
     seen down to below the nearer one's top (the sensor looks down over it) and keeps the
@@ -320,21 +335,23 @@ def resting_heights(points: np.ndarray, members: np.ndarray, parts: list[np.ndar
     readings, too scattered for a depth part of their own) within the gap's heights and
     the two parts' sides, when there are at least ``min_points``; each with the height
     it stands on (the lower part's top)."""
-    stats = [column_percentiles(sample_points(points, idx), (1, 99)) for idx in parts]
+    stats = [column_percentiles(turned(sample_points(points, idx), view), (1, 99))
+             for idx in parts]
     out = list(floors)
     between: list[tuple[np.ndarray, float]] = []
     for i, (lo, hi) in enumerate(stats):
         if lo[2] - floors[i] < min_part_height_m:
             continue
         for j, (lo2, hi2) in enumerate(stats):
-            if j == i or lo2[0] >= lo[0] or not -tolerance_m <= lo[2] - hi2[2] <= RESTING_GAP_M:
+            if j == i or lo2[0] >= lo[0] or hi2[0] <= lo[0] \
+                    or not -tolerance_m <= lo[2] - hi2[2] <= RESTING_GAP_M:
                 continue
             inter = min(hi[1], hi2[1]) - max(lo[1], lo2[1])
             if inter > 0.5 * min(hi[1] - lo[1], hi2[1] - lo2[1]):
                 out[i] = float(lo[2])
                 if lo[2] - hi2[2] >= min_part_height_m:
                     mid = _left_between(points, members, parts, (float(hi2[2]), float(lo[2])),
-                                        (min(lo[1], lo2[1]), max(hi[1], hi2[1])))
+                                        (min(lo[1], lo2[1]), max(hi[1], hi2[1])), view)
                     if len(mid) >= min_points:
                         between.append((mid, float(hi2[2])))
                 break
@@ -342,22 +359,22 @@ def resting_heights(points: np.ndarray, members: np.ndarray, parts: list[np.ndar
 
 
 def _left_between(points: np.ndarray, members: np.ndarray, parts: list[np.ndarray],
-                  heights: tuple[float, float], sides: tuple[float, float]) -> np.ndarray:
+                  heights: tuple[float, float], sides: tuple[float, float], view: float,
+                  ) -> np.ndarray:
     """The points of ``members`` in none of ``parts``, strictly between the ``heights``
-    and within the ``sides`` (y)."""
+    and within the ``sides`` (across the ``view``)."""
     left = np.setdiff1d(members, np.concatenate(parts), assume_unique=True)
-    q = points[left]
+    q = turned(points[left], view)
     inside = ((q[:, 2] > heights[0]) & (q[:, 2] < heights[1])
               & (q[:, 1] >= sides[0]) & (q[:, 1] <= sides[1]))
     return left[inside]
 
 
 def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
-                           fraction: float = 0.5) -> bool:
+                           fraction: float = 0.5, view: float = 0.0) -> bool:
     """Whether two of the parts' x-y bounding boxes overlap by more than ``fraction`` of
-    the smaller one's area, or two of them are a container's walls (as in
-    :func:`merge_nested`: at the same heights and sides, at most about as far apart as
-    wide, the nearer bent towards the sensor and the farther away from it)."""
+    the smaller one's area, or two of them are a container's walls (:func:`_walls`, as
+    in :func:`merge_nested`; ``view``: the heading away from the sensor)."""
     samples = [sample_points(points, idx) for idx in parts]
     boxes = [column_percentiles(sm, (5, 95)) for sm in samples]
     for i in range(len(boxes)):
@@ -367,13 +384,10 @@ def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
             small = min(np.prod(ahi[:2] - alo[:2]), np.prod(bhi[:2] - blo[:2]))
             if small > 0 and inter[0] * inter[1] > fraction * small:
                 return True
-            a, b = ahi - alo, bhi - blo
-            if inter[2] > 0.5 * min(a[2], b[2]) and inter[1] > 0.5 * min(a[1], b[1]) \
-                    and max(blo[0] - ahi[0], alo[0] - bhi[0]) <= max(a[1], b[1]) \
-                    and _walls_bend(alo[0] <= blo[0], _sagitta(samples[i]),
-                                    _sagitta(samples[j])):
-                return True
-    return False
+    walls = [(column_percentiles(t, (5, 95)), _sagitta(t))
+             for t in (turned(sm, view) for sm in samples)]
+    return any(_walls(*walls[i], *walls[j])
+               for i in range(len(walls)) for j in range(i + 1, len(walls)))
 
 
 def size_consistent(measured: Sequence[float], library_size: Sequence[float],

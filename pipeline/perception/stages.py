@@ -40,6 +40,7 @@ from pipeline.perception.geometry import (
     sorted_percentiles,
     take_rows,
     transform_points,
+    view_heading,
 )
 from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
 from pipeline.perception.segment import depth_edge_components, euclidean_clusters
@@ -379,10 +380,11 @@ def segments(ctx: Context) -> list[Segment]:
         clusters = [idx[order[starts[c]:starts[c + 1]]] for c in range(k)
                     if counts[c] >= cfg.min_cluster_points]
         known = [None] * len(clusters)
+    view = view_heading(ctx.pose)   # the heading away from the sensor
     merged, samples = merge_nested(ctx.points, clusters, [
         sample_points(ctx.points, c) if sm is None else sm
         for c, sm in zip(clusters, known, strict=True)],
-        lambda sm, q: sample_percentiles(ctx, sm, q))
+        lambda sm, q: sample_percentiles(ctx, sm, q), view)
     comp = _depth_components(ctx, merged) if ctx.organised else None
     pieces: list[tuple[np.ndarray, str, np.ndarray | None, float | None]] = []
     for g, members in enumerate(merged):
@@ -401,16 +403,15 @@ def segments(ctx: Context) -> list[Segment]:
                 firsts = [int(np.argmax(c == lo + b)) for b in big]
                 big = big[np.argsort(firsts, kind="stable")]
                 cand = [members[c == lo + b] for b in big]
-                # the inside of a bowl or cup is behind its rim but within its
-                # footprint: parts whose footprints mostly overlap are one object
-                if not overlapping_footprints(ctx.points, cand):
+                # the inside of a bowl or cup is behind its rim: one object
+                if not overlapping_footprints(ctx.points, cand, view=view):
                     split = join_top_faces(ctx.points, _rejoin_occluded(ctx, cand),
                                            support_height(ctx, members), MIN_PART_HEIGHT_M)
         if len(split) == 1:
             pieces.append((members, "", samples[g], None))
         else:   # on the table, or resting on a nearer part
             rests, mid = resting_heights(ctx.points, members, split, [support_height(
-                ctx, p) for p in split], MIN_PART_HEIGHT_M, cfg.min_part_points)
+                ctx, p) for p in split], MIN_PART_HEIGHT_M, cfg.min_part_points, view=view)
             parts = [*zip(split, rests, strict=True), *mid]
             pieces.extend((p, "depth", None, r) for p, r in parts)
     out: list[Segment] = []

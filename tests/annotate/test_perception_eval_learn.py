@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -54,6 +56,8 @@ def test_the_shipped_library_is_what_the_command_builds(name: str) -> None:
     got, want = _views_of(rebuilt, name), _views_of(shipped, name)
     if got == want:
         return   # byte for byte: the machine's floating-point paths are the shipped file's
+    warnings.warn(f"{name}: the rebuilt views are not the shipped file's bytes (another "
+                  "CPU's floating-point paths?); checking that they are close", stacklevel=1)
     # On a CPU whose vector paths round differently (seen on an AVX-512 host against the
     # file built on another), the renderer's last float bits change: a keypoint now and
     # then takes the place of another among a view's 60 strongest. Then every view must

@@ -133,12 +133,16 @@ def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
     below that top (the sensor looks down over it) and keeps the table; so does one
     beside it (no common sides)."""
     rng = np.random.default_rng(4)
-    front = _box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 2000, rng)
+    # a box 10 cm deep seen from the front and above: its front face and its top
+    front = np.vstack([_box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 1500, rng),
+                       _box_surface((0.65, 0.0, 0.10), (0.10, 0.20, 0.002), 800, rng)])
     on = _box_surface((0.66, 0.0, 0.15), (0.01, 0.14, 0.10), 1500, rng)       # bottom 0.10
-    behind = _box_surface((0.68, 0.0, 0.11), (0.01, 0.14, 0.06), 1500, rng)   # seen from 0.08
+    behind = _box_surface((0.72, 0.0, 0.11), (0.01, 0.14, 0.06), 1500, rng)   # seen from 0.08
     beside = _box_surface((0.66, 0.30, 0.15), (0.01, 0.14, 0.10), 1500, rng)
-    pts = np.vstack([front, on, behind, beside]).astype(np.float32)
-    ids = np.split(np.arange(len(pts)), np.cumsum([len(front), len(on), len(behind)]))
+    behind_high = _box_surface((0.72, 0.0, 0.15), (0.01, 0.14, 0.10), 1500, rng)
+    pts = np.vstack([front, on, behind, beside, behind_high]).astype(np.float32)
+    ids = np.split(np.arange(len(pts)),
+                   np.cumsum([len(front), len(on), len(behind), len(beside)]))
 
     def rest(a: int, b: int) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
         parts = [ids[a], ids[b]]
@@ -148,7 +152,16 @@ def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
     assert heights[0] == 0.0 and abs(heights[1] - 0.10) < 0.005 and mid == []
     assert rest(0, 2) == ([0.0, 0.0], [])
     assert rest(0, 3) == ([0.0, 0.0], [])
+    # beyond the lower box's back: standing behind it, whatever its visible bottom
+    assert rest(0, 4) == ([0.0, 0.0], [])
     assert rest(1, 0)[0][1] == 0.0   # nor does the nearer part rest on the farther one
+    # the same scene seen along y (a camera turned 90 degrees): the same answers
+    t = pts[:, [1, 0, 2]].copy()
+    t[:, 0] *= -1
+    parts = [ids[0], ids[1]]
+    turned = resting_heights(t, np.concatenate(parts), parts, [0.0, 0.0], 0.02, 60,
+                             view=np.pi / 2)
+    assert abs(turned[0][1] - 0.10) < 0.005
 
 
 def test_the_scattered_points_between_a_resting_part_and_its_support_are_an_object() -> None:
@@ -157,7 +170,8 @@ def test_the_scattered_points_between_a_resting_part_and_its_support_are_an_obje
     points in no part within the gap (3 cm) and the parts' sides are an object
     standing on the lower part's top; too few of them (or no gap) are none."""
     rng = np.random.default_rng(6)
-    low = _box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 2000, rng)       # top 0.10
+    low = np.vstack([_box_surface((0.60, 0.0, 0.05), (0.01, 0.20, 0.10), 1500, rng),
+                     _box_surface((0.65, 0.0, 0.10), (0.10, 0.20, 0.002), 500, rng)])  # top
     up = _box_surface((0.64, 0.0, 0.205), (0.01, 0.14, 0.15), 1500, rng)       # bottom 0.13
     dark = _box_surface((0.62, 0.0, 0.115), (0.03, 0.15, 0.02), 300, rng)      # 0.105-0.125
     stray = _box_surface((0.62, 0.40, 0.115), (0.03, 0.05, 0.02), 100, rng)    # not between
@@ -379,6 +393,12 @@ def test_a_containers_walls_are_one_object_and_two_walls_are_not() -> None:
         merged, _ = merge_nested(pts, parts)
         assert (len(merged) == 1) is one
         assert overlapping_footprints(pts, parts) is one
+    # the bowl seen by a camera turned 90 degrees (looking along +y): the same answer
+    pts, parts = bowl
+    t = pts[:, [1, 0, 2]].copy()
+    t[:, 0] *= -1
+    assert len(merge_nested(t, parts, view=np.pi / 2)[0]) == 1
+    assert overlapping_footprints(t, parts, view=np.pi / 2)
     # the same walls the other way round (the concave one nearer) are no container
     pts, parts = pair(_arc(rng, (0.6, 0.0), 0.085, 50, -1, 1200),
                       _arc(rng, (0.85, 0.0), 0.09, 60, 1, 1500))
