@@ -452,12 +452,15 @@ def _one_more_options(tb: Tables, st: _State, later: list[int]
     reach = 0
     for x in movers:
         reach |= tb.fits_mask[x]
+    # what may block an object that moves once: movers, and (goal give) the targets,
+    # which leave when handed over (goal hold: the target is grasped last)
+    stay = (-1, *movers, *(() if tb.hold else st.left))
     for z, loc in enumerate(pos):
         if loc == GONE or z in st.seen or not tb.reach[loc]:
             continue
         if not (reach >> loc & 1 or tb.conflict_row[loc] & reach):
             continue   # frees no place a mover could use
-        if any(st.occ.get(b, -1) not in (-1, *movers) for b in tb.blocked_by[loc]):
+        if any(st.occ.get(b, -1) not in stay for b in tb.blocked_by[loc]):
             continue   # something that does not move blocks it
         out.append((tb.travel[loc] + tb.min_put[z], tb.travel[loc],
                     partial(_allowed, tb, st, extra=z, later=later)))
