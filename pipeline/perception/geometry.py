@@ -469,9 +469,11 @@ def _splat_loop(ui: np.ndarray, vi: np.ndarray, z: np.ndarray, lab: np.ndarray,
 def view_heading(pose: np.ndarray) -> float:
     """The heading (radians, about z from the frame's x) of a camera's optical axis seen
     from above, for its ``pose`` (camera to frame, 4x4): the direction away from the
-    sensor. 0 when the axis points straight down (no heading)."""
+    sensor. 0 when the axis points straight down (no heading), or within a microradian of
+    the frame's x (a pose's rounding: no rotation is then needed)."""
     x, y = float(pose[0, 2]), float(pose[1, 2])
-    return math.atan2(y, x) if math.hypot(x, y) > 1e-9 else 0.0
+    h = math.atan2(y, x) if math.hypot(x, y) > 1e-9 else 0.0
+    return 0.0 if abs(h) < 1e-6 else h
 
 
 def turned(points: np.ndarray, heading: float) -> np.ndarray:

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -245,20 +246,30 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
     flat = inter[:, 0] * inter[:, 1] > 0.5 * np.minimum(area[iu], area[ju])
     level = inter[:, 2] > 0.5 * np.minimum(ext[iu, 2], ext[ju, 2])
     both = flat & level
-    cand = np.flatnonzero(level & ~flat)
+    # container walls: at the same heights, side by side or one behind the other within
+    # about a width (in any direction: the view's is tested below)
+    sep = np.maximum(np.maximum(lo[ju, :2] - hi[iu, :2], lo[iu, :2] - hi[ju, :2]).max(axis=1), 0)
+    wide = np.maximum(ext[iu, :2].max(axis=1), ext[ju, :2].max(axis=1))
+    cand = np.flatnonzero(level & ~flat & (sep <= 2 * wide))
     if len(cand):
-        seen: dict[int, tuple[np.ndarray, float]] = {}
+        boxes: dict[int, np.ndarray] = {}
+        bends: dict[int, float] = {}
 
-        def wall(k: int) -> tuple[np.ndarray, float]:
-            """The cluster's 5-95 % box along and across the view, and its bend."""
-            if k not in seen:
+        def box(k: int) -> np.ndarray:
+            """The cluster's 5-95 % box along and across the view."""
+            if k not in boxes:
                 t = turned(every[k], view)
-                seen[k] = (q[k] if t is every[k] else column_percentiles(t, (5, 95)),
-                           _sagitta(t))
-            return seen[k]
+                boxes[k] = q[k] if t is every[k] else column_percentiles(t, (5, 95))
+            return boxes[k]
+
+        def bend(k: int) -> float:
+            if k not in bends:
+                bends[k] = _sagitta(turned(every[k], view))
+            return bends[k]
 
         for m in cand:
-            both[m] = _walls(*wall(int(iu[m])), *wall(int(ju[m])))
+            a, b = int(iu[m]), int(ju[m])
+            both[m] = _walls(box(a), partial(bend, a), box(b), partial(bend, b))
     if not both.any():
         return clusters, smp
     lab = connected_components(n, iu[both], ju[both])
@@ -267,18 +278,20 @@ def merge_nested(points: np.ndarray, clusters: list[np.ndarray],
             [smp[g[0]] if len(g) == 1 else None for g in groups])
 
 
-def _walls(a: np.ndarray, bend_a: float, b: np.ndarray, bend_b: float) -> bool:
+def _walls(a: np.ndarray, bend_a: Callable[[], float], b: np.ndarray,
+           bend_b: Callable[[], float]) -> bool:
     """Whether two clusters (their 5-95 % boxes ``(2, 3)`` along and across the view, and
-    their :func:`_sagitta`) are a container's walls: at the same heights (half the lower
-    one's height in common) and sides (half the narrower's width), at most about as far
-    apart as wide (the gap along the view at most the wider's width), the nearer bent
-    towards the sensor and the farther away from it (:func:`_walls_bend`)."""
+    their :func:`_sagitta`, computed only when asked for) are a container's walls: at the
+    same heights (half the lower one's height in common) and sides (half the narrower's
+    width), at most about as far apart as wide (the gap along the view at most the
+    wider's width), the nearer bent towards the sensor and the farther away from it
+    (:func:`_walls_bend`)."""
     (alo, ahi), (blo, bhi) = a, b
     inter = np.minimum(ahi, bhi) - np.maximum(alo, blo)
     ea, eb = ahi - alo, bhi - blo
     return bool(inter[2] > 0.5 * min(ea[2], eb[2]) and inter[1] > 0.5 * min(ea[1], eb[1])
                 and max(blo[0] - ahi[0], alo[0] - bhi[0]) <= max(ea[1], eb[1])
-                and _walls_bend(alo[0] <= blo[0], bend_a, bend_b))
+                and _walls_bend(alo[0] <= blo[0], bend_a(), bend_b()))
 
 
 CONTAINER_SAGITTA_M = 0.01
@@ -384,9 +397,9 @@ def overlapping_footprints(points: np.ndarray, parts: list[np.ndarray],
             small = min(np.prod(ahi[:2] - alo[:2]), np.prod(bhi[:2] - blo[:2]))
             if small > 0 and inter[0] * inter[1] > fraction * small:
                 return True
-    walls = [(column_percentiles(t, (5, 95)), _sagitta(t))
-             for t in (turned(sm, view) for sm in samples)]
-    return any(_walls(*walls[i], *walls[j])
+    seen = [turned(sm, view) for sm in samples]
+    walls = [column_percentiles(t, (5, 95)) for t in seen]
+    return any(_walls(walls[i], partial(_sagitta, seen[i]), walls[j], partial(_sagitta, seen[j]))
                for i in range(len(walls)) for j in range(i + 1, len(walls)))
 
 
