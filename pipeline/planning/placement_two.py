@@ -170,14 +170,8 @@ def _movers(tb: Tables, st: _State, later: list[int], allowed: list[int],
     from pipeline.planning.placement_bound import _allowed, _wait_places
     from pipeline.planning.placement_order import _ordered_match
 
-    pos, movers = st.pos, st.movers
-    plain, dear = [], []
-    for r, (a, x) in enumerate(zip(allowed, movers, strict=True)):
-        bit = 1 << pos[x]
-        plain.append(a & ~bit & ~later[r])
-        own = a & bit if tb.reach[pos[x]] else 0
-        dear.append((a & ~bit & later[r]) | own if det[x] is not None else 0)
-    m = _Matching(tb, plain, dear)
+    movers = st.movers
+    m = _twice_matching(tb, st, allowed, later, det)
     low = m.solve(range(len(movers)))
     if low is None:
         return
@@ -233,14 +227,8 @@ def _target(tb: Tables, st: _State, later: list[int], allowed: list[int],
     from pipeline.planning.placement_bound import _allowed
     from pipeline.planning.placement_order import _ordered_match
 
-    pos, movers = st.pos, st.movers
-    plain, dear = [], []
-    for r, (a, x) in enumerate(zip(allowed, movers, strict=True)):
-        bit = 1 << pos[x]
-        plain.append(a & ~bit & ~later[r])
-        own = a & bit if tb.reach[pos[x]] else 0
-        dear.append((a & ~bit & later[r]) | own if det[x] is not None else 0)
-    m = _Matching(tb, plain, dear)
+    movers = st.movers
+    m = _twice_matching(tb, st, allowed, later, det)
     v0 = m.solve(())
     keep(None if v0 is None else v0 + 2 * ct)
     low = m.solve(range(len(movers)))
@@ -438,3 +426,18 @@ def _others(tb: Tables, st: _State, later: list[int], keep: Callable[[int | None
             continue
         m = (one if kind == 0 else two)(gone, None if lim is None else lim - cost)
         keep(None if m is None else m + cost)
+
+
+def _twice_matching(tb: Tables, st: _State, allowed: list[int], later: list[int],
+                    det: dict[int, int | None]) -> _Matching:
+    """The matching of the movers' final places where each may also move twice: once,
+    not where its own place or what ``later`` keeps out; twice (a row's dear places,
+    when it has a detour ``det``), its own place too and those ``later`` keeps out."""
+    pos = st.pos
+    plain, dear = [], []
+    for r, (a, x) in enumerate(zip(allowed, st.movers, strict=True)):
+        bit = 1 << pos[x]
+        plain.append(a & ~bit & ~later[r])
+        own = a & bit if tb.reach[pos[x]] else 0
+        dear.append((a & ~bit & later[r]) | own if det[x] is not None else 0)
+    return _Matching(tb, plain, dear)
