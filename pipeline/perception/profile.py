@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 from pipeline.perception.frame import PerceptionConfig
 
 __all__ = ["FACE_AGREE_DEG", "FACE_GAP", "FACE_RUN", "FACE_TURN_DEG", "LINE_ASPECT",
-           "PROFILE_POINTS", "layer_heights"]
+           "PROFILE_POINTS", "layer_heights", "stack_heights"]
 
 
 def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
@@ -28,14 +29,55 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     boundaries), most pronounced first (a lone face's turns: lowest first). ``floor_z``
     is the height the cluster stands on (the table); ``sorted_z`` the points' heights
     sorted (float64), when at hand (at most :data:`PROFILE_POINTS` points: no
-    subsample). The footprint's width is the larger of
-    its extents in x and y; with ``area``, the square root of the area of its least
-    rectangle seen from above (:func:`_rect_widths`), where a slice is a surface (both
-    sides at least ``min_object_size_m``): it shrinks with every side of the footprint,
-    where the larger extent follows one side only."""
+    subsample). The footprint's width is the larger of its extents in x and y; with
+    ``area``, the square root of the area of its least rectangle seen from above
+    (:func:`_rect_widths`), where a slice is a surface (both sides at least
+    ``min_object_size_m``): it shrinks with every side of the footprint, where the
+    larger extent follows one side only; and where that finds none, the turns of a lone
+    face (:func:`_face_turns`)."""
+    sl = _slices(points, config, floor_z, sorted_z)
+    if sl is None:
+        return []
+    return (_by_area(sl, config, floor_z, min_part_height_m) if area
+            else _by_extent(sl, config, floor_z, min_part_height_m))
+
+
+def stack_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
+                  min_part_height_m: float, sorted_z: np.ndarray | None = None,
+                  ) -> tuple[list[float], bool]:
+    """:func:`layer_heights` by the larger extent, or where it finds none, with
+    ``area``: the heights, and whether they are the second reading's (from one slicing
+    of the points)."""
+    sl = _slices(points, config, floor_z, sorted_z)
+    if sl is None:
+        return [], False
+    cuts = _by_extent(sl, config, floor_z, min_part_height_m)
+    if cuts:
+        return cuts, False
+    return _by_area(sl, config, floor_z, min_part_height_m), True
+
+
+_MIN_BIN_POINTS = 8
+"""A slice of the profile with fewer points has no width."""
+
+
+@dataclass(frozen=True, slots=True)
+class _Slices:
+    """A cluster's points sliced by height: ``xy`` ``(2, N)`` float64, ``which`` each
+    point's slice, ``count`` per slice, the slices' lower ``bins`` and the ``top``."""
+
+    xy: np.ndarray
+    which: np.ndarray
+    count: np.ndarray
+    bins: np.ndarray
+    top: float
+
+
+def _slices(points: np.ndarray, config: PerceptionConfig, floor_z: float,
+            sorted_z: np.ndarray | None) -> _Slices | None:
     pts = np.asarray(points).reshape(-1, 3)
     if len(pts) < 2 * config.min_part_points:
-        return []
+        return None
     if len(pts) > PROFILE_POINTS:  # a regular subsample: the profile's shape is the same
         pts = pts[::len(pts) // PROFILE_POINTS + 1]
         sorted_z = None
@@ -44,28 +86,43 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     top = _sorted_percentile(np.sort(z) if sorted_z is None else sorted_z, 99.5)
     bins = np.arange(floor_z, top + config.layer_bin_m, config.layer_bin_m)
     if len(bins) < 4:
-        return []
+        return None
     # np.digitize of increasing bins is this search; the clip keeps the top slice's
     # points (and any below the floor) in the end slices
     which = np.searchsorted(bins, z, side="right")
     which -= 1
     np.clip(which, 0, len(bins) - 2, out=which)
-    nb = len(bins) - 1
-    count = np.bincount(which, minlength=nb)
-    min_bin_points = 8
-    if area:
-        width, facing = _rect_widths(which, cols[:2], count, min_bin_points,
-                                     config.min_object_size_m)
-    else:
-        width = np.max(_grouped_range(which, cols[:2], count), axis=0)
-        width[count < min_bin_points] = np.nan
+    count = np.bincount(which, minlength=len(bins) - 1)
+    return _Slices(cols[:2], which, count, bins, top)
+
+
+def _by_extent(sl: _Slices, config: PerceptionConfig, floor_z: float,
+               min_part_height_m: float) -> list[float]:
+    width = np.max(_grouped_range(sl.which, sl.xy, sl.count), axis=0)
+    width[sl.count < _MIN_BIN_POINTS] = np.nan
+    return _steps(width, sl, config, floor_z, min_part_height_m)
+
+
+def _by_area(sl: _Slices, config: PerceptionConfig, floor_z: float,
+             min_part_height_m: float) -> list[float]:
+    width, facing = _rect_widths(sl.which, sl.xy, sl.count, _MIN_BIN_POINTS,
+                                 config.min_object_size_m)
+    return (_steps(width, sl, config, floor_z, min_part_height_m)
+            or _face_turns(facing, sl.bins, floor_z, sl.top, min_part_height_m))
+
+
+def _steps(width: np.ndarray, sl: _Slices, config: PerceptionConfig, floor_z: float,
+           min_part_height_m: float) -> list[float]:
+    """The heights where ``width`` (per slice) shrinks abruptly going up, most
+    pronounced first."""
+    nb, top = len(sl.bins) - 1, sl.top
     # every boundary b (2 <= b < nb - 2) at once: the two slices below it, [b-2, b),
     # against the two above it, [b, b+2); a NaN slice (too few points) rules it out
     b = np.arange(2, nb - 2)
     w_lo = np.minimum(width[b - 2], width[b - 1])
     w_hi = np.maximum(width[b], width[b + 1])
     step = w_lo - w_hi
-    hb = bins[b]
+    hb = sl.bins[b]
     with np.errstate(invalid="ignore"):
         ok = (~np.isnan(step) & (step >= config.layer_min_step_m)
               & (step >= config.layer_min_shrink * w_lo)
@@ -76,8 +133,6 @@ def layer_heights(points: np.ndarray, config: PerceptionConfig, floor_z: float,
     for _, h in out:
         if all(abs(h - c) > 2 * config.layer_bin_m for c in chosen):
             chosen.append(h)
-    if area and not chosen:
-        return _face_turns(facing, bins, floor_z, top, min_part_height_m)
     return chosen
 
 

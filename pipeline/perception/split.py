@@ -328,28 +328,28 @@ chocolate box lying flat is 2.5 cm high); farther up, it rests on something else
 
 
 def resting_heights(points: np.ndarray, members: np.ndarray, parts: list[np.ndarray],
-                    floors: list[float], min_part_height_m: float, min_points: int,
+                    samples: list[np.ndarray], floors: list[float],
+                    min_part_height_m: float, min_points: int,
                     tolerance_m: float = 0.01, view: float = 0.0,
                     ) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
-    """What each depth part of one cluster (``members``, the points of its ``parts``)
-    stands on: its table height in ``floors``, unless its lowest points (1st
-    percentile) are at least ``min_part_height_m`` above it, and at most
-    :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below the top (99th
-    percentile) of a part nearer the sensor (less x along ``view``, the heading away from
-    it) that spans the same sides (across the view, by half the narrower's width) and
-    reaches beyond its front: then it rests there, at its lowest points (on that part,
-    or on something hidden on it: the image's top border may cut off its own top, so its
-    lowest points are its bottom). A part standing on the table behind a nearer one is
-    seen down to below the nearer one's top (the sensor looks down over it) and keeps the
-    table.
+    """What each depth part of one cluster (``members``, the points of its ``parts``, whose
+    :func:`sample_points` are ``samples``) stands on: its table height in ``floors``,
+    unless its lowest points (1st percentile) are at least ``min_part_height_m`` above
+    it, and at most :data:`RESTING_GAP_M` above and not more than ``tolerance_m`` below
+    the top (99th percentile) of a part nearer the sensor (less x along ``view``, the
+    heading away from it) that spans the same sides (across the view, by half the
+    narrower's width) and reaches beyond its front: then it rests there, at its lowest
+    points (on that part, or on something hidden on it: the image's top border may cut
+    off its own top, so its lowest points are its bottom). A part standing on the table
+    behind a nearer one is seen down to below the nearer one's top (the sensor looks
+    down over it) and keeps the table.
 
     Also the objects between a resting part and the part under it, where the gap is at
     least ``min_part_height_m``: the cluster's points in no part (a dark surface's few
     readings, too scattered for a depth part of their own) within the gap's heights and
     the two parts' sides, when there are at least ``min_points``; each with the height
     it stands on (the lower part's top)."""
-    stats = [column_percentiles(turned(sample_points(points, idx), view), (1, 99))
-             for idx in parts]
+    stats = [column_percentiles(turned(sm, view), (1, 99)) for sm in samples]
     out = list(floors)
     between: list[tuple[np.ndarray, float]] = []
     for i, (lo, hi) in enumerate(stats):

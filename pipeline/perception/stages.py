@@ -43,12 +43,11 @@ from pipeline.perception.geometry import (
     view_heading,
 )
 from pipeline.perception.occlusion import OcclusionConfig, occluded_pieces
+from pipeline.perception.profile import PROFILE_POINTS, stack_heights
 from pipeline.perception.segment import depth_edge_components, euclidean_clusters
 from pipeline.perception.split import (
-    PROFILE_POINTS,
     PartGuess,
     join_top_faces,
-    layer_heights,
     merge_nested,
     overlapping_footprints,
     resting_heights,
@@ -410,10 +409,12 @@ def segments(ctx: Context) -> list[Segment]:
         if len(split) == 1:
             pieces.append((members, "", samples[g], None))
         else:   # on the table, or resting on a nearer part
-            rests, mid = resting_heights(ctx.points, members, split, [support_height(
-                ctx, p) for p in split], MIN_PART_HEIGHT_M, cfg.min_part_points, view=view)
-            parts = [*zip(split, rests, strict=True), *mid]
-            pieces.extend((p, "depth", None, r) for p, r in parts)
+            smps = [sample_points(ctx.points, p) for p in split]
+            rests, mid = resting_heights(ctx.points, members, split, smps, [support_height(
+                ctx, p, sm) for p, sm in zip(split, smps, strict=True)], MIN_PART_HEIGHT_M,
+                cfg.min_part_points, view=view)
+            pieces.extend(zip(split, ["depth"] * len(split), smps, rests, strict=True))
+            pieces.extend((p, "depth", None, r) for p, r in mid)
     out: list[Segment] = []
     for piece, how, smp, rest in pieces:
         if len(piece):
@@ -551,13 +552,10 @@ def support_height(ctx: Context, idx: np.ndarray, sample: np.ndarray | None = No
 def layer_split(ctx: Context, seg: Segment) -> list[Segment]:
     profile = (segment_sample(ctx, seg) if PROFILE_POINTS == STAT_POINTS
                else sample_points(ctx.points, seg.idx, PROFILE_POINTS))
-    cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
-                         sorted_sample(ctx, profile)[2] if len(profile) <= PROFILE_POINTS
-                         else None)
-    by_area = not cuts   # no step of the larger extent: of the area, for a stack only
-    if by_area:
-        cuts = layer_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
-                             area=True)
+    # by_area: no step of the larger extent, one of the area (taken for a stack only)
+    cuts, by_area = stack_heights(profile, ctx.config, seg.support_z, MIN_PART_HEIGHT_M,
+                                  sorted_sample(ctx, profile)[2]
+                                  if len(profile) <= PROFILE_POINTS else None)
     if not cuts:
         return [seg]
     z = float(cuts[0])

@@ -3,6 +3,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.perception.frame import PerceptionConfig
+from pipeline.perception.geometry import sample_points
 from pipeline.perception.split import (
     PartGuess,
     join_top_faces,
@@ -126,6 +127,10 @@ def test_size_filter() -> None:
     assert not size_consistent((0.40, 0.14, 0.07), (0.05, 0.14, 0.20), 0.5, top_seen=False)
 
 
+def _samples(pts, parts):
+    return [sample_points(pts, p) for p in parts]
+
+
 def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
     """A box set back on another (its front face behind the lower one's) is a part of
     its own by depth; it rests on the lower one when its lowest points are not below the
@@ -146,7 +151,8 @@ def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
 
     def rest(a: int, b: int) -> tuple[list[float], list[tuple[np.ndarray, float]]]:
         parts = [ids[a], ids[b]]
-        return resting_heights(pts, np.concatenate(parts), parts, [0.0, 0.0], 0.02, 60)
+        return resting_heights(pts, np.concatenate(parts), parts, _samples(pts, parts),
+                               [0.0, 0.0], 0.02, 60)
 
     heights, mid = rest(0, 1)
     assert heights[0] == 0.0 and abs(heights[1] - 0.10) < 0.005 and mid == []
@@ -159,7 +165,8 @@ def test_a_depth_part_rests_on_a_nearer_part_below_it() -> None:
     t = pts[:, [1, 0, 2]].copy()
     t[:, 0] *= -1
     parts = [ids[0], ids[1]]
-    turned = resting_heights(t, np.concatenate(parts), parts, [0.0, 0.0], 0.02, 60,
+    turned = resting_heights(t, np.concatenate(parts), parts, _samples(t, parts),
+                             [0.0, 0.0], 0.02, 60,
                              view=np.pi / 2)
     assert abs(turned[0][1] - 0.10) < 0.005
 
@@ -179,13 +186,15 @@ def test_the_scattered_points_between_a_resting_part_and_its_support_are_an_obje
     n0, n1, n2 = len(low), len(low) + len(up), len(low) + len(up) + len(dark)
     members = np.arange(len(pts))
     parts = [members[:n0], members[n0:n1]]
-    heights, mid = resting_heights(pts, members, parts, [0.0, 0.0], 0.02, 60)
+    heights, mid = resting_heights(pts, members, parts, _samples(pts, parts), [0.0, 0.0],
+                                  0.02, 60)
     assert abs(heights[1] - 0.13) < 0.005
     assert len(mid) == 1
     idx, support = mid[0]
     assert set(idx.tolist()) == set(range(n1, n2)) and abs(support - 0.10) < 0.005
     # fewer points than a part needs: no object
-    assert resting_heights(pts, members, parts, [0.0, 0.0], 0.02, 400)[1] == []
+    assert resting_heights(pts, members, parts, _samples(pts, parts), [0.0, 0.0], 0.02,
+                           400)[1] == []
 
 def test_recognition_split_finds_the_cut_two_objects_explain() -> None:
     # a 0.23 m cluster: an 0.11 m can below a 0.12 m box
