@@ -300,12 +300,18 @@ def _later(tb: Tables, st: _State, skip: frozenset[int] = frozenset()) -> list[i
     return out
 
 
-def _static(tb: Tables, st: _State, extra: int | None, target_moves: bool) -> int:
+def _static(tb: Tables, st: _State, extra: int | None, target_moves: bool,
+            extra2: int | None = None) -> int:
     """The places (a bit set) no put-down may use while the objects other than the
-    movers and ``extra`` stay where they are (goal hold: the target too, unless it
-    moves): occupied or overlapping."""
+    movers, ``extra`` and ``extra2`` stay where they are (goal hold: the target too,
+    unless it moves): occupied or overlapping."""
     prefix, suffix, at, left_taken, *_ = st.masks(tb)
-    if extra is None:
+    if extra2 is not None:   # two left out: the union of the others, one by one
+        out = 0
+        for x in st.others:
+            if x != extra and x != extra2:
+                out |= (1 << st.pos[x]) | tb.conflict_col[st.pos[x]]
+    elif extra is None:
         out = prefix[-1]
     else:
         i = at[extra]
@@ -336,15 +342,7 @@ def _allowed(tb: Tables, st: _State, extra: int | None = None, twice: int | None
     pos = st.pos
     extras = [x for x in (extra, extra2) if x is not None]
     rows = [*st.movers, *extras]
-    if extra2 is None:
-        bad = _static(tb, st, extra, target_moves)
-    else:
-        bad = 0
-        for x in st.others:
-            if x not in extras:
-                bad |= (1 << pos[x]) | tb.conflict_col[pos[x]]
-        if tb.hold and not target_moves:
-            bad |= st.masks(tb)[3]
+    bad = _static(tb, st, extra, target_moves, extra2)
     if tb.hold and not target_moves:
         for t in st.left:
             bad |= tb.blocked_mask[pos[t]]
